@@ -1,0 +1,188 @@
+"""The one controller interface every design implements, shared by the simulator and ROS nodes.
+
+A design is a *functional core* (numba step functions on plain arrays, collected in
+:class:`ControllerKernels`) wrapped by an *object shell* (:class:`Controller`) that holds validated
+parameters and state and calls those same functions. The compiled simulator calls the kernels
+directly; ``Controller.step`` calls them once per sample. There is no second implementation.
+
+Kernel contract (``p`` packed parameters, ``s`` discrete state, ``xc`` continuous state):
+
+``init(p, s, xc, t0, heading0)``
+    Reset every state for a run starting at ``t0`` with the robot's heading ``heading0``; the
+    first valid measurement starts the filters (so ``init`` needs none).
+``sample(p, s, xc, t, y, heading, held)``
+    One controller sample at time ``t``: measurement ``y`` (NaN/inf = dropout) and the robot's
+    heading. With ``held`` true (sampled clock: a robot) it computes the command, stores it in
+    ``s[0:2]`` and advances the discrete-time states ``xc``; with ``held`` false (continuous clock:
+    the paper's Simulink runs) it only runs the sampled parts (the GEKF) and ``xc`` is integrated by
+    the simulator through ``deriv``.
+``command(p, s, xc, t, y) -> (v, omega)``
+    The instantaneous command of the continuous-time law.
+``deriv(p, s, xc, t, y, dxc)``
+    Time derivatives of the continuous states.
+``log(p, s, xc, row)``
+    Write the design's logged signals (named by ``Controller.signal_names``) into ``row``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any, ClassVar, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from ..errors import ParameterError
+
+# Layout shared by every design: the held command lives at the front of the discrete state.
+S_V = 0
+S_OMEGA = 1
+
+
+class ControllerKernels(NamedTuple):
+    """The compiled functions of one design, and the sizes of its state arrays."""
+
+    init: Any
+    sample: Any
+    command: Any
+    deriv: Any
+    log: Any
+    n_state: int
+    n_cont: int
+    n_log: int
+
+
+@dataclass(frozen=True)
+class Command:
+    """A velocity command: forward speed ``v`` (m/s) and turn rate ``omega`` (rad/s)."""
+
+    v: float
+    omega: float
+
+
+class ParamsModel(BaseModel):
+    """Base for parameter sets: keyword names that read as words, validated at construction."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+    @classmethod
+    def build(cls, owner: str, **values: Any) -> ParamsModel:
+        """Validate ``values``; on failure raise :class:`ParameterError` naming the parameter."""
+        try:
+            return cls(**values)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            name = ".".join(str(x) for x in err["loc"]) or "?"
+            if err["type"] == "extra_forbidden":
+                known = ", ".join(cls.model_fields)
+                raise ParameterError(owner, name, err.get("input"),
+                                     f"no such parameter; known parameters: {known}") from None
+            field = cls.model_fields.get(str(err["loc"][0])) if err["loc"] else None
+            allowed = _describe_allowed(field) if field is not None else err["msg"]
+            raise ParameterError(owner, name, err.get("input"), allowed) from None
+
+
+def _describe_allowed(field: Any) -> str:
+    parts = []
+    for m in field.metadata:
+        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            if getattr(m, attr, None) is not None:
+                parts.append(f"{sym} {getattr(m, attr)}")
+    ann = field.annotation
+    choices = getattr(ann, "__args__", None)
+    if choices and all(isinstance(c, str) for c in choices):
+        return "one of " + ", ".join(repr(c) for c in choices)
+    desc = (field.description or "").strip()
+    rng = " and ".join(parts)
+    return (f"a number {rng}" if rng else "a valid value") + (f" ({desc})" if desc else "")
+
+
+def option_code(params: BaseModel, name: str) -> float:
+    """Index of an option's value among its allowed values, for packing into a kernel array."""
+    choices = type(params).model_fields[name].annotation.__args__
+    return float(choices.index(getattr(params, name)))
+
+
+class Controller:
+    """A controller: ``reset(...)``, then ``step(t, measurement) -> Command`` every sample.
+
+    Subclasses set ``name``, ``Params``, ``kernels``, ``signal_names`` and implement ``pack``.
+    Every internal signal is readable through :attr:`signals`.
+    """
+
+    name: ClassVar[str]
+    summary: ClassVar[str]
+    Params: ClassVar[type[ParamsModel]]
+    kernels: ClassVar[ControllerKernels]
+    signal_names: ClassVar[tuple[str, ...]]
+
+    def __init__(self, params: ParamsModel | None = None, **values: Any) -> None:
+        if params is not None and values:
+            raise TypeError("pass either a Params object or keyword parameters, not both")
+        self.params = params if params is not None else self.Params.build(type(self).__name__,
+                                                                           **values)
+        self.check(self.params)
+        self.p = self.pack(self.params)
+        k = self.kernels
+        self.s = np.zeros(k.n_state)
+        self.xc = np.zeros(k.n_cont)
+        self._row = np.zeros(k.n_log)
+        self.reset()
+
+    # -- subclass hooks -------------------------------------------------------------------------
+    @classmethod
+    def pack(cls, params: ParamsModel) -> NDArray[np.float64]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @classmethod
+    def check(cls, params: ParamsModel) -> None:
+        """Cross-parameter checks and warnings beyond single-field validation."""
+        dt = getattr(params, "sample_time", None)
+        w = getattr(params, "dither_frequency", None)
+        if dt is not None and w is not None and w * dt >= math.pi:
+            warnings.warn(
+                f"{cls.__name__}: dither_frequency * sample_time = {w * dt:.3g} rad >= pi: the "
+                "dither is above the Nyquist rate of the sample clock and will alias on a robot "
+                "that holds commands between samples", stacklevel=4)
+
+    # -- real-time interface --------------------------------------------------------------------
+    def reset(self, t0: float = 0.0, heading: float = 0.0) -> None:
+        """Start afresh at time ``t0`` (s) with the robot's heading (rad). The first valid
+        measurement then starts the high-pass filter (and the estimator) at rest."""
+        self.kernels.init(self.p, self.s, self.xc, float(t0), float(heading))
+        self._t0, self._heading0 = float(t0), float(heading)
+
+    def step(self, t: float, measurement: float | None, heading: float | None = None) -> Command:
+        """One sample: measurement at time ``t`` (s) in, command out (held until the next call).
+
+        A ``None``, NaN or infinite measurement is a dropout: counted, never a crash, and never a
+        non-finite command. ``heading`` is the robot's heading (rad) if measured; without it the
+        design's open-loop heading ``theta0 + Omega (t - t0)`` is used.
+        """
+        y = math.nan if measurement is None else float(measurement)
+        th = self.open_loop_heading(t) if heading is None else float(heading)
+        self.kernels.sample(self.p, self.s, self.xc, float(t), y, th, True)
+        return Command(float(self.s[S_V]), float(self.s[S_OMEGA]))
+
+    def open_loop_heading(self, t: float) -> float:
+        """Heading the robot has if it turned at the design's own turn rate since ``reset``."""
+        return self._heading0 + float(getattr(self.params, "turn_rate", 0.0)) * (t - self._t0)
+
+    @property
+    def signals(self) -> dict[str, float]:
+        """Every logged internal signal, by name."""
+        self.kernels.log(self.p, self.s, self.xc, self._row)
+        return {n: float(v) for n, v in zip(self.signal_names, self._row, strict=True)}
+
+    def describe(self) -> str:
+        """The parameters with their paper symbols, units and values, one per line."""
+        lines = [f"{self.name}: {self.summary}"]
+        for fname, field in type(self.params).model_fields.items():
+            extra = field.json_schema_extra or {}
+            sym = extra.get("symbol", "") if isinstance(extra, dict) else ""
+            lines.append(f"  {fname:<24} {sym:<6} = {getattr(self.params, fname)!r:<12} "
+                         f"{field.description or ''}")
+        return "\n".join(lines)

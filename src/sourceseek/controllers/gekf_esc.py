@@ -1,0 +1,429 @@
+"""The paper's design: unicycle forward-speed ESC, amplitude adaptation, GEKF, stop rule.
+
+Elgohary, Eisa, Bajpai, "Model-Free and Real-Time Unicycle-Based Source Seeking with Differential
+Wheeled Robotic Experiments" (arXiv 2501.02184), eq. extended_system, eqs. X_bar to C and
+Algorithm 1:
+
+    v  = (y - e h) c sqrt(w) sin(w t) + a sqrt(w) cos(w t),   theta' = Omega
+    e' = -h e + y                          (high-pass filter)
+    a' = -lambda (a - J)                   (amplitude adaptation; J from the GEKF)
+    v  = 0 once a <= eps                   (stop rule)
+
+The GEKF predicts its five states with a constant-velocity model (``estimators.gekf``) and
+updates them with the first-order Chen-Fliess model of the filtered output ``y_out = y - e h``
+over one sample ``[t1, t2]``:
+
+    y_out(t2) = y_out(t1) (1 - h dt) + (grad f . d(t1)) phi,      d = (cos theta, sin theta)
+    phi = c y_out(t1) K sin(w t_m) + a K cos(w t_m),  K = (2 / sqrt w) sin(w dt / 2),
+    t_m = (t1 + t2) / 2
+
+``phi`` is the exact one-sample integral of the continuous dither; when the command is held
+between samples (a robot) the displacement actually commanded is ``v(t1) dt`` and that is used
+instead (``dither_integral = "auto"``).
+
+Every ambiguity of the paper (DESIGN.md section 2) is a parameter whose value ``"paper"`` is the
+literal reading; the defaults are the corrected readings, chosen by measurement (README).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numba as nb
+import numpy as np
+from pydantic import Field, field_validator
+
+from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update
+from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, option_code
+from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
+
+Positive5 = float | list[float]
+
+
+class GekfEscParams(ParamsModel):
+    """Parameters of the paper's design (paper symbols in brackets; SI units)."""
+
+    dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
+                                    json_schema_extra={"symbol": "w"})
+    objective_gain: float = Field(0.3, gt=0, description="[c] gain on the filtered objective",
+                                  json_schema_extra={"symbol": "c"})
+    turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
+                             json_schema_extra={"symbol": "Omega"})
+    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s (0 = no HPF)",
+                            json_schema_extra={"symbol": "h"})
+    initial_amplitude: float = Field(1.0, gt=0, description="[a(0)] initial dither amplitude",
+                                     json_schema_extra={"symbol": "a0"})
+    adaptation_rate: float = Field(0.0105, gt=0, description="[lambda] amplitude adaptation rate",
+                                   json_schema_extra={"symbol": "lambda"})
+    stop_threshold: float = Field(0.01, ge=0, description="[eps] stop when a <= eps",
+                                  json_schema_extra={"symbol": "eps"})
+    sample_time: float = Field(0.01, gt=0, description="[dt] GEKF/controller sample time, s",
+                               json_schema_extra={"symbol": "dt"})
+    substeps: int = Field(10, ge=1, le=10000, description="[N] Euler substeps of the prediction",
+                          json_schema_extra={"symbol": "N"})
+    process_noise: Positive5 = Field(0.0005, description="[Q] process noise: q (Q = q I) or the "
+                                     "5 diagonal entries", json_schema_extra={"symbol": "Q"})
+    measurement_noise: float = Field(0.00999, gt=0, description="[R] measurement noise variance",
+                                     json_schema_extra={"symbol": "R"})
+    initial_covariance: Positive5 = Field(4.0, description="[P0] initial covariance: p (P0 = p I)"
+                                          " or the 5 diagonal entries",
+                                          json_schema_extra={"symbol": "P0"})
+    # -- readings of the paper's ambiguities (DESIGN.md section 2; "paper" = literal) --------
+    j_mode: Literal["norm", "abs_sum", "signed_sum"] = Field(
+        "norm", description="[#1] J from the two LBS entries; signed_sum is literal (a >= 0 kept)")
+    pairing: Literal["fixed", "paper"] = Field(
+        "fixed", description="[#2] f-term with K sin, a-term with K cos (paper: swapped)")
+    parametrisation: Literal["gradient", "paper"] = Field(
+        "gradient", description="[#3] GEKF states: gradient (singularity-free) or the LBS entries "
+        "divided by cos, sin and a (guarded)")
+    innovation: Literal["standard", "paper"] = Field(
+        "standard", description="[#4] update with y - h(X) (paper: y - C X)")
+    hpf_drift: Literal["modelled", "paper"] = Field(
+        "modelled", description="[#6] include the HPF drift -h dt y_out in the model (paper: no)")
+    adaptation_units: Literal["per_second", "per_sample"] = Field(
+        "per_second", description="[#7] lambda per second or per sample")
+    hpf_init: Literal["rest", "zero"] = Field(
+        "rest", description="[#10] e(0) = y(0)/h (filter at rest) or e(0) = 0")
+    output_state: Literal["reset", "paper"] = Field(
+        "reset", description="GEKF x5 reset to the latest output after each update, or filtered")
+    dither_integral: Literal["auto", "paper"] = Field(
+        "auto", description="one-sample displacement: commanded v dt when commands are held, K "
+        "otherwise (paper: always K)")
+    stop_mode: Literal["latch", "never"] = Field(
+        "latch", description="[#8] latch: v = 0 for good once a <= eps; never: no stop rule")
+    stop_turning: Literal["halt", "paper"] = Field(
+        "halt", description="after the stop also zero the turn rate (paper: keep turning)")
+    singularity_guard: float = Field(0.05, gt=0, lt=1, description="[#3] |cos|, |sin| clamp for "
+                                     "the paper parametrisation")
+    amplitude_floor: float = Field(1e-3, gt=0, description="[#3] a clamp for the paper "
+                                   "parametrisation's division by a")
+
+    @field_validator("process_noise", "initial_covariance")
+    @classmethod
+    def _positive5(cls, v: Positive5) -> Positive5:
+        vals = [v] if isinstance(v, float | int) else list(v)
+        if len(vals) not in (1, 5) or not all(math.isfinite(x) and x > 0 for x in vals):
+            raise ValueError("must be one positive number or five positive numbers")
+        return v
+
+
+# -- packed parameter indices ------------------------------------------------------------------
+(P_W, P_C, P_OMEGA, P_H, P_A0, P_LAM, P_EPS, P_DT, P_N, P_R, P_JMODE, P_PAIRING, P_PARAM,
+ P_INNOV, P_DRIFT, P_LAMUNITS, P_HPFINIT, P_OUTSTATE, P_DITHER, P_STOPMODE, P_STOPTURN,
+ P_GUARD, P_AMIN) = range(23)
+P_Q = 23            # 5 entries
+P_P0 = 28           # 5 entries
+N_PARAMS = 33
+
+# -- discrete state indices (S_V, S_OMEGA first, as every design) ------------------------------
+(_, _, S_J, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T,
+ S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_YOUT, S_INNOV, S_INNOV_VAR, S_UPDATES) = range(18)
+S_XI = 18
+S_P = S_XI + N_GEKF
+S_C = S_P + N_GEKF * N_GEKF
+S_WORK = S_C + N_GEKF
+N_STATE = S_WORK + 2 * N_GEKF
+
+X_E, X_A = 0, 1
+N_CONT = 2
+
+SIGNALS = ("measurement", "y_out", "e", "a", "J", "stopped", "stop_time", "dropouts", "updates",
+           "innovation", "x1", "x2", "x3", "x4", "x5", "P11", "P22", "P33", "P44", "P55",
+           "grad_x", "grad_y")
+
+
+@nb.njit(cache=True)
+def _init(p, s, xc, t0, heading0):
+    s[:] = 0.0
+    s[S_OMEGA] = p[P_OMEGA]
+    s[S_YLAST] = np.nan
+    s[S_STOP_TIME] = np.nan
+    s[S_HEADING] = heading0
+    s[S_PREV_T] = t0
+    xc[X_E] = 0.0
+    xc[X_A] = p[P_A0]
+    for i in range(N_GEKF):
+        for j in range(N_GEKF):
+            s[S_P + N_GEKF * i + j] = p[P_P0 + i] if i == j else 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def _guarded(x, delta):
+    if abs(x) >= delta:
+        return x
+    return delta if x >= 0.0 else -delta
+
+
+@nb.njit(cache=True)
+def _lbs_entries(p, xi, theta, a):
+    """The paper's LBS entries x1 = (c a / 2) f_x cos^2, x2 = (c a / 2) f_y sin^2."""
+    if int(p[P_PARAM]) == 1:
+        return xi[0], xi[1]
+    k = 0.5 * p[P_C] * a
+    ct, st = math.cos(theta), math.sin(theta)
+    return k * xi[0] * ct * ct, k * xi[1] * st * st
+
+
+@nb.njit(cache=True)
+def _gradient_estimate(p, xi, theta, a):
+    """World-frame gradient estimate (from the LBS entries in the paper parametrisation)."""
+    if int(p[P_PARAM]) == 0:
+        return xi[0], xi[1]
+    d = p[P_GUARD]
+    ct = _guarded(math.cos(theta), d)
+    st = _guarded(math.sin(theta), d)
+    k = 0.5 * p[P_C] * max(a, p[P_AMIN])
+    return xi[0] / (k * ct * ct), xi[1] / (k * st * st)
+
+
+@nb.njit(cache=True)
+def _j_value(p, xi, theta, a):
+    x1, x2 = _lbs_entries(p, xi, theta, a)
+    mode = int(p[P_JMODE])
+    if mode == 0:
+        return math.sqrt(x1 * x1 + x2 * x2)
+    if mode == 1:
+        return abs(x1) + abs(x2)
+    return x1 + x2
+
+
+@nb.njit(cache=True)
+def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
+    """Predicted y_out(t2) and its Jacobian C (written in place) for one sample interval."""
+    w, c, h = p[P_W], p[P_C], p[P_H]
+    y1 = xi[4]
+    drift = 1.0 - h * dt if int(p[P_DRIFT]) == 0 else 1.0
+    if held and int(p[P_DITHER]) == 0:
+        phi = v1 * dt          # the displacement actually commanded (a known number)
+        dphi = 0.0
+    else:
+        K = 2.0 / math.sqrt(w) * math.sin(0.5 * w * dt)
+        tm = t1 + 0.5 * dt
+        sf, sa = math.sin(w * tm), math.cos(w * tm)
+        if int(p[P_PAIRING]) == 1:   # the paper's printed pairing
+            sf, sa = sa, sf
+        phi = c * y1 * K * sf + a1 * K * sa
+        dphi = c * K * sf
+    ct, st = math.cos(theta1), math.sin(theta1)
+    if int(p[P_PARAM]) == 0:
+        dd0, dd1 = ct, st
+    else:
+        g = p[P_GUARD]
+        k = 2.0 / (c * max(a1, p[P_AMIN]))
+        dd0 = k / _guarded(ct, g)
+        dd1 = k / _guarded(st, g)
+    D = dd0 * xi[0] + dd1 * xi[1]
+    C[0] = dd0 * phi
+    C[1] = dd1 * phi
+    C[2] = 0.0
+    C[3] = 0.0
+    C[4] = drift + D * dphi
+    return y1 * drift + D * phi
+
+
+@nb.njit(cache=True)
+def _sample(p, s, xc, t, y, heading, held):
+    valid = not (y != y or abs(y) == math.inf)
+    if valid:
+        s[S_YLAST] = y
+    else:
+        s[S_DROPOUTS] += 1.0
+        y = s[S_YLAST]
+    dt = p[P_DT]
+    h = p[P_H]
+    if heading != heading:  # no heading measured: integrate our own turn-rate command
+        heading = s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0 \
+            else s[S_HEADING]
+    s[S_HEADING] = heading
+    xi = s[S_XI:S_XI + N_GEKF]
+    P = s[S_P:S_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF))
+    C = s[S_C:S_C + N_GEKF]
+    if valid and s[S_READY] == 0.0:   # first measurement: start the HPF and the GEKF output state
+        s[S_READY] = 1.0
+        if int(p[P_HPFINIT]) == 0:
+            xc[X_E] = hpf_rest_state(y, h)
+        xi[4] = y - h * xc[X_E]
+    ready = s[S_READY] > 0.0
+    e = xc[X_E]
+    if int(p[P_JMODE]) == 2 and xc[X_A] < 0.0:
+        xc[X_A] = 0.0
+    a = xc[X_A]
+    yout = y - h * e if ready else 0.0
+    s[S_YOUT] = yout
+    stopped = s[S_STOPPED] > 0.0
+
+    # GEKF over the interval just ended: predict, then update with this sample.
+    if s[S_HAVE_PREV] > 0.0 and not stopped and ready:
+        gekf_predict(xi, P, dt, int(p[P_N]), p[P_Q:P_Q + N_GEKF])
+        if valid:
+            hx = _measurement_model(p, xi, dt, s[S_PREV_T], s[S_PREV_THETA], s[S_PREV_A],
+                                    s[S_PREV_V], held, C)
+            if int(p[P_INNOV]) == 0:
+                innov = yout - hx
+            else:                      # the paper's y - C X
+                cx = 0.0
+                for i in range(N_GEKF):
+                    cx += C[i] * xi[i]
+                innov = yout - cx
+            var = gekf_update(xi, P, innov, C, p[P_R], s[S_WORK:S_WORK + 2 * N_GEKF])
+            if var > 0.0:
+                s[S_UPDATES] += 1.0
+                s[S_INNOV] = innov
+                s[S_INNOV_VAR] = var
+            if int(p[P_OUTSTATE]) == 0:   # x5 is the output at the start of the next interval
+                xi[4] = yout
+                for i in range(N_GEKF):
+                    P[4, i] = 0.0
+                    P[i, 4] = 0.0
+                P[4, 4] = p[P_R]
+    J = _j_value(p, xi, heading, a)
+    s[S_J] = J
+
+    if int(p[P_STOPMODE]) == 0 and not stopped and a <= p[P_EPS]:
+        stopped = True
+        s[S_STOPPED] = 1.0
+        s[S_STOP_TIME] = t
+
+    if held:
+        if stopped or not ready:
+            v = 0.0
+        else:
+            v = esc_forward_speed(t, yout, a, p[P_W], p[P_C])
+        s[S_V] = v
+        s[S_OMEGA] = 0.0 if (stopped and int(p[P_STOPTURN]) == 0) else p[P_OMEGA]
+        if ready:
+            xc[X_E] = e + dt * hpf_rate(e, y, h)
+        if not stopped:
+            rate = p[P_LAM] if int(p[P_LAMUNITS]) == 0 else p[P_LAM] / dt
+            xc[X_A] = a - dt * rate * (a - J)
+    elif stopped:
+        s[S_V] = 0.0
+        s[S_OMEGA] = 0.0 if int(p[P_STOPTURN]) == 0 else p[P_OMEGA]
+
+    s[S_HAVE_PREV] = 1.0
+    s[S_PREV_T] = t
+    s[S_PREV_THETA] = heading
+    s[S_PREV_A] = a
+    s[S_PREV_V] = s[S_V]
+
+
+@nb.njit(cache=True)
+def _command(p, s, xc, t, y):
+    if s[S_STOPPED] > 0.0:
+        return 0.0, s[S_OMEGA]
+    a = xc[X_A]
+    if int(p[P_JMODE]) == 2 and a < 0.0:
+        a = 0.0
+    return esc_forward_speed(t, y - p[P_H] * xc[X_E], a, p[P_W], p[P_C]), p[P_OMEGA]
+
+
+@nb.njit(cache=True)
+def _deriv(p, s, xc, t, y, dxc):
+    dxc[X_E] = hpf_rate(xc[X_E], y, p[P_H])
+    if s[S_STOPPED] > 0.0:
+        dxc[X_A] = 0.0
+    else:
+        rate = p[P_LAM] if int(p[P_LAMUNITS]) == 0 else p[P_LAM] / p[P_DT]
+        dxc[X_A] = -rate * (xc[X_A] - s[S_J])
+
+
+@nb.njit(cache=True)
+def _log(p, s, xc, row):
+    xi = s[S_XI:S_XI + N_GEKF]
+    row[0] = s[S_YLAST]
+    row[1] = s[S_YOUT]
+    row[2] = xc[X_E]
+    row[3] = xc[X_A]
+    row[4] = s[S_J]
+    row[5] = s[S_STOPPED]
+    row[6] = s[S_STOP_TIME]
+    row[7] = s[S_DROPOUTS]
+    row[8] = s[S_UPDATES]
+    row[9] = s[S_INNOV]
+    x1, x2 = _lbs_entries(p, xi, s[S_HEADING], xc[X_A])
+    row[10] = x1
+    row[11] = x2
+    row[12] = xi[2]
+    row[13] = xi[3]
+    row[14] = xi[4]
+    for i in range(N_GEKF):
+        row[15 + i] = s[S_P + N_GEKF * i + i]
+    gx, gy = _gradient_estimate(p, xi, s[S_HEADING], xc[X_A])
+    row[20] = gx
+    row[21] = gy
+
+
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT,
+                            len(SIGNALS))
+
+
+def _five(v: Positive5) -> list[float]:
+    return [float(v)] * 5 if isinstance(v, float | int) else [float(x) for x in v]
+
+
+class GekfEsc(Controller):
+    """The paper's unicycle ESC with amplitude adaptation, GEKF gradient estimation and stop rule.
+
+    Parameters are those of :class:`GekfEscParams`, by keyword::
+
+        GekfEsc(dither_frequency=120, objective_gain=0.3, turn_rate=3, hpf_gain=1,
+                initial_amplitude=1, adaptation_rate=0.0105, sample_time=0.01)
+
+    Internal signals (``signals``): the HPF state ``e`` and output ``y_out``, amplitude ``a``,
+    ``J``, the GEKF state ``x1..x5`` (``x1, x2`` always as the paper's LBS entries) and covariance
+    (:attr:`covariance`), the gradient estimate, the stop flag and time, dropout count.
+    """
+
+    name = "gekf"
+    summary = "the paper's design: unicycle ESC + amplitude adaptation + GEKF + stop rule"
+    Params = GekfEscParams
+    kernels = KERNELS
+    signal_names = SIGNALS
+
+    @classmethod
+    def pack(cls, params: GekfEscParams) -> np.ndarray:
+        p = np.zeros(N_PARAMS)
+        p[P_W] = params.dither_frequency
+        p[P_C] = params.objective_gain
+        p[P_OMEGA] = params.turn_rate
+        p[P_H] = params.hpf_gain
+        p[P_A0] = params.initial_amplitude
+        p[P_LAM] = params.adaptation_rate
+        p[P_EPS] = params.stop_threshold
+        p[P_DT] = params.sample_time
+        p[P_N] = params.substeps
+        p[P_R] = params.measurement_noise
+        for idx, name in ((P_JMODE, "j_mode"), (P_PAIRING, "pairing"),
+                          (P_PARAM, "parametrisation"), (P_INNOV, "innovation"),
+                          (P_DRIFT, "hpf_drift"), (P_LAMUNITS, "adaptation_units"),
+                          (P_HPFINIT, "hpf_init"), (P_OUTSTATE, "output_state"),
+                          (P_DITHER, "dither_integral"), (P_STOPMODE, "stop_mode"),
+                          (P_STOPTURN, "stop_turning")):
+            p[idx] = option_code(params, name)
+        p[P_GUARD] = params.singularity_guard
+        p[P_AMIN] = params.amplitude_floor
+        p[P_Q:P_Q + 5] = _five(params.process_noise)
+        p[P_P0:P_P0 + 5] = _five(params.initial_covariance)
+        return p
+
+    @property
+    def gekf_state(self) -> np.ndarray:
+        """GEKF state ``X`` (5,), in the chosen parametrisation."""
+        return self.s[S_XI:S_XI + N_GEKF].copy()
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """GEKF covariance ``P`` (5, 5)."""
+        return self.s[S_P:S_P + N_GEKF * N_GEKF].reshape(N_GEKF, N_GEKF).copy()
+
+    @property
+    def amplitude(self) -> float:
+        return float(self.xc[X_A])
+
+    @property
+    def stopped(self) -> bool:
+        return bool(self.s[S_STOPPED] > 0)
+
+
+__all__ = ["GekfEsc", "GekfEscParams", "KERNELS", "S_V", "S_OMEGA"]

@@ -1,0 +1,40 @@
+"""The forward-speed ESC law shared by the paper's design and the Dürr et al. baseline.
+
+    v = (y - e h) c sqrt(w) sin(w t) + a sqrt(w) cos(w t),    e' = -h e + y,    theta' = Omega
+
+with ``y`` the measured objective, ``e`` the high-pass-filter state, ``h >= 0`` its gain, ``c``
+the objective gain, ``a`` the dither amplitude and ``w`` the dither frequency (the paper's eq.
+extended_system). Its Lie-bracket average over one dither period is
+
+    z' = (c a / 2) d d^T grad f(z),   d = (cos theta, sin theta),
+
+which is ``(c a / 4) grad f`` averaged over a turn: gradient *ascent*, so the law maximises.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+
+@nb.njit(cache=True, inline="always")
+def esc_forward_speed(t: float, y_hp: float, a: float, w: float, c: float) -> float:
+    """Forward speed (m/s) from the high-passed output ``y_hp = y - e h`` at time ``t``."""
+    sw = math.sqrt(w)
+    v = sw * (c * y_hp * math.sin(w * t) + a * math.cos(w * t))
+    if v != v or abs(v) == math.inf:  # a huge measurement must not become a non-finite command
+        return 0.0
+    return v
+
+
+@nb.njit(cache=True, inline="always")
+def hpf_rate(e: float, y: float, h: float) -> float:
+    """``e' = -h e + y``: the high-pass filter's state derivative (its output is ``y - e h``)."""
+    return -h * e + y
+
+
+@nb.njit(cache=True, inline="always")
+def hpf_rest_state(y: float, h: float) -> float:
+    """HPF state at rest for a constant input ``y`` (output zero); 0 when there is no filter."""
+    return y / h if h > 0.0 else 0.0

@@ -1,0 +1,78 @@
+"""The GEKF's generic parts: constant-velocity prediction and the scalar EKF update.
+
+The GEKF of Pokhrel & Eisa (the paper's eqs. X_bar to C) has five states: two LBS entries (or,
+in the singularity-free parametrisation, two gradient components), their rates, and the last
+filtered output. Its prediction is the constant-velocity model
+
+    X' = A X,  A = [[0 0 1 0 0], [0 0 0 1 0], 0, 0, 0],
+
+integrated with ``N`` Euler substeps over the sample time together with the Riccati equation
+``P' = A P + P A^T + Q`` (Algorithm 1). The measurement model is design-specific and lives with
+the design; this module takes its prediction ``h(X)`` and Jacobian ``C``.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+from numpy.typing import NDArray
+
+N_GEKF = 5
+
+
+@nb.njit(cache=True)
+def gekf_predict(xi: NDArray, P: NDArray, dt: float, substeps: int, q: NDArray) -> None:
+    """Constant-velocity prediction over ``dt`` with ``substeps`` Euler steps (in place).
+
+    ``q`` holds the diagonal of the process-noise covariance ``Q``.
+    """
+    h = dt / substeps
+    for _ in range(substeps):
+        xi[0] += h * xi[2]
+        xi[1] += h * xi[3]
+        # A P has rows 0, 1 equal to rows 2, 3 of P and zeros elsewhere, so
+        # (A P + P A^T)[i, j] = [i < 2] P[i + 2, j] + [j < 2] P[i, j + 2].
+        for i in range(N_GEKF):
+            for j in range(i, N_GEKF):
+                d = 0.0
+                if i < 2:
+                    d += P[i + 2, j]
+                if j < 2:
+                    d += P[i, j + 2]
+                if i == j:
+                    d += q[i]
+                P[i, j] += h * d
+                if j != i:
+                    P[j, i] = P[i, j]
+
+
+@nb.njit(cache=True)
+def gekf_update(xi: NDArray, P: NDArray, innovation: float, C: NDArray, R: float,
+                work: NDArray) -> float:
+    """Scalar EKF update ``L = P C^T / (C P C^T + R)``, ``X += L e``, ``P = (I - L C) P``.
+
+    Returns the innovation variance ``C P C^T + R``. ``work`` is length-10 scratch. The update is
+    skipped (and 0 returned) if the innovation or the variance is not finite, so a bad sample can
+    never poison the filter.
+    """
+    pc = work[0:N_GEKF]
+    L = work[N_GEKF:2 * N_GEKF]
+    s = R
+    for i in range(N_GEKF):
+        acc = 0.0
+        for j in range(N_GEKF):
+            acc += P[i, j] * C[j]
+        pc[i] = acc
+        s += C[i] * acc
+    if not (s > 0.0) or s == float("inf") or innovation != innovation or \
+            abs(innovation) == float("inf"):
+        return 0.0
+    for i in range(N_GEKF):
+        L[i] = pc[i] / s
+        xi[i] += L[i] * innovation
+    # (I - L C) P = P - L (C P) = P - L pc^T, kept symmetric.
+    for i in range(N_GEKF):
+        for j in range(i, N_GEKF):
+            v = P[i, j] - 0.5 * (L[i] * pc[j] + L[j] * pc[i])
+            P[i, j] = v
+            P[j, i] = v
+    return s

@@ -1,0 +1,81 @@
+"""Metrics of one run, from its logged signals and the source position (never seen by control)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+DEFAULT_RADIUS = 0.05  # m
+RESIDUAL_FRACTION = 0.10  # the residual oscillation is measured over the last 10 % of the run
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """What one run achieved.
+
+    Attributes
+    ----------
+    time_to_source_s
+        First time after which the robot stays within ``radius`` of the source to the end of the
+        run (s), or None if it is not within ``radius`` at the end.
+    final_distance_m
+        Distance to the source at the end of the run (m).
+    stop_time_s
+        First time after which the forward speed is identically zero (s), or None.
+    residual_oscillation_m
+        Largest distance from the source over the last 10 % of the run (m).
+    path_length_m
+        Distance travelled, the integral of ``|v|`` (m).
+    reached, stopped
+        Whether ``time_to_source_s`` and ``stop_time_s`` exist.
+    """
+
+    time_to_source_s: float | None
+    final_distance_m: float
+    stop_time_s: float | None
+    residual_oscillation_m: float
+    path_length_m: float
+    reached: bool
+    stopped: bool
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def distance_to_source(position: NDArray, source: NDArray) -> NDArray:
+    """Distance (m) of each ``(n, 2)`` position to the source, fixed ``(2,)`` or moving ``(n, 2)``."""
+    return np.hypot(position[:, 0] - source[..., 0], position[:, 1] - source[..., 1])
+
+
+def time_to_stay_within(t: NDArray, distance: NDArray, radius: float) -> float | None:
+    """First time after which ``distance <= radius`` holds to the end, or None."""
+    outside = np.flatnonzero(distance > radius)
+    if outside.size == 0:
+        return float(t[0])
+    last = outside[-1]
+    return None if last == t.size - 1 else float(t[last + 1])
+
+
+def time_of_stop(t: NDArray, v: NDArray) -> float | None:
+    """First time after which ``v`` is identically zero to the end, or None."""
+    moving = np.flatnonzero(v != 0.0)
+    if moving.size == 0:
+        return float(t[0])
+    last = moving[-1]
+    return None if last == t.size - 1 else float(t[last + 1])
+
+
+def compute_metrics(t: NDArray, position: NDArray, v: NDArray, path_length: float,
+                    source: NDArray, radius: float = DEFAULT_RADIUS) -> Metrics:
+    """All metrics of a run sampled at times ``t`` (s) with positions ``(n, 2)`` and speeds ``v``."""
+    if radius <= 0:
+        raise ValueError(f"metric radius must be > 0 m; got {radius}")
+    d = distance_to_source(position, source)
+    tts = time_to_stay_within(t, d, radius)
+    stop = time_of_stop(t, v)
+    tail = t >= t[0] + (1.0 - RESIDUAL_FRACTION) * (t[-1] - t[0])
+    return Metrics(time_to_source_s=tts, final_distance_m=float(d[-1]), stop_time_s=stop,
+                   residual_oscillation_m=float(d[tail].max()), path_length_m=float(path_length),
+                   reached=tts is not None, stopped=stop is not None)
