@@ -17,17 +17,17 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
-import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._jit import inline_kernel, kernel
 from .errors import ParameterError
 
 # Component kinds understood by the compiled evaluator.
 KIND_QUADRATIC = 1
 
 
-@nb.njit(cache=True, inline="always")
+@inline_kernel
 def _quadratic_value(spec: NDArray, i: int, x: float, y: float) -> float:
     peak = spec[i]
     dx = x - spec[i + 1]
@@ -38,7 +38,7 @@ def _quadratic_value(spec: NDArray, i: int, x: float, y: float) -> float:
     return peak - 0.5 * (hxx * dx * dx + 2.0 * hxy * dx * dy + hyy * dy * dy)
 
 
-@nb.njit(cache=True)
+@inline_kernel
 def field_value_kernel(spec: NDArray, x: float, y: float, t: float) -> float:
     """Value of the field described by ``spec`` at ``(x, y)`` and time ``t``."""
     n = int(spec[0])
@@ -55,7 +55,7 @@ def field_value_kernel(spec: NDArray, x: float, y: float, t: float) -> float:
     return total
 
 
-@nb.njit(cache=True)
+@kernel
 def _field_values(spec: NDArray, xs: NDArray, ys: NDArray, t: float) -> NDArray:
     out = np.empty(xs.shape[0])
     for k in range(xs.shape[0]):

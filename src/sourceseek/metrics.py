@@ -45,7 +45,7 @@ class Metrics:
 
 
 def distance_to_source(position: NDArray, source: NDArray) -> NDArray:
-    """Distance (m) of each ``(n, 2)`` position to the source, fixed ``(2,)`` or moving ``(n, 2)``."""
+    """Distance (m) of ``(n, 2)`` positions to the source, fixed ``(2,)`` or moving ``(n, 2)``."""
     return np.hypot(position[:, 0] - source[..., 0], position[:, 1] - source[..., 1])
 
 
@@ -69,7 +69,7 @@ def time_of_stop(t: NDArray, v: NDArray) -> float | None:
 
 def compute_metrics(t: NDArray, position: NDArray, v: NDArray, path_length: float,
                     source: NDArray, radius: float = DEFAULT_RADIUS) -> Metrics:
-    """All metrics of a run sampled at times ``t`` (s) with positions ``(n, 2)`` and speeds ``v``."""
+    """All metrics of a run sampled at times ``t`` (s), positions ``(n, 2)`` and speeds ``v``."""
     if radius <= 0:
         raise ValueError(f"metric radius must be > 0 m; got {radius}")
     d = distance_to_source(position, source)

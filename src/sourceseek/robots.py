@@ -9,45 +9,45 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from ._jit import inline_kernel, kernel
 from .errors import ParameterError
 
 N_PLANT = 4
 X, Y, THETA, PATH = range(N_PLANT)
 
 
-@nb.njit(cache=True, inline="always")
-def unicycle_rhs(state: NDArray, v: float, omega: float, out: NDArray) -> None:
-    """Unicycle kinematics ``x' = v cos θ, y' = v sin θ, θ' = ω`` (plus ``|v|`` for path length)."""
-    th = state[THETA]
-    out[X] = v * math.cos(th)
-    out[Y] = v * math.sin(th)
-    out[THETA] = omega
-    out[PATH] = abs(v)
+@inline_kernel
+def unicycle_rhs(theta: float, v: float, omega: float) -> tuple[float, float, float, float]:
+    """Unicycle kinematics ``(x', y', θ', path')`` = ``(v cos θ, v sin θ, ω, |v|)``."""
+    return v * math.cos(theta), v * math.sin(theta), omega, abs(v)
 
 
-@nb.njit(cache=True)
-def unicycle_rk4(state: NDArray, v: float, omega: float, h: float, work: NDArray) -> None:
-    """Advance ``state`` in place by one RK4 step of length ``h`` with ``v, omega`` held.
+@inline_kernel
+def unicycle_rk4(x: float, y: float, theta: float, path: float, v: float, omega: float,
+                 h: float) -> tuple[float, float, float, float]:
+    """One RK4 step of length ``h`` with ``v, omega`` held; returns the new ``(x, y, θ, path)``.
 
-    ``work`` is a ``(5, N_PLANT)`` scratch array so the hot loop allocates nothing.
+    Scalars in, scalars out, so the compiled loops keep the state in registers.
     """
-    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
-    unicycle_rhs(state, v, omega, k1)
-    for i in range(N_PLANT):
-        tmp[i] = state[i] + 0.5 * h * k1[i]
-    unicycle_rhs(tmp, v, omega, k2)
-    for i in range(N_PLANT):
-        tmp[i] = state[i] + 0.5 * h * k2[i]
-    unicycle_rhs(tmp, v, omega, k3)
-    for i in range(N_PLANT):
-        tmp[i] = state[i] + h * k3[i]
-    unicycle_rhs(tmp, v, omega, k4)
-    for i in range(N_PLANT):
-        state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    a1, b1, c1, d1 = unicycle_rhs(theta, v, omega)
+    a2, b2, c2, d2 = unicycle_rhs(theta + 0.5 * h * c1, v, omega)
+    a3, b3, c3, d3 = unicycle_rhs(theta + 0.5 * h * c2, v, omega)
+    a4, b4, c4, d4 = unicycle_rhs(theta + h * c3, v, omega)
+    k = h / 6.0
+    return (x + k * (a1 + 2.0 * a2 + 2.0 * a3 + a4), y + k * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+            theta + k * (c1 + 2.0 * c2 + 2.0 * c3 + c4), path + k * (d1 + 2.0 * d2 + 2.0 * d3 + d4))
+
+
+@kernel
+def unicycle_hold(state: NDArray, v: float, omega: float, h: float, n: int) -> None:
+    """Advance ``state = [x, y, θ, path]`` in place: ``n`` RK4 steps of ``h``, command held."""
+    x, y, th, path = state[X], state[Y], state[THETA], state[PATH]
+    for _ in range(n):
+        x, y, th, path = unicycle_rk4(x, y, th, path, v, omega, h)
+    state[X], state[Y], state[THETA], state[PATH] = x, y, th, path
 
 
 class Unicycle:
@@ -70,7 +70,6 @@ class Unicycle:
         self.start = s
         self.heading = float(heading)
         self.state = np.zeros(N_PLANT)
-        self._work = np.zeros((5, N_PLANT))
         self.reset()
 
     def reset(self) -> None:
@@ -85,9 +84,7 @@ class Unicycle:
     def step(self, v: float, omega: float, duration: float, max_step: float = 1e-3) -> None:
         """Hold ``(v, omega)`` for ``duration`` seconds, integrated in RK4 steps <= ``max_step``."""
         n = max(1, math.ceil(duration / max_step - 1e-9))
-        h = duration / n
-        for _ in range(n):
-            unicycle_rk4(self.state, float(v), float(omega), h, self._work)
+        unicycle_hold(self.state, float(v), float(omega), duration / n, n)
 
     def to_config(self) -> dict:
         return {"type": "unicycle", "start": self.start.tolist(), "heading": self.heading}

@@ -18,8 +18,11 @@ Kernel contract (``p`` packed parameters, ``s`` discrete state, ``xc`` continuou
     the simulator through ``deriv``.
 ``command(p, s, xc, t, y) -> (v, omega)``
     The instantaneous command of the continuous-time law.
-``deriv(p, s, xc, t, y, dxc)``
+``deriv(p, s, xc, t, y) -> (4 floats)``
     Time derivatives of the continuous states.
+
+``xc`` always has ``XC_SIZE`` entries (unused ones stay zero); inside the simulator's fine-step
+loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.
 ``log(p, s, xc, row)``
     Write the design's logged signals (named by ``Controller.signal_names``) into ``row``.
 """
@@ -40,6 +43,7 @@ from ..errors import ParameterError
 # Layout shared by every design: the held command lives at the front of the discrete state.
 S_V = 0
 S_OMEGA = 1
+XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
 
 
 class ControllerKernels(NamedTuple):
@@ -128,7 +132,7 @@ class Controller:
         self.p = self.pack(self.params)
         k = self.kernels
         self.s = np.zeros(k.n_state)
-        self.xc = np.zeros(k.n_cont)
+        self.xc = np.zeros(XC_SIZE)
         self._row = np.zeros(k.n_log)
         self.reset()
 

@@ -17,10 +17,10 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-import numba as nb
 import numpy as np
 from pydantic import Field
 
+from .._jit import inline_kernel, kernel
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, option_code
 from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
 
@@ -53,7 +53,7 @@ N_CONT = 1
 SIGNALS = ("measurement", "y_out", "e", "a", "dropouts")
 
 
-@nb.njit(cache=True)
+@kernel
 def _init(p, s, xc, t0, heading0):
     s[:] = 0.0
     s[S_OMEGA] = p[P_OMEGA]
@@ -61,7 +61,7 @@ def _init(p, s, xc, t0, heading0):
     xc[X_E] = 0.0
 
 
-@nb.njit(cache=True)
+@kernel
 def _sample(p, s, xc, t, y, heading, held):
     valid = not (y != y or abs(y) == math.inf)
     if valid:
@@ -85,17 +85,17 @@ def _sample(p, s, xc, t, y, heading, held):
             xc[X_E] = e + p[P_DT] * hpf_rate(e, y, h)
 
 
-@nb.njit(cache=True)
+@inline_kernel
 def _command(p, s, xc, t, y):
     return esc_forward_speed(t, y - p[P_H] * xc[X_E], p[P_A], p[P_W], p[P_C]), p[P_OMEGA]
 
 
-@nb.njit(cache=True)
-def _deriv(p, s, xc, t, y, dxc):
-    dxc[X_E] = hpf_rate(xc[X_E], y, p[P_H])
+@inline_kernel
+def _deriv(p, s, xc, t, y):
+    return hpf_rate(xc[X_E], y, p[P_H]), 0.0, 0.0, 0.0
 
 
-@nb.njit(cache=True)
+@kernel
 def _log(p, s, xc, row):
     row[0] = s[S_YLAST]
     row[1] = s[S_YOUT]

@@ -30,10 +30,10 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-import numba as nb
 import numpy as np
 from pydantic import Field, field_validator
 
+from .._jit import inline_kernel, kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, option_code
 from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
@@ -118,8 +118,9 @@ N_PARAMS = 33
 
 # -- discrete state indices (S_V, S_OMEGA first, as every design) ------------------------------
 (_, _, S_J, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T,
- S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_YOUT, S_INNOV, S_INNOV_VAR, S_UPDATES) = range(18)
-S_XI = 18
+ S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_YOUT, S_INNOV, S_INNOV_VAR, S_UPDATES, S_GATE,
+ S_RATE) = range(20)
+S_XI = 20
 S_P = S_XI + N_GEKF
 S_C = S_P + N_GEKF * N_GEKF
 S_WORK = S_C + N_GEKF
@@ -133,7 +134,7 @@ SIGNALS = ("measurement", "y_out", "e", "a", "J", "stopped", "stop_time", "dropo
            "grad_x", "grad_y")
 
 
-@nb.njit(cache=True)
+@kernel
 def _init(p, s, xc, t0, heading0):
     s[:] = 0.0
     s[S_OMEGA] = p[P_OMEGA]
@@ -148,14 +149,14 @@ def _init(p, s, xc, t0, heading0):
             s[S_P + N_GEKF * i + j] = p[P_P0 + i] if i == j else 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@inline_kernel
 def _guarded(x, delta):
     if abs(x) >= delta:
         return x
     return delta if x >= 0.0 else -delta
 
 
-@nb.njit(cache=True)
+@kernel
 def _lbs_entries(p, xi, theta, a):
     """The paper's LBS entries x1 = (c a / 2) f_x cos^2, x2 = (c a / 2) f_y sin^2."""
     if int(p[P_PARAM]) == 1:
@@ -165,7 +166,7 @@ def _lbs_entries(p, xi, theta, a):
     return k * xi[0] * ct * ct, k * xi[1] * st * st
 
 
-@nb.njit(cache=True)
+@kernel
 def _gradient_estimate(p, xi, theta, a):
     """World-frame gradient estimate (from the LBS entries in the paper parametrisation)."""
     if int(p[P_PARAM]) == 0:
@@ -177,7 +178,7 @@ def _gradient_estimate(p, xi, theta, a):
     return xi[0] / (k * ct * ct), xi[1] / (k * st * st)
 
 
-@nb.njit(cache=True)
+@kernel
 def _j_value(p, xi, theta, a):
     x1, x2 = _lbs_entries(p, xi, theta, a)
     mode = int(p[P_JMODE])
@@ -188,7 +189,7 @@ def _j_value(p, xi, theta, a):
     return x1 + x2
 
 
-@nb.njit(cache=True)
+@kernel
 def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
     """Predicted y_out(t2) and its Jacobian C (written in place) for one sample interval."""
     w, c, h = p[P_W], p[P_C], p[P_H]
@@ -222,7 +223,7 @@ def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
     return y1 * drift + D * phi
 
 
-@nb.njit(cache=True)
+@kernel
 def _sample(p, s, xc, t, y, heading, held):
     valid = not (y != y or abs(y) == math.inf)
     if valid:
@@ -285,21 +286,16 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_STOPPED] = 1.0
         s[S_STOP_TIME] = t
 
+    # What the continuous-time law needs until the next sample: gate, turn rate, adaptation rate.
+    s[S_GATE] = 0.0 if stopped else 1.0
+    s[S_OMEGA] = 0.0 if (stopped and int(p[P_STOPTURN]) == 0) else p[P_OMEGA]
+    rate = p[P_LAM] if int(p[P_LAMUNITS]) == 0 else p[P_LAM] / dt
+    s[S_RATE] = 0.0 if stopped else rate
     if held:
-        if stopped or not ready:
-            v = 0.0
-        else:
-            v = esc_forward_speed(t, yout, a, p[P_W], p[P_C])
-        s[S_V] = v
-        s[S_OMEGA] = 0.0 if (stopped and int(p[P_STOPTURN]) == 0) else p[P_OMEGA]
+        s[S_V] = 0.0 if (stopped or not ready) else esc_forward_speed(t, yout, a, p[P_W], p[P_C])
         if ready:
             xc[X_E] = e + dt * hpf_rate(e, y, h)
-        if not stopped:
-            rate = p[P_LAM] if int(p[P_LAMUNITS]) == 0 else p[P_LAM] / dt
-            xc[X_A] = a - dt * rate * (a - J)
-    elif stopped:
-        s[S_V] = 0.0
-        s[S_OMEGA] = 0.0 if int(p[P_STOPTURN]) == 0 else p[P_OMEGA]
+        xc[X_A] = a - dt * s[S_RATE] * (a - J)
 
     s[S_HAVE_PREV] = 1.0
     s[S_PREV_T] = t
@@ -308,27 +304,20 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_PREV_V] = s[S_V]
 
 
-@nb.njit(cache=True)
+@inline_kernel
 def _command(p, s, xc, t, y):
-    if s[S_STOPPED] > 0.0:
-        return 0.0, s[S_OMEGA]
-    a = xc[X_A]
-    if int(p[P_JMODE]) == 2 and a < 0.0:
-        a = 0.0
-    return esc_forward_speed(t, y - p[P_H] * xc[X_E], a, p[P_W], p[P_C]), p[P_OMEGA]
+    # No branches here (this runs four times per fine step): the stop gate, the adaptation rate
+    # and the turn rate are set once per sample by _sample.
+    v = esc_forward_speed(t, y - p[P_H] * xc[X_E], max(xc[X_A], 0.0), p[P_W], p[P_C])
+    return s[S_GATE] * v, s[S_OMEGA]
 
 
-@nb.njit(cache=True)
-def _deriv(p, s, xc, t, y, dxc):
-    dxc[X_E] = hpf_rate(xc[X_E], y, p[P_H])
-    if s[S_STOPPED] > 0.0:
-        dxc[X_A] = 0.0
-    else:
-        rate = p[P_LAM] if int(p[P_LAMUNITS]) == 0 else p[P_LAM] / p[P_DT]
-        dxc[X_A] = -rate * (xc[X_A] - s[S_J])
+@inline_kernel
+def _deriv(p, s, xc, t, y):
+    return hpf_rate(xc[X_E], y, p[P_H]), -s[S_RATE] * (xc[X_A] - s[S_J]), 0.0, 0.0
 
 
-@nb.njit(cache=True)
+@kernel
 def _log(p, s, xc, row):
     xi = s[S_XI:S_XI + N_GEKF]
     row[0] = s[S_YLAST]

@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
+from .._jit import inline_kernel
 
 
-@nb.njit(cache=True, inline="always")
+@inline_kernel
 def esc_forward_speed(t: float, y_hp: float, a: float, w: float, c: float) -> float:
     """Forward speed (m/s) from the high-passed output ``y_hp = y - e h`` at time ``t``."""
     sw = math.sqrt(w)
@@ -28,13 +28,13 @@ def esc_forward_speed(t: float, y_hp: float, a: float, w: float, c: float) -> fl
     return v
 
 
-@nb.njit(cache=True, inline="always")
+@inline_kernel
 def hpf_rate(e: float, y: float, h: float) -> float:
     """``e' = -h e + y``: the high-pass filter's state derivative (its output is ``y - e h``)."""
     return -h * e + y
 
 
-@nb.njit(cache=True, inline="always")
+@inline_kernel
 def hpf_rest_state(y: float, h: float) -> float:
     """HPF state at rest for a constant input ``y`` (output zero); 0 when there is no filter."""
     return y / h if h > 0.0 else 0.0

@@ -13,13 +13,14 @@ the design; this module takes its prediction ``h(X)`` and Jacobian ``C``.
 
 from __future__ import annotations
 
-import numba as nb
 from numpy.typing import NDArray
+
+from .._jit import kernel
 
 N_GEKF = 5
 
 
-@nb.njit(cache=True)
+@kernel
 def gekf_predict(xi: NDArray, P: NDArray, dt: float, substeps: int, q: NDArray) -> None:
     """Constant-velocity prediction over ``dt`` with ``substeps`` Euler steps (in place).
 
@@ -45,7 +46,7 @@ def gekf_predict(xi: NDArray, P: NDArray, dt: float, substeps: int, q: NDArray) 
                     P[j, i] = P[i, j]
 
 
-@nb.njit(cache=True)
+@kernel
 def gekf_update(xi: NDArray, P: NDArray, innovation: float, C: NDArray, R: float,
                 work: NDArray) -> float:
     """Scalar EKF update ``L = P C^T / (C P C^T + R)``, ``X += L e``, ``P = (I - L C) P``.
