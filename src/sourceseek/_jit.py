@@ -11,3 +11,7 @@ import numba as nb
 
 kernel = nb.njit(cache=True, error_model="numpy")
 inline_kernel = nb.njit(cache=True, error_model="numpy", inline="always")
+# The shared closed loop takes the design's kernels as arguments. It is inlined (at numba IR
+# level) into each design's wrapper ``_run``: a real call would pass the kernels as run-time
+# pointers, which numba cannot cache, so every process would compile the loop again.
+loop_kernel = inline_kernel

@@ -12,9 +12,6 @@ from numpy.typing import NDArray
 
 from .metrics import DEFAULT_RADIUS, Metrics, compute_metrics, distance_to_source
 
-# Logged by the simulator for every design: time, plant state, applied command, true field value.
-BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f")
-
 
 @dataclass
 class RunResult:

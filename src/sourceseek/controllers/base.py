@@ -25,6 +25,8 @@ Kernel contract (``p`` packed parameters, ``s`` discrete state, ``xc`` continuou
 loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.
 ``log(p, s, xc, row)``
     Write the design's logged signals (named by ``Controller.signal_names``) into ``row``.
+``run(...)``
+    The design's compiled closed loop: :func:`sourceseek.loop.closed_loop` with these kernels.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ class ControllerKernels(NamedTuple):
     command: Any
     deriv: Any
     log: Any
+    run: Any
     n_state: int
     n_cont: int
     n_log: int

@@ -20,7 +20,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from .._jit import inline_kernel, kernel
+from .._jit import kernel
+from ..loop import closed_loop
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, option_code
 from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
 
@@ -85,12 +86,12 @@ def _sample(p, s, xc, t, y, heading, held):
             xc[X_E] = e + p[P_DT] * hpf_rate(e, y, h)
 
 
-@inline_kernel
+@kernel
 def _command(p, s, xc, t, y):
     return esc_forward_speed(t, y - p[P_H] * xc[X_E], p[P_A], p[P_W], p[P_C]), p[P_OMEGA]
 
 
-@inline_kernel
+@kernel
 def _deriv(p, s, xc, t, y):
     return hpf_rate(xc[X_E], y, p[P_H]), 0.0, 0.0, 0.0
 
@@ -104,7 +105,14 @@ def _log(p, s, xc, row):
     row[4] = s[S_DROPOUTS]
 
 
-KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT,
+@kernel
+def _run(n_state, n_log, cp, spec, start, t0, n_samples, dt, n_sub, continuous, noise, log_every,
+         out):
+    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec, start,
+                       t0, n_samples, dt, n_sub, continuous, noise, log_every, out)
+
+
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, N_CONT,
                             len(SIGNALS))
 
 

@@ -35,6 +35,7 @@ from pydantic import Field, field_validator
 
 from .._jit import inline_kernel, kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update
+from ..loop import closed_loop
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, option_code
 from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
 
@@ -304,7 +305,7 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_PREV_V] = s[S_V]
 
 
-@inline_kernel
+@kernel
 def _command(p, s, xc, t, y):
     # No branches here (this runs four times per fine step): the stop gate, the adaptation rate
     # and the turn rate are set once per sample by _sample.
@@ -312,7 +313,7 @@ def _command(p, s, xc, t, y):
     return s[S_GATE] * v, s[S_OMEGA]
 
 
-@inline_kernel
+@kernel
 def _deriv(p, s, xc, t, y):
     return hpf_rate(xc[X_E], y, p[P_H]), -s[S_RATE] * (xc[X_A] - s[S_J]), 0.0, 0.0
 
@@ -343,7 +344,14 @@ def _log(p, s, xc, row):
     row[21] = gy
 
 
-KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT,
+@kernel
+def _run(n_state, n_log, cp, spec, start, t0, n_samples, dt, n_sub, continuous, noise, log_every,
+         out):
+    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec, start,
+                       t0, n_samples, dt, n_sub, continuous, noise, log_every, out)
+
+
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, N_CONT,
                             len(SIGNALS))
 
 

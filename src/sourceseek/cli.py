@@ -1,0 +1,122 @@
+"""The command line: ``sourceseek list | show | run | reproduce``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .controllers import REGISTRY
+from .errors import SourceseekError
+from .results import RunResult
+from .scenario import builtin_names, load_scenario, run_scenario
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Model-free source seeking by wheeled robots (extremum seeking + GEKF).")
+console = Console()
+err_console = Console(stderr=True)
+
+
+def _fail(exc: Exception) -> None:
+    err_console.print(f"[bold red]error:[/] {exc}", highlight=False)
+    raise typer.Exit(2)
+
+
+@app.command("list")
+def list_cmd() -> None:
+    """List the built-in scenarios and the registered controllers."""
+    t = Table(title="scenarios", title_justify="left")
+    t.add_column("name")
+    t.add_column("description")
+    for name in builtin_names():
+        t.add_row(name, load_scenario(name).description)
+    console.print(t)
+    c = Table(title="controllers", title_justify="left")
+    c.add_column("name")
+    c.add_column("design")
+    for name, cls in REGISTRY.items():
+        c.add_row(name, cls.summary)
+    console.print(c)
+
+
+@app.command()
+def show(scenario: Annotated[str, typer.Argument(help="built-in name or TOML path")]) -> None:
+    """Print the resolved scenario (every parameter explicit) as TOML, to copy and edit."""
+    try:
+        sc = load_scenario(scenario)
+    except SourceseekError as exc:
+        _fail(exc)
+    typer.echo(sc.to_toml(), nl=False)
+
+
+def metrics_table(runs: list[RunResult], title: str) -> Table:
+    t = Table(title=title, title_justify="left")
+    for col in ("controller", "time to source (s)", "stop (s)", "final dist (m)",
+                "residual (m)", "path (m)", "reached", "stopped"):
+        t.add_column(col, justify="right" if col != "controller" else "left")
+
+    def f(x: float | None, d: int = 2) -> str:
+        return "-" if x is None else f"{x:.{d}f}"
+
+    for r in runs:
+        m = r.metrics
+        t.add_row(r.controller, f(m.time_to_source_s), f(m.stop_time_s),
+                  f"{m.final_distance_m:.4f}", f"{m.residual_oscillation_m:.4f}",
+                  f(m.path_length_m, 1), "yes" if m.reached else "no",
+                  "yes" if m.stopped else "no")
+    return t
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="built-in name or TOML path")],
+    controller: Annotated[list[str] | None, typer.Option(
+        "--controller", "-c", help="controller (repeatable); default: the scenario's")] = None,
+    seed: Annotated[int | None, typer.Option(help="noise seed (default: the scenario's)")] = None,
+    duration: Annotated[float | None, typer.Option(help="run length in s")] = None,
+    out: Annotated[Path, typer.Option(help="folder for figures and CSV")] = Path("out"),
+    json_file: Annotated[Path | None, typer.Option("--json", help="write metrics as JSON")] = None,
+    csv: Annotated[bool, typer.Option(help="write every signal of every run as CSV")] = False,
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figure")] = False,
+) -> None:
+    """Run a scenario (default: the paper's design and the baseline); print metrics, save the
+    figure that matches the paper's simulation figure."""
+    try:
+        if duration is not None and not duration > 0:
+            raise SourceseekError(f"--duration must be > 0 s; got {duration}")
+        sc = load_scenario(scenario)
+        runs = run_scenario(sc, controller, seed=seed, duration=duration)
+    except SourceseekError as exc:
+        _fail(exc)
+    console.print(metrics_table(runs, f"{sc.name} (seed {runs[0].seed})"))
+    if json_file is not None:
+        json_file.parent.mkdir(parents=True, exist_ok=True)
+        json_file.write_text(json.dumps(
+            {"scenario": sc.name, "runs": [r.to_json_dict() for r in runs]}, indent=2))
+        console.print(f"metrics: {json_file}")
+    if csv:
+        out.mkdir(parents=True, exist_ok=True)
+        for r in runs:
+            console.print(f"signals: {r.to_csv(out / f'{sc.name}-{r.controller}.csv')}")
+    if not no_plot:
+        from . import plotting
+        path = plotting.save(plotting.paper_figure(runs, sc.field.build(), sc.name),
+                             out / f"{sc.name}.png")
+        console.print(f"figure: {path}")
+
+
+@app.command()
+def reproduce(out: Annotated[Path, typer.Option(help="output folder")] = Path("out")) -> None:
+    """Reproduce the paper's results: figures and out/report.md with the paper's numbers beside
+    ours."""
+    from .report import reproduce as do_reproduce
+    path = do_reproduce(out)
+    console.print(f"report: {path}")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    app()

@@ -1,0 +1,122 @@
+"""The compiled closed loop shared by every design (the hot path of every simulation).
+
+Each design compiles its own copy through a three-line wrapper in its module (``_run``), which
+passes its kernels to :func:`closed_loop`; the wrapper's signature holds only arrays and numbers,
+so numba can cache it across processes, which it cannot do for a function taking functions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import inline_kernel, loop_kernel
+from .controllers.base import S_OMEGA, S_V, XC_SIZE
+from .fields import field_value_kernel
+from .robots import PATH, THETA, X, Y, unicycle_rhs, unicycle_rk4
+
+# Logged by the loop for every design: time, plant state, applied command, true field value.
+BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f")
+N_BASE = len(BASE_SIGNALS)
+
+
+@inline_kernel
+def _measure(spec, x, y, t, noise, hold):
+    """Sensor reading: field plus noise; a NaN noise sample is a dropout (hold the last value)."""
+    if noise != noise:
+        return hold
+    return field_value_kernel(spec, x, y, t) + noise
+
+
+@inline_kernel
+def _axpy(a, x, y):
+    """``y + a x`` for the 4-tuples of continuous controller states."""
+    return (y[0] + a * x[0], y[1] + a * x[1], y[2] + a * x[2], y[3] + a * x[3])
+
+
+@loop_kernel
+def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, start, t0,
+              n_samples, dt, n_sub, continuous, noise, log_every, out):
+    """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
+
+    The fine-step state lives in scalars and 4-tuples, not arrays, so that the compiler keeps it
+    in registers: this loop is where a run spends its time.
+    """
+    s = np.zeros(n_state)
+    xc_arr = np.zeros(XC_SIZE)
+    init(cp, s, xc_arr, t0, start[THETA])
+    x, y, th, path = start[X], start[Y], start[THETA], start[PATH]
+    row = np.zeros(n_log)
+    h = dt / n_sub
+    hold = np.nan
+    r = 0
+    for k in range(n_samples + 1):
+        t = t0 + k * dt
+        nz = noise[k * n_sub] if continuous else noise[k]
+        meas = _measure(spec, x, y, t, nz, hold)
+        if meas == meas:
+            hold = meas
+        sample(cp, s, xc_arr, t, meas, th, not continuous)
+        # a sample may start, advance or clamp the controller's continuous states
+        xc = (xc_arr[0], xc_arr[1], xc_arr[2], xc_arr[3])
+        if continuous:
+            v, w = command(cp, s, xc, t, meas)
+        else:
+            v, w = s[S_V], s[S_OMEGA]
+        if k % log_every == 0 or k == n_samples:
+            out[r, 0] = t
+            out[r, 1] = x
+            out[r, 2] = y
+            out[r, 3] = th
+            out[r, 4] = path
+            out[r, 5] = v
+            out[r, 6] = w
+            out[r, 7] = field_value_kernel(spec, x, y, t)
+            log(cp, s, xc_arr, row)
+            for i in range(n_log):
+                out[r, N_BASE + i] = row[i]
+            r += 1
+        if k == n_samples:
+            break
+        if not continuous:
+            for _ in range(n_sub):
+                x, y, th, path = unicycle_rk4(x, y, th, path, v, w, h)
+            continue
+        for j in range(n_sub):
+            tj = t + j * h
+            tmid = t + (j + 0.5) * h
+            nz = noise[k * n_sub + j]
+            # The design's kernels are called here directly, not through a helper: numba can
+            # cache a loop that calls function arguments, not one that passes them on.
+            y1 = _measure(spec, x, y, tj, nz, hold)
+            v1, w1 = command(cp, s, xc, tj, y1)
+            a1, b1, c1, d1 = unicycle_rhs(th, v1, w1)
+            e1 = deriv(cp, s, xc, tj, y1)
+            x2, y2, th_2 = x + 0.5 * h * a1, y + 0.5 * h * b1, th + 0.5 * h * c1
+            xc2 = _axpy(0.5 * h, e1, xc)
+            y2m = _measure(spec, x2, y2, tmid, nz, hold)
+            v2, w2 = command(cp, s, xc2, tmid, y2m)
+            a2, b2, c2, d2 = unicycle_rhs(th_2, v2, w2)
+            e2 = deriv(cp, s, xc2, tmid, y2m)
+            x3, y3, th_3 = x + 0.5 * h * a2, y + 0.5 * h * b2, th + 0.5 * h * c2
+            xc3 = _axpy(0.5 * h, e2, xc)
+            y3m = _measure(spec, x3, y3, tmid, nz, hold)
+            v3, w3 = command(cp, s, xc3, tmid, y3m)
+            a3, b3, c3, d3 = unicycle_rhs(th_3, v3, w3)
+            e3 = deriv(cp, s, xc3, tmid, y3m)
+            x4, y4, th_4 = x + h * a3, y + h * b3, th + h * c3
+            xc4 = _axpy(h, e3, xc)
+            y4m = _measure(spec, x4, y4, tj + h, nz, hold)
+            v4, w4 = command(cp, s, xc4, tj + h, y4m)
+            a4, b4, c4, d4 = unicycle_rhs(th_4, v4, w4)
+            e4 = deriv(cp, s, xc4, tj + h, y4m)
+            k6 = h / 6.0
+            x += k6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            y += k6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+            th += k6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
+            path += k6 * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
+            xc = _axpy(k6, _axpy(2.0, e2, _axpy(2.0, e3, _axpy(1.0, e4, e1))), xc)
+        for i in range(XC_SIZE):
+            xc_arr[i] = xc[i]
+    return r
+
+
