@@ -21,7 +21,8 @@ N_BASE = len(BASE_SIGNALS)
 
 @inline_kernel
 def _measure(spec, x, y, t, noise, hold):
-    """Sensor reading: field plus noise; a NaN noise sample is a dropout (hold the last value)."""
+    """What the continuous-time law sees: field plus noise, or the last valid reading when the
+    sample is dropped (the sampled parts of the controller get the NaN itself)."""
     if noise != noise:
         return hold
     return field_value_kernel(spec, x, y, t) + noise
@@ -47,19 +48,21 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
     x, y, th, path = start[X], start[Y], start[THETA], start[PATH]
     row = np.zeros(n_log)
     h = dt / n_sub
-    hold = np.nan
+    # The continuous-time law between samples sees the last valid reading; before the first one
+    # the controllers gate their command off, so the 0 here never moves the robot.
+    hold = 0.0
     r = 0
     for k in range(n_samples + 1):
         t = t0 + k * dt
         nz = noise[k * n_sub] if continuous else noise[k]
-        meas = _measure(spec, x, y, t, nz, hold)
+        meas = field_value_kernel(spec, x, y, t) + nz   # NaN if the sample is dropped
         if meas == meas:
             hold = meas
         sample(cp, s, xc_arr, t, meas, th, not continuous)
         # a sample may start, advance or clamp the controller's continuous states
         xc = (xc_arr[0], xc_arr[1], xc_arr[2], xc_arr[3])
         if continuous:
-            v, w = command(cp, s, xc, t, meas)
+            v, w = command(cp, s, xc, t, hold)
         else:
             v, w = s[S_V], s[S_OMEGA]
         if k % log_every == 0 or k == n_samples:

@@ -47,8 +47,8 @@ class DurrParams(ParamsModel):
 
 P_W, P_C, P_OMEGA, P_H, P_A, P_DT, P_HPFINIT = range(7)
 N_PARAMS = 7
-_, _, S_DROPOUTS, S_YLAST, S_READY, S_YOUT = range(6)
-N_STATE = 6
+_, _, S_DROPOUTS, S_YLAST, S_READY, S_YOUT, S_GATE = range(7)
+N_STATE = 7
 X_E = 0
 N_CONT = 1
 SIGNALS = ("measurement", "y_out", "e", "a", "dropouts")
@@ -76,6 +76,7 @@ def _sample(p, s, xc, t, y, heading, held):
         if int(p[P_HPFINIT]) == 0:
             xc[X_E] = hpf_rest_state(y, h)
     ready = s[S_READY] > 0.0
+    s[S_GATE] = 1.0 if ready else 0.0   # no motion before the first valid measurement
     e = xc[X_E]
     yout = y - h * e if ready else 0.0
     s[S_YOUT] = yout
@@ -88,7 +89,8 @@ def _sample(p, s, xc, t, y, heading, held):
 
 @kernel
 def _command(p, s, xc, t, y):
-    return esc_forward_speed(t, y - p[P_H] * xc[X_E], p[P_A], p[P_W], p[P_C]), p[P_OMEGA]
+    v = esc_forward_speed(t, y - p[P_H] * xc[X_E], p[P_A], p[P_W], p[P_C])
+    return s[S_GATE] * v, p[P_OMEGA]
 
 
 @kernel

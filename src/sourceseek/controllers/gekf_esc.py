@@ -288,7 +288,7 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_STOP_TIME] = t
 
     # What the continuous-time law needs until the next sample: gate, turn rate, adaptation rate.
-    s[S_GATE] = 0.0 if stopped else 1.0
+    s[S_GATE] = 1.0 if (ready and not stopped) else 0.0
     s[S_OMEGA] = 0.0 if (stopped and int(p[P_STOPTURN]) == 0) else p[P_OMEGA]
     rate = p[P_LAM] if int(p[P_LAMUNITS]) == 0 else p[P_LAM] / dt
     s[S_RATE] = 0.0 if stopped else rate

@@ -1,0 +1,25 @@
+"""Shared fixtures: the paper's field and robot, and the paper-sim runs (computed once)."""
+
+from __future__ import annotations
+
+import pytest
+
+from sourceseek import QuadraticField, Unicycle
+from sourceseek.scenario import load_scenario, run_scenario
+
+
+@pytest.fixture(scope="session")
+def paper_field() -> QuadraticField:
+    return QuadraticField(peak=10.0, center=(1.0, 1.0), curvature=(1.0, 3.0))
+
+
+@pytest.fixture()
+def paper_robot() -> Unicycle:
+    return Unicycle(start=(2.0, 2.0), heading=0.0)
+
+
+@pytest.fixture(scope="session")
+def paper_sim_runs():
+    """The built-in ``paper-sim`` scenario, both controllers, full 600 s."""
+    runs = run_scenario(load_scenario("paper-sim"))
+    return {r.controller: r for r in runs}
