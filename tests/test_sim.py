@@ -6,8 +6,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sourceseek import (Durr, GekfEsc, MeasurementNoise, ParameterError, QuadraticField,
-                        Unicycle, simulate)
+from sourceseek import (
+    Durr,
+    GekfEsc,
+    MeasurementNoise,
+    ParameterError,
+    QuadraticField,
+    Unicycle,
+    simulate,
+)
 
 
 @pytest.mark.parametrize("clock", ["continuous", "sampled"])

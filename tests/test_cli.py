@@ -1,0 +1,64 @@
+import json
+import tomllib
+
+from typer.testing import CliRunner
+
+from sourceseek.cli import app
+
+runner = CliRunner()
+
+
+def test_list_shows_scenarios_and_controllers():
+    res = runner.invoke(app, ["list"])
+    assert res.exit_code == 0
+    assert "paper-sim" in res.output and "gekf" in res.output and "durr" in res.output
+
+
+def test_show_prints_loadable_toml():
+    res = runner.invoke(app, ["show", "paper-sim"])
+    assert res.exit_code == 0
+    data = tomllib.loads(res.output)
+    assert data["controllers"]["gekf"]["pairing"] == "fixed"
+
+
+def test_run_writes_json_csv_and_figure(tmp_path):
+    js = tmp_path / "m.json"
+    res = runner.invoke(app, ["run", "paper-sim", "--duration", "3", "--json", str(js),
+                              "--out", str(tmp_path), "--csv"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(js.read_text())
+    assert data["scenario"] == "paper-sim"
+    assert [r["controller"] for r in data["runs"]] == ["gekf", "durr"]
+    keys = {"time_to_source_s", "final_distance_m", "stop_time_s", "residual_oscillation_m",
+            "path_length_m", "reached", "stopped"}
+    assert set(data["runs"][0]["metrics"]) == keys
+    assert data["runs"][0]["metrics"]["stop_time_s"] is None       # 3 s: not stopped yet
+    assert (tmp_path / "paper-sim.png").stat().st_size > 10_000
+    header = (tmp_path / "paper-sim-gekf.csv").read_text().splitlines()[0].split(",")
+    assert {"t", "x", "y", "v", "a", "J", "x5"} <= set(header)
+
+
+def test_run_one_controller_no_plot(tmp_path):
+    res = runner.invoke(app, ["run", "paper-sim", "-c", "durr", "--duration", "1", "--no-plot",
+                              "--out", str(tmp_path), "--seed", "3"])
+    assert res.exit_code == 0
+    assert "durr" in res.output and "gekf" not in res.output
+    assert not (tmp_path / "paper-sim.png").exists()
+
+
+def test_run_bad_inputs_exit_2_with_message():
+    res = runner.invoke(app, ["run", "paper-sim", "-c", "nope", "--duration", "1"])
+    assert res.exit_code == 2 and "unknown controller 'nope'" in res.output
+    res = runner.invoke(app, ["run", "no-such-scenario"])
+    assert res.exit_code == 2 and "unknown scenario" in res.output
+    res = runner.invoke(app, ["run", "paper-sim", "--duration", "-1"])
+    assert res.exit_code == 2 and "duration" in res.output
+
+
+def test_run_scenario_file_with_typo(tmp_path):
+    text = runner.invoke(app, ["show", "paper-sim"]).output
+    text = text.replace("[noise]\n", "[noise]\nsdt = 1\n")
+    p = tmp_path / "typo.toml"
+    p.write_text(text)
+    res = runner.invoke(app, ["run", str(p), "--duration", "1"])
+    assert res.exit_code == 2 and "noise.sdt" in res.output
