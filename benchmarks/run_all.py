@@ -1,0 +1,6 @@
+"""Every benchmark, printed (``make bench``)."""
+
+import bench_core
+
+if __name__ == "__main__":
+    bench_core.main()
