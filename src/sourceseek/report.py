@@ -8,12 +8,17 @@ that the corrections matter and by how much.
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from . import plotting
 from .controllers import controller_class
+from .fields import Field
+from .metrics import Metrics
 from .results import RunResult
 from .scenario import Scenario, load_scenario, run_scenario
 from .sim import simulate
@@ -23,8 +28,10 @@ READINGS: list[tuple[str, str, dict]] = [
     ("#1", "J = x1 + x2 (literal signed sum, a clamped at 0)", {"j_mode": "signed_sum"}),
     ("#1", "J = |x1| + |x2|", {"j_mode": "abs_sum"}),
     ("#2", "printed pairing (f-term with K cos, a-term with K sin)", {"pairing": "paper"}),
-    ("#3", "GEKF states = LBS entries, divided by cos, sin, a (guarded)",
+    ("#3", "GEKF states = LBS entries, divided by cos, sin (clamped to >= 0.2) and a",
      {"parametrisation": "paper"}),
+    ("#3", "the same with the clamp at 0.05", {"parametrisation": "paper",
+                                               "singularity_guard": 0.05}),
     ("#4", "innovation y - C X", {"innovation": "paper"}),
     ("#6", "no HPF drift term in the measurement model", {"hpf_drift": "paper"}),
     ("#7", "lambda per sample", {"adaptation_units": "per_sample"}),
@@ -42,7 +49,18 @@ ALL_PAPER = {"j_mode": "signed_sum", "pairing": "paper", "parametrisation": "pap
 class ReadingResult:
     ref: str
     reading: str
-    run: RunResult
+    metrics: Metrics
+    gradient_rms_error: float   # GEKF gradient estimate vs the true gradient, 5 s to 60 s
+
+
+def gradient_rms_error(run: RunResult, field: Field, t0: float = 5.0, t1: float = 60.0) -> float:
+    """RMS norm of (estimated - true) gradient over ``[t0, t1]``: how well the GEKF tracks."""
+    sel = (run.time >= t0) & (run.time <= t1)
+    est = np.column_stack([run["grad_x"][sel], run["grad_y"][sel]])
+    err = est - field.gradient(run.position[sel])
+    with np.errstate(over="ignore", invalid="ignore"):
+        val = float(np.sqrt(np.mean(np.sum(err * err, axis=1))))
+    return val if np.isfinite(val) else math.inf
 
 
 def readings(scenario: Scenario, controller: str = "gekf") -> list[ReadingResult]:
@@ -57,9 +75,10 @@ def readings(scenario: Scenario, controller: str = "gekf") -> list[ReadingResult
         ctrl = controller_class(controller)(**{**base, **overrides})
         run = simulate(ctrl, field, robot, scenario.duration, clock=scenario.clock,
                        plant_step=scenario.plant_step, noise=scenario.noise.build(),
-                       seed=scenario.seed, log_every=10, metric_radius=scenario.metric_radius,
+                       seed=scenario.seed, metric_radius=scenario.metric_radius,
                        scenario=scenario.name)
-        out.append(ReadingResult(ref, label, run))
+        # keep the numbers, drop the arrays
+        out.append(ReadingResult(ref, label, run.metrics, gradient_rms_error(run, field)))
     return out
 
 
@@ -69,8 +88,9 @@ def _fmt(x: float | None, digits: int = 1, unit: str = "") -> str:
     return f"{x:.{digits}f}{unit}"
 
 
-def _metrics_row(run: RunResult) -> str:
-    m = run.metrics
+def _metrics_row(m: Metrics) -> str:
+    if not m.final_distance_m < 1e3:   # a literal reading that blew up: say so, not 1e253 m
+        return f"{_fmt(m.time_to_source_s)} | {_fmt(m.stop_time_s)} | diverged | diverged | -"
     return (f"{_fmt(m.time_to_source_s)} | {_fmt(m.stop_time_s)} | "
             f"{m.final_distance_m:.2g} | {m.residual_oscillation_m:.2g} | {m.path_length_m:.0f}")
 
@@ -109,15 +129,24 @@ def reproduce(out: str | Path) -> Path:
         f"baseline never stops |", "",
         "| controller | time to source (s) | stop (s) | final distance (m) | residual (m) "
         "| path (m) |", "|---|---|---|---|---|---|",
-        f"| proposed (gekf) | {_metrics_row(by['gekf'])} |",
-        f"| baseline (durr) | {_metrics_row(by['durr'])} |", "",
+        f"| proposed (gekf) | {_metrics_row(g)} |",
+        f"| baseline (durr) | {_metrics_row(d)} |"]
+    sampled = run_scenario(sc.model_copy(update={"clock": "sampled"}), log_every=10)
+    for r in sampled:
+        dt = sc.controllers[r.controller]["sample_time"]
+        lines.append(f"| {r.controller}, sampled clock (controller every {dt:g} s, zero-order "
+                     f"hold) | {_metrics_row(r.metrics)} |")
+    lines += ["",
         "### Each literal reading of the paper on its own", "",
         "The proposed design on `paper-sim` with the default readings, then with one literal "
         "(`paper`) reading at a time, then with all of them (see the README's ambiguity table).",
-        "", "| # | reading | time to source (s) | stop (s) | final distance (m) | residual (m) "
-        "| path (m) |", "|---|---|---|---|---|---|---|"]
+        "The last column is the RMS error of the GEKF's gradient estimate from 5 s to 60 s (the "
+        "true gradient there has norm 0.3 to 2.5): it is where the readings differ most.", "",
+        "| # | reading | time to source (s) | stop (s) | final distance (m) | residual (m) "
+        "| path (m) | gradient error |", "|---|---|---|---|---|---|---|---|"]
     for rr in readings(sc):
-        lines.append(f"| {rr.ref} | {rr.reading} | {_metrics_row(rr.run)} |")
+        lines.append(f"| {rr.ref} | {rr.reading} | {_metrics_row(rr.metrics)} | "
+                     f"{rr.gradient_rms_error:.3g} |")
     lines += ["", f"Wall time of this report: {time.perf_counter() - t0:.1f} s.", ""]
     (out / "runs.json").write_text(json.dumps(
         {"scenario": sc.name, "runs": [r.to_json_dict() for r in runs]}, indent=2))

@@ -95,8 +95,8 @@ class GekfEscParams(ParamsModel):
         "latch", description="[#8] latch: v = 0 for good once a <= eps; never: no stop rule")
     stop_turning: Literal["halt", "paper"] = Field(
         "halt", description="after the stop also zero the turn rate (paper: keep turning)")
-    singularity_guard: float = Field(0.05, gt=0, lt=1, description="[#3] |cos|, |sin| clamp for "
-                                     "the paper parametrisation")
+    singularity_guard: float = Field(0.2, gt=0, lt=1, description="[#3] |cos|, |sin| clamp for "
+                                     "the paper parametrisation (0.05 diverges on paper-sim)")
     amplitude_floor: float = Field(1e-3, gt=0, description="[#3] a clamp for the paper "
                                    "parametrisation's division by a")
 
