@@ -34,11 +34,13 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
     src = runs[0].source
     if field is not None:
         _contour(ax_xy, field, runs)
-    for i, run in enumerate(runs):
+    # draw the first run (the proposed design) last, on top of the baseline's wide oscillation
+    for i, run in reversed(list(enumerate(runs))):
         colour, label = style(run.controller, i)
-        ax_x.plot(run.time, run["x"], color=colour, lw=0.8, label=label)
-        ax_y.plot(run.time, run["y"], color=colour, lw=0.8, label=label)
-        ax_xy.plot(run["x"], run["y"], color=colour, lw=0.6, label=label)
+        z = 3 + len(runs) - i
+        ax_x.plot(run.time, run["x"], color=colour, lw=0.8, label=label, zorder=z)
+        ax_y.plot(run.time, run["y"], color=colour, lw=0.8, label=label, zorder=z)
+        ax_xy.plot(run["x"], run["y"], color=colour, lw=0.6, label=label, zorder=z)
         stop = run.metrics.stop_time_s
         if stop is not None:
             for ax in (ax_x, ax_y):
@@ -55,7 +57,8 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
     ax_xy.set_ylabel("y (m)")
     ax_xy.set_aspect("equal", adjustable="datalim")
     ax_xy.grid(alpha=0.3)
-    ax_x.legend(loc="upper right", fontsize=8)
+    handles, labels = ax_x.get_legend_handles_labels()
+    ax_x.legend(handles[::-1], labels[::-1], loc="upper right", fontsize=8)
     if title:
         fig.suptitle(title)
     return fig

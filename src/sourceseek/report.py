@@ -131,7 +131,7 @@ def reproduce(out: str | Path) -> Path:
         "| path (m) |", "|---|---|---|---|---|---|",
         f"| proposed (gekf) | {_metrics_row(g)} |",
         f"| baseline (durr) | {_metrics_row(d)} |"]
-    sampled = run_scenario(sc.model_copy(update={"clock": "sampled"}), log_every=10)
+    sampled = run_scenario(sc.model_copy(update={"clock": "sampled"}))
     for r in sampled:
         dt = sc.controllers[r.controller]["sample_time"]
         lines.append(f"| {r.controller}, sampled clock (controller every {dt:g} s, zero-order "
