@@ -88,7 +88,7 @@ def _true_output_change(field, p1, th1, t1, y_out1):
 
 
 def _predicted(field, p1, th1, t1, y_out1, **options):
-    ctrl = GekfEsc(**options)
+    ctrl = GekfEsc(objective_gain_exponent=0.0, **options)   # the law integrated above
     g = field.gradient(p1)
     xi = np.array([g[0], g[1], 0.0, 0.0, y_out1])
     return _measurement_model(ctrl.p, xi, DT, t1, th1, A, 0.0, False, np.zeros(5))
@@ -133,7 +133,7 @@ def test_paper_parametrisation_is_the_same_model_when_consistent(paper_field):
     g = paper_field.gradient(p1)
     x1 = C_GAIN * A / 2 * g[0] * math.cos(th1) ** 2
     x2 = C_GAIN * A / 2 * g[1] * math.sin(th1) ** 2
-    lit = GekfEsc(parametrisation="paper")
+    lit = GekfEsc(parametrisation="paper", objective_gain_exponent=0.0)
     hx_lit = _measurement_model(lit.p, np.array([x1, x2, 0, 0, y_out1]), DT, t1, th1, A, 0.0,
                                 False, np.zeros(5))
     assert hx_lit == pytest.approx(_predicted(paper_field, p1, th1, t1, y_out1), rel=1e-12)
@@ -151,3 +151,11 @@ def test_jacobian_matches_finite_differences(paper_field):
         fd = (_measurement_model(ctrl.p, xi + e, *args, np.zeros(5))
               - _measurement_model(ctrl.p, xi - e, *args, np.zeros(5))) / 2e-6
         assert C[i] == pytest.approx(fd, abs=1e-8)
+
+
+def test_objective_gain_scales_with_the_amplitude():
+    """c (a / a0)^kappa: with c = 0.3, a0 = 1, a = 0.25, kappa = 1/2 the gain is 0.15."""
+    from sourceseek.controllers.gekf_esc import _objective_gain
+    assert _objective_gain(GekfEsc(objective_gain_exponent=0.5).p, 0.25) == pytest.approx(0.15)
+    assert _objective_gain(GekfEsc(objective_gain_exponent=0.0).p, 0.25) == pytest.approx(0.3)
+    assert _objective_gain(GekfEsc(objective_gain_exponent=1.0).p, 0.25) == pytest.approx(0.075)

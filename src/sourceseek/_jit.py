@@ -3,14 +3,51 @@
 ``error_model="numpy"`` drops the per-division zero checks of Python semantics (a division by
 zero gives inf/nan, which the kernels guard against explicitly); ``cache=True`` keeps compiled
 code across processes.
+
+numba invalidates a cached function only when *its own* file changes, yet each design's cached
+closed loop has the shared loop and the kernels of other modules compiled into it. So the cache
+lives in a folder named after a hash of every source file of the package: any change to any of
+them starts a fresh cache (and the stale folders are removed). ``NUMBA_CACHE_DIR``, if set, wins.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
+from pathlib import Path
+
 import numba as nb
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256(nb.__version__.encode())
+    for path in sorted(Path(__file__).parent.rglob("*.py")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _use_versioned_cache() -> None:
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sourceseek"
+    here = root / f"numba-{_source_hash()}"
+    try:
+        here.mkdir(parents=True, exist_ok=True)
+        for old in root.glob("numba-*"):
+            if old != here:
+                shutil.rmtree(old, ignore_errors=True)
+    except OSError:  # read-only home: fall back to numba's default (next to the sources)
+        return
+    nb.config.CACHE_DIR = str(here)
+
+
+_use_versioned_cache()
 
 kernel = nb.njit(cache=True, error_model="numpy")
 inline_kernel = nb.njit(cache=True, error_model="numpy", inline="always")
+
 # The shared closed loop takes the design's kernels as arguments. It is inlined (at numba IR
 # level) into each design's wrapper ``_run``: a real call would pass the kernels as run-time
 # pointers, which numba cannot cache, so every process would compile the loop again.

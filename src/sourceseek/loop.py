@@ -54,7 +54,7 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
     r = 0
     for k in range(n_samples + 1):
         t = t0 + k * dt
-        nz = noise[k * n_sub] if continuous else noise[k]
+        nz = noise[k]   # one sensor sample per controller sample, held until the next
         meas = field_value_kernel(spec, x, y, t) + nz   # NaN if the sample is dropped
         if meas == meas:
             hold = meas
@@ -87,7 +87,6 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
         for j in range(n_sub):
             tj = t + j * h
             tmid = t + (j + 0.5) * h
-            nz = noise[k * n_sub + j]
             # The design's kernels are called here directly, not through a helper: numba can
             # cache a loop that calls function arguments, not one that passes them on.
             y1 = _measure(spec, x, y, tj, nz, hold)

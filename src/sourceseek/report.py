@@ -36,11 +36,16 @@ READINGS: list[tuple[str, str, dict]] = [
     ("#6", "no HPF drift term in the measurement model", {"hpf_drift": "paper"}),
     ("#7", "lambda per sample", {"adaptation_units": "per_sample"}),
     ("#10", "e(0) = 0 (HPF not at rest)", {"hpf_init": "zero"}),
+    ("-", "a scales the dither only, objective gain c (eq. extended_system, kappa = 0)",
+     {"objective_gain_exponent": 0.0}),
+    ("-", "a scales both terms, objective gain c a / a0 (the class of Section 2, kappa = 1)",
+     {"objective_gain_exponent": 1.0}),
     ("-", "x5 filtered, not reset to the latest output", {"output_state": "paper"}),
     ("-", "one-sample displacement from K even when commands are held",
      {"dither_integral": "paper"}),
 ]
 ALL_PAPER = {"j_mode": "signed_sum", "pairing": "paper", "parametrisation": "paper",
+             "objective_gain_exponent": 0.0,
              "innovation": "paper", "hpf_drift": "paper", "hpf_init": "zero",
              "output_state": "paper", "dither_integral": "paper", "stop_turning": "paper"}
 

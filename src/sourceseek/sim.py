@@ -10,9 +10,10 @@ Two clocks (DESIGN.md section 3):
     A robot: the whole controller runs every ``sample_time`` and its command is held (zero-order
     hold) while the plant is integrated at the fine step.
 
-Measurement noise is drawn up front from ``numpy.random.default_rng(seed)``: one sample per fine
-step in the continuous clock (held over the RK4 stages), one per controller sample in the sampled
-clock. Same seed, same inputs: bit-identical arrays.
+Measurement noise is drawn up front from ``numpy.random.default_rng(seed)``, one sensor sample
+per controller sample in either clock: in the continuous clock the law and the HPF see that noisy
+sample held until the next one, as the GEKF does. So the noise power does not depend on the plant
+step. Same seed, same inputs: bit-identical arrays.
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     continuous = clock == "continuous"
     noise = noise or MeasurementNoise()
     rng = np.random.default_rng(seed)
-    noise_arr = noise.draw(rng, (n_samples + 1) * n_sub if continuous else n_samples + 1)
+    noise_arr = noise.draw(rng, n_samples + 1)
     k = controller.kernels
     n_rows = n_samples // int(log_every) + 2
     out = np.zeros((n_rows, N_BASE + k.n_log))

@@ -95,6 +95,11 @@ class GekfEscParams(ParamsModel):
         "latch", description="[#8] latch: v = 0 for good once a <= eps; never: no stop rule")
     stop_turning: Literal["halt", "paper"] = Field(
         "halt", description="after the stop also zero the turn rate (paper: keep turning)")
+    objective_gain_exponent: float = Field(
+        0.5, ge=0, le=1, description="[A18] kappa: the objective gain is c (a / a0)^kappa. 0 is "
+        "eq. extended_system (a scales the dither only), 1 the class of Section 2 (a scales both "
+        "terms); 0.5, measured, keeps sensor noise from driving the robot about as a decays",
+        json_schema_extra={"symbol": "kappa"})
     singularity_guard: float = Field(0.2, gt=0, lt=1, description="[#3] |cos|, |sin| clamp for "
                                      "the paper parametrisation (0.05 diverges on paper-sim)")
     amplitude_floor: float = Field(1e-3, gt=0, description="[#3] a clamp for the paper "
@@ -112,16 +117,16 @@ class GekfEscParams(ParamsModel):
 # -- packed parameter indices ------------------------------------------------------------------
 (P_W, P_C, P_OMEGA, P_H, P_A0, P_LAM, P_EPS, P_DT, P_N, P_R, P_JMODE, P_PAIRING, P_PARAM,
  P_INNOV, P_DRIFT, P_LAMUNITS, P_HPFINIT, P_OUTSTATE, P_DITHER, P_STOPMODE, P_STOPTURN,
- P_GUARD, P_AMIN) = range(23)
-P_Q = 23            # 5 entries
-P_P0 = 28           # 5 entries
-N_PARAMS = 33
+ P_GUARD, P_AMIN, P_SCALING) = range(24)
+P_Q = 24            # 5 entries
+P_P0 = 29           # 5 entries
+N_PARAMS = 34
 
 # -- discrete state indices (S_V, S_OMEGA first, as every design) ------------------------------
 (_, _, S_J, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T,
  S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_YOUT, S_INNOV, S_INNOV_VAR, S_UPDATES, S_GATE,
- S_RATE) = range(20)
-S_XI = 20
+ S_RATE, S_CEFF) = range(21)
+S_XI = 21
 S_P = S_XI + N_GEKF
 S_C = S_P + N_GEKF * N_GEKF
 S_WORK = S_C + N_GEKF
@@ -151,6 +156,12 @@ def _init(p, s, xc, t0, heading0):
 
 
 @inline_kernel
+def _objective_gain(p, a):
+    """Objective gain ``c (a / a0)^kappa`` (kappa = 0: the paper's eq. extended_system)."""
+    return p[P_C] * (max(a, 0.0) / p[P_A0]) ** p[P_SCALING]
+
+
+@inline_kernel
 def _guarded(x, delta):
     if abs(x) >= delta:
         return x
@@ -162,7 +173,7 @@ def _lbs_entries(p, xi, theta, a):
     """The paper's LBS entries x1 = (c a / 2) f_x cos^2, x2 = (c a / 2) f_y sin^2."""
     if int(p[P_PARAM]) == 1:
         return xi[0], xi[1]
-    k = 0.5 * p[P_C] * a
+    k = 0.5 * _objective_gain(p, a) * a
     ct, st = math.cos(theta), math.sin(theta)
     return k * xi[0] * ct * ct, k * xi[1] * st * st
 
@@ -175,7 +186,8 @@ def _gradient_estimate(p, xi, theta, a):
     d = p[P_GUARD]
     ct = _guarded(math.cos(theta), d)
     st = _guarded(math.sin(theta), d)
-    k = 0.5 * p[P_C] * max(a, p[P_AMIN])
+    a = max(a, p[P_AMIN])
+    k = 0.5 * _objective_gain(p, a) * a
     return xi[0] / (k * ct * ct), xi[1] / (k * st * st)
 
 
@@ -193,7 +205,7 @@ def _j_value(p, xi, theta, a):
 @kernel
 def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
     """Predicted y_out(t2) and its Jacobian C (written in place) for one sample interval."""
-    w, c, h = p[P_W], p[P_C], p[P_H]
+    w, c, h = p[P_W], _objective_gain(p, a1), p[P_H]
     y1 = xi[4]
     drift = 1.0 - h * dt if int(p[P_DRIFT]) == 0 else 1.0
     if held and int(p[P_DITHER]) == 0:
@@ -212,7 +224,8 @@ def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
         dd0, dd1 = ct, st
     else:
         g = p[P_GUARD]
-        k = 2.0 / (c * max(a1, p[P_AMIN]))
+        am = max(a1, p[P_AMIN])
+        k = 2.0 / (_objective_gain(p, am) * am)
         dd0 = k / _guarded(ct, g)
         dd1 = k / _guarded(st, g)
     D = dd0 * xi[0] + dd1 * xi[1]
@@ -292,8 +305,12 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_OMEGA] = 0.0 if (stopped and int(p[P_STOPTURN]) == 0) else p[P_OMEGA]
     rate = p[P_LAM] if int(p[P_LAMUNITS]) == 0 else p[P_LAM] / dt
     s[S_RATE] = 0.0 if stopped else rate
+    # the objective gain c (a/a0)^kappa, held between samples on the hot path (a moves by less
+    # than lambda dt, relatively, in one sample)
+    s[S_CEFF] = _objective_gain(p, a)
     if held:
-        s[S_V] = 0.0 if (stopped or not ready) else esc_forward_speed(t, yout, a, p[P_W], p[P_C])
+        s[S_V] = 0.0 if (stopped or not ready) else \
+            esc_forward_speed(t, yout, a, p[P_W], _objective_gain(p, a))
         if ready:
             xc[X_E] = e + dt * hpf_rate(e, y, h)
         xc[X_A] = a - dt * s[S_RATE] * (a - J)
@@ -309,7 +326,7 @@ def _sample(p, s, xc, t, y, heading, held):
 def _command(p, s, xc, t, y):
     # No branches here (this runs four times per fine step): the stop gate, the adaptation rate
     # and the turn rate are set once per sample by _sample.
-    v = esc_forward_speed(t, y - p[P_H] * xc[X_E], max(xc[X_A], 0.0), p[P_W], p[P_C])
+    v = esc_forward_speed(t, y - p[P_H] * xc[X_E], max(xc[X_A], 0.0), p[P_W], s[S_CEFF])
     return s[S_GATE] * v, s[S_OMEGA]
 
 
@@ -398,6 +415,7 @@ class GekfEsc(Controller):
                           (P_DITHER, "dither_integral"), (P_STOPMODE, "stop_mode"),
                           (P_STOPTURN, "stop_turning")):
             p[idx] = option_code(params, name)
+        p[P_SCALING] = params.objective_gain_exponent
         p[P_GUARD] = params.singularity_guard
         p[P_AMIN] = params.amplitude_floor
         p[P_Q:P_Q + 5] = _five(params.process_noise)
