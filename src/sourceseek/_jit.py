@@ -1,6 +1,7 @@
 """The one compilation policy for every kernel, so all compiled code shares the same flags.
 
-``error_model="numpy"`` drops the per-division zero checks of Python semantics (a division by
+``nogil=True`` lets batches of runs share the cores from threads; ``error_model="numpy"`` drops
+the per-division zero checks of Python semantics (a division by
 zero gives inf/nan, which the kernels guard against explicitly); ``cache=True`` keeps compiled
 code across processes.
 
@@ -45,8 +46,8 @@ def _use_versioned_cache() -> None:
 
 _use_versioned_cache()
 
-kernel = nb.njit(cache=True, error_model="numpy")
-inline_kernel = nb.njit(cache=True, error_model="numpy", inline="always")
+kernel = nb.njit(cache=True, error_model="numpy", nogil=True)
+inline_kernel = nb.njit(cache=True, error_model="numpy", nogil=True, inline="always")
 
 # The shared closed loop takes the design's kernels as arguments. It is inlined (at numba IR
 # level) into each design's wrapper ``_run``: a real call would pass the kernels as run-time

@@ -109,6 +109,69 @@ def run(
         console.print(f"figure: {path}")
 
 
+def stats_table(cmp, title: str) -> Table:
+    from .batch import METRIC_FIELDS
+    t = Table(title=title, title_justify="left")
+    t.add_column("controller")
+    t.add_column("reach", justify="right")
+    t.add_column("stop", justify="right")
+    heads = {"time_to_source_s": "time to source (s)", "final_distance_m": "final dist (m)",
+             "stop_time_s": "stop (s)", "residual_oscillation_m": "residual (m)",
+             "path_length_m": "path (m)"}
+    for m in METRIC_FIELDS:
+        t.add_column(f"{heads[m]}\nmedian [IQR]", justify="right")
+    for name, row in cmp.stats.items():
+        cells = []
+        for m in METRIC_FIELDS:
+            st = row[m]
+            if st.median is None:
+                cells.append("-")
+            else:
+                d = 1 if m in ("time_to_source_s", "stop_time_s", "path_length_m") else 4
+                cells.append(f"{st.median:.{d}f} [{st.q1:.{d}f}, {st.q3:.{d}f}]")
+        t.add_row(name, f"{row['reach_rate']:.0%}", f"{row['stop_rate']:.0%}", *cells)
+    return t
+
+
+@app.command()
+def compare(
+    scenario: Annotated[str, typer.Argument(help="built-in name or TOML path")],
+    runs: Annotated[int, typer.Option(help="noisy runs (seeds) per controller")] = 100,
+    noise: Annotated[float | None, typer.Option(
+        help="measurement noise std (default: the scenario's)")] = None,
+    controller: Annotated[list[str] | None, typer.Option(
+        "--controller", "-c", help="controller (repeatable); default: the scenario's")] = None,
+    out: Annotated[Path, typer.Option(help="folder for figures")] = Path("out"),
+    json_file: Annotated[Path | None, typer.Option("--json", help="write per-run metrics")] = None,
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figures")] = False,
+) -> None:
+    """Run every controller over many seeds; print median and IQR of every metric, reach and
+    stop rates; save distance, time-to-source and trajectory figures."""
+    from rich.progress import Progress
+
+    from .compare import compare as do_compare
+    from .compare import write_figures
+    try:
+        sc = load_scenario(scenario)
+        names = controller or list(sc.controllers)
+        with Progress(console=err_console, transient=True) as bar:
+            task = bar.add_task(f"{sc.name}: {len(names)} x {runs} runs",
+                                total=len(names) * max(runs, 0))
+            cmp = do_compare(sc, names, runs, noise_std=noise,
+                             progress=lambda n: bar.advance(task, n))
+    except SourceseekError as exc:
+        _fail(exc)
+    console.print(stats_table(cmp, f"{sc.name}: {runs} runs per controller, noise std "
+                                   f"{cmp.noise.std:g}"))
+    if json_file is not None:
+        json_file.parent.mkdir(parents=True, exist_ok=True)
+        json_file.write_text(json.dumps(cmp.to_json_dict(), indent=2))
+        console.print(f"metrics: {json_file}")
+    if not no_plot:
+        for path in write_figures(cmp, out):
+            console.print(f"figure: {path}")
+
+
 @app.command()
 def reproduce(out: Annotated[Path, typer.Option(help="output folder")] = Path("out")) -> None:
     """Reproduce the paper's results: figures and out/report.md with the paper's numbers beside

@@ -102,3 +102,63 @@ def save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
+
+
+def distance_band_figure(groups: dict[str, list[dict]], radius: float) -> Figure:
+    """Distance to the source over time: median line and interquartile band per controller.
+
+    ``groups`` maps a controller name to its runs' kept signals (``t`` and ``distance``).
+    """
+    fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
+    for i, (name, sigs) in enumerate(groups.items()):
+        colour, label = style(name.split("[")[0], i)
+        t = sigs[0]["t"]
+        d = np.vstack([s["distance"] for s in sigs])
+        q1, med, q3 = np.percentile(d, [25, 50, 75], axis=0)
+        ax.fill_between(t, np.maximum(q1, 1e-5), np.maximum(q3, 1e-5), color=colour, alpha=0.25,
+                        lw=0)
+        ax.semilogy(t, np.maximum(med, 1e-5), color=colour, lw=1.2,
+                    label=f"{label} (median, IQR)" if name == name.split("[")[0] else name)
+    ax.axhline(radius, color="k", ls="--", lw=0.8, label=f"{radius} m")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("distance to source (m), largest in each second")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def time_to_source_boxplot(values: dict[str, list[float]], n_runs: dict[str, int]) -> Figure:
+    """Box plots of time to source per controller (runs that reached; the count is labelled)."""
+    fig, ax = plt.subplots(figsize=(max(5, 1.6 * len(values)), 4.5), layout="constrained")
+    names = list(values)
+    data = [values[n] if values[n] else [np.nan] for n in names]
+    bp = ax.boxplot(data, tick_labels=[f"{n}\n{len(values[n])}/{n_runs[n]} reached"
+                                       for n in names], patch_artist=True)
+    for i, (patch, n) in enumerate(zip(bp["boxes"], names, strict=True)):
+        patch.set_facecolor(style(n.split("[")[0], i)[0])
+        patch.set_alpha(0.5)
+    ax.set_ylabel("time to source (s)")
+    ax.grid(alpha=0.3, axis="y")
+    return fig
+
+
+def trajectories_figure(trajs: dict[str, dict], field: Field, source: np.ndarray) -> Figure:
+    """One trajectory per controller over the field's contour."""
+    fig, ax = plt.subplots(figsize=(6.5, 6), layout="constrained")
+    pts = np.vstack([np.column_stack([s["x"], s["y"]]) for s in trajs.values()] + [source[None]])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.15 * max(hi - lo) + 0.05
+    gx, gy = np.meshgrid(np.linspace(lo[0] - pad, hi[0] + pad, 120),
+                         np.linspace(lo[1] - pad, hi[1] + pad, 120))
+    vals = np.asarray(field.value(np.column_stack([gx.ravel(), gy.ravel()]))).reshape(gx.shape)
+    ax.contour(gx, gy, vals, levels=15, colors="0.75", linewidths=0.6)
+    for i, (name, s) in enumerate(trajs.items()):
+        colour, label = style(name.split("[")[0], i)
+        ax.plot(s["x"], s["y"], color=colour, lw=0.6, label=name)
+    ax.plot(*source, marker="*", color="gold", mec="k", ms=14, ls="", label="source")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return fig

@@ -1,0 +1,79 @@
+"""Compare designs on one scenario over many noisy runs: statistics and figures."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .batch import RunSummary, make_specs, run_batch, summarise
+from .controllers import controller_class
+from .errors import ParameterError
+from .scenario import Scenario
+from .sensors import MeasurementNoise
+from .sim import simulate
+
+
+@dataclass
+class Comparison:
+    scenario: Scenario
+    noise: MeasurementNoise
+    runs: list[RunSummary]
+    stats: dict[str, dict[str, Any]]
+
+    def to_json_dict(self) -> dict[str, Any]:
+        return {"scenario": self.scenario.name, "noise_std": self.noise.std,
+                "runs": [r.to_json_dict() for r in self.runs]}
+
+
+def compare(scenario: Scenario, controllers: Sequence[str] | None = None, runs: int = 100, *,
+            noise_std: float | None = None, first_seed: int = 0,
+            progress: Callable[[int], None] | None = None,
+            workers: int | None = None) -> Comparison:
+    """``runs`` seeds of every controller (default: the scenario's) on ``scenario``."""
+    if not isinstance(runs, int) or runs < 1:
+        raise ParameterError("compare", "runs", runs, "an integer >= 1")
+    if noise_std is not None and not noise_std >= 0:
+        raise ParameterError("compare", "noise", noise_std, "a standard deviation >= 0")
+    noise = scenario.noise.build() if noise_std is None else \
+        MeasurementNoise(noise_std, scenario.noise.dropout_probability)
+    names = list(controllers or scenario.controllers)
+    specs = make_specs(names, range(first_seed, first_seed + runs))
+    res = run_batch(scenario, specs, noise=noise, keep=("distance",), keep_every=1.0,
+                    progress=progress, workers=workers)
+    return Comparison(scenario, noise, res, summarise(res))
+
+
+def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
+    """Distance band, time-to-source box plots and one trajectory per controller, as PNG."""
+    from . import plotting
+
+    out = Path(out)
+    sc = cmp.scenario
+    name = sc.name
+    groups: dict[str, list[dict]] = {}
+    tts: dict[str, list[float]] = {}
+    for r in cmp.runs:
+        groups.setdefault(r.name, []).append(r.signals)
+        tts.setdefault(r.name, [])
+        if r.metrics.time_to_source_s is not None:
+            tts[r.name].append(r.metrics.time_to_source_s)
+    n_runs = {k: len(v) for k, v in groups.items()}
+    paths = [plotting.save(plotting.distance_band_figure(groups, sc.metric_radius),
+                           out / f"{name}-distance.png"),
+             plotting.save(plotting.time_to_source_boxplot(tts, n_runs),
+                           out / f"{name}-time-to-source.png")]
+    field, robot = sc.field.build(), sc.robot.build()
+    trajs = {}
+    for r in cmp.runs:
+        if r.name in trajs:
+            continue
+        ctrl = controller_class(r.controller)(**{**sc.controllers.get(r.controller, {}),
+                                                 **r.spec.params})
+        run = simulate(ctrl, field, robot, sc.duration, clock=sc.clock,
+                       plant_step=sc.plant_step, noise=cmp.noise, seed=r.spec.seed, log_every=5)
+        trajs[r.name] = {"x": run["x"], "y": run["y"]}
+    paths.append(plotting.save(plotting.trajectories_figure(trajs, field, field.source_position()),
+                               out / f"{name}-trajectories.png"))
+    return paths
