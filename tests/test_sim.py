@@ -75,14 +75,19 @@ def test_controllers_are_model_free(paper_field, paper_robot):
 
 
 def _lbs_reference(run, field, turn_rate, c, averaged):
-    t, a = run.time, run["a"]
+    t = run.time
+    if "a" in run.signals:    # the paper's design: objective gain c (a / a0)^kappa
+        a = run["a"]
+        ca = c * (a / run.params["initial_amplitude"]) ** run.params["objective_gain_exponent"] * a
+    else:
+        ca = c * np.full(t.size, run.params["amplitude"])
 
     def rhs(tt, z):
-        ai, g = np.interp(tt, t, a), field.gradient(z)
+        cai, g = np.interp(tt, t, ca), field.gradient(z)
         if averaged:
-            return c * ai / 4.0 * g                       # over a turn: (c a / 4) grad f
+            return cai / 4.0 * g                          # over a turn: (c a / 4) grad f
         d = np.array([math.cos(turn_rate * tt), math.sin(turn_rate * tt)])
-        return c * ai / 2.0 * d * (d @ g)                 # (c a / 2) d d^T grad f
+        return cai / 2.0 * d * (d @ g)                    # (c a / 2) d d^T grad f
 
     sol = solve_ivp(rhs, (t[0], t[-1]), run.position[0], t_eval=t, rtol=1e-10, atol=1e-12,
                     max_step=0.01)

@@ -14,7 +14,6 @@ Whether the paper's baseline used the high-pass filter is not stated; it is kept
 
 from __future__ import annotations
 
-import math
 from typing import Literal
 
 import numpy as np
@@ -22,8 +21,10 @@ from pydantic import Field
 
 from .._jit import kernel
 from ..loop import closed_loop
-from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, option_code
-from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
+from .base import Controller, ControllerKernels, ParamsModel
+from .hpf_design import (N_CONT, N_STATE, P_LAW, SIGNALS, command_hpf, deriv_hpf, init_hpf,
+                         log_hpf, pack_hpf, sample_hpf)
+from .unicycle_law import esc_forward_speed
 
 
 class DurrParams(ParamsModel):
@@ -45,77 +46,39 @@ class DurrParams(ParamsModel):
         "rest", description="e(0) = y(0)/h (filter at rest) or e(0) = 0")
 
 
-P_W, P_C, P_OMEGA, P_H, P_A, P_DT, P_HPFINIT = range(7)
-N_PARAMS = 7
-_, _, S_DROPOUTS, S_YLAST, S_READY, S_YOUT, S_GATE = range(7)
-N_STATE = 7
-X_E = 0
-N_CONT = 1
-SIGNALS = ("measurement", "y_out", "e", "a", "dropouts")
+P_W, P_C, P_A, P_OMEGA = range(P_LAW, P_LAW + 4)
 
 
 @kernel
-def _init(p, s, xc, t0, heading0):
-    s[:] = 0.0
-    s[S_OMEGA] = p[P_OMEGA]
-    s[S_YLAST] = np.nan
-    xc[X_E] = 0.0
+def _law(p, t, y_hp):
+    return esc_forward_speed(t, y_hp, p[P_A], p[P_W], p[P_C]), p[P_OMEGA]
 
 
 @kernel
 def _sample(p, s, xc, t, y, heading, held):
-    valid = not (y != y or abs(y) == math.inf)
-    if valid:
-        s[S_YLAST] = y
-    else:
-        s[S_DROPOUTS] += 1.0
-        y = s[S_YLAST]
-    h = p[P_H]
-    if valid and s[S_READY] == 0.0:
-        s[S_READY] = 1.0
-        if int(p[P_HPFINIT]) == 0:
-            xc[X_E] = hpf_rest_state(y, h)
-    ready = s[S_READY] > 0.0
-    s[S_GATE] = 1.0 if ready else 0.0   # no motion before the first valid measurement
-    e = xc[X_E]
-    yout = y - h * e if ready else 0.0
-    s[S_YOUT] = yout
-    if held:
-        s[S_V] = esc_forward_speed(t, yout, p[P_A], p[P_W], p[P_C]) if ready else 0.0
-        s[S_OMEGA] = p[P_OMEGA]
-        if ready:
-            xc[X_E] = e + p[P_DT] * hpf_rate(e, y, h)
+    sample_hpf(_law, p, s, xc, t, y, heading, held)
 
 
 @kernel
 def _command(p, s, xc, t, y):
-    v = esc_forward_speed(t, y - p[P_H] * xc[X_E], p[P_A], p[P_W], p[P_C])
-    return s[S_GATE] * v, p[P_OMEGA]
-
-
-@kernel
-def _deriv(p, s, xc, t, y):
-    return hpf_rate(xc[X_E], y, p[P_H]), 0.0, 0.0, 0.0
-
-
-@kernel
-def _log(p, s, xc, row):
-    row[0] = s[S_YLAST]
-    row[1] = s[S_YOUT]
-    row[2] = xc[X_E]
-    row[3] = p[P_A]
-    row[4] = s[S_DROPOUTS]
+    return command_hpf(_law, p, s, xc, t, y)
 
 
 @kernel
 def _run(n_state, n_log, cp, spec, start, t0, n_samples, dt, n_sub, continuous, noise, log_every,
          out):
-    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec, start,
-                       t0, n_samples, dt, n_sub, continuous, noise, log_every, out)
+    return closed_loop(init_hpf, _sample, _command, deriv_hpf, log_hpf, n_state, n_log, cp, spec,
+                       start, t0, n_samples, dt, n_sub, continuous, noise, log_every, out)
 
 
-KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, N_CONT,
-                            len(SIGNALS))
+KERNELS = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, _run, N_STATE,
+                            N_CONT, len(SIGNALS))
+
+
+def pack_forward_speed_law(params, c: float, a: float) -> np.ndarray:
+    """Packed parameters of the forward-speed law with objective gain ``c`` and amplitude ``a``
+    (in the paper's sqrt(w) scaling), for this design and the ones that are it in other units."""
+    return pack_hpf(params, [params.dither_frequency, c, a, params.turn_rate])
 
 
 class Durr(Controller):
@@ -129,12 +92,4 @@ class Durr(Controller):
 
     @classmethod
     def pack(cls, params: DurrParams) -> np.ndarray:
-        p = np.zeros(N_PARAMS)
-        p[P_W] = params.dither_frequency
-        p[P_C] = params.objective_gain
-        p[P_OMEGA] = params.turn_rate
-        p[P_H] = params.hpf_gain
-        p[P_A] = params.amplitude
-        p[P_DT] = params.sample_time
-        p[P_HPFINIT] = option_code(params, "hpf_init")
-        return p
+        return pack_forward_speed_law(params, params.objective_gain, params.amplitude)

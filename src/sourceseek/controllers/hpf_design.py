@@ -1,0 +1,92 @@
+"""The skeleton shared by every design that is a fixed-amplitude law behind a high-pass filter.
+
+Such a design (the Dürr et al. baseline, Zhang et al., Cochran & Krstić, Scheinker & Krstić) has
+one continuous state, the HPF state ``e`` with ``e' = -h e + y``, and a law
+``(v, omega) = law(p, t, y - e h)``. Everything else, dropouts, the filter started at rest on the
+first valid measurement, no motion before it, the sampled and continuous clocks, logging, is
+here once. A design module writes its ``_law`` and passes it to ``sample_hpf`` and ``command_hpf`` from
+thin wrappers; those two are inlined into the wrappers (numba IR), so the law is bound at compile
+time and the wrappers cache like any kernel. ``init_hpf``, ``deriv_hpf`` and ``log_hpf`` do not
+depend on the law and serve every such design as they are.
+
+Packed parameters start with ``[h, sample_time, hpf_init]``; the law's own follow from index
+``P_LAW``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import inline_kernel, kernel
+from .base import S_OMEGA, S_V
+from .unicycle_law import hpf_rate, hpf_rest_state
+
+P_H, P_DT, P_HPFINIT = 0, 1, 2
+P_LAW = 3
+_, _, S_DROPOUTS, S_YLAST, S_READY, S_YOUT, S_GATE = range(7)
+N_STATE = 7
+X_E = 0
+N_CONT = 1
+SIGNALS = ("measurement", "y_out", "e", "dropouts")
+
+
+@kernel
+def init_hpf(p, s, xc, t0, heading0):
+    s[:] = 0.0
+    s[S_YLAST] = np.nan
+    xc[:] = 0.0
+
+
+@inline_kernel
+def sample_hpf(law, p, s, xc, t, y, heading, held):
+    valid = not (y != y or abs(y) == math.inf)
+    if valid:
+        s[S_YLAST] = y
+    else:
+        s[S_DROPOUTS] += 1.0
+        y = s[S_YLAST]
+    h = p[P_H]
+    if valid and s[S_READY] == 0.0:
+        s[S_READY] = 1.0
+        if int(p[P_HPFINIT]) == 0:
+            xc[X_E] = hpf_rest_state(y, h)
+    ready = s[S_READY] > 0.0
+    s[S_GATE] = 1.0 if ready else 0.0   # no motion before the first valid measurement
+    e = xc[X_E]
+    yout = y - h * e if ready else 0.0
+    s[S_YOUT] = yout
+    v, w = law(p, t, yout)
+    s[S_OMEGA] = w if ready else 0.0
+    if held:
+        s[S_V] = v if ready else 0.0
+        if ready:
+            xc[X_E] = e + p[P_DT] * hpf_rate(e, y, h)
+
+
+@inline_kernel
+def command_hpf(law, p, s, xc, t, y):
+    v, w = law(p, t, y - p[P_H] * xc[X_E])
+    g = s[S_GATE]
+    return g * v, g * w
+
+
+@kernel
+def deriv_hpf(p, s, xc, t, y):
+    return hpf_rate(xc[X_E], y, p[P_H]), 0.0, 0.0, 0.0
+
+
+@kernel
+def log_hpf(p, s, xc, row):
+    row[0] = s[S_YLAST]
+    row[1] = s[S_YOUT]
+    row[2] = xc[X_E]
+    row[3] = s[S_DROPOUTS]
+
+
+def pack_hpf(params, law_values: list[float]) -> np.ndarray:
+    """``[h, sample_time, hpf_init code, *law_values]``."""
+    from .base import option_code
+    return np.array([params.hpf_gain, params.sample_time, option_code(params, "hpf_init"),
+                     *law_values], dtype=float)
