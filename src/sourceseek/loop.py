@@ -7,6 +7,8 @@ so numba can cache it across processes, which it cannot do for a function taking
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._jit import inline_kernel, loop_kernel
@@ -20,12 +22,20 @@ N_BASE = len(BASE_SIGNALS)
 
 
 @inline_kernel
-def _measure(spec, x, y, t, noise, hold):
+def _sensor(spec, x, y, th, offset, t):
+    """Field value at the sensor, mounted ``offset`` m ahead of the wheel axle's centre."""
+    if offset == 0.0:
+        return field_value_kernel(spec, x, y, t)
+    return field_value_kernel(spec, x + offset * math.cos(th), y + offset * math.sin(th), t)
+
+
+@inline_kernel
+def _measure(spec, x, y, th, offset, t, noise, hold):
     """What the continuous-time law sees: field plus noise, or the last valid reading when the
     sample is dropped (the sampled parts of the controller get the NaN itself)."""
     if noise != noise:
         return hold
-    return field_value_kernel(spec, x, y, t) + noise
+    return _sensor(spec, x, y, th, offset, t) + noise
 
 
 @inline_kernel
@@ -35,13 +45,16 @@ def _axpy(a, x, y):
 
 
 @loop_kernel
-def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, start, t0,
-              n_samples, dt, n_sub, continuous, noise, log_every, out):
+def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, start, cfg, noise,
+                out):
     """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
 
-    The fine-step state lives in scalars and 4-tuples, not arrays, so that the compiler keeps it
-    in registers: this loop is where a run spends its time.
+    ``cfg`` is ``[t0, n_samples, dt, n_sub, continuous, log_every, sensor_offset]`` (see
+    :func:`loop_config`). The fine-step state lives in scalars and 4-tuples, not arrays, so that
+    the compiler keeps it in registers: this loop is where a run spends its time.
     """
+    t0, n_samples, dt, n_sub = cfg[0], int(cfg[1]), cfg[2], int(cfg[3])
+    continuous, log_every, offset = cfg[4] > 0.0, int(cfg[5]), cfg[6]
     s = np.zeros(n_state)
     xc_arr = np.zeros(XC_SIZE)
     init(cp, s, xc_arr, t0, start[THETA])
@@ -55,7 +68,7 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
     for k in range(n_samples + 1):
         t = t0 + k * dt
         nz = noise[k]   # one sensor sample per controller sample, held until the next
-        meas = field_value_kernel(spec, x, y, t) + nz   # NaN if the sample is dropped
+        meas = _sensor(spec, x, y, th, offset, t) + nz   # NaN if the sample is dropped
         if meas == meas:
             hold = meas
         sample(cp, s, xc_arr, t, meas, th, not continuous)
@@ -89,25 +102,25 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
             tmid = t + (j + 0.5) * h
             # The design's kernels are called here directly, not through a helper: numba can
             # cache a loop that calls function arguments, not one that passes them on.
-            y1 = _measure(spec, x, y, tj, nz, hold)
+            y1 = _measure(spec, x, y, th, offset, tj, nz, hold)
             v1, w1 = command(cp, s, xc, tj, y1)
             a1, b1, c1, d1 = unicycle_rhs(th, v1, w1)
             e1 = deriv(cp, s, xc, tj, y1)
             x2, y2, th_2 = x + 0.5 * h * a1, y + 0.5 * h * b1, th + 0.5 * h * c1
             xc2 = _axpy(0.5 * h, e1, xc)
-            y2m = _measure(spec, x2, y2, tmid, nz, hold)
+            y2m = _measure(spec, x2, y2, th_2, offset, tmid, nz, hold)
             v2, w2 = command(cp, s, xc2, tmid, y2m)
             a2, b2, c2, d2 = unicycle_rhs(th_2, v2, w2)
             e2 = deriv(cp, s, xc2, tmid, y2m)
             x3, y3, th_3 = x + 0.5 * h * a2, y + 0.5 * h * b2, th + 0.5 * h * c2
             xc3 = _axpy(0.5 * h, e2, xc)
-            y3m = _measure(spec, x3, y3, tmid, nz, hold)
+            y3m = _measure(spec, x3, y3, th_3, offset, tmid, nz, hold)
             v3, w3 = command(cp, s, xc3, tmid, y3m)
             a3, b3, c3, d3 = unicycle_rhs(th_3, v3, w3)
             e3 = deriv(cp, s, xc3, tmid, y3m)
             x4, y4, th_4 = x + h * a3, y + h * b3, th + h * c3
             xc4 = _axpy(h, e3, xc)
-            y4m = _measure(spec, x4, y4, tj + h, nz, hold)
+            y4m = _measure(spec, x4, y4, th_4, offset, tj + h, nz, hold)
             v4, w4 = command(cp, s, xc4, tj + h, y4m)
             a4, b4, c4, d4 = unicycle_rhs(th_4, v4, w4)
             e4 = deriv(cp, s, xc4, tj + h, y4m)
@@ -122,3 +135,11 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
     return r
 
 
+
+
+def loop_config(t0: float, n_samples: int, dt: float, n_sub: int, continuous: bool,
+                log_every: int, sensor_offset: float) -> np.ndarray:
+    """The scalar settings of :func:`closed_loop`, packed so that every design's wrapper keeps
+    one short, stable signature."""
+    return np.array([t0, n_samples, dt, n_sub, 1.0 if continuous else 0.0, log_every,
+                     sensor_offset])

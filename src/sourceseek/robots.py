@@ -59,16 +59,23 @@ class Unicycle:
         Initial position ``(x, y)`` (m).
     heading
         Initial heading ``theta0`` (rad), measured from the x axis.
+    sensor_offset
+        Where the sensor sits, in m ahead of the wheel axle's centre along the heading (0: on
+        the centre). Steering-based seekers (Cochran & Krstić) need it ahead.
     """
 
-    def __init__(self, start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0) -> None:
+    def __init__(self, start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
+                 sensor_offset: float = 0.0) -> None:
         s = np.asarray(start, dtype=float)
         if s.shape != (2,) or not np.all(np.isfinite(s)):
             raise ParameterError("Unicycle", "start", start, "two finite numbers (m)")
         if not math.isfinite(heading):
             raise ParameterError("Unicycle", "heading", heading, "a finite angle (rad)")
+        if not math.isfinite(sensor_offset):
+            raise ParameterError("Unicycle", "sensor_offset", sensor_offset, "a finite distance (m)")
         self.start = s
         self.heading = float(heading)
+        self.sensor_offset = float(sensor_offset)
         self.state = np.zeros(N_PLANT)
         self.reset()
 
@@ -86,5 +93,12 @@ class Unicycle:
         n = max(1, math.ceil(duration / max_step - 1e-9))
         unicycle_hold(self.state, float(v), float(omega), duration / n, n)
 
+    @property
+    def sensor_position(self) -> tuple[float, float]:
+        """Where the sensor is now (m)."""
+        x, y, th = self.pose
+        return x + self.sensor_offset * math.cos(th), y + self.sensor_offset * math.sin(th)
+
     def to_config(self) -> dict:
-        return {"type": "unicycle", "start": self.start.tolist(), "heading": self.heading}
+        return {"type": "unicycle", "start": self.start.tolist(), "heading": self.heading,
+                "sensor_offset": self.sensor_offset}

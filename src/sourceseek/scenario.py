@@ -49,9 +49,10 @@ class UnicycleConfig(_Strict):
     type: Literal["unicycle"] = "unicycle"
     start: tuple[float, float] = (0.0, 0.0)
     heading: float = 0.0
+    sensor_offset: float = Field(0.0, description="sensor ahead of the axle centre, m")
 
     def build(self) -> Unicycle:
-        return Unicycle(self.start, self.heading)
+        return Unicycle(self.start, self.heading, self.sensor_offset)
 
 
 class NoiseConfig(_Strict):

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from .controllers.base import Controller
 from .errors import ParameterError
 from .fields import Field
-from .loop import BASE_SIGNALS, N_BASE
+from .loop import BASE_SIGNALS, N_BASE, loop_config
 from .results import RunResult
 from .robots import Unicycle
 from .sensors import MeasurementNoise
@@ -83,8 +83,8 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     n_rows = n_samples // int(log_every) + 2
     out = np.zeros((n_rows, N_BASE + k.n_log))
     start = np.array([robot.start[0], robot.start[1], robot.heading, 0.0])
-    r = k.run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, 0.0, n_samples, dt,
-              n_sub, continuous, noise_arr, int(log_every), out)
+    cfg = loop_config(0.0, n_samples, dt, n_sub, continuous, int(log_every), robot.sensor_offset)
+    r = k.run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
     data: NDArray = out[:r]
     signals = {name: data[:, i] for i, name in enumerate(BASE_SIGNALS)}
     for i, name in enumerate(controller.signal_names):

@@ -65,10 +65,9 @@ def _command(p, s, xc, t, y):
 
 
 @kernel
-def _run(n_state, n_log, cp, spec, start, t0, n_samples, dt, n_sub, continuous, noise, log_every,
-         out):
+def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
     return closed_loop(init_hpf, _sample, _command, deriv_hpf, log_hpf, n_state, n_log, cp, spec,
-                       start, t0, n_samples, dt, n_sub, continuous, noise, log_every, out)
+                       start, cfg, noise, out)
 
 
 KERNELS = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, _run, N_STATE,

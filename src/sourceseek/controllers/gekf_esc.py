@@ -362,10 +362,9 @@ def _log(p, s, xc, row):
 
 
 @kernel
-def _run(n_state, n_log, cp, spec, start, t0, n_samples, dt, n_sub, continuous, noise, log_every,
-         out):
-    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec, start,
-                       t0, n_samples, dt, n_sub, continuous, noise, log_every, out)
+def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
+    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec,
+                       start, cfg, noise, out)
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, N_CONT,
