@@ -4,10 +4,14 @@ from __future__ import annotations
 
 from ..errors import UnknownNameError
 from .base import Command, Controller, ControllerKernels, ParamsModel
+from .cochran import Cochran, CochranParams
 from .durr import Durr, DurrParams
 from .gekf_esc import GekfEsc, GekfEscParams
+from .scheinker import Scheinker, ScheinkerParams
+from .zhang import Zhang, ZhangParams
 
-REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in (GekfEsc, Durr)}
+REGISTRY: dict[str, type[Controller]] = {
+    cls.name: cls for cls in (GekfEsc, Durr, Zhang, Cochran, Scheinker)}
 
 
 def controller_class(name: str) -> type[Controller]:
@@ -18,5 +22,6 @@ def controller_class(name: str) -> type[Controller]:
         raise UnknownNameError("controller", name, list(REGISTRY)) from None
 
 
-__all__ = ["REGISTRY", "Command", "Controller", "ControllerKernels", "Durr", "DurrParams",
-           "GekfEsc", "GekfEscParams", "ParamsModel", "controller_class"]
+__all__ = ["REGISTRY", "Cochran", "CochranParams", "Command", "Controller", "ControllerKernels",
+           "Durr", "DurrParams", "GekfEsc", "GekfEscParams", "ParamsModel", "Scheinker",
+           "ScheinkerParams", "Zhang", "ZhangParams", "controller_class"]

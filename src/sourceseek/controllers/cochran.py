@@ -1,0 +1,88 @@
+"""Nonholonomic source seeking with tuning of angular velocity (Cochran & Krstić 2009).
+
+Cochran & Krstić, "Nonholonomic source seeking with tuning of angular velocity", IEEE TAC 54(4),
+2009: a constant forward speed and an extremum-seeking turn rate,
+
+    v = V_c,   theta' = a w cos(w t) + c xi sin(w t),   xi = y - e h,   e' = -h e + y,
+
+with the sensor mounted ``R`` ahead of the axle (the robot's ``sensor_offset``). The heading
+dither ``a sin(w t)`` swings the sensor sideways by ``R a``; demodulating the filtered reading
+gives, on average, ``theta' = (c a R / 2) grad f . (-sin theta, cos theta)``: the robot turns
+towards the gradient while driving at ``V_c``, so it converges to a neighbourhood of the source
+and keeps circling it (it never stops). With the sensor on the axle (``R = 0``) that first-order
+steering term vanishes and the design cannot seek. The averaged system is not checked by a test
+here; the tests check that it climbs and then circles within a bounded ring.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from .._jit import kernel
+from ..loop import closed_loop
+from .base import Controller, ControllerKernels, ParamsModel
+from .hpf_design import (N_CONT, N_STATE, P_LAW, SIGNALS, command_hpf, deriv_hpf, init_hpf,
+                         log_hpf, pack_hpf, sample_hpf)
+
+
+class CochranParams(ParamsModel):
+    """Parameters of the angular-velocity seeker (SI units)."""
+
+    forward_speed: float = Field(0.05, gt=0, description="[V_c] constant forward speed, m/s",
+                                 json_schema_extra={"symbol": "Vc"})
+    dither_frequency: float = Field(40.0, gt=0, description="[w] dither frequency, rad/s",
+                                    json_schema_extra={"symbol": "w"})
+    dither_amplitude: float = Field(0.5, gt=0, description="[a] heading dither amplitude, rad",
+                                    json_schema_extra={"symbol": "a"})
+    objective_gain: float = Field(200.0, gt=0, description="[c] demodulation gain",
+                                  json_schema_extra={"symbol": "c"})
+    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s",
+                            json_schema_extra={"symbol": "h"})
+    sample_time: float = Field(0.01, gt=0, description="[dt] controller sample time, s",
+                               json_schema_extra={"symbol": "dt"})
+    hpf_init: Literal["rest", "zero"] = Field("rest", description="HPF state at rest or 0")
+
+
+P_V, P_W, P_A, P_C = range(P_LAW, P_LAW + 4)
+
+
+@kernel
+def _law(p, t, y_hp):
+    w = p[P_W]
+    return p[P_V], p[P_A] * w * math.cos(w * t) + p[P_C] * y_hp * math.sin(w * t)
+
+
+@kernel
+def _sample(p, s, xc, t, y, heading, held):
+    sample_hpf(_law, p, s, xc, t, y, heading, held)
+
+
+@kernel
+def _command(p, s, xc, t, y):
+    return command_hpf(_law, p, s, xc, t, y)
+
+
+@kernel
+def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
+    return closed_loop(init_hpf, _sample, _command, deriv_hpf, log_hpf, n_state, n_log, cp, spec,
+                       start, cfg, noise, out)
+
+
+class Cochran(Controller):
+    """Cochran & Krstić (2009): constant forward speed, extremum-seeking turn rate."""
+
+    name = "cochran"
+    summary = "angular-velocity tuning at constant speed (Cochran & Krstic 2009); never stops"
+    Params = CochranParams
+    kernels = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, _run, N_STATE,
+                                N_CONT, len(SIGNALS))
+    signal_names = SIGNALS
+
+    @classmethod
+    def pack(cls, params: CochranParams) -> np.ndarray:
+        return pack_hpf(params, [params.forward_speed, params.dither_frequency,
+                                 params.dither_amplitude, params.objective_gain])

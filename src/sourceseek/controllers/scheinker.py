@@ -1,0 +1,89 @@
+"""Bounded-update ESC in its forward-velocity form (Scheinker & Krstić).
+
+Scheinker & Krstić, "Extremum seeking with bounded update rates", Systems & Control Letters 63,
+2014, with the forward speed as the seeking channel and a constant turn rate, as in a public
+TurtleBot3 implementation of it:
+
+    v = sqrt(alpha w) cos(w t - k xi),   theta' = Omega,   xi = y - e h,   e' = -h e + y
+
+The speed is bounded by ``sqrt(alpha w)`` whatever the measurement: a noisy or badly scaled
+objective changes the dither's phase, never its size. It belongs to the generating-function
+class with ``F1 = cos(k xi), F2 = sin(k xi)``; its Lie-bracket average is
+
+    z' = (alpha k / 2) d d^T grad f,   (alpha k / 4) grad f over a turn,
+
+gradient ascent for ``k > 0`` (derivation in the README). Defaults match the paper's averaged
+gain, ``alpha k = 0.3``, at the paper's w and Omega.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from .._jit import kernel
+from ..loop import closed_loop
+from .base import Controller, ControllerKernels, ParamsModel
+from .hpf_design import (N_CONT, N_STATE, P_LAW, SIGNALS, command_hpf, deriv_hpf, init_hpf,
+                         log_hpf, pack_hpf, sample_hpf)
+
+
+class ScheinkerParams(ParamsModel):
+    """Parameters of the bounded-update forward-velocity seeker (SI units)."""
+
+    dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
+                                    json_schema_extra={"symbol": "w"})
+    amplitude: float = Field(0.05, gt=0, description="[alpha] speed bound is sqrt(alpha w), "
+                             "m^2/s", json_schema_extra={"symbol": "alpha"})
+    gain: float = Field(6.0, gt=0, description="[k] phase gain on the filtered objective",
+                        json_schema_extra={"symbol": "k"})
+    turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
+                             json_schema_extra={"symbol": "Omega"})
+    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s",
+                            json_schema_extra={"symbol": "h"})
+    sample_time: float = Field(0.01, gt=0, description="[dt] controller sample time, s",
+                               json_schema_extra={"symbol": "dt"})
+    hpf_init: Literal["rest", "zero"] = Field("rest", description="HPF state at rest or 0")
+
+
+P_W, P_VMAX, P_K, P_OMEGA = range(P_LAW, P_LAW + 4)
+
+
+@kernel
+def _law(p, t, y_hp):
+    return p[P_VMAX] * math.cos(p[P_W] * t - p[P_K] * y_hp), p[P_OMEGA]
+
+
+@kernel
+def _sample(p, s, xc, t, y, heading, held):
+    sample_hpf(_law, p, s, xc, t, y, heading, held)
+
+
+@kernel
+def _command(p, s, xc, t, y):
+    return command_hpf(_law, p, s, xc, t, y)
+
+
+@kernel
+def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
+    return closed_loop(init_hpf, _sample, _command, deriv_hpf, log_hpf, n_state, n_log, cp, spec,
+                       start, cfg, noise, out)
+
+
+class Scheinker(Controller):
+    """Scheinker & Krstić bounded-update ESC, forward-velocity form."""
+
+    name = "scheinker"
+    summary = "bounded-update ESC, forward-velocity form (Scheinker & Krstic 2014)"
+    Params = ScheinkerParams
+    kernels = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, _run, N_STATE,
+                                N_CONT, len(SIGNALS))
+    signal_names = SIGNALS
+
+    @classmethod
+    def pack(cls, params: ScheinkerParams) -> np.ndarray:
+        vmax = math.sqrt(params.amplitude * params.dither_frequency)
+        return pack_hpf(params, [params.dither_frequency, vmax, params.gain, params.turn_rate])
