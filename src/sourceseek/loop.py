@@ -39,6 +39,14 @@ def _measure(spec, x, y, th, offset, t, noise, hold):
 
 
 @inline_kernel
+def _plant_rhs(holonomic, th, u1, u2):
+    """Unicycle ``(v, omega)``, or a holonomic point's ``(vx, vy)``."""
+    if holonomic:
+        return u1, u2, 0.0, math.sqrt(u1 * u1 + u2 * u2)
+    return unicycle_rhs(th, u1, u2)
+
+
+@inline_kernel
 def _axpy(a, x, y):
     """``y + a x`` for the 4-tuples of continuous controller states."""
     return (y[0] + a * x[0], y[1] + a * x[1], y[2] + a * x[2], y[3] + a * x[3])
@@ -49,12 +57,13 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
                 out):
     """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
 
-    ``cfg`` is ``[t0, n_samples, dt, n_sub, continuous, log_every, sensor_offset]`` (see
-    :func:`loop_config`). The fine-step state lives in scalars and 4-tuples, not arrays, so that
-    the compiler keeps it in registers: this loop is where a run spends its time.
+    ``cfg`` is ``[t0, n_samples, dt, n_sub, continuous, log_every, sensor_offset, holonomic]``
+    (see :func:`loop_config`); a holonomic plant reads the command as ``(vx, vy)``. The
+    fine-step state lives in scalars and 4-tuples, not arrays, so that the compiler keeps it in
+    registers: this loop is where a run spends its time.
     """
     t0, n_samples, dt, n_sub = cfg[0], int(cfg[1]), cfg[2], int(cfg[3])
-    continuous, log_every, offset = cfg[4] > 0.0, int(cfg[5]), cfg[6]
+    continuous, log_every, offset, holo = cfg[4] > 0.0, int(cfg[5]), cfg[6], cfg[7] > 0.0
     s = np.zeros(n_state)
     xc_arr = np.zeros(XC_SIZE)
     init(cp, s, xc_arr, t0, start[THETA])
@@ -94,6 +103,9 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
         if k == n_samples:
             break
         if not continuous:
+            if holo:   # constant velocity: exact
+                x, y, path = x + dt * v, y + dt * w, path + dt * math.sqrt(v * v + w * w)
+                continue
             for _ in range(n_sub):
                 x, y, th, path = unicycle_rk4(x, y, th, path, v, w, h)
             continue
@@ -104,25 +116,25 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
             # cache a loop that calls function arguments, not one that passes them on.
             y1 = _measure(spec, x, y, th, offset, tj, nz, hold)
             v1, w1 = command(cp, s, xc, tj, y1)
-            a1, b1, c1, d1 = unicycle_rhs(th, v1, w1)
+            a1, b1, c1, d1 = _plant_rhs(holo, th, v1, w1)
             e1 = deriv(cp, s, xc, tj, y1)
             x2, y2, th_2 = x + 0.5 * h * a1, y + 0.5 * h * b1, th + 0.5 * h * c1
             xc2 = _axpy(0.5 * h, e1, xc)
             y2m = _measure(spec, x2, y2, th_2, offset, tmid, nz, hold)
             v2, w2 = command(cp, s, xc2, tmid, y2m)
-            a2, b2, c2, d2 = unicycle_rhs(th_2, v2, w2)
+            a2, b2, c2, d2 = _plant_rhs(holo, th_2, v2, w2)
             e2 = deriv(cp, s, xc2, tmid, y2m)
             x3, y3, th_3 = x + 0.5 * h * a2, y + 0.5 * h * b2, th + 0.5 * h * c2
             xc3 = _axpy(0.5 * h, e2, xc)
             y3m = _measure(spec, x3, y3, th_3, offset, tmid, nz, hold)
             v3, w3 = command(cp, s, xc3, tmid, y3m)
-            a3, b3, c3, d3 = unicycle_rhs(th_3, v3, w3)
+            a3, b3, c3, d3 = _plant_rhs(holo, th_3, v3, w3)
             e3 = deriv(cp, s, xc3, tmid, y3m)
             x4, y4, th_4 = x + h * a3, y + h * b3, th + h * c3
             xc4 = _axpy(h, e3, xc)
             y4m = _measure(spec, x4, y4, th_4, offset, tj + h, nz, hold)
             v4, w4 = command(cp, s, xc4, tj + h, y4m)
-            a4, b4, c4, d4 = unicycle_rhs(th_4, v4, w4)
+            a4, b4, c4, d4 = _plant_rhs(holo, th_4, v4, w4)
             e4 = deriv(cp, s, xc4, tj + h, y4m)
             k6 = h / 6.0
             x += k6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
@@ -138,8 +150,8 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
 
 
 def loop_config(t0: float, n_samples: int, dt: float, n_sub: int, continuous: bool,
-                log_every: int, sensor_offset: float) -> np.ndarray:
+                log_every: int, sensor_offset: float, holonomic: bool = False) -> np.ndarray:
     """The scalar settings of :func:`closed_loop`, packed so that every design's wrapper keeps
     one short, stable signature."""
     return np.array([t0, n_samples, dt, n_sub, 1.0 if continuous else 0.0, log_every,
-                     sensor_offset])
+                     sensor_offset, 1.0 if holonomic else 0.0])

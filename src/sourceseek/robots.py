@@ -72,7 +72,8 @@ class Unicycle:
         if not math.isfinite(heading):
             raise ParameterError("Unicycle", "heading", heading, "a finite angle (rad)")
         if not math.isfinite(sensor_offset):
-            raise ParameterError("Unicycle", "sensor_offset", sensor_offset, "a finite distance (m)")
+            raise ParameterError("Unicycle", "sensor_offset", sensor_offset,
+                                 "a finite distance (m)")
         self.start = s
         self.heading = float(heading)
         self.sensor_offset = float(sensor_offset)

@@ -52,7 +52,8 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     controller
         Any registered design; its ``sample_time`` sets the sample clock.
     field, robot
-        The world and the robot (start pose taken from ``robot``).
+        The world and the robot (start pose taken from ``robot``). A design for a holonomic
+        robot (``controller.robot_kind``) runs on a point robot at the same start.
     duration
         Run length (s).
     clock
@@ -83,10 +84,15 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     n_rows = n_samples // int(log_every) + 2
     out = np.zeros((n_rows, N_BASE + k.n_log))
     start = np.array([robot.start[0], robot.start[1], robot.heading, 0.0])
-    cfg = loop_config(0.0, n_samples, dt, n_sub, continuous, int(log_every), robot.sensor_offset)
+    holonomic = controller.robot_kind == "holonomic"
+    cfg = loop_config(0.0, n_samples, dt, n_sub, continuous, int(log_every),
+                      0.0 if holonomic else robot.sensor_offset, holonomic)
     r = k.run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
     data: NDArray = out[:r]
     signals = {name: data[:, i] for i, name in enumerate(BASE_SIGNALS)}
+    if holonomic:   # the command is a velocity; "v" is then the speed, as the metrics expect
+        signals["vx"], signals["vy"] = signals.pop("v"), signals.pop("omega")
+        signals["v"] = np.hypot(signals["vx"], signals["vy"])
     for i, name in enumerate(controller.signal_names):
         signals.setdefault(name, data[:, N_BASE + i])
     return RunResult(controller=controller.name, params=controller.params.model_dump(),

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 from ..errors import UnknownNameError
-from .base import Command, Controller, ControllerKernels, ParamsModel
+from .base import Command, Controller, ControllerKernels, ParamsModel, PointCommand
 from .cochran import Cochran, CochranParams
 from .durr import Durr, DurrParams
 from .gekf_esc import GekfEsc, GekfEscParams
 from .scheinker import Scheinker, ScheinkerParams
+from .single_integrator import SingleIntegrator, SingleIntegratorParams
 from .zhang import Zhang, ZhangParams
 
 REGISTRY: dict[str, type[Controller]] = {
-    cls.name: cls for cls in (GekfEsc, Durr, Zhang, Cochran, Scheinker)}
+    cls.name: cls for cls in (GekfEsc, Durr, SingleIntegrator, Zhang, Cochran, Scheinker)}
 
 
 def controller_class(name: str) -> type[Controller]:
@@ -23,5 +24,6 @@ def controller_class(name: str) -> type[Controller]:
 
 
 __all__ = ["REGISTRY", "Cochran", "CochranParams", "Command", "Controller", "ControllerKernels",
-           "Durr", "DurrParams", "GekfEsc", "GekfEscParams", "ParamsModel", "Scheinker",
-           "ScheinkerParams", "Zhang", "ZhangParams", "controller_class"]
+           "Durr", "DurrParams", "GekfEsc", "GekfEscParams", "ParamsModel", "PointCommand",
+           "Scheinker", "ScheinkerParams", "SingleIntegrator", "SingleIntegratorParams", "Zhang",
+           "ZhangParams", "controller_class"]

@@ -70,6 +70,14 @@ class Command:
     omega: float
 
 
+@dataclass(frozen=True)
+class PointCommand:
+    """A holonomic point robot's velocity ``(vx, vy)`` (m/s)."""
+
+    vx: float
+    vy: float
+
+
 class ParamsModel(BaseModel):
     """Base for parameter sets: keyword names that read as words, validated at construction."""
 
@@ -122,6 +130,7 @@ class Controller:
 
     name: ClassVar[str]
     summary: ClassVar[str]
+    robot_kind: ClassVar[str] = "unicycle"   # or "holonomic": commands are (vx, vy)
     Params: ClassVar[type[ParamsModel]]
     kernels: ClassVar[ControllerKernels]
     signal_names: ClassVar[tuple[str, ...]]

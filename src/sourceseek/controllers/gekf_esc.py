@@ -34,7 +34,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from .._jit import inline_kernel, kernel
-from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update
+from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
 from ..loop import closed_loop
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, option_code
 from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
@@ -287,11 +287,7 @@ def _sample(p, s, xc, t, y, heading, held):
                 s[S_INNOV] = innov
                 s[S_INNOV_VAR] = var
             if int(p[P_OUTSTATE]) == 0:   # x5 is the output at the start of the next interval
-                xi[4] = yout
-                for i in range(N_GEKF):
-                    P[4, i] = 0.0
-                    P[i, 4] = 0.0
-                P[4, 4] = p[P_R]
+                reset_output_state(xi, P, yout, p[P_R])
     J = _j_value(p, xi, heading, a)
     s[S_J] = J
 

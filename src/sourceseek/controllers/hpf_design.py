@@ -4,10 +4,10 @@ Such a design (the Dürr et al. baseline, Zhang et al., Cochran & Krstić, Schei
 one continuous state, the HPF state ``e`` with ``e' = -h e + y``, and a law
 ``(v, omega) = law(p, t, y - e h)``. Everything else, dropouts, the filter started at rest on the
 first valid measurement, no motion before it, the sampled and continuous clocks, logging, is
-here once. A design module writes its ``_law`` and passes it to ``sample_hpf`` and ``command_hpf`` from
-thin wrappers; those two are inlined into the wrappers (numba IR), so the law is bound at compile
-time and the wrappers cache like any kernel. ``init_hpf``, ``deriv_hpf`` and ``log_hpf`` do not
-depend on the law and serve every such design as they are.
+here once. A design module writes its ``_law`` and passes it to ``sample_hpf`` and
+``command_hpf`` from thin wrappers; those two are inlined into the wrappers (numba IR), so the
+law is bound at compile time and the wrappers cache like any kernel. ``init_hpf``,
+``deriv_hpf`` and ``log_hpf`` do not depend on the law and serve every such design as they are.
 
 Packed parameters start with ``[h, sample_time, hpf_init]``; the law's own follow from index
 ``P_LAW``.

@@ -27,8 +27,18 @@ from pydantic import Field
 from .._jit import kernel
 from ..loop import closed_loop
 from .base import Controller, ControllerKernels, ParamsModel
-from .hpf_design import (N_CONT, N_STATE, P_LAW, SIGNALS, command_hpf, deriv_hpf, init_hpf,
-                         log_hpf, pack_hpf, sample_hpf)
+from .hpf_design import (
+    N_CONT,
+    N_STATE,
+    P_LAW,
+    SIGNALS,
+    command_hpf,
+    deriv_hpf,
+    init_hpf,
+    log_hpf,
+    pack_hpf,
+    sample_hpf,
+)
 
 
 class ScheinkerParams(ParamsModel):

@@ -77,3 +77,14 @@ def gekf_update(xi: NDArray, P: NDArray, innovation: float, C: NDArray, R: float
             P[i, j] = v
             P[j, i] = v
     return s
+
+
+@kernel
+def reset_output_state(xi: NDArray, P: NDArray, y_out: float, R: float) -> None:
+    """After an update, make x5 the latest output (the start of the next interval), known to
+    within the measurement variance and uncorrelated with the rest."""
+    xi[4] = y_out
+    for i in range(N_GEKF):
+        P[4, i] = 0.0
+        P[i, 4] = 0.0
+    P[4, 4] = R

@@ -1,0 +1,275 @@
+"""The single-integrator design the paper compares with (its ref. ECC_2024), reconstructed.
+
+Bajpai, Elgohary, Eisa, "Model-Free Source Seeking by a Novel Single-Integrator with Attenuating
+Oscillations and Better Convergence Rate: Robotic Experiments" (arXiv 2311.04330). That paper
+was not available here, so this is a **reconstruction** from what the unicycle paper says of it:
+the class of its Section 2 (eqs. generalizedSystem and law) applied per axis to a holonomic point
+robot ``p' = u``, "two separate ESC and adaptation laws", each with GEKF gradient estimation:
+
+    u_i = c_i (y - e h) sqrt(w_i) sin(w_i t) + a_i sqrt(w_i) cos(w_i t),     i = x, y
+    e'  = -h e + y,    a_i' = -lambda (a_i - J_i),    J_i = (c_i a_i / 2) |g_i|,
+    u = 0 once max(a_x, a_y) <= eps,
+
+with distinct dither frequencies ``w_x = w``, ``w_y = r w`` (so that the two axes' brackets
+decouple) and ``c_i = c (a_i / a0)^kappa`` as in the unicycle design. Each axis' Lie-bracket
+average is ``z_i' = (c_i a_i / 2) d_i f``: a diagonal gradient ascent with no turn to average
+over. One GEKF, the same constant-velocity filter as the unicycle design's, estimates both
+gradient components ``g`` from the first-order Chen-Fliess model
+
+    y_out(t2) = y_out(t1) (1 - h dt) + g_x phi_x + g_y phi_y,
+    phi_i = c_i y_out(t1) K_i sin(w_i t_m) + a_i K_i cos(w_i t_m),  K_i = (2/sqrt w_i) sin(w_i dt/2)
+
+(or ``phi_i = u_i(t1) dt`` when commands are held). The command is a velocity ``(u_x, u_y)``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar, Literal
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from .._jit import kernel
+from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
+from ..loop import closed_loop
+from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, PointCommand
+from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
+
+Positive5 = float | list[float]
+
+
+class SingleIntegratorParams(ParamsModel):
+    """Parameters of the reconstructed single-integrator design (SI units)."""
+
+    dither_frequency: float = Field(120.0, gt=0, description="[w] x-axis dither frequency, rad/s",
+                                    json_schema_extra={"symbol": "w"})
+    frequency_ratio: float = Field(1.3, gt=0, description="[r] y-axis dither frequency / w "
+                                   "(not 1: the axes must not share a frequency)",
+                                   json_schema_extra={"symbol": "r"})
+    objective_gain: float = Field(0.3, gt=0, description="[c] gain on the filtered objective",
+                                  json_schema_extra={"symbol": "c"})
+    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s",
+                            json_schema_extra={"symbol": "h"})
+    initial_amplitude: float = Field(1.0, gt=0, description="[a(0)] initial amplitude, each axis",
+                                     json_schema_extra={"symbol": "a0"})
+    adaptation_rate: float = Field(0.0105, gt=0, description="[lambda] adaptation rate, 1/s",
+                                   json_schema_extra={"symbol": "lambda"})
+    stop_threshold: float = Field(0.01, ge=0, description="[eps] stop when both a_i <= eps",
+                                  json_schema_extra={"symbol": "eps"})
+    sample_time: float = Field(0.01, gt=0, description="[dt] GEKF/controller sample time, s",
+                               json_schema_extra={"symbol": "dt"})
+    substeps: int = Field(10, ge=1, le=10000, description="[N] Euler substeps of the prediction")
+    process_noise: Positive5 = Field(0.0005, description="[Q] q or the 5 diagonal entries")
+    measurement_noise: float = Field(0.00999, gt=0, description="[R] measurement noise variance")
+    initial_covariance: Positive5 = Field(4.0, description="[P0] p or the 5 diagonal entries")
+    objective_gain_exponent: float = Field(0.5, ge=0, le=1, description="[kappa] c_i = c (a_i / "
+                                           "a0)^kappa, as in the unicycle design")
+    hpf_init: Literal["rest", "zero"] = Field("rest", description="HPF state at rest or 0")
+    stop_mode: Literal["latch", "never"] = Field("latch", description="stop rule on or off")
+
+    @field_validator("process_noise", "initial_covariance")
+    @classmethod
+    def _positive5(cls, v: Positive5) -> Positive5:
+        vals = [v] if isinstance(v, float | int) else list(v)
+        if len(vals) not in (1, 5) or not all(math.isfinite(x) and x > 0 for x in vals):
+            raise ValueError("must be one positive number or five positive numbers")
+        return v
+
+    @field_validator("frequency_ratio")
+    @classmethod
+    def _distinct(cls, v: float) -> float:
+        if abs(v - 1.0) < 1e-3:
+            raise ValueError("must differ from 1 (the two axes need distinct dither frequencies)")
+        return v
+
+
+(P_WX, P_WY, P_C, P_H, P_A0, P_LAM, P_EPS, P_DT, P_N, P_R, P_HPFINIT, P_STOPMODE,
+ P_KAPPA) = range(13)
+P_Q = 13
+P_P0 = 18
+N_PARAMS = 23
+
+(_, _, S_JX, S_JY, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T,
+ S_PREV_AX, S_PREV_AY, S_PREV_UX, S_PREV_UY, S_YOUT, S_UPDATES, S_GATE, S_RATE, S_CX,
+ S_CY) = range(21)
+S_XI = 21
+S_P = S_XI + N_GEKF
+S_C = S_P + N_GEKF * N_GEKF
+S_WORK = S_C + N_GEKF
+N_STATE = S_WORK + 2 * N_GEKF
+X_E, X_AX, X_AY = 0, 1, 2
+N_CONT = 3
+SIGNALS = ("measurement", "y_out", "e", "a", "a_x", "a_y", "J_x", "J_y", "stopped", "stop_time",
+           "dropouts", "updates", "grad_x", "grad_y")
+
+
+@kernel
+def _gain(p, a):
+    return p[P_C] * (max(a, 0.0) / p[P_A0]) ** p[P_KAPPA]
+
+
+@kernel
+def _init(p, s, xc, t0, heading0):
+    s[:] = 0.0
+    s[S_YLAST] = np.nan
+    s[S_STOP_TIME] = np.nan
+    s[S_PREV_T] = t0
+    xc[:] = 0.0
+    xc[X_AX] = p[P_A0]
+    xc[X_AY] = p[P_A0]
+    for i in range(N_GEKF):
+        for j in range(N_GEKF):
+            s[S_P + N_GEKF * i + j] = p[P_P0 + i] if i == j else 0.0
+
+
+@kernel
+def _regressor(w, c, a, y1, t1, dt, u1, held):
+    """One axis' displacement over the sample, and its derivative in y1."""
+    if held:
+        return u1 * dt, 0.0
+    K = 2.0 / math.sqrt(w) * math.sin(0.5 * w * dt)
+    tm = t1 + 0.5 * dt
+    return c * y1 * K * math.sin(w * tm) + a * K * math.cos(w * tm), c * K * math.sin(w * tm)
+
+
+@kernel
+def _sample(p, s, xc, t, y, heading, held):
+    valid = not (y != y or abs(y) == math.inf)
+    if valid:
+        s[S_YLAST] = y
+    else:
+        s[S_DROPOUTS] += 1.0
+        y = s[S_YLAST]
+    dt, h = p[P_DT], p[P_H]
+    xi = s[S_XI:S_XI + N_GEKF]
+    P = s[S_P:S_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF))
+    C = s[S_C:S_C + N_GEKF]
+    if valid and s[S_READY] == 0.0:
+        s[S_READY] = 1.0
+        if int(p[P_HPFINIT]) == 0:
+            xc[X_E] = hpf_rest_state(y, h)
+        xi[4] = y - h * xc[X_E]
+    ready = s[S_READY] > 0.0
+    e, ax, ay = xc[X_E], xc[X_AX], xc[X_AY]
+    yout = y - h * e if ready else 0.0
+    s[S_YOUT] = yout
+    stopped = s[S_STOPPED] > 0.0
+    if s[S_HAVE_PREV] > 0.0 and not stopped and ready:
+        gekf_predict(xi, P, dt, int(p[P_N]), p[P_Q:P_Q + N_GEKF])
+        if valid:
+            y1, t1 = xi[4], s[S_PREV_T]
+            pax, pay = s[S_PREV_AX], s[S_PREV_AY]
+            phx, dphx = _regressor(p[P_WX], _gain(p, pax), pax, y1, t1, dt, s[S_PREV_UX], held)
+            phy, dphy = _regressor(p[P_WY], _gain(p, pay), pay, y1, t1, dt, s[S_PREV_UY], held)
+            drift = 1.0 - h * dt
+            C[0], C[1], C[2], C[3] = phx, phy, 0.0, 0.0
+            C[4] = drift + xi[0] * dphx + xi[1] * dphy
+            hx = y1 * drift + xi[0] * phx + xi[1] * phy
+            if gekf_update(xi, P, yout - hx, C, p[P_R], s[S_WORK:S_WORK + 2 * N_GEKF]) > 0.0:
+                s[S_UPDATES] += 1.0
+            reset_output_state(xi, P, yout, p[P_R])
+    cx, cy = _gain(p, ax), _gain(p, ay)
+    s[S_JX] = 0.5 * cx * ax * abs(xi[0])
+    s[S_JY] = 0.5 * cy * ay * abs(xi[1])
+    if int(p[P_STOPMODE]) == 0 and not stopped and max(ax, ay) <= p[P_EPS]:
+        stopped = True
+        s[S_STOPPED] = 1.0
+        s[S_STOP_TIME] = t
+    s[S_GATE] = 1.0 if (ready and not stopped) else 0.0
+    s[S_RATE] = 0.0 if stopped else p[P_LAM]
+    s[S_CX], s[S_CY] = cx, cy
+    if held:
+        go = ready and not stopped
+        s[S_V] = esc_forward_speed(t, yout, ax, p[P_WX], cx) if go else 0.0
+        s[S_OMEGA] = esc_forward_speed(t, yout, ay, p[P_WY], cy) if go else 0.0
+        if ready:
+            xc[X_E] = e + dt * hpf_rate(e, y, h)
+        xc[X_AX] = ax - dt * s[S_RATE] * (ax - s[S_JX])
+        xc[X_AY] = ay - dt * s[S_RATE] * (ay - s[S_JY])
+    s[S_HAVE_PREV] = 1.0
+    s[S_PREV_T] = t
+    s[S_PREV_AX], s[S_PREV_AY] = ax, ay
+    s[S_PREV_UX], s[S_PREV_UY] = s[S_V], s[S_OMEGA]
+
+
+@kernel
+def _command(p, s, xc, t, y):
+    yh = y - p[P_H] * xc[X_E]
+    g = s[S_GATE]
+    return (g * esc_forward_speed(t, yh, max(xc[X_AX], 0.0), p[P_WX], s[S_CX]),
+            g * esc_forward_speed(t, yh, max(xc[X_AY], 0.0), p[P_WY], s[S_CY]))
+
+
+@kernel
+def _deriv(p, s, xc, t, y):
+    r = s[S_RATE]
+    return (hpf_rate(xc[X_E], y, p[P_H]), -r * (xc[X_AX] - s[S_JX]), -r * (xc[X_AY] - s[S_JY]),
+            0.0)
+
+
+@kernel
+def _log(p, s, xc, row):
+    row[0] = s[S_YLAST]
+    row[1] = s[S_YOUT]
+    row[2] = xc[X_E]
+    row[3] = max(xc[X_AX], xc[X_AY])
+    row[4] = xc[X_AX]
+    row[5] = xc[X_AY]
+    row[6] = s[S_JX]
+    row[7] = s[S_JY]
+    row[8] = s[S_STOPPED]
+    row[9] = s[S_STOP_TIME]
+    row[10] = s[S_DROPOUTS]
+    row[11] = s[S_UPDATES]
+    row[12] = s[S_XI]
+    row[13] = s[S_XI + 1]
+
+
+@kernel
+def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
+    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec,
+                       start, cfg, noise, out)
+
+
+def _five(v: Positive5) -> list[float]:
+    return [float(v)] * 5 if isinstance(v, float | int) else [float(x) for x in v]
+
+
+class SingleIntegrator(Controller):
+    """The reconstructed single-integrator design (ECC 2024) on a holonomic point robot."""
+
+    name = "single-integrator"
+    summary = ("single-integrator design (ECC 2024, reconstructed): per-axis law, adaptation "
+               "and GEKF on a holonomic point robot")
+    robot_kind: ClassVar[str] = "holonomic"
+    Params = SingleIntegratorParams
+    kernels = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, N_CONT,
+                                len(SIGNALS))
+    signal_names = SIGNALS
+
+    @classmethod
+    def pack(cls, params: SingleIntegratorParams) -> np.ndarray:
+        p = np.zeros(N_PARAMS)
+        p[P_WX] = params.dither_frequency
+        p[P_WY] = params.dither_frequency * params.frequency_ratio
+        p[P_C] = params.objective_gain
+        p[P_H] = params.hpf_gain
+        p[P_A0] = params.initial_amplitude
+        p[P_LAM] = params.adaptation_rate
+        p[P_EPS] = params.stop_threshold
+        p[P_DT] = params.sample_time
+        p[P_N] = params.substeps
+        p[P_R] = params.measurement_noise
+        p[P_HPFINIT] = 0.0 if params.hpf_init == "rest" else 1.0
+        p[P_STOPMODE] = 0.0 if params.stop_mode == "latch" else 1.0
+        p[P_KAPPA] = params.objective_gain_exponent
+        p[P_Q:P_Q + 5] = _five(params.process_noise)
+        p[P_P0:P_P0 + 5] = _five(params.initial_covariance)
+        return p
+
+    def step(self, t: float, measurement: float | None,
+             heading: float | None = None) -> PointCommand:   # type: ignore[override]
+        """One sample; returns the velocity ``(vx, vy)`` of the point robot (m/s)."""
+        super().step(t, measurement, 0.0 if heading is None else heading)
+        return PointCommand(float(self.s[S_V]), float(self.s[S_OMEGA]))
