@@ -1,6 +1,18 @@
 """sourceseek: model-free source seeking by wheeled robots with extremum seeking control."""
 
-from .controllers import REGISTRY, Command, Controller, Durr, GekfEsc, controller_class
+from .controllers import (
+                          REGISTRY,
+                          Cochran,
+                          Command,
+                          Controller,
+                          Durr,
+                          GekfEsc,
+                          PointCommand,
+                          Scheinker,
+                          SingleIntegrator,
+                          Zhang,
+                          controller_class,
+)
 from .errors import ParameterError, ScenarioError, SourceseekError, UnknownNameError
 from .fields import Field, QuadraticField
 from .results import RunResult
@@ -10,6 +22,7 @@ from .sim import simulate
 
 __version__ = "0.1.0"
 
-__all__ = ["REGISTRY", "Command", "Controller", "Durr", "Field", "GekfEsc", "MeasurementNoise",
-           "ParameterError", "QuadraticField", "RunResult", "ScenarioError", "SourceseekError",
-           "Unicycle", "UnknownNameError", "controller_class", "simulate"]
+__all__ = ["REGISTRY", "Cochran", "Command", "Controller", "Durr", "Field", "GekfEsc",
+           "MeasurementNoise", "ParameterError", "PointCommand", "QuadraticField", "RunResult",
+           "ScenarioError", "Scheinker", "SingleIntegrator", "SourceseekError", "Unicycle",
+           "UnknownNameError", "Zhang", "controller_class", "simulate"]
