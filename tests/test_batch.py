@@ -82,7 +82,7 @@ runner = CliRunner()
 def test_compare_cli(tmp_path):
     js = tmp_path / "c.json"
     res = runner.invoke(app, ["compare", "paper-sim-noisy", "--runs", "3", "--out", str(tmp_path),
-                              "--json", str(js), "--noise", "0.05"])
+                              "--json", str(js), "--noise", "0.05", "-c", "gekf", "-c", "durr"])
     assert res.exit_code == 0, res.output
     data = json.loads(js.read_text())
     assert data["scenario"] == "paper-sim-noisy" and data["noise_std"] == 0.05

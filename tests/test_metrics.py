@@ -10,6 +10,8 @@ def test_time_to_stay_within():
     d = np.array([5, 4, 0.01, 3, 0.02, 0.01, 0.0, 0.04, 0.01, 0.0])
     assert time_to_stay_within(T, d, 0.05) == 4.0          # entered at 2, left at 3, back at 4
     assert time_to_stay_within(T, d, 10.0) == 0.0
+    assert time_to_stay_within(T, d, 0.05, min_dwell=5.0) == 4.0   # stays exactly 5 s
+    assert time_to_stay_within(T, d, 0.05, min_dwell=5.5) is None  # not long enough
     d[-1] = 1.0
     assert time_to_stay_within(T, d, 0.05) is None          # not within at the end
 
@@ -26,7 +28,7 @@ def test_compute_metrics_hand_values():
     v = np.r_[np.ones(8), 0.0, 0.0]
     m = compute_metrics(T, pos, v, 1.0, np.array([1.0, 1.0]), radius=0.2)
     assert m.final_distance_m == 0.0
-    assert m.time_to_source_s == 8.0                     # 1/9 m at t = 8 is within 0.2
+    assert m.time_to_source_s == 8.0        # 1/9 m at t = 8 is within 0.2, and stays 1 s >= 0.9 s
     assert m.stop_time_s == 8.0 and m.stopped and m.reached
     assert m.residual_oscillation_m == 0.0             # last 10 %: t >= 8.1, i.e. t = 9 only
     assert m.path_length_m == 1.0

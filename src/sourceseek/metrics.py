@@ -19,7 +19,7 @@ class Metrics:
     ----------
     time_to_source_s
         First time after which the robot stays within ``radius`` of the source to the end of the
-        run (s), or None if it is not within ``radius`` at the end.
+        run (s), or None if it does not stay there for at least the last 10 % of the run.
     final_distance_m
         Distance to the source at the end of the run (m).
     stop_time_s
@@ -49,13 +49,17 @@ def distance_to_source(position: NDArray, source: NDArray) -> NDArray:
     return np.hypot(position[:, 0] - source[..., 0], position[:, 1] - source[..., 1])
 
 
-def time_to_stay_within(t: NDArray, distance: NDArray, radius: float) -> float | None:
-    """First time after which ``distance <= radius`` holds to the end, or None."""
+def time_to_stay_within(t: NDArray, distance: NDArray, radius: float,
+                        min_dwell: float = 0.0) -> float | None:
+    """First time after which ``distance <= radius`` holds to the end, if it then holds for at
+    least ``min_dwell`` seconds; else None."""
     outside = np.flatnonzero(distance > radius)
     if outside.size == 0:
         return float(t[0])
     last = outside[-1]
-    return None if last == t.size - 1 else float(t[last + 1])
+    if last == t.size - 1 or t[-1] - t[last + 1] < min_dwell:
+        return None
+    return float(t[last + 1])
 
 
 def time_of_stop(t: NDArray, v: NDArray) -> float | None:
@@ -73,7 +77,9 @@ def compute_metrics(t: NDArray, position: NDArray, v: NDArray, path_length: floa
     if radius <= 0:
         raise ValueError(f"metric radius must be > 0 m; got {radius}")
     d = distance_to_source(position, source)
-    tts = time_to_stay_within(t, d, radius)
+    # "reached" must mean more than a lucky last sample of an oscillating robot: it has to stay
+    # within the radius for the whole window the residual oscillation is measured over
+    tts = time_to_stay_within(t, d, radius, min_dwell=RESIDUAL_FRACTION * (t[-1] - t[0]))
     stop = time_of_stop(t, v)
     tail = t >= t[0] + (1.0 - RESIDUAL_FRACTION) * (t[-1] - t[0])
     return Metrics(time_to_source_s=tts, final_distance_m=float(d[-1]), stop_time_s=stop,
