@@ -34,7 +34,7 @@ def solve_ivp_run(scenario, duration):
     ctrl: GekfEsc = scenario.make_controller("gekf")
     pr = ctrl.params
     field = scenario.field.build()
-    w, c, h, om = pr.dither_frequency, pr.objective_gain, pr.hpf_gain, pr.turn_rate
+    w, c, h = pr.dither_frequency, pr.objective_gain, pr.hpf_gain
     dt = pr.sample_time
     p, s, xc = ctrl.p, ctrl.s, ctrl.xc
     ctrl.reset(0.0, scenario.robot.heading)
@@ -86,7 +86,8 @@ def main() -> None:
     ivp_wall = time.perf_counter() - t0
     print(f"  scipy solve_ivp (RK45, max_step {sc.plant_step:g} s) of the same loop: "
           f"{ivp_wall:.1f} s; ratio {ivp_wall / wall:.0f}x")
-    print(f"    final positions agree to {np.hypot(X[0] - run['x'][-1], X[1] - run['y'][-1]):.1e} m")
+    gap = np.hypot(X[0] - run["x"][-1], X[1] - run["y"][-1])
+    print(f"    final positions agree to {gap:.1e} m")
 
 
 def cold_compile_seconds() -> float:

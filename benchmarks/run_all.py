@@ -1,6 +1,9 @@
 """Every benchmark, printed (``make bench``)."""
 
+import bench_compare
 import bench_core
 
 if __name__ == "__main__":
     bench_core.main()
+    print()
+    bench_compare.main()

@@ -109,7 +109,8 @@ def run_batch(scenario: Scenario, specs: Sequence[RunSpec], *,
         ctrl = controller_class(spec.controller)(**{**base[spec.controller], **spec.params})
         run = simulate(ctrl, field_, robot, duration, clock=scenario.clock,
                        plant_step=scenario.plant_step, noise=noise, seed=spec.seed,
-                       metric_radius=scenario.metric_radius, scenario=scenario.name)
+                       metric_radius=scenario.metric_radius, scenario=scenario.name,
+                       controller_signals=any(k in ctrl.signal_names for k in keep))
         kept = None
         if keep:
             step = max(1, int(round(keep_every / ctrl.params.sample_time)))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -17,7 +18,8 @@ from .scenario import builtin_names, load_scenario, run_scenario
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Model-free source seeking by wheeled robots (extremum seeking + GEKF).")
-console = Console()
+# Wide enough for the statistics tables when the output goes to a file or a pipe.
+console = Console(width=None if sys.stdout.isatty() else 160)
 err_console = Console(stderr=True)
 
 

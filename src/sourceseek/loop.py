@@ -57,13 +57,15 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
                 out):
     """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
 
-    ``cfg`` is ``[t0, n_samples, dt, n_sub, continuous, log_every, sensor_offset, holonomic]``
+    ``cfg`` is ``[t0, n_samples, dt, n_sub, continuous, log_every, sensor_offset, holonomic,
+    log_controller]``
     (see :func:`loop_config`); a holonomic plant reads the command as ``(vx, vy)``. The
     fine-step state lives in scalars and 4-tuples, not arrays, so that the compiler keeps it in
     registers: this loop is where a run spends its time.
     """
     t0, n_samples, dt, n_sub = cfg[0], int(cfg[1]), cfg[2], int(cfg[3])
     continuous, log_every, offset, holo = cfg[4] > 0.0, int(cfg[5]), cfg[6], cfg[7] > 0.0
+    n_log = n_log if cfg[8] > 0.0 else 0   # batches that keep only metrics skip the design's log
     s = np.zeros(n_state)
     xc_arr = np.zeros(XC_SIZE)
     init(cp, s, xc_arr, t0, start[THETA])
@@ -96,9 +98,10 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
             out[r, 5] = v
             out[r, 6] = w
             out[r, 7] = field_value_kernel(spec, x, y, t)
-            log(cp, s, xc_arr, row)
-            for i in range(n_log):
-                out[r, N_BASE + i] = row[i]
+            if n_log > 0:
+                log(cp, s, xc_arr, row)
+                for i in range(n_log):
+                    out[r, N_BASE + i] = row[i]
             r += 1
         if k == n_samples:
             break
@@ -150,8 +153,9 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
 
 
 def loop_config(t0: float, n_samples: int, dt: float, n_sub: int, continuous: bool,
-                log_every: int, sensor_offset: float, holonomic: bool = False) -> np.ndarray:
+                log_every: int, sensor_offset: float, holonomic: bool = False,
+                log_controller: bool = True) -> np.ndarray:
     """The scalar settings of :func:`closed_loop`, packed so that every design's wrapper keeps
     one short, stable signature."""
     return np.array([t0, n_samples, dt, n_sub, 1.0 if continuous else 0.0, log_every,
-                     sensor_offset, 1.0 if holonomic else 0.0])
+                     sensor_offset, 1.0 if holonomic else 0.0, 1.0 if log_controller else 0.0])

@@ -44,7 +44,8 @@ def fine_substeps(sample_time: float, plant_step: float) -> int:
 def simulate(controller: Controller, field: Field, robot: Unicycle, duration: float, *,
              clock: Clock = "continuous", plant_step: float = 1e-3,
              noise: MeasurementNoise | None = None, seed: int = 0, log_every: int = 1,
-             metric_radius: float = 0.05, scenario: str = "") -> RunResult:
+             metric_radius: float = 0.05, scenario: str = "",
+             controller_signals: bool = True) -> RunResult:
     """Simulate one closed-loop run and return every signal.
 
     Parameters
@@ -64,6 +65,8 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
         Measurement noise model and the seed of its generator.
     log_every
         Keep every n-th controller sample (the final sample is always kept).
+    controller_signals
+        Log the design's internal signals too (a batch that keeps only metrics turns it off).
     """
     if clock not in CLOCKS:
         raise ParameterError("simulate", "clock", clock, "one of 'continuous', 'sampled'")
@@ -82,18 +85,19 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     noise_arr = noise.draw(rng, n_samples + 1)
     k = controller.kernels
     n_rows = n_samples // int(log_every) + 2
-    out = np.zeros((n_rows, N_BASE + k.n_log))
+    n_log = k.n_log if controller_signals else 0
+    out = np.empty((n_rows, N_BASE + n_log))
     start = np.array([robot.start[0], robot.start[1], robot.heading, 0.0])
     holonomic = controller.robot_kind == "holonomic"
     cfg = loop_config(0.0, n_samples, dt, n_sub, continuous, int(log_every),
-                      0.0 if holonomic else robot.sensor_offset, holonomic)
+                      0.0 if holonomic else robot.sensor_offset, holonomic, controller_signals)
     r = k.run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
     data: NDArray = out[:r]
     signals = {name: data[:, i] for i, name in enumerate(BASE_SIGNALS)}
     if holonomic:   # the command is a velocity; "v" is then the speed, as the metrics expect
         signals["vx"], signals["vy"] = signals.pop("v"), signals.pop("omega")
         signals["v"] = np.hypot(signals["vx"], signals["vy"])
-    for i, name in enumerate(controller.signal_names):
+    for i, name in enumerate(controller.signal_names[:n_log]):
         signals.setdefault(name, data[:, N_BASE + i])
     return RunResult(controller=controller.name, params=controller.params.model_dump(),
                      scenario=scenario, seed=seed, clock=clock, signals=signals,
