@@ -34,7 +34,7 @@ def solve_ivp_run(scenario, duration):
     ctrl: GekfEsc = scenario.make_controller("gekf")
     pr = ctrl.params
     field = scenario.field.build()
-    w, c, h = pr.dither_frequency, pr.objective_gain, pr.hpf_gain
+    w, h = pr.dither_frequency, pr.hpf_gain
     dt = pr.sample_time
     p, s, xc = ctrl.p, ctrl.s, ctrl.xc
     ctrl.reset(0.0, scenario.robot.heading)
@@ -43,6 +43,7 @@ def solve_ivp_run(scenario, duration):
     def rhs(t, X):
         x, y, th, e, a = X
         f = field.value((x, y), t)
+        c = s[K.S_CEFF]   # the objective gain c (a / a0)^kappa, held over the sample
         v = s[K.S_GATE] * math.sqrt(w) * (c * (f - h * e) * math.sin(w * t) + a * math.cos(w * t))
         return [v * math.cos(th), v * math.sin(th), s[K.S_OMEGA], -h * e + f,
                 -s[K.S_RATE] * (a - s[K.S_J])]
