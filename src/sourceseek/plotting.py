@@ -33,7 +33,7 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
     ax_x, ax_y, ax_xy = axes
     src = runs[0].source
     if field is not None:
-        _contour(ax_xy, field, runs)
+        _contour(ax_xy, field, np.vstack([r.position for r in runs] + [src[None, :]]))
     # draw the first run (the proposed design) last, on top of the baseline's wide oscillation
     for i, run in reversed(list(enumerate(runs))):
         colour, label = style(run.controller, i)
@@ -64,8 +64,8 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
     return fig
 
 
-def _contour(ax, field: Field, runs: Sequence[RunResult]) -> None:
-    pts = np.vstack([r.position for r in runs] + [runs[0].source[None, :]])
+def _contour(ax, field: Field, pts: np.ndarray) -> None:
+    """The field's contour lines over the box around ``pts`` (n, 2)."""
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = 0.15 * max(hi - lo) + 0.05
     gx, gy = np.meshgrid(np.linspace(lo[0] - pad, hi[0] + pad, 120),
@@ -145,13 +145,8 @@ def time_to_source_boxplot(values: dict[str, list[float]], n_runs: dict[str, int
 def trajectories_figure(trajs: dict[str, dict], field: Field, source: np.ndarray) -> Figure:
     """One trajectory per controller over the field's contour."""
     fig, ax = plt.subplots(figsize=(6.5, 6), layout="constrained")
-    pts = np.vstack([np.column_stack([s["x"], s["y"]]) for s in trajs.values()] + [source[None]])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    pad = 0.15 * max(hi - lo) + 0.05
-    gx, gy = np.meshgrid(np.linspace(lo[0] - pad, hi[0] + pad, 120),
-                         np.linspace(lo[1] - pad, hi[1] + pad, 120))
-    vals = np.asarray(field.value(np.column_stack([gx.ravel(), gy.ravel()]))).reshape(gx.shape)
-    ax.contour(gx, gy, vals, levels=15, colors="0.75", linewidths=0.6)
+    _contour(ax, field, np.vstack([np.column_stack([s["x"], s["y"]]) for s in trajs.values()]
+                                  + [source[None]]))
     for i, (name, s) in enumerate(trajs.items()):
         colour, label = style(name.split("[")[0], i)
         ax.plot(s["x"], s["y"], color=colour, lw=0.6, label=name)

@@ -40,12 +40,25 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from .._jit import inline_kernel
 from ..errors import ParameterError
 
 # Layout shared by every design: the held command lives at the front of the discrete state.
 S_V = 0
 S_OMEGA = 1
 XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
+
+
+@inline_kernel
+def accept_measurement(s, y, i_last, i_dropouts):
+    """The dropout rule every design follows: a non-finite measurement is counted in
+    ``s[i_dropouts]`` and replaced by the last valid one, ``s[i_last]`` (NaN before the first).
+    Returns ``(valid, y to use)``."""
+    if y != y or abs(y) == math.inf:
+        s[i_dropouts] += 1.0
+        return False, s[i_last]
+    s[i_last] = y
+    return True, y
 
 
 class ControllerKernels(NamedTuple):

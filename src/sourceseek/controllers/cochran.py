@@ -17,19 +17,19 @@ here; the tests check that it climbs and then circles within a bounded ring.
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
 from ..loop import closed_loop
-from .base import Controller, ControllerKernels, ParamsModel
+from .base import Controller, ControllerKernels
 from .hpf_design import (
     N_CONT,
     N_STATE,
     P_LAW,
     SIGNALS,
+    HpfParams,
     command_hpf,
     deriv_hpf,
     init_hpf,
@@ -39,7 +39,7 @@ from .hpf_design import (
 )
 
 
-class CochranParams(ParamsModel):
+class CochranParams(HpfParams):
     """Parameters of the angular-velocity seeker (SI units)."""
 
     forward_speed: float = Field(0.05, gt=0, description="[V_c] constant forward speed, m/s",
@@ -50,11 +50,6 @@ class CochranParams(ParamsModel):
                                     json_schema_extra={"symbol": "a"})
     objective_gain: float = Field(200.0, gt=0, description="[c] demodulation gain",
                                   json_schema_extra={"symbol": "c"})
-    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s",
-                            json_schema_extra={"symbol": "h"})
-    sample_time: float = Field(0.01, gt=0, description="[dt] controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
-    hpf_init: Literal["rest", "zero"] = Field("rest", description="HPF state at rest or 0")
 
 
 P_V, P_W, P_A, P_C = range(P_LAW, P_LAW + 4)

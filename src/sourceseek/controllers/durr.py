@@ -14,19 +14,18 @@ Whether the paper's baseline used the high-pass filter is not stated; it is kept
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
 from ..loop import closed_loop
-from .base import Controller, ControllerKernels, ParamsModel
+from .base import Controller, ControllerKernels
 from .hpf_design import (
     N_CONT,
     N_STATE,
     P_LAW,
     SIGNALS,
+    HpfParams,
     command_hpf,
     deriv_hpf,
     init_hpf,
@@ -37,7 +36,7 @@ from .hpf_design import (
 from .unicycle_law import esc_forward_speed
 
 
-class DurrParams(ParamsModel):
+class DurrParams(HpfParams):
     """Parameters of the Dürr et al. baseline (paper symbols in brackets; SI units)."""
 
     dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
@@ -46,14 +45,8 @@ class DurrParams(ParamsModel):
                                   json_schema_extra={"symbol": "c"})
     turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
                              json_schema_extra={"symbol": "Omega"})
-    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s (0 = no HPF)",
-                            json_schema_extra={"symbol": "h"})
     amplitude: float = Field(1.0, gt=0, description="[a] constant dither amplitude",
                              json_schema_extra={"symbol": "a"})
-    sample_time: float = Field(0.01, gt=0, description="[dt] controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
-    hpf_init: Literal["rest", "zero"] = Field(
-        "rest", description="e(0) = y(0)/h (filter at rest) or e(0) = 0")
 
 
 P_W, P_C, P_A, P_OMEGA = range(P_LAW, P_LAW + 4)

@@ -36,13 +36,48 @@ from pydantic import Field, field_validator
 from .._jit import inline_kernel, kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
 from ..loop import closed_loop
-from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, option_code
+from .base import (
+    S_OMEGA,
+    S_V,
+    Controller,
+    ControllerKernels,
+    ParamsModel,
+    accept_measurement,
+    option_code,
+)
 from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
 
 Positive5 = float | list[float]
 
 
-class GekfEscParams(ParamsModel):
+class GekfParams(ParamsModel):
+    """The GEKF's parameters, shared by every design that estimates its gradient with one."""
+
+    substeps: int = Field(10, ge=1, le=10000, description="[N] Euler substeps of the prediction",
+                          json_schema_extra={"symbol": "N"})
+    process_noise: Positive5 = Field(0.0005, description="[Q] process noise: q (Q = q I) or the "
+                                     "5 diagonal entries", json_schema_extra={"symbol": "Q"})
+    measurement_noise: float = Field(0.00999, gt=0, description="[R] measurement noise variance",
+                                     json_schema_extra={"symbol": "R"})
+    initial_covariance: Positive5 = Field(4.0, description="[P0] initial covariance: p (P0 = p I)"
+                                          " or the 5 diagonal entries",
+                                          json_schema_extra={"symbol": "P0"})
+
+    @field_validator("process_noise", "initial_covariance")
+    @classmethod
+    def _positive5(cls, v: Positive5) -> Positive5:
+        vals = [v] if isinstance(v, float | int) else list(v)
+        if len(vals) not in (1, 5) or not all(math.isfinite(x) and x > 0 for x in vals):
+            raise ValueError("must be one positive number or five positive numbers")
+        return v
+
+
+def five(v: Positive5) -> list[float]:
+    """A scalar or 5-list covariance setting as the 5 diagonal entries."""
+    return [float(v)] * 5 if isinstance(v, float | int) else [float(x) for x in v]
+
+
+class GekfEscParams(GekfParams):
     """Parameters of the paper's design (paper symbols in brackets; SI units)."""
 
     dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
@@ -61,15 +96,6 @@ class GekfEscParams(ParamsModel):
                                   json_schema_extra={"symbol": "eps"})
     sample_time: float = Field(0.01, gt=0, description="[dt] GEKF/controller sample time, s",
                                json_schema_extra={"symbol": "dt"})
-    substeps: int = Field(10, ge=1, le=10000, description="[N] Euler substeps of the prediction",
-                          json_schema_extra={"symbol": "N"})
-    process_noise: Positive5 = Field(0.0005, description="[Q] process noise: q (Q = q I) or the "
-                                     "5 diagonal entries", json_schema_extra={"symbol": "Q"})
-    measurement_noise: float = Field(0.00999, gt=0, description="[R] measurement noise variance",
-                                     json_schema_extra={"symbol": "R"})
-    initial_covariance: Positive5 = Field(4.0, description="[P0] initial covariance: p (P0 = p I)"
-                                          " or the 5 diagonal entries",
-                                          json_schema_extra={"symbol": "P0"})
     # -- readings of the paper's ambiguities (DESIGN.md section 2; "paper" = literal) --------
     j_mode: Literal["norm", "abs_sum", "signed_sum"] = Field(
         "norm", description="[#1] J from the two LBS entries; signed_sum is literal (a >= 0 kept)")
@@ -105,13 +131,6 @@ class GekfEscParams(ParamsModel):
     amplitude_floor: float = Field(1e-3, gt=0, description="[#3] a clamp for the paper "
                                    "parametrisation's division by a")
 
-    @field_validator("process_noise", "initial_covariance")
-    @classmethod
-    def _positive5(cls, v: Positive5) -> Positive5:
-        vals = [v] if isinstance(v, float | int) else list(v)
-        if len(vals) not in (1, 5) or not all(math.isfinite(x) and x > 0 for x in vals):
-            raise ValueError("must be one positive number or five positive numbers")
-        return v
 
 
 # -- packed parameter indices ------------------------------------------------------------------
@@ -239,12 +258,7 @@ def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
 
 @kernel
 def _sample(p, s, xc, t, y, heading, held):
-    valid = not (y != y or abs(y) == math.inf)
-    if valid:
-        s[S_YLAST] = y
-    else:
-        s[S_DROPOUTS] += 1.0
-        y = s[S_YLAST]
+    valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     dt = p[P_DT]
     h = p[P_H]
     if heading != heading:  # no heading measured: integrate our own turn-rate command
@@ -367,10 +381,6 @@ KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STAT
                             len(SIGNALS))
 
 
-def _five(v: Positive5) -> list[float]:
-    return [float(v)] * 5 if isinstance(v, float | int) else [float(x) for x in v]
-
-
 class GekfEsc(Controller):
     """The paper's unicycle ESC with amplitude adaptation, GEKF gradient estimation and stop rule.
 
@@ -413,8 +423,8 @@ class GekfEsc(Controller):
         p[P_SCALING] = params.objective_gain_exponent
         p[P_GUARD] = params.singularity_guard
         p[P_AMIN] = params.amplitude_floor
-        p[P_Q:P_Q + 5] = _five(params.process_noise)
-        p[P_P0:P_P0 + 5] = _five(params.initial_covariance)
+        p[P_Q:P_Q + 5] = five(params.process_noise)
+        p[P_P0:P_P0 + 5] = five(params.initial_covariance)
         return p
 
     @property

@@ -15,13 +15,26 @@ Packed parameters start with ``[h, sample_time, hpf_init]``; the law's own follo
 
 from __future__ import annotations
 
-import math
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
 from .._jit import inline_kernel, kernel
-from .base import S_OMEGA, S_V
+from .base import S_OMEGA, S_V, ParamsModel, accept_measurement, option_code
 from .unicycle_law import hpf_rate, hpf_rest_state
+
+
+class HpfParams(ParamsModel):
+    """The parameters every fixed-amplitude HPF design has (its own follow in its subclass)."""
+
+    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s (0 = no HPF)",
+                            json_schema_extra={"symbol": "h"})
+    sample_time: float = Field(0.01, gt=0, description="[dt] controller sample time, s",
+                               json_schema_extra={"symbol": "dt"})
+    hpf_init: Literal["rest", "zero"] = Field(
+        "rest", description="e(0) = y(0)/h (filter at rest) or e(0) = 0")
+
 
 P_H, P_DT, P_HPFINIT = 0, 1, 2
 P_LAW = 3
@@ -41,12 +54,7 @@ def init_hpf(p, s, xc, t0, heading0):
 
 @inline_kernel
 def sample_hpf(law, p, s, xc, t, y, heading, held):
-    valid = not (y != y or abs(y) == math.inf)
-    if valid:
-        s[S_YLAST] = y
-    else:
-        s[S_DROPOUTS] += 1.0
-        y = s[S_YLAST]
+    valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     h = p[P_H]
     if valid and s[S_READY] == 0.0:
         s[S_READY] = 1.0
@@ -85,8 +93,7 @@ def log_hpf(p, s, xc, row):
     row[3] = s[S_DROPOUTS]
 
 
-def pack_hpf(params, law_values: list[float]) -> np.ndarray:
+def pack_hpf(params: HpfParams, law_values: list[float]) -> np.ndarray:
     """``[h, sample_time, hpf_init code, *law_values]``."""
-    from .base import option_code
     return np.array([params.hpf_gain, params.sample_time, option_code(params, "hpf_init"),
                      *law_values], dtype=float)

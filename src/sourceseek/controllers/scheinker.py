@@ -19,19 +19,19 @@ gain, ``alpha k = 0.3``, at the paper's w and Omega.
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
 from ..loop import closed_loop
-from .base import Controller, ControllerKernels, ParamsModel
+from .base import Controller, ControllerKernels
 from .hpf_design import (
     N_CONT,
     N_STATE,
     P_LAW,
     SIGNALS,
+    HpfParams,
     command_hpf,
     deriv_hpf,
     init_hpf,
@@ -41,7 +41,7 @@ from .hpf_design import (
 )
 
 
-class ScheinkerParams(ParamsModel):
+class ScheinkerParams(HpfParams):
     """Parameters of the bounded-update forward-velocity seeker (SI units)."""
 
     dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
@@ -52,11 +52,6 @@ class ScheinkerParams(ParamsModel):
                         json_schema_extra={"symbol": "k"})
     turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
                              json_schema_extra={"symbol": "Omega"})
-    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s",
-                            json_schema_extra={"symbol": "h"})
-    sample_time: float = Field(0.01, gt=0, description="[dt] controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
-    hpf_init: Literal["rest", "zero"] = Field("rest", description="HPF state at rest or 0")
 
 
 P_W, P_VMAX, P_K, P_OMEGA = range(P_LAW, P_LAW + 4)

@@ -33,13 +33,19 @@ from pydantic import Field, field_validator
 from .._jit import kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
 from ..loop import closed_loop
-from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, PointCommand
+from .base import (
+    S_OMEGA,
+    S_V,
+    Controller,
+    ControllerKernels,
+    PointCommand,
+    accept_measurement,
+)
+from .gekf_esc import GekfParams, five
 from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
 
-Positive5 = float | list[float]
 
-
-class SingleIntegratorParams(ParamsModel):
+class SingleIntegratorParams(GekfParams):
     """Parameters of the reconstructed single-integrator design (SI units)."""
 
     dither_frequency: float = Field(120.0, gt=0, description="[w] x-axis dither frequency, rad/s",
@@ -59,22 +65,10 @@ class SingleIntegratorParams(ParamsModel):
                                   json_schema_extra={"symbol": "eps"})
     sample_time: float = Field(0.01, gt=0, description="[dt] GEKF/controller sample time, s",
                                json_schema_extra={"symbol": "dt"})
-    substeps: int = Field(10, ge=1, le=10000, description="[N] Euler substeps of the prediction")
-    process_noise: Positive5 = Field(0.0005, description="[Q] q or the 5 diagonal entries")
-    measurement_noise: float = Field(0.00999, gt=0, description="[R] measurement noise variance")
-    initial_covariance: Positive5 = Field(4.0, description="[P0] p or the 5 diagonal entries")
     objective_gain_exponent: float = Field(0.5, ge=0, le=1, description="[kappa] c_i = c (a_i / "
                                            "a0)^kappa, as in the unicycle design")
     hpf_init: Literal["rest", "zero"] = Field("rest", description="HPF state at rest or 0")
     stop_mode: Literal["latch", "never"] = Field("latch", description="stop rule on or off")
-
-    @field_validator("process_noise", "initial_covariance")
-    @classmethod
-    def _positive5(cls, v: Positive5) -> Positive5:
-        vals = [v] if isinstance(v, float | int) else list(v)
-        if len(vals) not in (1, 5) or not all(math.isfinite(x) and x > 0 for x in vals):
-            raise ValueError("must be one positive number or five positive numbers")
-        return v
 
     @field_validator("frequency_ratio")
     @classmethod
@@ -135,12 +129,7 @@ def _regressor(w, c, a, y1, t1, dt, u1, held):
 
 @kernel
 def _sample(p, s, xc, t, y, heading, held):
-    valid = not (y != y or abs(y) == math.inf)
-    if valid:
-        s[S_YLAST] = y
-    else:
-        s[S_DROPOUTS] += 1.0
-        y = s[S_YLAST]
+    valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     dt, h = p[P_DT], p[P_H]
     xi = s[S_XI:S_XI + N_GEKF]
     P = s[S_P:S_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF))
@@ -232,10 +221,6 @@ def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
                        start, cfg, noise, out)
 
 
-def _five(v: Positive5) -> list[float]:
-    return [float(v)] * 5 if isinstance(v, float | int) else [float(x) for x in v]
-
-
 class SingleIntegrator(Controller):
     """The reconstructed single-integrator design (ECC 2024) on a holonomic point robot."""
 
@@ -264,8 +249,8 @@ class SingleIntegrator(Controller):
         p[P_HPFINIT] = 0.0 if params.hpf_init == "rest" else 1.0
         p[P_STOPMODE] = 0.0 if params.stop_mode == "latch" else 1.0
         p[P_KAPPA] = params.objective_gain_exponent
-        p[P_Q:P_Q + 5] = _five(params.process_noise)
-        p[P_P0:P_P0 + 5] = _five(params.initial_covariance)
+        p[P_Q:P_Q + 5] = five(params.process_noise)
+        p[P_P0:P_P0 + 5] = five(params.initial_covariance)
         return p
 
     def step(self, t: float, measurement: float | None,

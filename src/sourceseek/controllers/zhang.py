@@ -17,17 +17,16 @@ a 0.05 m position dither and ``c a = 0.3``, the paper's averaged gain, at the pa
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
-from .base import Controller, ParamsModel
+from .base import Controller
 from .durr import KERNELS, pack_forward_speed_law
-from .hpf_design import SIGNALS
+from .hpf_design import SIGNALS, HpfParams
 
 
-class ZhangParams(ParamsModel):
+class ZhangParams(HpfParams):
     """Parameters of Zhang et al.'s forward-velocity seeker (SI units)."""
 
     dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
@@ -38,11 +37,6 @@ class ZhangParams(ParamsModel):
                                   json_schema_extra={"symbol": "c"})
     turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
                              json_schema_extra={"symbol": "Omega"})
-    hpf_gain: float = Field(1.0, ge=0, description="[h] washout filter gain, 1/s",
-                            json_schema_extra={"symbol": "h"})
-    sample_time: float = Field(0.01, gt=0, description="[dt] controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
-    hpf_init: Literal["rest", "zero"] = Field("rest", description="washout state at rest or 0")
 
 
 class Zhang(Controller):
