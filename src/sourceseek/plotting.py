@@ -33,7 +33,7 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
     ax_x, ax_y, ax_xy = axes
     src = runs[0].source
     if field is not None:
-        _contour(ax_xy, field, np.vstack([r.position for r in runs] + [src[None, :]]))
+        _contour(ax_xy, field, np.vstack([r.position for r in runs] + [np.atleast_2d(src)]))
     # draw the first run (the proposed design) last, on top of the baseline's wide oscillation
     for i, run in reversed(list(enumerate(runs))):
         colour, label = style(run.controller, i)
@@ -45,12 +45,15 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
         if stop is not None:
             for ax in (ax_x, ax_y):
                 ax.axvline(stop, color=colour, ls=":", lw=1)
-    for ax, coord, name in ((ax_x, src[0], "x"), (ax_y, src[1], "y")):
-        ax.axhline(coord, color="k", ls="--", lw=0.8)
+    track = np.broadcast_to(src, (runs[0].time.size, 2)) if src.ndim == 1 else src
+    for ax, k, name in ((ax_x, 0, "x"), (ax_y, 1, "y")):
+        ax.plot(runs[0].time, track[:, k], color="k", ls="--", lw=0.8)   # the source
         ax.set_xlabel("t (s)")
         ax.set_ylabel(f"{name} (m)")
         ax.grid(alpha=0.3)
-    ax_xy.plot(*src, marker="*", color="gold", mec="k", ms=14, ls="", label="source")
+    stops = np.unique(np.round(track, 9), axis=0)   # every position the source took
+    ax_xy.plot(stops[:, 0], stops[:, 1], marker="*", color="gold", mec="k", ms=14, ls="",
+               label="source" if len(stops) == 1 else "source positions")
     start = runs[0].position[0]
     ax_xy.plot(*start, marker="o", color="k", ls="", label="start")
     ax_xy.set_xlabel("x (m)")

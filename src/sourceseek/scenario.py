@@ -11,15 +11,23 @@ from __future__ import annotations
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .controllers import REGISTRY, Controller, controller_class
 from .errors import ParameterError, ScenarioError, UnknownNameError
 from .fields import Field as ScalarField
-from .fields import QuadraticField
+from .fields import (
+    GaussianField,
+    LightField,
+    MapField,
+    MovingSource,
+    QuadraticField,
+    ScaledField,
+    SumField,
+)
 from .metrics import DEFAULT_RADIUS
 from .results import RunResult
 from .robots import Unicycle
@@ -31,16 +39,97 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class QuadraticFieldConfig(_Strict):
-    """``[field]`` with ``type = "quadratic"``: see :class:`sourceseek.fields.QuadraticField`."""
+class MovingConfig(_Strict):
+    """``[field.moving]``: the source follows a schedule (see :class:`MovingSource`)."""
+
+    mode: Literal["jump", "linear"] = "jump"
+    times: list[float]
+    positions: list[tuple[float, float]]
+
+
+class _FieldConfig(_Strict):
+    """Keys every ``[field]`` table may have besides its own: scale and offset (normalised
+    intensity) and a schedule that moves the source."""
+
+    scale: float = 1.0
+    offset: float = 0.0
+    moving: MovingConfig | None = None
+
+    def build(self) -> ScalarField:
+        f = self.primitive()
+        if self.scale != 1.0 or self.offset != 0.0:
+            f = ScaledField(f, self.scale, self.offset)
+        if self.moving is not None:
+            f = MovingSource(f, self.moving.times, self.moving.positions, self.moving.mode)
+        return f
+
+    def primitive(self) -> ScalarField:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class QuadraticFieldConfig(_FieldConfig):
+    """``type = "quadratic"``: see :class:`sourceseek.fields.QuadraticField`."""
 
     type: Literal["quadratic"] = "quadratic"
     peak: float = 10.0
     center: tuple[float, float] = (1.0, 1.0)
     curvature: tuple[float, float] | tuple[tuple[float, float], tuple[float, float]] = (1.0, 3.0)
 
-    def build(self) -> ScalarField:
+    def primitive(self) -> ScalarField:
         return QuadraticField(self.peak, self.center, self.curvature)
+
+
+class GaussianFieldConfig(_FieldConfig):
+    """``type = "gaussian"``: see :class:`sourceseek.fields.GaussianField`."""
+
+    type: Literal["gaussian"]
+    peak: float = 1.0
+    center: tuple[float, float] = (0.0, 0.0)
+    sigma: float | tuple[float, float] = 0.5
+
+    def primitive(self) -> ScalarField:
+        return GaussianField(self.peak, self.center, self.sigma)
+
+
+class LightFieldConfig(_FieldConfig):
+    """``type = "light"``: see :class:`sourceseek.fields.LightField`."""
+
+    type: Literal["light"]
+    intensity: float = 1.0
+    center: tuple[float, float] = (0.0, 0.0)
+    height: float = 0.5
+    ambient: float = 0.0
+
+    def primitive(self) -> ScalarField:
+        return LightField(self.intensity, self.center, self.height, self.ambient)
+
+
+class MapFieldConfig(_FieldConfig):
+    """``type = "map"``: a measured grid in a ``.csv`` or ``.npy`` file (path relative to the
+    scenario file)."""
+
+    type: Literal["map"]
+    path: str
+    origin: tuple[float, float] = (0.0, 0.0)
+    spacing: float | tuple[float, float] = 0.1
+
+    def primitive(self) -> ScalarField:
+        return MapField.from_file(self.path, self.origin, self.spacing)
+
+
+class SumFieldConfig(_FieldConfig):
+    """``type = "sum"`` with ``components = [{type = ...}, ...]``."""
+
+    type: Literal["sum"]
+    components: list[FieldConfig] = Field(min_length=1)
+
+    def primitive(self) -> ScalarField:
+        return SumField([c.build() for c in self.components])
+
+
+FieldConfig = Annotated[QuadraticFieldConfig | GaussianFieldConfig | LightFieldConfig
+                        | MapFieldConfig | SumFieldConfig, Field(discriminator="type")]
+SumFieldConfig.model_rebuild()
 
 
 class UnicycleConfig(_Strict):
@@ -75,7 +164,7 @@ class Scenario(_Strict):
     plant_step: float = Field(1e-3, gt=0, le=1e-2, description="largest plant step, s")
     metric_radius: float = Field(DEFAULT_RADIUS, gt=0, description="radius of 'at the source', m")
     seed: int = 0
-    field: QuadraticFieldConfig
+    field: FieldConfig
     robot: UnicycleConfig
     noise: NoiseConfig = NoiseConfig()
     controllers: dict[str, dict[str, Any]] = Field(min_length=1)
@@ -94,6 +183,14 @@ class Scenario(_Strict):
             resolved[name] = model.model_dump()
         return resolved
 
+    @model_validator(mode="after")
+    def _field_builds(self) -> Scenario:
+        try:   # build the field once, so a bad map file or schedule fails at load time
+            self.field.build()
+        except ParameterError as exc:
+            raise ValueError(f"field: {exc}") from None
+        return self
+
     def make_controller(self, name: str) -> Controller:
         """The controller ``name`` with this scenario's parameters (or its defaults)."""
         cls = controller_class(name)
@@ -101,7 +198,7 @@ class Scenario(_Strict):
 
     def to_toml(self) -> str:
         """The resolved scenario (every parameter explicit) as TOML that loads back as is."""
-        data = self.model_dump(mode="json")
+        data = self.model_dump(mode="json", exclude_none=True)
         return tomli_w.dumps(data)
 
 
@@ -153,7 +250,21 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"scenario {source} is not valid TOML: {exc}") from None
+    if path.is_file():
+        _resolve_map_paths(data.get("field"), path.parent)
     return parse_scenario(data, source)
+
+
+def _resolve_map_paths(table: Any, base: Path) -> None:
+    """Make a map field's relative ``path`` relative to the scenario file, not the shell."""
+    if not isinstance(table, dict):
+        return
+    if table.get("type") == "map" and isinstance(table.get("path"), str):
+        p = Path(table["path"])
+        if not p.is_absolute():
+            table["path"] = str(base / p)
+    for comp in table.get("components", []) if isinstance(table.get("components"), list) else []:
+        _resolve_map_paths(comp, base)
 
 
 def run_scenario(scenario: Scenario, controllers: list[str] | None = None, *,

@@ -101,4 +101,4 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
         signals.setdefault(name, data[:, N_BASE + i])
     return RunResult(controller=controller.name, params=controller.params.model_dump(),
                      scenario=scenario, seed=seed, clock=clock, signals=signals,
-                     source=field.source_position(), metric_radius=metric_radius)
+                     source=field.source_track(signals["t"]), metric_radius=metric_radius)
