@@ -6,7 +6,15 @@ import warnings
 import numpy as np
 import pytest
 
-from sourceseek import Durr, GekfEsc, ParameterError, UnknownNameError, controller_class, simulate
+from sourceseek import (
+    Durr,
+    GekfEsc,
+    ParameterError,
+    Unicycle,
+    UnknownNameError,
+    controller_class,
+    simulate,
+)
 
 
 @pytest.mark.parametrize("cls", [GekfEsc, Durr])
@@ -138,3 +146,30 @@ def test_maximisation_climbs(name, clock, paper_field, paper_robot):
     assert run.distance[-1] < 0.5 * run.distance[0]
     # and minimising -f instead is the same as maximising f: the law only sees numbers
     assert np.all(np.isfinite(run["v"]))
+
+
+def test_rearm_restarts_when_the_measurement_departs_and_latch_does_not():
+    kw = dict(initial_amplitude=0.02, adaptation_rate=5.0, stop_threshold=0.01,
+              rearm_threshold=0.05, rearm_time_constant=0.1)
+    re, la = GekfEsc(**kw), GekfEsc(stop_mode="latch", **kw)
+    for k in range(100):                    # stops on a constant reading
+        re.step(k * 0.01, 8.0)
+        la.step(k * 0.01, 8.0)
+    assert re.stopped and la.stopped
+    for k in range(100, 200):               # noise-sized wiggles do not restart it
+        assert re.step(k * 0.01, 8.0 + 0.02 * (-1) ** k).v == 0.0
+    assert re.stopped and re.signals["rearms"] == 0
+    for k in range(200, 300):               # the source moved: the reading drops by 0.3
+        re.step(k * 0.01, 7.7)
+        la.step(k * 0.01, 7.7)
+    assert re.signals["rearms"] >= 1 and la.stopped and la.signals["rearms"] == 0
+
+
+def test_rearm_tracks_a_moved_source(paper_field):
+    from sourceseek.fields import MovingSource
+    moved = MovingSource(paper_field, [0.0, 500.0], [(1.0, 1.0), (1.5, 0.6)])
+    rearm = simulate(GekfEsc(), moved, Unicycle((2.0, 2.0)), 1100.0)
+    latch = simulate(GekfEsc(stop_mode="latch"), moved, Unicycle((2.0, 2.0)), 1100.0)
+    assert rearm["rearms"][-1] == 1 and rearm.metrics.stopped
+    assert rearm.metrics.final_distance_m < 0.01          # at the new position, stopped again
+    assert latch.metrics.final_distance_m > 0.5           # the literal stop stays behind

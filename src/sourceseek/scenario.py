@@ -180,7 +180,7 @@ class Scenario(_Strict):
                 model = controller_class(name).Params.build(f"controllers.{name}", **params)
             except ParameterError as exc:
                 raise ValueError(str(exc)) from None
-            resolved[name] = model.model_dump()
+            resolved[name] = model.model_dump(exclude_none=True)
         return resolved
 
     @model_validator(mode="after")

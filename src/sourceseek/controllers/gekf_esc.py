@@ -117,8 +117,17 @@ class GekfEscParams(GekfParams):
     dither_integral: Literal["auto", "paper"] = Field(
         "auto", description="one-sample displacement: commanded v dt when commands are held, K "
         "otherwise (paper: always K)")
-    stop_mode: Literal["latch", "never"] = Field(
-        "latch", description="[#8] latch: v = 0 for good once a <= eps; never: no stop rule")
+    stop_mode: Literal["rearm", "latch", "never"] = Field(
+        "rearm", description="[#8] stop once a <= eps, then rearm: restart the dither when the "
+        "smoothed measurement leaves its value at the stop by more than rearm_threshold; latch: "
+        "stay stopped for good (the paper's Algorithm 1); never: no stop rule")
+    rearm_threshold: float = Field(0.05, gt=0, description="[#8] departure of the smoothed "
+                                   "measurement from its value at the stop that restarts, in "
+                                   "measurement units (set it well above the sensor noise)")
+    rearm_time_constant: float = Field(1.0, gt=0, description="[#8] smoothing of the "
+                                       "measurement watched while stopped, s")
+    rearm_amplitude: float | None = Field(None, gt=0, description="[#8] amplitude a restarts "
+                                          "with (default: initial_amplitude)")
     stop_turning: Literal["halt", "paper"] = Field(
         "halt", description="after the stop also zero the turn rate (paper: keep turning)")
     objective_gain_exponent: float = Field(
@@ -136,16 +145,16 @@ class GekfEscParams(GekfParams):
 # -- packed parameter indices ------------------------------------------------------------------
 (P_W, P_C, P_OMEGA, P_H, P_A0, P_LAM, P_EPS, P_DT, P_N, P_R, P_JMODE, P_PAIRING, P_PARAM,
  P_INNOV, P_DRIFT, P_LAMUNITS, P_HPFINIT, P_OUTSTATE, P_DITHER, P_STOPMODE, P_STOPTURN,
- P_GUARD, P_AMIN, P_SCALING) = range(24)
-P_Q = 24            # 5 entries
-P_P0 = 29           # 5 entries
-N_PARAMS = 34
+ P_GUARD, P_AMIN, P_SCALING, P_REARM_TH, P_REARM_TAU, P_REARM_A) = range(27)
+P_Q = 27            # 5 entries
+P_P0 = 32           # 5 entries
+N_PARAMS = 37
 
 # -- discrete state indices (S_V, S_OMEGA first, as every design) ------------------------------
 (_, _, S_J, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T,
  S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_YOUT, S_INNOV, S_INNOV_VAR, S_UPDATES, S_GATE,
- S_RATE, S_CEFF) = range(21)
-S_XI = 21
+ S_RATE, S_CEFF, S_EMA, S_YSTOP, S_REARMS) = range(24)
+S_XI = 24
 S_P = S_XI + N_GEKF
 S_C = S_P + N_GEKF * N_GEKF
 S_WORK = S_C + N_GEKF
@@ -155,7 +164,7 @@ X_E, X_A = 0, 1
 N_CONT = 2
 
 SIGNALS = ("measurement", "y_out", "e", "a", "J", "stopped", "stop_time", "dropouts", "updates",
-           "innovation", "x1", "x2", "x3", "x4", "x5", "P11", "P22", "P33", "P44", "P55",
+           "rearms", "innovation", "x1", "x2", "x3", "x4", "x5", "P11", "P22", "P33", "P44", "P55",
            "grad_x", "grad_y")
 
 
@@ -165,6 +174,7 @@ def _init(p, s, xc, t0, heading0):
     s[S_OMEGA] = p[P_OMEGA]
     s[S_YLAST] = np.nan
     s[S_STOP_TIME] = np.nan
+    s[S_EMA] = np.nan
     s[S_HEADING] = heading0
     s[S_PREV_T] = t0
     xc[X_E] = 0.0
@@ -305,10 +315,28 @@ def _sample(p, s, xc, t, y, heading, held):
     J = _j_value(p, xi, heading, a)
     s[S_J] = J
 
-    if int(p[P_STOPMODE]) == 0 and not stopped and a <= p[P_EPS]:
+    # the smoothed measurement, watched for a departure while stopped
+    if valid:
+        ema = s[S_EMA]
+        s[S_EMA] = y if ema != ema else ema + min(1.0, dt / p[P_REARM_TAU]) * (y - ema)
+    mode = int(p[P_STOPMODE])    # 0 rearm, 1 latch, 2 never
+    if mode != 2 and not stopped and a <= p[P_EPS]:
         stopped = True
         s[S_STOPPED] = 1.0
         s[S_STOP_TIME] = t
+        s[S_YSTOP] = s[S_EMA]
+    elif mode == 0 and stopped and abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM_TH]:
+        # the source has moved: restart the dither, forget the stale gradient estimate
+        stopped = False
+        s[S_STOPPED] = 0.0
+        s[S_REARMS] += 1.0
+        a = p[P_REARM_A]
+        xc[X_A] = a
+        for i in range(N_GEKF):
+            xi[i] = 0.0
+            for j in range(N_GEKF):
+                P[i, j] = p[P_P0 + i] if i == j else 0.0
+        reset_output_state(xi, P, yout, p[P_R])
 
     # What the continuous-time law needs until the next sample: gate, turn rate, adaptation rate.
     s[S_GATE] = 1.0 if (ready and not stopped) else 0.0
@@ -357,18 +385,19 @@ def _log(p, s, xc, row):
     row[6] = s[S_STOP_TIME]
     row[7] = s[S_DROPOUTS]
     row[8] = s[S_UPDATES]
-    row[9] = s[S_INNOV]
+    row[9] = s[S_REARMS]
+    row[10] = s[S_INNOV]
     x1, x2 = _lbs_entries(p, xi, s[S_HEADING], xc[X_A])
-    row[10] = x1
-    row[11] = x2
-    row[12] = xi[2]
-    row[13] = xi[3]
-    row[14] = xi[4]
+    row[11] = x1
+    row[12] = x2
+    row[13] = xi[2]
+    row[14] = xi[3]
+    row[15] = xi[4]
     for i in range(N_GEKF):
-        row[15 + i] = s[S_P + N_GEKF * i + i]
+        row[16 + i] = s[S_P + N_GEKF * i + i]
     gx, gy = _gradient_estimate(p, xi, s[S_HEADING], xc[X_A])
-    row[20] = gx
-    row[21] = gy
+    row[21] = gx
+    row[22] = gy
 
 
 @kernel
@@ -421,6 +450,9 @@ class GekfEsc(Controller):
                           (P_STOPTURN, "stop_turning")):
             p[idx] = option_code(params, name)
         p[P_SCALING] = params.objective_gain_exponent
+        p[P_REARM_TH] = params.rearm_threshold
+        p[P_REARM_TAU] = params.rearm_time_constant
+        p[P_REARM_A] = params.rearm_amplitude or params.initial_amplitude
         p[P_GUARD] = params.singularity_guard
         p[P_AMIN] = params.amplitude_floor
         p[P_Q:P_Q + 5] = five(params.process_noise)
