@@ -23,7 +23,6 @@ from .errors import ParameterError
 from .metrics import Metrics
 from .scenario import Scenario
 from .sensors import MeasurementNoise
-from .sim import simulate
 
 
 @dataclass(frozen=True)
@@ -95,22 +94,18 @@ def run_batch(scenario: Scenario, specs: Sequence[RunSpec], *,
     if not keep_every > 0:
         raise ParameterError("run_batch", "keep_every", keep_every, "a number > 0 (s)")
     noise = noise or scenario.noise.build()
-    duration = duration or scenario.duration
-    field_, robot = scenario.field.build(), scenario.robot.build()
     base = {name: scenario.controllers.get(name, {}) for name in {s.controller for s in specs}}
     # validate every parameter set up front, and compile each design once before the threads
     for spec in specs:
         controller_class(spec.controller)(**{**base[spec.controller], **spec.params})
     for name in base:
-        simulate(controller_class(name)(**base[name]), field_, robot,
-                 controller_class(name)(**base[name]).params.sample_time, clock=scenario.clock)
+        warm = controller_class(name)(**base[name])
+        scenario.simulate(warm, duration=warm.params.sample_time, noise=noise)
 
     def one(spec: RunSpec) -> RunSummary:
         ctrl = controller_class(spec.controller)(**{**base[spec.controller], **spec.params})
-        run = simulate(ctrl, field_, robot, duration, clock=scenario.clock,
-                       plant_step=scenario.plant_step, noise=noise, seed=spec.seed,
-                       metric_radius=scenario.metric_radius, scenario=scenario.name,
-                       controller_signals=any(k in ctrl.signal_names for k in keep))
+        run = scenario.simulate(ctrl, seed=spec.seed, duration=duration, noise=noise,
+                                controller_signals=any(k in ctrl.signal_names for k in keep))
         kept = None
         if keep:
             step = max(1, int(round(keep_every / ctrl.params.sample_time)))

@@ -12,7 +12,6 @@ from .controllers import controller_class
 from .errors import ParameterError
 from .scenario import Scenario
 from .sensors import MeasurementNoise
-from .sim import simulate
 
 
 @dataclass
@@ -64,15 +63,14 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
                            out / f"{name}-distance.png"),
              plotting.save(plotting.time_to_source_boxplot(tts, n_runs),
                            out / f"{name}-time-to-source.png")]
-    field, robot = sc.field.build(), sc.robot.build()
+    field = sc.field.build()
     trajs = {}
     for r in cmp.runs:
         if r.name in trajs:
             continue
         ctrl = controller_class(r.controller)(**{**sc.controllers.get(r.controller, {}),
                                                  **r.spec.params})
-        run = simulate(ctrl, field, robot, sc.duration, clock=sc.clock,
-                       plant_step=sc.plant_step, noise=cmp.noise, seed=r.spec.seed, log_every=5)
+        run = sc.simulate(ctrl, seed=r.spec.seed, noise=cmp.noise, log_every=5)
         trajs[r.name] = {"x": run["x"], "y": run["y"]}
     paths.append(plotting.save(plotting.trajectories_figure(trajs, field, field.source_position()),
                                out / f"{name}-trajectories.png"))

@@ -14,10 +14,14 @@ import numpy as np
 from ._jit import inline_kernel, loop_kernel
 from .controllers.base import S_OMEGA, S_V, XC_SIZE
 from .fields import field_value_kernel
-from .robots import PATH, THETA, X, Y, unicycle_rhs, unicycle_rk4
+from .robots import PATH, THETA, X, Y, drive_command, unicycle_rhs, unicycle_rk4
+from .sensors import sensor_reading
 
-# Logged by the loop for every design: time, plant state, applied command, true field value.
-BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f")
+# Logged by the loop for every design: time, plant state, applied command (after the robot's
+# limits), true field value, the controller's command, how many samples each limit of the
+# robot's driver was active (cumulative), and the heading the controller was given.
+BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f", "v_cmd", "omega_cmd",
+                "limit_speed", "limit_turn", "limit_wheel", "truncated", "heading_measured")
 N_BASE = len(BASE_SIGNALS)
 
 
@@ -52,43 +56,79 @@ def _axpy(a, x, y):
     return (y[0] + a * x[0], y[1] + a * x[1], y[2] + a * x[2], y[3] + a * x[3])
 
 
+# Indices into the loop's settings array (see loop_config).
+(C_T0, C_N, C_DT, C_NSUB, C_CONT, C_LOGEVERY, C_HOLO, C_LOGCTRL) = range(8)
+C_ROBOT = 8      # Robot.kernel_config(): 10 entries
+C_SENSOR = 18    # SensorModel.kernel_config(): 6 entries
+N_CFG = 24
+
+
 @loop_kernel
 def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, start, cfg, noise,
                 out):
     """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
 
-    ``cfg`` is ``[t0, n_samples, dt, n_sub, continuous, log_every, sensor_offset, holonomic,
-    log_controller]``
-    (see :func:`loop_config`); a holonomic plant reads the command as ``(vx, vy)``. The
-    fine-step state lives in scalars and 4-tuples, not arrays, so that the compiler keeps it in
-    registers: this loop is where a run spends its time.
+    ``cfg`` holds the settings (:func:`loop_config`), ``noise`` one row per controller sample:
+    measurement noise (NaN = dropout), sensor position noise x, y, heading noise. A holonomic
+    plant reads the command as ``(vx, vy)``. The fine-step state lives in scalars and 4-tuples,
+    not arrays, so that the compiler keeps it in registers: this loop is where a run spends its
+    time. The robot's limits and lag and the sensor's processing act in the sampled clock only
+    (``sim.simulate`` refuses them in the continuous one).
     """
-    t0, n_samples, dt, n_sub = cfg[0], int(cfg[1]), cfg[2], int(cfg[3])
-    continuous, log_every, offset, holo = cfg[4] > 0.0, int(cfg[5]), cfg[6], cfg[7] > 0.0
-    n_log = n_log if cfg[8] > 0.0 else 0   # batches that keep only metrics skip the design's log
+    t0, n_samples, dt, n_sub = cfg[C_T0], int(cfg[C_N]), cfg[C_DT], int(cfg[C_NSUB])
+    continuous, log_every, holo = cfg[C_CONT] > 0.0, int(cfg[C_LOGEVERY]), cfg[C_HOLO] > 0.0
+    n_log = n_log if cfg[C_LOGCTRL] > 0.0 else 0   # batches keeping only metrics skip the log
+    rb = C_ROBOT
+    offset, diff = cfg[rb + 0], cfg[rb + 1] > 0.0
+    tau, head_std, drift = cfg[rb + 7], cfg[rb + 8], cfg[rb + 9]
+    sb = C_SENSOR
+    s_quant, s_min, s_max = cfg[sb + 0], cfg[sb + 1], cfg[sb + 2]
+    delay, period, pos_std = int(cfg[sb + 3]), int(cfg[sb + 4]), cfg[sb + 5]
+    ring = np.full(delay + 1, np.nan)   # readings waiting out the sensor's delay
+    n_read = 0
     s = np.zeros(n_state)
     xc_arr = np.zeros(XC_SIZE)
     init(cp, s, xc_arr, t0, start[THETA])
     x, y, th, path = start[X], start[Y], start[THETA], start[PATH]
     row = np.zeros(n_log)
     h = dt / n_sub
+    lag = math.exp(-h / tau) if tau > 0.0 else 0.0
+    v_act, w_act = 0.0, 0.0          # the wheels' actual body speeds (first-order lag)
+    n_lim_v, n_lim_w, n_lim_wheel, n_trunc = 0.0, 0.0, 0.0, 0.0
     # The continuous-time law between samples sees the last valid reading; before the first one
     # the controllers gate their command off, so the 0 here never moves the robot.
     hold = 0.0
     r = 0
     for k in range(n_samples + 1):
         t = t0 + k * dt
-        nz = noise[k]   # one sensor sample per controller sample, held until the next
-        meas = _sensor(spec, x, y, th, offset, t) + nz   # NaN if the sample is dropped
+        nz = noise[k, 0]   # one sensor sample per controller sample, held until the next
+        if k % period == 0:
+            px = x + offset * math.cos(th) + pos_std * noise[k, 1]
+            py = y + offset * math.sin(th) + pos_std * noise[k, 2]
+            raw = field_value_kernel(spec, px, py, t) + nz   # NaN if the sample is dropped
+            ring[n_read % (delay + 1)] = sensor_reading(raw, s_quant, s_min, s_max)
+            meas = ring[(n_read - delay) % (delay + 1)] if n_read >= delay else np.nan
+            n_read += 1
+        else:
+            meas = np.nan      # no new reading from a slower sensor: the controller predicts
         if meas == meas:
             hold = meas
-        sample(cp, s, xc_arr, t, meas, th, not continuous)
+        th_meas = th + head_std * noise[k, 3] + drift * (t - t0)
+        sample(cp, s, xc_arr, t, meas, th_meas, not continuous)
         # a sample may start, advance or clamp the controller's continuous states
         xc = (xc_arr[0], xc_arr[1], xc_arr[2], xc_arr[3])
         if continuous:
-            v, w = command(cp, s, xc, t, hold)
+            v_cmd, w_cmd = command(cp, s, xc, t, hold)
         else:
-            v, w = s[S_V], s[S_OMEGA]
+            v_cmd, w_cmd = s[S_V], s[S_OMEGA]
+        v, w = v_cmd, w_cmd
+        if diff:
+            v, w, lv, lw, lwh, tr = drive_command(v_cmd, w_cmd, cfg[rb + 2], cfg[rb + 3],
+                                                  cfg[rb + 4], cfg[rb + 5], cfg[rb + 6])
+            n_lim_v += lv
+            n_lim_w += lw
+            n_lim_wheel += lwh
+            n_trunc += tr
         if k % log_every == 0 or k == n_samples:
             out[r, 0] = t
             out[r, 1] = x
@@ -98,6 +138,13 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
             out[r, 5] = v
             out[r, 6] = w
             out[r, 7] = field_value_kernel(spec, x, y, t)
+            out[r, 8] = v_cmd
+            out[r, 9] = w_cmd
+            out[r, 10] = n_lim_v
+            out[r, 11] = n_lim_w
+            out[r, 12] = n_lim_wheel
+            out[r, 13] = n_trunc
+            out[r, 14] = th_meas
             if n_log > 0:
                 log(cp, s, xc_arr, row)
                 for i in range(n_log):
@@ -108,6 +155,14 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
         if not continuous:
             if holo:   # constant velocity: exact
                 x, y, path = x + dt * v, y + dt * w, path + dt * math.sqrt(v * v + w * w)
+                continue
+            if tau > 0.0:   # exact first-order lag per step; the pose sees the step's mean
+                for _ in range(n_sub):
+                    v0, w0 = v_act, w_act
+                    v_act = v + (v_act - v) * lag
+                    w_act = w + (w_act - w) * lag
+                    x, y, th, path = unicycle_rk4(x, y, th, path, 0.5 * (v0 + v_act),
+                                                  0.5 * (w0 + w_act), h)
                 continue
             for _ in range(n_sub):
                 x, y, th, path = unicycle_rk4(x, y, th, path, v, w, h)
@@ -153,9 +208,13 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
 
 
 def loop_config(t0: float, n_samples: int, dt: float, n_sub: int, continuous: bool,
-                log_every: int, sensor_offset: float, holonomic: bool = False,
+                log_every: int, robot: np.ndarray, sensor: np.ndarray, holonomic: bool = False,
                 log_controller: bool = True) -> np.ndarray:
-    """The scalar settings of :func:`closed_loop`, packed so that every design's wrapper keeps
-    one short, stable signature."""
-    return np.array([t0, n_samples, dt, n_sub, 1.0 if continuous else 0.0, log_every,
-                     sensor_offset, 1.0 if holonomic else 0.0, 1.0 if log_controller else 0.0])
+    """The settings of :func:`closed_loop` in one array (indices ``C_*``), so that every design's
+    wrapper keeps one short, stable signature. ``robot`` and ``sensor`` are the models'
+    ``kernel_config()``."""
+    head = [t0, n_samples, dt, n_sub, 1.0 if continuous else 0.0, log_every,
+            1.0 if holonomic else 0.0, 1.0 if log_controller else 0.0]
+    cfg = np.concatenate([head, robot, sensor]).astype(float)
+    assert cfg.size == N_CFG
+    return cfg

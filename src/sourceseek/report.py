@@ -21,7 +21,6 @@ from .fields import Field
 from .metrics import Metrics
 from .results import RunResult
 from .scenario import Scenario, load_scenario, run_scenario
-from .sim import simulate
 
 # Alternative readings of the paper's ambiguities (DESIGN.md section 2), as GEKF-design overrides.
 READINGS: list[tuple[str, str, dict]] = [
@@ -71,17 +70,14 @@ def gradient_rms_error(run: RunResult, field: Field, t0: float = 5.0, t1: float 
 def readings(scenario: Scenario, controller: str = "gekf") -> list[ReadingResult]:
     """Run the scenario's design with the default reading, each literal reading alone, and all
     literal readings together."""
-    field, robot = scenario.field.build(), scenario.robot.build()
+    field = scenario.field.build()
     base = dict(scenario.controllers.get(controller, {}))
     variants = [("", "default (corrected) readings", {})] + READINGS + \
         [("all", "every literal reading together", ALL_PAPER)]
     out = []
     for ref, label, overrides in variants:
         ctrl = controller_class(controller)(**{**base, **overrides})
-        run = simulate(ctrl, field, robot, scenario.duration, clock=scenario.clock,
-                       plant_step=scenario.plant_step, noise=scenario.noise.build(),
-                       seed=scenario.seed, metric_radius=scenario.metric_radius,
-                       scenario=scenario.name)
+        run = scenario.simulate(ctrl)
         # keep the numbers, drop the arrays
         out.append(ReadingResult(ref, label, run.metrics, gradient_rms_error(run, field)))
     return out

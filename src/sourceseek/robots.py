@@ -41,6 +41,44 @@ def unicycle_rk4(x: float, y: float, theta: float, path: float, v: float, omega:
             theta + k * (c1 + 2.0 * c2 + 2.0 * c3 + c4), path + k * (d1 + 2.0 * d2 + 2.0 * d3 + d4))
 
 
+@inline_kernel
+def drive_command(v: float, omega: float, radius: float, separation: float, v_max: float,
+                  omega_max: float, quant: float):
+    """What a differential-drive robot's driver does to a ``(v, omega)`` command.
+
+    1. Clip ``|v| <= v_max`` and ``|omega| <= omega_max`` (the robot's rated limits).
+    2. If a wheel would exceed the wheel speed ``v_max / radius``, scale ``v`` and ``omega``
+       together so that the faster wheel is at its limit (the turning radius is kept).
+    3. Truncate towards zero to multiples of ``quant`` (the TurtleBot3 driver sends
+       ``int(v * 100)``).
+
+    Returns ``(v, omega, speed clipped, turn clipped, wheel limited, truncated)``, the flags as
+    0.0/1.0 for counting.
+    """
+    lv = lw = lwh = tr = 0.0
+    if abs(v) > v_max:
+        v = math.copysign(v_max, v)
+        lv = 1.0
+    if abs(omega) > omega_max:
+        omega = math.copysign(omega_max, omega)
+        lw = 1.0
+    half = 0.5 * omega * separation
+    fastest = max(abs(v + half), abs(v - half)) / radius
+    wheel_max = v_max / radius
+    if fastest > wheel_max * (1.0 + 1e-12):
+        k = wheel_max / fastest
+        v *= k
+        omega *= k
+        lwh = 1.0
+    if quant > 0.0:
+        vq = math.trunc(v / quant + math.copysign(1e-9, v)) * quant
+        wq = math.trunc(omega / quant + math.copysign(1e-9, omega)) * quant
+        if vq != v or wq != omega:
+            tr = 1.0
+        v, omega = vq, wq
+    return v, omega, lv, lw, lwh, tr
+
+
 @kernel
 def unicycle_hold(state: NDArray, v: float, omega: float, h: float, n: int) -> None:
     """Advance ``state = [x, y, θ, path]`` in place: ``n`` RK4 steps of ``h``, command held."""
@@ -100,6 +138,114 @@ class Unicycle:
         x, y, th = self.pose
         return x + self.sensor_offset * math.cos(th), y + self.sensor_offset * math.sin(th)
 
+    @property
+    def ideal(self) -> bool:
+        """No limits, no lag, no noise: fit for the continuous clock."""
+        return True
+
+    def kernel_config(self) -> NDArray[np.float64]:
+        """``[sensor_offset, differential, r, L, v_max, omega_max, quant, lag, heading_std,
+        drift]`` for the compiled loop."""
+        return np.array([self.sensor_offset, 0.0, 1.0, 1.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
+
     def to_config(self) -> dict:
         return {"type": "unicycle", "start": self.start.tolist(), "heading": self.heading,
                 "sensor_offset": self.sensor_offset}
+
+
+# TurtleBot3 facts (ROBOTIS e-manual and turtlebot3_node parameters).
+PRESETS: dict[str, dict[str, float]] = {
+    "burger": {"wheel_radius": 0.033, "wheel_separation": 0.160, "max_linear": 0.22,
+               "max_angular": 2.84},
+    "waffle_pi": {"wheel_radius": 0.033, "wheel_separation": 0.287, "max_linear": 0.26,
+                  "max_angular": 1.82},
+}
+
+
+class DifferentialDrive(Unicycle):
+    """A differential-drive robot: unicycle kinematics behind a driver with limits.
+
+    Parameters
+    ----------
+    start, heading, sensor_offset
+        As :class:`Unicycle`.
+    preset
+        ``"burger"`` or ``"waffle_pi"`` (TurtleBot3) to fill in the geometry and limits; any of
+        them can still be given explicitly.
+    wheel_radius, wheel_separation
+        m.
+    max_linear, max_angular
+        Rated limits of ``|v|`` (m/s) and ``|omega|`` (rad/s); each wheel is limited to
+        ``max_linear / wheel_radius`` rad/s.
+    quantisation
+        The driver truncates ``v`` and ``omega`` towards zero to multiples of this (0.01 on a
+        TurtleBot3); 0 for none.
+    actuator_lag
+        Time constant (s) of a first-order lag of the actual speeds behind the command (0: none).
+    heading_noise, odometry_drift
+        The heading the controller is given is the true one plus white noise of this standard
+        deviation (rad) and a drift growing at this rate (rad/s).
+    """
+
+    def __init__(self, start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
+                 sensor_offset: float = 0.0, preset: str | None = "burger",
+                 wheel_radius: float | None = None, wheel_separation: float | None = None,
+                 max_linear: float | None = None, max_angular: float | None = None,
+                 quantisation: float = 0.01, actuator_lag: float = 0.0,
+                 heading_noise: float = 0.0, odometry_drift: float = 0.0) -> None:
+        super().__init__(start, heading, sensor_offset)
+        if preset is not None and preset not in PRESETS:
+            raise ParameterError("DifferentialDrive", "preset", preset,
+                                 f"one of {', '.join(PRESETS)} or None")
+        base = PRESETS.get(preset or "", {})
+        given = {"wheel_radius": wheel_radius, "wheel_separation": wheel_separation,
+                 "max_linear": max_linear, "max_angular": max_angular}
+        for name, value in given.items():
+            value = base.get(name) if value is None else value
+            if value is None or not (math.isfinite(value) and value > 0):
+                raise ParameterError("DifferentialDrive", name, value,
+                                     "a finite number > 0 (or a preset)")
+            setattr(self, name, float(value))
+        for name, value in (("quantisation", quantisation), ("actuator_lag", actuator_lag),
+                            ("heading_noise", heading_noise)):
+            if not (math.isfinite(value) and value >= 0):
+                raise ParameterError("DifferentialDrive", name, value, "a finite number >= 0")
+            setattr(self, name, float(value))
+        if not math.isfinite(odometry_drift):
+            raise ParameterError("DifferentialDrive", "odometry_drift", odometry_drift,
+                                 "a finite rate (rad/s)")
+        self.preset = preset
+        self.odometry_drift = float(odometry_drift)
+
+    @property
+    def ideal(self) -> bool:
+        return False
+
+    def wheel_speeds(self, v: float, omega: float) -> tuple[float, float]:
+        """Right and left wheel speeds (rad/s) for a body command."""
+        half = 0.5 * omega * self.wheel_separation
+        return (v + half) / self.wheel_radius, (v - half) / self.wheel_radius
+
+    def body_speeds(self, right: float, left: float) -> tuple[float, float]:
+        """``(v, omega)`` from right and left wheel speeds (rad/s)."""
+        r = self.wheel_radius
+        return 0.5 * r * (right + left), r * (right - left) / self.wheel_separation
+
+    def drive(self, v: float, omega: float) -> tuple[float, float]:
+        """The command the wheels actually get (see :func:`drive_command`)."""
+        out = drive_command(float(v), float(omega), self.wheel_radius, self.wheel_separation,
+                            self.max_linear, self.max_angular, self.quantisation)
+        return out[0], out[1]
+
+    def kernel_config(self) -> NDArray[np.float64]:
+        return np.array([self.sensor_offset, 1.0, self.wheel_radius, self.wheel_separation,
+                         self.max_linear, self.max_angular, self.quantisation,
+                         self.actuator_lag, self.heading_noise, self.odometry_drift])
+
+    def to_config(self) -> dict:
+        return {"type": "differential", "start": self.start.tolist(), "heading": self.heading,
+                "sensor_offset": self.sensor_offset, "preset": self.preset,
+                "wheel_radius": self.wheel_radius, "wheel_separation": self.wheel_separation,
+                "max_linear": self.max_linear, "max_angular": self.max_angular,
+                "quantisation": self.quantisation, "actuator_lag": self.actuator_lag,
+                "heading_noise": self.heading_noise, "odometry_drift": self.odometry_drift}

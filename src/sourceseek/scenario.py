@@ -8,6 +8,7 @@ for, a built-in name or a path to a file will do.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -30,8 +31,8 @@ from .fields import (
 )
 from .metrics import DEFAULT_RADIUS
 from .results import RunResult
-from .robots import Unicycle
-from .sensors import MeasurementNoise
+from .robots import DifferentialDrive, Unicycle
+from .sensors import MeasurementNoise, SensorModel
 from .sim import simulate
 
 
@@ -144,6 +145,30 @@ class UnicycleConfig(_Strict):
         return Unicycle(self.start, self.heading, self.sensor_offset)
 
 
+class DifferentialConfig(_Strict):
+    """``[robot]`` with ``type = "differential"``: see :class:`DifferentialDrive`."""
+
+    type: Literal["differential"]
+    start: tuple[float, float] = (0.0, 0.0)
+    heading: float = 0.0
+    sensor_offset: float = 0.0
+    preset: Literal["burger", "waffle_pi"] | None = "burger"
+    wheel_radius: float | None = None
+    wheel_separation: float | None = None
+    max_linear: float | None = None
+    max_angular: float | None = None
+    quantisation: float = 0.01
+    actuator_lag: float = 0.0
+    heading_noise: float = 0.0
+    odometry_drift: float = 0.0
+
+    def build(self) -> DifferentialDrive:
+        return DifferentialDrive(**self.model_dump(exclude={"type"}))
+
+
+RobotConfig = Annotated[UnicycleConfig | DifferentialConfig, Field(discriminator="type")]
+
+
 class NoiseConfig(_Strict):
     """``[noise]``: additive Gaussian measurement noise and dropouts."""
 
@@ -152,6 +177,21 @@ class NoiseConfig(_Strict):
 
     def build(self) -> MeasurementNoise:
         return MeasurementNoise(self.std, self.dropout_probability)
+
+
+class SensorConfig(_Strict):
+    """``[sensor]``: see :class:`sourceseek.sensors.SensorModel` (all optional)."""
+
+    quantisation: float = 0.0
+    range: tuple[float, float] | None = None
+    delay: int = 0
+    sample_time: float | None = None
+    position_noise: float = 0.0
+
+    def build(self) -> SensorModel:
+        lo, hi = self.range if self.range is not None else (-math.inf, math.inf)
+        return SensorModel(self.quantisation, (lo, hi), self.delay, self.sample_time,
+                           self.position_noise)
 
 
 class Scenario(_Strict):
@@ -165,8 +205,9 @@ class Scenario(_Strict):
     metric_radius: float = Field(DEFAULT_RADIUS, gt=0, description="radius of 'at the source', m")
     seed: int = 0
     field: FieldConfig
-    robot: UnicycleConfig
+    robot: RobotConfig
     noise: NoiseConfig = NoiseConfig()
+    sensor: SensorConfig = SensorConfig()
     controllers: dict[str, dict[str, Any]] = Field(min_length=1)
 
     @field_validator("controllers")
@@ -184,12 +225,26 @@ class Scenario(_Strict):
         return resolved
 
     @model_validator(mode="after")
-    def _field_builds(self) -> Scenario:
-        try:   # build the field once, so a bad map file or schedule fails at load time
-            self.field.build()
-        except ParameterError as exc:
-            raise ValueError(f"field: {exc}") from None
+    def _parts_build(self) -> Scenario:
+        # build every part once, so a bad map file, schedule, robot or sensor fails at load
+        for name in ("field", "robot", "sensor"):
+            try:
+                getattr(self, name).build()
+            except ParameterError as exc:
+                raise ValueError(f"{name}: {exc}") from None
         return self
+
+    def simulate(self, controller: Controller, *, seed: int | None = None,
+                 duration: float | None = None, noise: MeasurementNoise | None = None,
+                 log_every: int = 1, controller_signals: bool = True) -> RunResult:
+        """One run of ``controller`` in this scenario (its field, robot, sensor, noise, clock,
+        plant step and metric radius); the one place scenario settings reach the simulator."""
+        return simulate(controller, self.field.build(), self.robot.build(),
+                        duration or self.duration, clock=self.clock, plant_step=self.plant_step,
+                        noise=noise or self.noise.build(), sensor=self.sensor.build(),
+                        seed=self.seed if seed is None else seed, log_every=log_every,
+                        metric_radius=self.metric_radius, scenario=self.name,
+                        controller_signals=controller_signals)
 
     def make_controller(self, name: str) -> Controller:
         """The controller ``name`` with this scenario's parameters (or its defaults)."""
@@ -273,13 +328,5 @@ def run_scenario(scenario: Scenario, controllers: list[str] | None = None, *,
     """Run the named controllers (default: all the scenario configures) once each."""
     names = controllers or list(scenario.controllers)
     ctrls = [scenario.make_controller(n) for n in names]  # fail on a bad name before running
-    field, robot = scenario.field.build(), scenario.robot.build()
-    runs = []
-    for ctrl in ctrls:
-        runs.append(simulate(ctrl, field, robot, duration or scenario.duration,
-                             clock=scenario.clock, plant_step=scenario.plant_step,
-                             noise=scenario.noise.build(),
-                             seed=scenario.seed if seed is None else seed,
-                             log_every=log_every, metric_radius=scenario.metric_radius,
-                             scenario=scenario.name))
-    return runs
+    return [scenario.simulate(c, seed=seed, duration=duration, log_every=log_every)
+            for c in ctrls]

@@ -1,9 +1,11 @@
 """Sensors: what the robot measures.
 
-For now additive Gaussian noise and random dropouts (a dropout is a NaN sample: the controller
-gets no measurement and predicts only). Noise is drawn up front from an explicit
-``numpy.random.Generator`` so a seed fixes a run bit for bit, in the object path and the compiled
-path alike.
+:class:`MeasurementNoise`: additive Gaussian noise and random dropouts (a dropout is a NaN
+sample: the controller gets no measurement and predicts only). :class:`SensorModel`: what the
+sensor does to the value, saturation to its range and quantisation (a lux sensor reports
+integers), a fixed delay in samples, a sample rate of its own, and noise on the position it is
+read at (an objective computed from a motion-capture pose). Random numbers are drawn up front
+from an explicit ``numpy.random.Generator`` so a seed fixes a run bit for bit.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ._jit import inline_kernel
 from .errors import ParameterError
 
 
@@ -49,3 +52,81 @@ class MeasurementNoise:
 
     def to_config(self) -> dict:
         return {"std": self.std, "dropout_probability": self.dropout_probability}
+
+
+@inline_kernel
+def sensor_reading(raw: float, quant: float, lo: float, hi: float) -> float:
+    """Saturate ``raw`` to ``[lo, hi]`` and round it to a multiple of ``quant`` (if > 0); a
+    NaN (dropout) passes through."""
+    if raw != raw:
+        return raw
+    v = min(max(raw, lo), hi)
+    if quant > 0.0:
+        v = round(v / quant) * quant
+    return v
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """What the sensor makes of the field's value (all optional; the default is ideal).
+
+    Parameters
+    ----------
+    quantisation
+        Readings are rounded to multiples of this (1 for an integer lux sensor); 0: none.
+    range
+        ``(min, max)``: readings saturate there; ``min < max``.
+    delay
+        Readings reach the controller this many sensor samples late.
+    sample_time
+        The sensor's own period (s), a multiple of the controller's; between its samples the
+        controller gets no new measurement. None: every controller sample.
+    position_noise
+        Standard deviation (m) of the error in the position the value is read at (a
+        motion-capture pose feeding a known objective).
+    """
+
+    quantisation: float = 0.0
+    range: tuple[float, float] = (-math.inf, math.inf)
+    delay: int = 0
+    sample_time: float | None = None
+    position_noise: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.quantisation) and self.quantisation >= 0):
+            raise ParameterError("SensorModel", "quantisation", self.quantisation,
+                                 "a finite number >= 0")
+        lo, hi = self.range
+        if math.isnan(lo) or math.isnan(hi) or not lo < hi:
+            raise ParameterError("SensorModel", "range", self.range,
+                                 "(min, max) with min < max")
+        if not isinstance(self.delay, int) or self.delay < 0:
+            raise ParameterError("SensorModel", "delay", self.delay, "an integer >= 0 (samples)")
+        if self.sample_time is not None and not (math.isfinite(self.sample_time)
+                                                 and self.sample_time > 0):
+            raise ParameterError("SensorModel", "sample_time", self.sample_time,
+                                 "a number > 0 (s) or None")
+        if not (math.isfinite(self.position_noise) and self.position_noise >= 0):
+            raise ParameterError("SensorModel", "position_noise", self.position_noise,
+                                 "a finite number >= 0 (m)")
+
+    @property
+    def ideal(self) -> bool:
+        return (self.quantisation == 0 and self.range == (-math.inf, math.inf)
+                and self.delay == 0 and self.sample_time is None and self.position_noise == 0)
+
+    def period(self, controller_sample_time: float) -> int:
+        """The sensor's period in controller samples."""
+        if self.sample_time is None:
+            return 1
+        n = self.sample_time / controller_sample_time
+        if abs(n - round(n)) > 1e-6 or round(n) < 1:
+            raise ParameterError("SensorModel", "sample_time", self.sample_time,
+                                 f"a multiple of the controller's sample time "
+                                 f"{controller_sample_time:g} s")
+        return int(round(n))
+
+    def kernel_config(self, controller_sample_time: float) -> NDArray[np.float64]:
+        """``[quant, min, max, delay, period, position_noise]`` for the compiled loop."""
+        return np.array([self.quantisation, self.range[0], self.range[1], float(self.delay),
+                         float(self.period(controller_sample_time)), self.position_noise])

@@ -30,7 +30,7 @@ from .fields import Field
 from .loop import BASE_SIGNALS, N_BASE, loop_config
 from .results import RunResult
 from .robots import Unicycle
-from .sensors import MeasurementNoise
+from .sensors import MeasurementNoise, SensorModel
 
 Clock = Literal["continuous", "sampled"]
 CLOCKS = ("continuous", "sampled")
@@ -43,8 +43,8 @@ def fine_substeps(sample_time: float, plant_step: float) -> int:
 
 def simulate(controller: Controller, field: Field, robot: Unicycle, duration: float, *,
              clock: Clock = "continuous", plant_step: float = 1e-3,
-             noise: MeasurementNoise | None = None, seed: int = 0, log_every: int = 1,
-             metric_radius: float = 0.05, scenario: str = "",
+             noise: MeasurementNoise | None = None, sensor: SensorModel | None = None,
+             seed: int = 0, log_every: int = 1, metric_radius: float = 0.05, scenario: str = "",
              controller_signals: bool = True) -> RunResult:
     """Simulate one closed-loop run and return every signal.
 
@@ -53,16 +53,19 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     controller
         Any registered design; its ``sample_time`` sets the sample clock.
     field, robot
-        The world and the robot (start pose taken from ``robot``). A design for a holonomic
-        robot (``controller.robot_kind``) runs on a point robot at the same start.
+        The world and the robot (start pose taken from ``robot``; a
+        :class:`~sourceseek.robots.DifferentialDrive` adds its driver's limits, lag and
+        odometry errors). A design for a holonomic robot (``controller.robot_kind``) runs on an
+        ideal point robot at the same start.
     duration
         Run length (s).
     clock
         ``"continuous"`` (the paper's simulations) or ``"sampled"`` (a robot's zero-order hold).
     plant_step
         Largest plant integration step (s); the step used divides the sample time exactly.
-    noise, seed
-        Measurement noise model and the seed of its generator.
+    noise, sensor, seed
+        Measurement noise, what the sensor does to the value (saturation, quantisation, delay,
+        its own rate, position noise), and the seed of the generator of every random draw.
     log_every
         Keep every n-th controller sample (the final sample is always kept).
     controller_signals
@@ -81,22 +84,43 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     n_sub = fine_substeps(dt, plant_step)
     continuous = clock == "continuous"
     noise = noise or MeasurementNoise()
+    sensor = sensor or SensorModel()
+    holonomic = controller.robot_kind == "holonomic"
+    if continuous and not (robot.ideal and sensor.ideal):
+        raise ParameterError("simulate", "clock", clock, "'sampled' with a robot that has "
+                             "limits or a sensor that is not ideal (they act on held commands "
+                             "and samples)")
+    if holonomic and not robot.ideal:
+        raise ParameterError("simulate", "robot", type(robot).__name__,
+                             f"an ideal robot for {controller.name}, a holonomic design")
     rng = np.random.default_rng(seed)
-    noise_arr = noise.draw(rng, n_samples + 1)
+    # column 0: measurement noise and dropouts (drawn first, so the stream of a run without
+    # position or heading noise does not depend on them); 1-2: sensor position; 3: heading
+    noise_arr = np.zeros((n_samples + 1, 4))
+    noise_arr[:, 0] = noise.draw(rng, n_samples + 1)
+    if sensor.position_noise > 0:
+        noise_arr[:, 1:3] = rng.standard_normal((n_samples + 1, 2))
+    if robot.kernel_config()[8] > 0:
+        noise_arr[:, 3] = rng.standard_normal(n_samples + 1)
     k = controller.kernels
     n_rows = n_samples // int(log_every) + 2
     n_log = k.n_log if controller_signals else 0
     out = np.empty((n_rows, N_BASE + n_log))
     start = np.array([robot.start[0], robot.start[1], robot.heading, 0.0])
-    holonomic = controller.robot_kind == "holonomic"
-    cfg = loop_config(0.0, n_samples, dt, n_sub, continuous, int(log_every),
-                      0.0 if holonomic else robot.sensor_offset, holonomic, controller_signals)
+    robot_cfg = robot.kernel_config()
+    if holonomic:
+        robot_cfg[0] = 0.0   # a point has no "ahead"
+    cfg = loop_config(0.0, n_samples, dt, n_sub, continuous, int(log_every), robot_cfg,
+                      sensor.kernel_config(dt), holonomic, controller_signals)
     r = k.run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
     data: NDArray = out[:r]
     signals = {name: data[:, i] for i, name in enumerate(BASE_SIGNALS)}
     if holonomic:   # the command is a velocity; "v" is then the speed, as the metrics expect
         signals["vx"], signals["vy"] = signals.pop("v"), signals.pop("omega")
         signals["v"] = np.hypot(signals["vx"], signals["vy"])
+        for name in ("v_cmd", "omega_cmd", "limit_speed", "limit_turn", "limit_wheel",
+                     "truncated", "heading_measured"):
+            signals.pop(name)
     for i, name in enumerate(controller.signal_names[:n_log]):
         signals.setdefault(name, data[:, N_BASE + i])
     return RunResult(controller=controller.name, params=controller.params.model_dump(),
