@@ -263,10 +263,22 @@ def builtin_names() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
+_UNION_TAGS = {"unicycle", "differential", "quadratic", "gaussian", "light", "map", "sum"}
+
+
+def _key(loc: tuple) -> str:
+    """A validation error's location as the key a user wrote: without the union tags pydantic
+    inserts (``robot.unicycle.start`` is ``robot.start`` in the file)."""
+    parts = [str(x) for i, x in enumerate(loc)
+             if not (x in _UNION_TAGS and i > 0
+                     and (loc[i - 1] in ("robot", "field") or isinstance(loc[i - 1], int)))]
+    return ".".join(parts)
+
+
 def _format_validation(exc: ValidationError, source: str) -> str:
     lines = [f"scenario {source} is invalid:"]
     for err in exc.errors():
-        key = ".".join(str(x) for x in err["loc"])
+        key = _key(err["loc"])
         if err["type"] == "extra_forbidden":
             lines.append(f"  unknown key {key!r} (check its spelling against "
                          "`sourceseek show paper-sim`)")
