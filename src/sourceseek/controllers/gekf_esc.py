@@ -119,8 +119,10 @@ class GekfEscParams(GekfParams):
         "otherwise (paper: always K)")
     stop_mode: Literal["rearm", "latch", "never"] = Field(
         "rearm", description="[#8] stop once a <= eps, then rearm: restart the dither when the "
-        "smoothed measurement leaves its value at the stop by more than rearm_threshold; latch: "
-        "stay stopped for good (the paper's Algorithm 1); never: no stop rule")
+        "smoothed measurement leaves its value at the stop by more than rearm_threshold (or, "
+        "about to stop, a <= 4 eps, falls that far below its best since the last arming); "
+        "latch: stay "
+        "stopped for good (the paper's Algorithm 1); never: no stop rule")
     rearm_threshold: float = Field(0.05, gt=0, description="[#8] departure of the smoothed "
                                    "measurement from its value at the stop that restarts, in "
                                    "measurement units (set it well above the sensor noise)")
@@ -153,8 +155,8 @@ N_PARAMS = 37
 # -- discrete state indices (S_V, S_OMEGA first, as every design) ------------------------------
 (_, _, S_J, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T,
  S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_YOUT, S_INNOV, S_INNOV_VAR, S_UPDATES, S_GATE,
- S_RATE, S_CEFF, S_EMA, S_YSTOP, S_REARMS) = range(24)
-S_XI = 24
+ S_RATE, S_CEFF, S_EMA, S_YSTOP, S_REARMS, S_YMAX) = range(25)
+S_XI = 25
 S_P = S_XI + N_GEKF
 S_C = S_P + N_GEKF * N_GEKF
 S_WORK = S_C + N_GEKF
@@ -175,6 +177,7 @@ def _init(p, s, xc, t0, heading0):
     s[S_YLAST] = np.nan
     s[S_STOP_TIME] = np.nan
     s[S_EMA] = np.nan
+    s[S_YMAX] = np.nan
     s[S_HEADING] = heading0
     s[S_PREV_T] = t0
     xc[X_E] = 0.0
@@ -319,14 +322,22 @@ def _sample(p, s, xc, t, y, heading, held):
     if valid:
         ema = s[S_EMA]
         s[S_EMA] = y if ema != ema else ema + min(1.0, dt / p[P_REARM_TAU]) * (y - ema)
+        s[S_YMAX] = s[S_EMA] if s[S_YMAX] != s[S_YMAX] else max(s[S_YMAX], s[S_EMA])
     mode = int(p[P_STOPMODE])    # 0 rearm, 1 latch, 2 never
-    if mode != 2 and not stopped and a <= p[P_EPS]:
+    # The source has moved if, stopped, the reading leaves its level at the stop, or, about to
+    # stop (a within 4 eps: the design believes it is there), it falls below the best level
+    # seen since the last arming.
+    moved = mode == 0 and ((stopped and abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM_TH])
+                           or (not stopped and a <= 4.0 * p[P_EPS]
+                               and s[S_YMAX] - s[S_EMA] > p[P_REARM_TH]))
+    if mode != 2 and not stopped and a <= p[P_EPS] and not moved:
         stopped = True
         s[S_STOPPED] = 1.0
         s[S_STOP_TIME] = t
         s[S_YSTOP] = s[S_EMA]
-    elif mode == 0 and stopped and abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM_TH]:
-        # the source has moved: restart the dither, forget the stale gradient estimate
+    elif moved:
+        # restart the dither, forget the stale gradient estimate
+        s[S_YMAX] = s[S_EMA]
         stopped = False
         s[S_STOPPED] = 0.0
         s[S_REARMS] += 1.0
