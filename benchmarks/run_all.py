@@ -2,8 +2,11 @@
 
 import bench_compare
 import bench_core
+import bench_tb3
 
 if __name__ == "__main__":
     bench_core.main()
+    print()
+    bench_tb3.main()
     print()
     bench_compare.main()

@@ -46,3 +46,12 @@ def test_residual_oscillation_is_the_largest_distance_in_the_last_tenth():
 def test_bad_radius():
     with pytest.raises(ValueError, match="radius"):
         compute_metrics(T, np.zeros((10, 2)), np.zeros(10), 0.0, np.zeros(2), radius=0.0)
+
+
+def test_moves_reached():
+    from sourceseek.metrics import moves_reached
+    t = np.arange(6.0)
+    src = np.array([[0, 0], [0, 0], [1, 0], [1, 0], [2, 0], [2, 0]], dtype=float)
+    pos = np.array([[0.5, 0], [0.05, 0], [0.5, 0], [0.6, 0], [1.9, 0], [2.0, 0]])
+    assert moves_reached(t, pos, src, 0.1) == [True, False, True]
+    assert moves_reached(t, pos, np.array([0.0, 0.0]), 0.1) == [True]   # a fixed source

@@ -85,3 +85,14 @@ def compute_metrics(t: NDArray, position: NDArray, v: NDArray, path_length: floa
     return Metrics(time_to_source_s=tts, final_distance_m=float(d[-1]), stop_time_s=stop,
                    residual_oscillation_m=float(d[tail].max()), path_length_m=float(path_length),
                    reached=tts is not None, stopped=stop is not None)
+
+
+def moves_reached(t: NDArray, position: NDArray, source: NDArray,
+                  radius: float) -> list[bool]:
+    """For a moving source ``(n, 2)``: whether the robot came within ``radius`` of each of the
+    source's positions while the source was there (one entry per stay, in order)."""
+    src = np.broadcast_to(source, position.shape)
+    change = np.r_[0, np.flatnonzero(np.any(np.diff(src, axis=0) != 0, axis=1)) + 1, t.size]
+    d = distance_to_source(position, src)
+    return [bool(np.any(d[a:b] <= radius)) for a, b in zip(change[:-1], change[1:], strict=True)
+            if b > a]

@@ -21,6 +21,12 @@ LABELS = {"gekf": "proposed (GEKF)", "durr": "baseline (Dürr et al.)"}
 _CYCLE = ["tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:olive"]
 
 
+def _shown(a: np.ndarray, limit: float = 1e6) -> np.ndarray:
+    """The values a figure can draw: a diverged run's inf and 1e250 become gaps."""
+    a = np.asarray(a, dtype=float)
+    return np.where(np.isfinite(a) & (np.abs(a) < limit), a, np.nan)
+
+
 def style(name: str, index: int = 0) -> tuple[str, str]:
     """Colour and legend label of a controller."""
     return COLOURS.get(name, _CYCLE[index % len(_CYCLE)]), LABELS.get(name, name)
@@ -33,14 +39,16 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
     ax_x, ax_y, ax_xy = axes
     src = runs[0].source
     if field is not None:
-        _contour(ax_xy, field, np.vstack([r.position for r in runs] + [np.atleast_2d(src)]))
+        pts = np.vstack([r.position for r in runs] + [np.atleast_2d(src)])
+        _contour(ax_xy, field, pts[np.all(np.abs(_shown(pts, 1e3)) >= 0, axis=1)])
     # draw the first run (the proposed design) last, on top of the baseline's wide oscillation
     for i, run in reversed(list(enumerate(runs))):
         colour, label = style(run.controller, i)
         z = 3 + len(runs) - i
-        ax_x.plot(run.time, run["x"], color=colour, lw=0.8, label=label, zorder=z)
-        ax_y.plot(run.time, run["y"], color=colour, lw=0.8, label=label, zorder=z)
-        ax_xy.plot(run["x"], run["y"], color=colour, lw=0.6, label=label, zorder=z)
+        x, y = _shown(run["x"], 1e3), _shown(run["y"], 1e3)
+        ax_x.plot(run.time, x, color=colour, lw=0.8, label=label, zorder=z)
+        ax_y.plot(run.time, y, color=colour, lw=0.8, label=label, zorder=z)
+        ax_xy.plot(x, y, color=colour, lw=0.6, label=label, zorder=z)
         stop = run.metrics.stop_time_s
         if stop is not None:
             for ax in (ax_x, ax_y):
@@ -82,11 +90,11 @@ def signals_figure(runs: Sequence[RunResult]) -> Figure:
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, layout="constrained")
     for i, run in enumerate(runs):
         colour, label = style(run.controller, i)
-        axes[0].semilogy(run.time, np.maximum(run.distance, 1e-5), color=colour, lw=0.8,
-                         label=label)
+        axes[0].semilogy(run.time, np.maximum(_shown(run.distance), 1e-5), color=colour,
+                         lw=0.8, label=label)
         if "a" in run.signals:
-            axes[1].semilogy(run.time, np.maximum(run["a"], 1e-6), color=colour, lw=0.8)
-        axes[2].plot(run.time, run["v"], color=colour, lw=0.3, alpha=0.7)
+            axes[1].semilogy(run.time, np.maximum(_shown(run["a"]), 1e-6), color=colour, lw=0.8)
+        axes[2].plot(run.time, _shown(run["v"]), color=colour, lw=0.3, alpha=0.7)
     axes[0].axhline(runs[0].metric_radius, color="k", ls="--", lw=0.8)
     axes[0].set_ylabel("distance to source (m)")
     axes[1].set_ylabel("dither amplitude a")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,7 +19,7 @@ import numpy as np
 from . import plotting
 from .controllers import controller_class
 from .fields import Field
-from .metrics import Metrics
+from .metrics import Metrics, moves_reached
 from .results import RunResult
 from .scenario import Scenario, load_scenario, run_scenario
 
@@ -148,9 +149,139 @@ def reproduce(out: str | Path) -> Path:
     for rr in readings(sc):
         lines.append(f"| {rr.ref} | {rr.reading} | {_metrics_row(rr.metrics)} | "
                      f"{rr.gradient_rms_error:.3g} |")
+    all_runs = {sc.name: runs}
+    lines += [""] + experiments(out, all_runs)
     lines += ["", f"Wall time of this report: {time.perf_counter() - t0:.1f} s.", ""]
     (out / "runs.json").write_text(json.dumps(
-        {"scenario": sc.name, "runs": [r.to_json_dict() for r in runs]}, indent=2))
+        {name: [r.to_json_dict() for r in rs] for name, rs in all_runs.items()}, indent=2))
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path
+
+
+def _scenario_runs(name: str, out: Path, all_runs: dict, controllers=None,
+                   **overrides) -> tuple[Scenario, dict[str, RunResult]]:
+    """Run a scenario's controllers, save its figures, remember its runs for runs.json."""
+    sc = load_scenario(name)
+    runs = []
+    for c in controllers or list(sc.controllers):
+        with warnings.catch_warnings():   # the paper's w dt >= pi is reported, not warned about
+            warnings.simplefilter("ignore", UserWarning)
+            ctrl = controller_class(c)(**{**sc.controllers.get(c, {}), **overrides.get(c, {})})
+        with np.errstate(all="ignore"):
+            runs.append(sc.simulate(ctrl))
+    all_runs[name] = runs
+    field = sc.field.build()
+    plotting.save(plotting.paper_figure(runs, field, name), out / f"{name}.png")
+    plotting.save(plotting.signals_figure(runs), out / f"{name}-signals.png")
+    return sc, {r.controller: r for r in runs}
+
+
+def _moves(run: RunResult) -> str:
+    hit = moves_reached(run.time, run.position, run.source, run.metric_radius)
+    return f"{sum(hit)} of {len(hit)} positions reached"
+
+
+def experiments(out: Path, all_runs: dict) -> list[str]:
+    """The paper's robot experiments, in simulation, and our TurtleBot3 parameter sets."""
+    lines = ["## The experiments, in simulation", "",
+             "Each experiment runs as the paper ran it, with its own numbers, at 10 Hz with a "
+             "zero-order hold: on an ideal unicycle (`-ideal`) and on a TurtleBot3 Burger "
+             "(`-tb3`: 0.22 m/s, 2.84 rad/s, wheel limits, 0.01 truncation). Metric radius "
+             "0.1 m. The light layout is ours (the paper gives none): see the README.", ""]
+    rows = ["| the paper reports | paper | ours | scenario, reading |", "|---|---|---|---|"]
+    per = ["| scenario | controller | time to source (s) | stop (s) | final distance (m) | "
+           "residual (m) | path (m) |", "|---|---|---|---|---|---|---|"]
+    results = {}
+    for name in ("paper-experiment-ideal", "paper-experiment-tb3", "paper-light-ideal",
+                 "paper-light-tb3"):
+        sc, by = _scenario_runs(name, out, all_runs)
+        results[name] = by
+        for c, r in by.items():
+            per.append(f"| `{name}` | {c} | {_metrics_row(r.metrics)} |")
+    si_exp = _scenario_runs("paper-experiment-ideal", out, {}, ["single-integrator"], **{
+        "single-integrator": {k: v for k, v in load_scenario("paper-experiment-ideal")
+                              .controllers["gekf"].items() if k in _SI_KEYS}})[1]
+    si_light = _scenario_runs("paper-light-ideal", out, {}, ["single-integrator"], **{
+        "single-integrator": {k: v for k, v in load_scenario("paper-light-ideal")
+                              .controllers["gekf"].items() if k in _SI_KEYS}})[1]
+    per_sample = _scenario_runs("paper-light-tb3", out, {}, ["gekf"],
+                                gekf={"adaptation_units": "per_sample"})[1]["gekf"]
+    e, l_ = results["paper-experiment-tb3"], results["paper-light-tb3"]
+    rows += [
+        f"| known objective: proposed reaches (1, 1) | about 350 s | "
+        f"{_fmt(e['gekf'].metrics.time_to_source_s, unit=' s')} "
+        f"(final distance {_dist(e['gekf'])}) | `paper-experiment-tb3`, default |",
+        f"| known objective: baseline | about 2000 s | "
+        f"{_fmt(e['durr'].metrics.time_to_source_s, unit=' s')} "
+        f"(final distance {_dist(e['durr'])}) | `paper-experiment-tb3` |",
+        f"| light: proposed reaches the source and stops | under 24 s | reach "
+        f"{_fmt(l_['gekf'].metrics.time_to_source_s, unit=' s')}, stop "
+        f"{_fmt(l_['gekf'].metrics.stop_time_s, unit=' s')} (final distance "
+        f"{_dist(l_['gekf'])}) | `paper-light-tb3`, lambda per second |",
+        f"| the same with lambda per sample (ambiguity #7) | under 24 s | reach "
+        f"{_fmt(per_sample.metrics.time_to_source_s, unit=' s')}, stop "
+        f"{_fmt(per_sample.metrics.stop_time_s, unit=' s')} (final distance "
+        f"{_dist(per_sample)}) | `paper-light-tb3`, `adaptation_units = per_sample` |",
+        f"| light: baseline oscillates | noisy, prolonged | residual "
+        f"{l_['durr'].metrics.residual_oscillation_m:.3g} m | `paper-light-tb3` |",
+        f"| single integrator, known objective | about 40,000 s | "
+        f"{_fmt(si_exp['single-integrator'].metrics.time_to_source_s, unit=' s')} (final "
+        f"distance {_dist(si_exp['single-integrator'])}) | `paper-experiment-ideal`, our "
+        f"reconstruction with the experiment's numbers, ideal point robot |",
+        f"| single integrator, light | about 3,000 s | "
+        f"{_fmt(si_light['single-integrator'].metrics.time_to_source_s, unit=' s')} (final "
+        f"distance {_dist(si_light['single-integrator'])}) | `paper-light-ideal`, as above |"]
+    sc, by = _scenario_runs("paper-moving-light", out, all_runs)
+    rows.append(f"| moving light: the robot follows the light over three moves | yes (figure) | "
+                f"{_moves(by['gekf'])} | `paper-moving-light`, `stop_mode = rearm` |")
+    lines += rows + ["", "Every run of these scenarios:", ""] + per + [""]
+    lines += tb3_statistics(out, all_runs)
+    return lines
+
+
+_SI_KEYS = {"dither_frequency", "objective_gain", "hpf_gain", "initial_amplitude",
+            "adaptation_rate", "stop_threshold", "sample_time", "substeps", "process_noise",
+            "measurement_noise", "initial_covariance"}
+
+
+def _dist(run: RunResult) -> str:
+    d = run.metrics.final_distance_m
+    return f"{d:.3g} m" if d < 1e3 else "diverged"
+
+
+TB3_RUNS = 100
+
+
+def tb3_statistics(out: Path, all_runs: dict) -> list[str]:
+    """``tb3-light`` and ``tb3-moving-light`` over 100 noisy runs each."""
+    from .batch import make_specs, run_batch
+    lines = ["## TurtleBot3 parameter sets (ours), 100 noisy runs each", ""]
+    sc = load_scenario("tb3-light")
+    runs = run_batch(sc, make_specs(["gekf", "durr"], range(TB3_RUNS)))
+    start = np.asarray(sc.robot.start)
+    gap = float(np.linalg.norm(start - sc.field.build().source_position()))
+    bound = gap / 0.22
+    lines += ["| scenario | controller | reached within 0.1 m by 120 s | median time (s) | "
+              "median / straight-line bound | median final distance (m) |",
+              "|---|---|---|---|---|---|"]
+    for c in ("gekf", "durr"):
+        rs = [r for r in runs if r.controller == c]
+        tts = [r.metrics.time_to_source_s for r in rs if r.metrics.reached]
+        med = float(np.median(tts)) if tts else None
+        lines.append(f"| `tb3-light` | {c} | {len(tts)} % | {_fmt(med)} | "
+                     f"{'-' if med is None else f'{med / bound:.1f}'} | "
+                     f"{np.median([r.metrics.final_distance_m for r in rs]):.3g} |")
+    msc = load_scenario("tb3-moving-light")
+    all_hit = 0
+    for seed in range(TB3_RUNS):
+        run = msc.simulate(msc.make_controller("gekf"), seed=seed, log_every=5,
+                           controller_signals=False)
+        all_hit += all(moves_reached(run.time, run.position, run.source, msc.metric_radius))
+    _scenario_runs("tb3-moving-light", out, all_runs)
+    _scenario_runs("tb3-light", out, all_runs)
+    lines += [f"| `tb3-moving-light` | gekf | {all_hit} % of runs reach all four positions of "
+              f"the light | | | |", "",
+              f"Straight-line bound: {gap:.2f} m at 0.22 m/s = {bound:.1f} s.", "",
+              "![tb3-light](tb3-light.png)", "", "![tb3-moving-light](tb3-moving-light.png)", ""]
+    return lines
