@@ -62,3 +62,12 @@ def test_run_scenario_file_with_typo(tmp_path):
     p.write_text(text)
     res = runner.invoke(app, ["run", str(p), "--duration", "1"])
     assert res.exit_code == 2 and "noise.sdt" in res.output
+
+
+def test_run_animate_writes_a_gif(tmp_path):
+    from PIL import Image
+    res = runner.invoke(app, ["run", "paper-sim", "-c", "gekf", "--duration", "5", "--animate",
+                              "--no-plot", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    gif = Image.open(tmp_path / "paper-sim-gekf.gif")
+    assert gif.n_frames == 120

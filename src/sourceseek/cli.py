@@ -84,6 +84,7 @@ def run(
     json_file: Annotated[Path | None, typer.Option("--json", help="write metrics as JSON")] = None,
     csv: Annotated[bool, typer.Option(help="write every signal of every run as CSV")] = False,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figure")] = False,
+    animate: Annotated[bool, typer.Option(help="also write an animated GIF of each run")] = False,
 ) -> None:
     """Run a scenario (default: the paper's design and the baseline); print metrics, save the
     figure that matches the paper's simulation figure."""
@@ -109,6 +110,11 @@ def run(
         path = plotting.save(plotting.paper_figure(runs, sc.field.build(), sc.name),
                              out / f"{sc.name}.png")
         console.print(f"figure: {path}")
+    if animate:
+        from . import plotting
+        for r in runs:
+            gif = plotting.animate(r, sc.field.build(), out / f"{sc.name}-{r.controller}.gif")
+            console.print(f"animation: {gif}")
 
 
 def stats_table(cmp, title: str) -> Table:

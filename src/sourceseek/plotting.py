@@ -85,9 +85,11 @@ def _contour(ax, field: Field, pts: np.ndarray) -> None:
     ax.contour(gx, gy, vals, levels=15, colors="0.75", linewidths=0.6)
 
 
-def signals_figure(runs: Sequence[RunResult]) -> Figure:
-    """Distance to the source, dither amplitude a(t) and forward speed v(t), one line per run."""
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, layout="constrained")
+def signals_figure(runs: Sequence[RunResult],
+                   limits: tuple[float, float] | None = None) -> Figure:
+    """Distance to the source, dither amplitude a(t), forward speed v(t) and turn rate omega(t),
+    one line per run; ``limits = (v_max, omega_max)`` draws the robot's bands."""
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True, layout="constrained")
     for i, run in enumerate(runs):
         colour, label = style(run.controller, i)
         axes[0].semilogy(run.time, np.maximum(_shown(run.distance), 1e-5), color=colour,
@@ -95,15 +97,60 @@ def signals_figure(runs: Sequence[RunResult]) -> Figure:
         if "a" in run.signals:
             axes[1].semilogy(run.time, np.maximum(_shown(run["a"]), 1e-6), color=colour, lw=0.8)
         axes[2].plot(run.time, _shown(run["v"]), color=colour, lw=0.3, alpha=0.7)
+        if "omega" in run.signals:
+            axes[3].plot(run.time, _shown(run["omega"]), color=colour, lw=0.5, alpha=0.7)
+    if limits is not None:
+        for ax, lim in ((axes[2], limits[0]), (axes[3], limits[1])):
+            ax.axhspan(-lim, lim, color="0.85", zorder=0, label="robot's limits")
+            ax.axhline(lim, color="k", lw=0.6, ls=":")
+            ax.axhline(-lim, color="k", lw=0.6, ls=":")
+        axes[2].legend(fontsize=8, loc="upper right")
     axes[0].axhline(runs[0].metric_radius, color="k", ls="--", lw=0.8)
     axes[0].set_ylabel("distance to source (m)")
     axes[1].set_ylabel("dither amplitude a")
-    axes[2].set_ylabel("v (m/s)")
-    axes[2].set_xlabel("t (s)")
+    axes[2].set_ylabel("v (m/s), applied")
+    axes[3].set_ylabel("omega (rad/s), applied")
+    axes[3].set_xlabel("t (s)")
     axes[0].legend(fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3)
     return fig
+
+
+def animate(run: RunResult, field: Field, path: str | Path, frames: int = 120,
+            fps: int = 20) -> Path:
+    """An animated GIF of one run over the field's contour: the path so far, the robot, the
+    source (moving, if it moves)."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    x, y = _shown(run["x"], 1e3), _shown(run["y"], 1e3)
+    src = np.broadcast_to(run.source, (run.time.size, 2))
+    fig, ax = plt.subplots(figsize=(5.5, 5.5), layout="constrained")
+    pts = np.column_stack([x, y])
+    _contour(ax, field, np.vstack([pts[np.isfinite(pts).all(axis=1)], src]))
+    colour, label = style(run.controller)
+    trail, = ax.plot([], [], color=colour, lw=0.7)
+    robot, = ax.plot([], [], "o", color=colour, ms=7)
+    star, = ax.plot([], [], "*", color="gold", mec="k", ms=15)
+    title = ax.set_title("")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    idx = np.linspace(0, run.time.size - 1, frames).astype(int)
+
+    def draw(k):
+        i = idx[k]
+        trail.set_data(x[:i + 1], y[:i + 1])
+        robot.set_data([x[i]], [y[i]])
+        star.set_data([src[i, 0]], [src[i, 1]])
+        title.set_text(f"{label}, t = {run.time[i]:.0f} s")
+        return trail, robot, star, title
+
+    FuncAnimation(fig, draw, frames=frames, blit=False).save(path, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return path
 
 
 def save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:

@@ -173,7 +173,9 @@ def _scenario_runs(name: str, out: Path, all_runs: dict, controllers=None,
     all_runs[name] = runs
     field = sc.field.build()
     plotting.save(plotting.paper_figure(runs, field, name), out / f"{name}.png")
-    plotting.save(plotting.signals_figure(runs), out / f"{name}-signals.png")
+    robot = sc.robot.build()
+    limits = (robot.max_linear, robot.max_angular) if hasattr(robot, "max_linear") else None
+    plotting.save(plotting.signals_figure(runs, limits), out / f"{name}-signals.png")
     return sc, {r.controller: r for r in runs}
 
 
