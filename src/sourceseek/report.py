@@ -238,6 +238,10 @@ def experiments(out: Path, all_runs: dict) -> list[str]:
     rows.append(f"| moving light: the robot follows the light over three moves | yes (figure) | "
                 f"{_moves(by['gekf'])} | `paper-moving-light`, `stop_mode = rearm` |")
     lines += rows + ["", "Every run of these scenarios:", ""] + per + [""]
+    for name in ("paper-experiment-ideal", "paper-experiment-tb3", "paper-light-ideal",
+                 "paper-light-tb3", "paper-moving-light"):
+        lines += [f"### `{name}`", "", f"![{name}]({name}.png)", "",
+                  f"![{name} signals]({name}-signals.png)", ""]
     lines += tb3_statistics(out, all_runs)
     return lines
 
@@ -285,5 +289,7 @@ def tb3_statistics(out: Path, all_runs: dict) -> list[str]:
     lines += [f"| `tb3-moving-light` | gekf | {all_hit} % of runs reach all four positions of "
               f"the light | | | |", "",
               f"Straight-line bound: {gap:.2f} m at 0.22 m/s = {bound:.1f} s.", "",
-              "![tb3-light](tb3-light.png)", "", "![tb3-moving-light](tb3-moving-light.png)", ""]
+              "![tb3-light](tb3-light.png)", "", "![tb3-light signals](tb3-light-signals.png)",
+              "", "![tb3-moving-light](tb3-moving-light.png)", "",
+              "![tb3-moving-light signals](tb3-moving-light-signals.png)", ""]
     return lines
