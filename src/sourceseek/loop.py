@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ._jit import inline_kernel, loop_kernel
+from ._jit import inline_kernel, kernel, loop_kernel
 from .controllers.base import S_OMEGA, S_V, XC_SIZE
 from .fields import field_value_kernel
 from .robots import PATH, THETA, X, Y, drive_command, unicycle_rhs, unicycle_rk4
@@ -25,6 +25,12 @@ BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f", "v_cmd
 N_BASE = len(BASE_SIGNALS)
 
 
+@kernel
+def _field_at(spec, x, y, t):
+    """The field once per sample (not inlined: it is not on the fine-step hot path)."""
+    return field_value_kernel(spec, x, y, t)
+
+
 @inline_kernel
 def _sensor(spec, x, y, th, offset, t):
     """Field value at the sensor, mounted ``offset`` m ahead of the wheel axle's centre."""
@@ -33,10 +39,12 @@ def _sensor(spec, x, y, th, offset, t):
     return field_value_kernel(spec, x + offset * math.cos(th), y + offset * math.sin(th), t)
 
 
-@inline_kernel
+@kernel
 def _measure(spec, x, y, th, offset, t, noise, hold):
     """What the continuous-time law sees: field plus noise, or the last valid reading when the
-    sample is dropped (the sampled parts of the controller get the NaN itself)."""
+    sample is dropped (the sampled parts of the controller get the NaN itself). A called
+    function, not inlined into the four RK4 stages: that halves compile time for ~10 % of run
+    time."""
     if noise != noise:
         return hold
     return _sensor(spec, x, y, th, offset, t) + noise
@@ -105,7 +113,7 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
         if k % period == 0:
             px = x + offset * math.cos(th) + pos_std * noise[k, 1]
             py = y + offset * math.sin(th) + pos_std * noise[k, 2]
-            raw = field_value_kernel(spec, px, py, t) + nz   # NaN if the sample is dropped
+            raw = _field_at(spec, px, py, t) + nz   # NaN if the sample is dropped
             ring[n_read % (delay + 1)] = sensor_reading(raw, s_quant, s_min, s_max)
             meas = ring[(n_read - delay) % (delay + 1)] if n_read >= delay else np.nan
             n_read += 1
@@ -137,7 +145,7 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
             out[r, 4] = path
             out[r, 5] = v
             out[r, 6] = w
-            out[r, 7] = field_value_kernel(spec, x, y, t)
+            out[r, 7] = _field_at(spec, x, y, t)
             out[r, 8] = v_cmd
             out[r, 9] = w_cmd
             out[r, 10] = n_lim_v

@@ -41,7 +41,7 @@ def unicycle_rk4(x: float, y: float, theta: float, path: float, v: float, omega:
             theta + k * (c1 + 2.0 * c2 + 2.0 * c3 + c4), path + k * (d1 + 2.0 * d2 + 2.0 * d3 + d4))
 
 
-@inline_kernel
+@kernel
 def drive_command(v: float, omega: float, radius: float, separation: float, v_max: float,
                   omega_max: float, quant: float):
     """What a differential-drive robot's driver does to a ``(v, omega)`` command.

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._jit import inline_kernel
+from ._jit import kernel
 from .errors import ParameterError
 
 
@@ -54,7 +54,7 @@ class MeasurementNoise:
         return {"std": self.std, "dropout_probability": self.dropout_probability}
 
 
-@inline_kernel
+@kernel
 def sensor_reading(raw: float, quant: float, lo: float, hi: float) -> float:
     """Saturate ``raw`` to ``[lo, hi]`` and round it to a multiple of ``quant`` (if > 0); a
     NaN (dropout) passes through."""
