@@ -159,9 +159,10 @@ def reproduce(out: str | Path) -> Path:
     return path
 
 
-def _scenario_runs(name: str, out: Path, all_runs: dict, controllers=None,
+def _scenario_runs(name: str, out: Path, all_runs: dict | None, controllers=None,
                    **overrides) -> tuple[Scenario, dict[str, RunResult]]:
-    """Run a scenario's controllers, save its figures, remember its runs for runs.json."""
+    """Run a scenario's controllers; unless ``all_runs`` is None (a variant run with other
+    controllers or parameters), save the scenario's figures and remember its runs."""
     sc = load_scenario(name)
     runs = []
     for c in controllers or list(sc.controllers):
@@ -170,6 +171,8 @@ def _scenario_runs(name: str, out: Path, all_runs: dict, controllers=None,
             ctrl = controller_class(c)(**{**sc.controllers.get(c, {}), **overrides.get(c, {})})
         with np.errstate(all="ignore"):
             runs.append(sc.simulate(ctrl))
+    if all_runs is None:
+        return sc, {r.controller: r for r in runs}
     all_runs[name] = runs
     field = sc.field.build()
     plotting.save(plotting.paper_figure(runs, field, name), out / f"{name}.png")
@@ -201,13 +204,13 @@ def experiments(out: Path, all_runs: dict) -> list[str]:
         results[name] = by
         for c, r in by.items():
             per.append(f"| `{name}` | {c} | {_metrics_row(r.metrics)} |")
-    si_exp = _scenario_runs("paper-experiment-ideal", out, {}, ["single-integrator"], **{
+    si_exp = _scenario_runs("paper-experiment-ideal", out, None, ["single-integrator"], **{
         "single-integrator": {k: v for k, v in load_scenario("paper-experiment-ideal")
                               .controllers["gekf"].items() if k in _SI_KEYS}})[1]
-    si_light = _scenario_runs("paper-light-ideal", out, {}, ["single-integrator"], **{
+    si_light = _scenario_runs("paper-light-ideal", out, None, ["single-integrator"], **{
         "single-integrator": {k: v for k, v in load_scenario("paper-light-ideal")
                               .controllers["gekf"].items() if k in _SI_KEYS}})[1]
-    per_sample = _scenario_runs("paper-light-tb3", out, {}, ["gekf"],
+    per_sample = _scenario_runs("paper-light-tb3", out, None, ["gekf"],
                                 gekf={"adaptation_units": "per_sample"})[1]["gekf"]
     e, l_ = results["paper-experiment-tb3"], results["paper-light-tb3"]
     rows += [
