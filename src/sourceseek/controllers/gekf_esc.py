@@ -45,7 +45,7 @@ from .base import (
     accept_measurement,
     option_code,
 )
-from .unicycle_law import esc_forward_speed, hpf_rate, hpf_rest_state
+from .unicycle_law import esc_forward_speed, hpf_rate, start_hpf
 
 Positive5 = float | list[float]
 
@@ -281,12 +281,10 @@ def _sample(p, s, xc, t, y, heading, held):
     xi = s[S_XI:S_XI + N_GEKF]
     P = s[S_P:S_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF))
     C = s[S_C:S_C + N_GEKF]
-    if valid and s[S_READY] == 0.0:   # first measurement: start the HPF and the GEKF output state
-        s[S_READY] = 1.0
-        if int(p[P_HPFINIT]) == 0:
-            xc[X_E] = hpf_rest_state(y, h)
+    first = valid and s[S_READY] == 0.0
+    ready = start_hpf(s, xc, y, valid, h, int(p[P_HPFINIT]) == 0, S_READY, X_E)
+    if first:   # and the GEKF's output state
         xi[4] = y - h * xc[X_E]
-    ready = s[S_READY] > 0.0
     e = xc[X_E]
     if int(p[P_JMODE]) == 2 and xc[X_A] < 0.0:
         xc[X_A] = 0.0

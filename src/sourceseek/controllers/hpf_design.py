@@ -22,7 +22,7 @@ from pydantic import Field
 
 from .._jit import inline_kernel, kernel
 from .base import S_OMEGA, S_V, ParamsModel, accept_measurement, option_code
-from .unicycle_law import hpf_rate, hpf_rest_state
+from .unicycle_law import hpf_rate, start_hpf
 
 
 class HpfParams(ParamsModel):
@@ -56,11 +56,7 @@ def init_hpf(p, s, xc, t0, heading0):
 def sample_hpf(law, p, s, xc, t, y, heading, held):
     valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     h = p[P_H]
-    if valid and s[S_READY] == 0.0:
-        s[S_READY] = 1.0
-        if int(p[P_HPFINIT]) == 0:
-            xc[X_E] = hpf_rest_state(y, h)
-    ready = s[S_READY] > 0.0
+    ready = start_hpf(s, xc, y, valid, h, int(p[P_HPFINIT]) == 0, S_READY, X_E)
     s[S_GATE] = 1.0 if ready else 0.0   # no motion before the first valid measurement
     e = xc[X_E]
     yout = y - h * e if ready else 0.0

@@ -38,3 +38,15 @@ def hpf_rate(e: float, y: float, h: float) -> float:
 def hpf_rest_state(y: float, h: float) -> float:
     """HPF state at rest for a constant input ``y`` (output zero); 0 when there is no filter."""
     return y / h if h > 0.0 else 0.0
+
+
+@inline_kernel
+def start_hpf(s, xc, y: float, valid: bool, h: float, at_rest: bool, i_ready: int,
+              i_e: int) -> bool:
+    """On the first valid measurement, start the HPF state ``xc[i_e]`` (at rest, ``y / h``, or
+    at 0) and mark ``s[i_ready]``. Returns whether the filter has started."""
+    if valid and s[i_ready] == 0.0:
+        s[i_ready] = 1.0
+        if at_rest:
+            xc[i_e] = hpf_rest_state(y, h)
+    return s[i_ready] > 0.0
