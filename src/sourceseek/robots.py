@@ -133,12 +133,6 @@ class Unicycle:
         unicycle_hold(self.state, float(v), float(omega), duration / n, n)
 
     @property
-    def sensor_position(self) -> tuple[float, float]:
-        """Where the sensor is now (m)."""
-        x, y, th = self.pose
-        return x + self.sensor_offset * math.cos(th), y + self.sensor_offset * math.sin(th)
-
-    @property
     def ideal(self) -> bool:
         """No limits, no lag, no noise: fit for the continuous clock."""
         return True

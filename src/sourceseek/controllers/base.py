@@ -182,23 +182,19 @@ class Controller:
         """Start afresh at time ``t0`` (s) with the robot's heading (rad). The first valid
         measurement then starts the high-pass filter (and the estimator) at rest."""
         self.kernels.init(self.p, self.s, self.xc, float(t0), float(heading))
-        self._t0, self._heading0 = float(t0), float(heading)
 
     def step(self, t: float, measurement: float | None, heading: float | None = None) -> Command:
         """One sample: measurement at time ``t`` (s) in, command out (held until the next call).
 
         A ``None``, NaN or infinite measurement is a dropout: counted, never a crash, and never a
         non-finite command. ``heading`` is the robot's heading (rad) if measured; without it the
-        design's open-loop heading ``theta0 + Omega (t - t0)`` is used.
+        design integrates its own turn-rate commands from the heading given to ``reset`` (so a
+        stop that zeroes the turn rate is followed correctly).
         """
         y = math.nan if measurement is None else float(measurement)
-        th = self.open_loop_heading(t) if heading is None else float(heading)
+        th = math.nan if heading is None else float(heading)   # NaN: the design integrates
         self.kernels.sample(self.p, self.s, self.xc, float(t), y, th, True)
         return Command(float(self.s[S_V]), float(self.s[S_OMEGA]))
-
-    def open_loop_heading(self, t: float) -> float:
-        """Heading the robot has if it turned at the design's own turn rate since ``reset``."""
-        return self._heading0 + float(getattr(self.params, "turn_rate", 0.0)) * (t - self._t0)
 
     @property
     def signals(self) -> dict[str, float]:
