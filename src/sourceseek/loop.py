@@ -14,8 +14,8 @@ import numpy as np
 from ._jit import inline_kernel, kernel, loop_kernel
 from .controllers.base import S_OMEGA, S_V, XC_SIZE
 from .fields import field_value_kernel
-from .robots import PATH, THETA, X, Y, drive_command, unicycle_rhs, unicycle_rk4
-from .sensors import sensor_reading
+from .robots import PATH, THETA, X, Y, advance_held, drive_command, unicycle_rhs
+from .sensors import sense
 
 # Logged by the loop for every design: time, plant state, applied command (after the robot's
 # limits), true field value, the controller's command, how many samples each limit of the
@@ -111,11 +111,8 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
         t = t0 + k * dt
         nz = noise[k, 0]   # one sensor sample per controller sample, held until the next
         if k % period == 0:
-            px = x + offset * math.cos(th) + pos_std * noise[k, 1]
-            py = y + offset * math.sin(th) + pos_std * noise[k, 2]
-            raw = _field_at(spec, px, py, t) + nz   # NaN if the sample is dropped
-            ring[n_read % (delay + 1)] = sensor_reading(raw, s_quant, s_min, s_max)
-            meas = ring[(n_read - delay) % (delay + 1)] if n_read >= delay else np.nan
+            meas = sense(spec, x, y, th, t, offset, pos_std, noise[k, 1], noise[k, 2], nz,
+                         s_quant, s_min, s_max, ring, n_read)
             n_read += 1
         else:
             meas = np.nan      # no new reading from a slower sensor: the controller predicts
@@ -164,16 +161,8 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
             if holo:   # constant velocity: exact
                 x, y, path = x + dt * v, y + dt * w, path + dt * math.sqrt(v * v + w * w)
                 continue
-            if tau > 0.0:   # exact first-order lag per step; the pose sees the step's mean
-                for _ in range(n_sub):
-                    v0, w0 = v_act, w_act
-                    v_act = v + (v_act - v) * lag
-                    w_act = w + (w_act - w) * lag
-                    x, y, th, path = unicycle_rk4(x, y, th, path, 0.5 * (v0 + v_act),
-                                                  0.5 * (w0 + w_act), h)
-                continue
-            for _ in range(n_sub):
-                x, y, th, path = unicycle_rk4(x, y, th, path, v, w, h)
+            x, y, th, path, v_act, w_act = advance_held(x, y, th, path, v_act, w_act, v, w, h,
+                                                         n_sub, lag, tau > 0.0)
             continue
         for j in range(n_sub):
             tj = t + j * h

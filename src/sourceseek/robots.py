@@ -79,6 +79,27 @@ def drive_command(v: float, omega: float, radius: float, separation: float, v_ma
     return v, omega, lv, lw, lwh, tr
 
 
+@inline_kernel
+def advance_held(x: float, y: float, th: float, path: float, v_act: float, w_act: float,
+                 v: float, w: float, h: float, n: int, lag: float, lagged: bool):
+    """One controller sample of a robot whose command ``(v, w)`` is held: ``n`` RK4 steps of
+    ``h``. With ``lagged`` the wheels' actual body speeds ``(v_act, w_act)`` follow the command
+    through an exact first-order lag (factor ``lag = exp(-h / tau)`` per step) and the pose sees
+    each step's mean speed. Returns ``(x, y, θ, path, v_act, w_act)``; the compiled loop and the
+    stepwise plant (``plant.py``) both advance the robot through this one function."""
+    if lagged:
+        for _ in range(n):
+            v0, w0 = v_act, w_act
+            v_act = v + (v_act - v) * lag
+            w_act = w + (w_act - w) * lag
+            x, y, th, path = unicycle_rk4(x, y, th, path, 0.5 * (v0 + v_act),
+                                          0.5 * (w0 + w_act), h)
+    else:
+        for _ in range(n):
+            x, y, th, path = unicycle_rk4(x, y, th, path, v, w, h)
+    return x, y, th, path, v_act, w_act
+
+
 @kernel
 def unicycle_hold(state: NDArray, v: float, omega: float, h: float, n: int) -> None:
     """Advance ``state = [x, y, θ, path]`` in place: ``n`` RK4 steps of ``h``, command held."""

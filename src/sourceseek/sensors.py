@@ -16,8 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._jit import kernel
+from ._jit import inline_kernel, kernel
 from .errors import ParameterError
+from .fields import field_value_kernel
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,23 @@ def sensor_reading(raw: float, quant: float, lo: float, hi: float) -> float:
     if quant > 0.0:
         v = round(v / quant) * quant
     return v
+
+
+@inline_kernel
+def sense(spec: NDArray, x: float, y: float, th: float, t: float, offset: float, pos_std: float,
+          noise_x: float, noise_y: float, noise_value: float, quant: float, lo: float, hi: float,
+          ring: NDArray, n_read: int) -> float:
+    """One sensor sample: the field at the sensor (``offset`` m ahead of the axle, read at a
+    position off by ``pos_std`` times the unit draws ``noise_x, noise_y``) plus ``noise_value``
+    (NaN: dropped), saturated and quantised, then queued in ``ring`` (length ``delay + 1``).
+    Returns the reading that reaches the controller now (NaN while the delay fills); the caller
+    counts ``n_read``. Shared by the compiled loop and the stepwise plant."""
+    px = x + offset * math.cos(th) + pos_std * noise_x
+    py = y + offset * math.sin(th) + pos_std * noise_y
+    raw = field_value_kernel(spec, px, py, t) + noise_value
+    n = ring.shape[0]
+    ring[n_read % n] = sensor_reading(raw, quant, lo, hi)
+    return ring[(n_read - (n - 1)) % n] if n_read >= n - 1 else np.nan
 
 
 @dataclass(frozen=True)

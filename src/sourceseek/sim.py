@@ -41,6 +41,22 @@ def fine_substeps(sample_time: float, plant_step: float) -> int:
     return max(1, math.ceil(sample_time / plant_step - 1e-9))
 
 
+def draw_noise(noise: MeasurementNoise, sensor: SensorModel, robot: Unicycle, n: int,
+               seed: int) -> NDArray[np.float64]:
+    """Every random draw of a run, up front, one row per controller sample: column 0 the
+    measurement noise (NaN = dropout; drawn first, so the stream of a run without position or
+    heading noise does not depend on them), 1-2 the sensor position's unit draws, 3 the
+    heading's."""
+    rng = np.random.default_rng(seed)
+    out = np.zeros((n, 4))
+    out[:, 0] = noise.draw(rng, n)
+    if sensor.position_noise > 0:
+        out[:, 1:3] = rng.standard_normal((n, 2))
+    if robot.kernel_config()[8] > 0:
+        out[:, 3] = rng.standard_normal(n)
+    return out
+
+
 def simulate(controller: Controller, field: Field, robot: Unicycle, duration: float, *,
              clock: Clock = "continuous", plant_step: float = 1e-3,
              noise: MeasurementNoise | None = None, sensor: SensorModel | None = None,
@@ -93,15 +109,7 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     if holonomic and not robot.ideal:
         raise ParameterError("simulate", "robot", type(robot).__name__,
                              f"an ideal robot for {controller.name}, a holonomic design")
-    rng = np.random.default_rng(seed)
-    # column 0: measurement noise and dropouts (drawn first, so the stream of a run without
-    # position or heading noise does not depend on them); 1-2: sensor position; 3: heading
-    noise_arr = np.zeros((n_samples + 1, 4))
-    noise_arr[:, 0] = noise.draw(rng, n_samples + 1)
-    if sensor.position_noise > 0:
-        noise_arr[:, 1:3] = rng.standard_normal((n_samples + 1, 2))
-    if robot.kernel_config()[8] > 0:
-        noise_arr[:, 3] = rng.standard_normal(n_samples + 1)
+    noise_arr = draw_noise(noise, sensor, robot, n_samples + 1, seed)
     k = controller.kernels
     n_rows = n_samples // int(log_every) + 2
     n_log = k.n_log if controller_signals else 0
