@@ -9,7 +9,7 @@ OUT    ?= out
 $(BIN)/sourceseek: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test]"
+	$(BIN)/pip install --quiet -e ".[test,ros]"
 	@touch $@
 
 install: $(BIN)/sourceseek

@@ -85,6 +85,8 @@ def run(
     csv: Annotated[bool, typer.Option(help="write every signal of every run as CSV")] = False,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figure")] = False,
     animate: Annotated[bool, typer.Option(help="also write an animated GIF of each run")] = False,
+    bag: Annotated[Path | None, typer.Option(
+        help="write each run as a rosbag2 (MCAP) in DIR/<scenario>-<controller>")] = None,
 ) -> None:
     """Run a scenario (default: the paper's design and the baseline); print metrics, save the
     figure that matches the paper's simulation figure."""
@@ -110,6 +112,15 @@ def run(
         path = plotting.save(plotting.paper_figure(runs, sc.field.build(), sc.name),
                              out / f"{sc.name}.png")
         console.print(f"figure: {path}")
+    if bag is not None:
+        from .bag import write_run_bag
+        for r in runs:
+            try:
+                counts = write_run_bag(r, bag / f"{sc.name}-{r.controller}")
+            except SourceseekError as exc:
+                _fail(exc)
+            console.print(f"bag: {bag / f'{sc.name}-{r.controller}'} "
+                          f"({sum(counts.values())} messages)")
     if animate:
         from . import plotting
         for r in runs:
@@ -187,6 +198,87 @@ def reproduce(out: Annotated[Path, typer.Option(help="output folder")] = Path("o
     from .report import reproduce as do_reproduce
     path = do_reproduce(out)
     console.print(f"report: {path}")
+
+
+ros_app = typer.Typer(no_args_is_help=True, help="ROS 2 nodes: the controller for a real robot, "
+                      "and a simulated robot (needs rclpy: `pip install \"sourceseek[ros]\"` "
+                      "or a sourced ROS 2 install).")
+app.add_typer(ros_app, name="ros")
+
+
+@ros_app.command("seek")
+def ros_seek(
+    params: Annotated[Path, typer.Option(help="the node's YAML parameter file "
+                                         "(examples/ros/*.yaml)")],
+    bag: Annotated[Path | None, typer.Option(help="log to a new rosbag2 (MCAP) folder")] = None,
+    use_sim_time: Annotated[bool | None, typer.Option(
+        "--use-sim-time/--no-sim-time", help="override the file's use_sim_time")] = None,
+) -> None:
+    """Run the controller node: measurement in, /cmd_vel out, until SIGINT or SIGTERM (which
+    publish a zero Twist first)."""
+    from .ros import require
+    from .ros.config import load_seek_config
+    try:
+        cfg = load_seek_config(params)   # a bad file fails here, before any ROS 2 call
+        if use_sim_time is not None:
+            cfg = cfg.model_copy(update={"use_sim_time": use_sim_time})
+        require()
+    except SourceseekError as exc:
+        _fail(exc)
+    from .ros import runtime
+    from .ros.seek_node import SeekNode
+    stop = runtime.init()
+    try:
+        node = SeekNode(cfg, bag=bag)
+    except SourceseekError as exc:
+        _fail(exc)
+    runtime.spin_until(node, stop)
+
+
+@ros_app.command("sim")
+def ros_sim(
+    scenario: Annotated[str, typer.Argument(help="built-in name or TOML path (sampled clock)")],
+    design: Annotated[str | None, typer.Option(
+        help="whose sample time sets the simulator's (default: the scenario's first)")] = None,
+    seed: Annotated[int | None, typer.Option(help="noise seed (default: the scenario's)")] = None,
+    duration: Annotated[float | None, typer.Option(help="run length in s (sim time)")] = None,
+    rate: Annotated[float | None, typer.Option(
+        help="free-running at RATE x real time instead of lock-step with the controller")] = None,
+    stop_within: Annotated[float | None, typer.Option(
+        help="end once within this distance (m) of the source for a dwell")] = None,
+    measurement_topic: Annotated[str, typer.Option(help="the sensor's topic")] = "/light",
+    measurement_type: Annotated[str, typer.Option(
+        help="sensor_msgs/msg/Illuminance, std_msgs/msg/Float32, Float64 or Int32")]
+        = "sensor_msgs/msg/Illuminance",
+    command_type: Annotated[str, typer.Option(help="geometry_msgs/msg/Twist or TwistStamped")]
+        = "geometry_msgs/msg/Twist",
+    bag: Annotated[Path | None, typer.Option(help="log to a new rosbag2 (MCAP) folder")] = None,
+    summary: Annotated[Path | None, typer.Option(help="write the run's metrics as JSON")] = None,
+    wait: Annotated[float, typer.Option(help="s to wait for a controller to connect")] = 30.0,
+) -> None:
+    """Run the simulated robot node: /cmd_vel in; the sensor, /odom, /sim/pose and /clock out."""
+    from .ros import require
+    try:
+        sc = load_scenario(scenario)
+        require()
+    except SourceseekError as exc:
+        _fail(exc)
+    from .ros import runtime
+    from .ros.sim_node import SimNode
+    stop = runtime.init()
+    try:
+        node = SimNode(sc, design=design, seed=seed, duration=duration, lockstep=rate is None,
+                       rate=rate or 1.0, stop_within=stop_within,
+                       measurement_topic=measurement_topic, measurement_type=measurement_type,
+                       command_type=command_type, bag=bag, summary=summary,
+                       wait_for_controller=wait)
+    except SourceseekError as exc:
+        if runtime.rclpy.ok():
+            runtime.rclpy.shutdown()
+        _fail(exc)
+    runtime.spin_until(node, stop, step=node.run_step)
+    if node.summary is not None:
+        console.print_json(json.dumps(node.summary))
 
 
 if __name__ == "__main__":  # pragma: no cover

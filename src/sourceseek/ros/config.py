@@ -1,0 +1,237 @@
+"""The controller node's parameter file (YAML), validated before any ROS 2 call.
+
+Plain data, no rclpy: a typo, a wrong type or an unsupported message type fails at start with a
+message naming the key, on any machine. The file may be wrapped the way ``ros2 run --params-file``
+files are (``node_name: {ros__parameters: {...}}``, or ``/**``); the wrapper is removed.
+
+The controller's parameters use the same names as the scenario files and the Python API
+(``dither_frequency``, ``sample_time``, ...); ``controller.scenario`` takes a scenario's
+parameters and robot as the starting point, which ``controller.params`` and ``robot`` override.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from ..controllers import REGISTRY, Controller, controller_class
+from ..errors import ParameterError, SourceseekError
+from ..robots import PRESETS
+from ..scenario import FieldConfig, _key, load_scenario
+
+# The message types each input and output takes; short forms (std_msgs/Float32) are accepted.
+MEASUREMENT_TYPES = ("sensor_msgs/msg/Illuminance", "std_msgs/msg/Float32", "std_msgs/msg/Float64",
+                     "std_msgs/msg/Int32")
+POSE_TYPES = ("nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped")
+COMMAND_TYPES = ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped")
+
+
+class ConfigError(SourceseekError, ValueError):
+    """A parameter file that cannot be read or does not validate."""
+
+
+def _full_type(value: Any, allowed: tuple[str, ...], what: str) -> str:
+    if not isinstance(value, str):
+        raise ValueError(f"a message type name, one of {', '.join(allowed)}")
+    full = value if "/msg/" in value else value.replace("/", "/msg/", 1)
+    if full not in allowed:
+        raise ValueError(f"unsupported {what} message type {value!r}; supported: "
+                         f"{', '.join(allowed)}")
+    return full
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ControllerSection(_Strict):
+    """``controller``: which design, and its parameters."""
+
+    design: str = "gekf"
+    scenario: str | None = Field(None, description="take parameters and robot from a scenario")
+    params: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("design")
+    @classmethod
+    def _known(cls, v: str) -> str:
+        if v not in REGISTRY:
+            raise ValueError(f"unknown design {v!r}; known: {', '.join(REGISTRY)}")
+        if controller_class(v).robot_kind != "unicycle":
+            raise ValueError(f"{v} commands a holonomic point, not a wheeled robot's Twist")
+        return v
+
+
+class RobotSection(_Strict):
+    """``robot``: the limits every command is clamped to before it is published."""
+
+    preset: Literal["burger", "waffle_pi"] | None = "burger"
+    max_linear: float | None = Field(None, gt=0, description="m/s")
+    max_angular: float | None = Field(None, gt=0, description="rad/s")
+    wheel_radius: float | None = Field(None, gt=0, description="m")
+    wheel_separation: float | None = Field(None, gt=0, description="m")
+    sensor_offset: float = Field(0.0, description="sensor ahead of the axle centre, m "
+                                 "(for a known objective evaluated at the pose)")
+
+    def limits(self) -> tuple[float, float, float, float]:
+        """``(wheel_radius, wheel_separation, max_linear, max_angular)``; without a preset the
+        unset ones are unbounded."""
+        base = PRESETS.get(self.preset or "", {})
+        def pick(name: str, default: float) -> float:
+            v = getattr(self, name)
+            return float(v if v is not None else base.get(name, default))
+        return (pick("wheel_radius", 1.0), pick("wheel_separation", 0.0),
+                pick("max_linear", math.inf), pick("max_angular", math.inf))
+
+
+class MeasurementSection(_Strict):
+    """``measurement``: where the objective comes from.
+
+    From a sensor topic, ``value = scale * reading + offset`` (``scale < 0`` minimises); or,
+    with ``objective`` (a field table as in a scenario), the known objective evaluated at the
+    sensor's position from the pose topic, as in the paper's motion-capture experiment.
+    """
+
+    topic: str = "/light"
+    type: str = "sensor_msgs/msg/Illuminance"
+    scale: float = 1.0
+    offset: float = 0.0
+    objective: FieldConfig | None = None
+
+    @field_validator("type", mode="before")
+    @classmethod
+    def _type(cls, v: Any) -> str:
+        return _full_type(v, MEASUREMENT_TYPES, "measurement")
+
+    @field_validator("scale")
+    @classmethod
+    def _scale(cls, v: float) -> float:
+        if v == 0 or not math.isfinite(v):
+            raise ValueError("a finite non-zero number")
+        return v
+
+
+class PoseSection(_Strict):
+    """``pose``: the robot's pose (the heading for the design; the position for a known
+    objective). ``topic: null`` runs without one (the design integrates its own turn rate)."""
+
+    topic: str | None = "/odom"
+    type: str = "nav_msgs/msg/Odometry"
+
+    @field_validator("type", mode="before")
+    @classmethod
+    def _type(cls, v: Any) -> str:
+        return _full_type(v, POSE_TYPES, "pose")
+
+
+class CommandSection(_Strict):
+    """``command``: the velocity output."""
+
+    topic: str = "/cmd_vel"
+    type: str = "geometry_msgs/msg/Twist"
+    frame_id: str = "base_link"
+
+    @field_validator("type", mode="before")
+    @classmethod
+    def _type(cls, v: Any) -> str:
+        return _full_type(v, COMMAND_TYPES, "command")
+
+
+class SeekConfig(_Strict):
+    """Everything the controller node needs (see ``examples/ros/*.yaml``)."""
+
+    node_name: str = "sourceseek_seek"
+    controller: ControllerSection = ControllerSection()
+    robot: RobotSection = RobotSection()
+    measurement: MeasurementSection = MeasurementSection()
+    pose: PoseSection = PoseSection()
+    command: CommandSection = CommandSection()
+    state_topic: str = "~/state"
+    measurement_timeout: float = Field(0.5, gt=0, description="s without a valid reading "
+                                       "before the robot is stopped")
+    wait_fraction: float = Field(0.5, ge=0, lt=1, description="how long after a tick, as a "
+                                 "fraction of the sample time, the step waits for that tick's "
+                                 "reading")
+    use_sim_time: bool = False
+    start_enabled: bool = True
+    qos_depth: int = Field(10, ge=1)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SeekConfig:
+        if self.measurement.objective is not None and self.pose.topic is None:
+            raise ValueError("measurement.objective needs a pose topic (pose.topic)")
+        self.make_controller()   # the design's own validation, naming the parameter
+        return self
+
+    def _scenario_values(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        if self.controller.scenario is None:
+            return {}, {}
+        sc = load_scenario(self.controller.scenario)
+        return sc.controllers.get(self.controller.design, {}), sc.robot.model_dump()
+
+    def make_controller(self) -> Controller:
+        """The design with the file's parameters (over the scenario's, if one is named)."""
+        base, _ = self._scenario_values()
+        cls = controller_class(self.controller.design)
+        try:
+            return cls(**{**base, **self.controller.params})
+        except ParameterError as exc:
+            raise ValueError(f"controller.params: {exc}") from None
+
+    @property
+    def sample_time(self) -> float:
+        return float(self.make_controller().params.sample_time)
+
+    def objective_field(self):
+        return None if self.measurement.objective is None else self.measurement.objective.build()
+
+
+def _unwrap_ros_parameters(data: Any) -> Any:
+    """``{node: {ros__parameters: {...}}}`` (the ``ros2 --params-file`` layout) -> ``{...}``."""
+    if isinstance(data, dict) and len(data) == 1:
+        (name, inner), = data.items()
+        if isinstance(inner, dict) and set(inner) == {"ros__parameters"}:
+            out = dict(inner["ros__parameters"])
+            if name != "/**":
+                out.setdefault("node_name", name.lstrip("/"))
+            return out
+    return data
+
+
+def parse_seek_config(data: Any, source: str = "<data>") -> SeekConfig:
+    """Validate a parameter set given as a dict (e.g. parsed YAML)."""
+    data = _unwrap_ros_parameters(data)
+    if not isinstance(data, dict):
+        raise ConfigError(f"parameter file {source}: expected a mapping of keys, got "
+                          f"{type(data).__name__}")
+    try:
+        return SeekConfig(**data)
+    except ValidationError as exc:
+        lines = [f"parameter file {source} is invalid:"]
+        for err in exc.errors():
+            key = _key(err["loc"])
+            if err["type"] == "extra_forbidden":
+                lines.append(f"  unknown key {key!r} (see examples/ros/tb3-light.yaml for the "
+                             "keys)")
+            else:
+                msg = err["msg"].removeprefix("Value error, ")
+                lines.append(f"  {key}: {msg} (got {err.get('input')!r})")
+        raise ConfigError("\n".join(lines)) from None
+    except SourceseekError as exc:   # a named scenario that does not exist
+        raise ConfigError(f"parameter file {source}: {exc}") from None
+
+
+def load_seek_config(path: str | Path) -> SeekConfig:
+    """Read and validate a YAML parameter file."""
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"parameter file {str(path)!r} does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"parameter file {path} is not valid YAML: {exc}") from None
+    return parse_seek_config(data, str(path))

@@ -1,0 +1,301 @@
+"""The controller node: the same :class:`~sourceseek.controllers.base.Controller` the simulator
+runs, driven by a timer on the node's clock, reading a sensor topic and publishing ``/cmd_vel``.
+
+One step per tick of a timer at the design's sample time (sim time honoured). A tick uses the
+reading that arrived since the last step; if none has arrived yet the step waits for it up to
+``wait_fraction`` of a sample (so a sensor publishing at the controller's rate, in any phase, is
+used in the sample it belongs to, and a simulator in lock-step with the clock gives the same run
+as the plain simulator). With no reading by the next tick, that step is a dropout: the design
+predicts and its command continues.
+
+Safety: no valid reading (or, with a pose topic, no pose) for ``measurement_timeout`` seconds, or
+a non-finite reading, stops the robot (zero Twist every tick, a warning), and the controller is
+frozen until data returns; every command is clamped to the robot's limits and checked finite; a
+zero Twist goes out on disable, SIGINT, SIGTERM and node destruction.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_srvs.srv import Trigger
+
+from ..bag import BagWriter
+from ..robots import drive_command
+from .config import SeekConfig
+from .messages import make_twist, message_class, pose_of, reading_of, unwrap
+
+NODE_SIGNALS = ("t", "measurement_used", "v", "omega", "enabled", "safety_stop", "dropout_step",
+                "latency")
+WARN_EVERY = 5.0   # s between repeats of the same safety warning
+
+
+class SeekNode(Node):
+    """The source-seeking controller as a ROS 2 node (see the module docstring).
+
+    Parameters
+    ----------
+    config
+        The validated parameter file (:func:`sourceseek.ros.config.load_seek_config`).
+    bag
+        A new folder to log ``/cmd_vel``, the measurement, the pose and the state topic to
+        (rosbag2, MCAP), or None.
+    """
+
+    def __init__(self, config: SeekConfig, *, bag: str | Path | None = None,
+                 context: Any = None) -> None:
+        super().__init__(config.node_name, context=context, parameter_overrides=[
+            Parameter("use_sim_time", Parameter.Type.BOOL, config.use_sim_time)])
+        self.config = config
+        self.controller = config.make_controller()
+        self.dt = float(self.controller.params.sample_time)
+        self.limits = config.robot.limits()
+        self.objective = config.objective_field()
+        self.offset = config.robot.sensor_offset
+        self.signal_names = NODE_SIGNALS + tuple(self.controller.signal_names)
+        self.warnings: list[str] = []
+        self.latencies: list[float] = []
+        self.enabled = config.start_enabled
+        self._t_start: float | None = None
+        self._pending: float | None = None
+        self._reading: float = math.nan        # latest reading (scaled), NaN if non-finite
+        self._reading_wall = math.nan
+        self._fresh_reading = False
+        self._last_valid: float | None = None  # node time of the last finite reading
+        self._heading: float | None = None
+        self._position: tuple[float, float] | None = None
+        self._fresh_pose = False
+        self._last_pose: float | None = None
+        self._safety: str | None = None
+        self._last_warn = -math.inf
+        self._cmd_type = message_class(config.command.type)
+        self._bag = BagWriter(bag) if bag is not None else None
+
+        # the timer first: under sim time it is then aligned with the clock's first ticks
+        self._timer = self.create_timer(self.dt, self._on_tick)
+        qos = QoSProfile(depth=config.qos_depth)
+        self._cmd_pub = self.create_publisher(self._cmd_type, config.command.topic, qos)
+        self._state_pub = self.create_publisher(Float64MultiArray, config.state_topic, qos)
+        self.state_topic = self._state_pub.topic_name
+        m = config.measurement
+        if self.objective is None:
+            self._meas_type = m.type
+            self.create_subscription(message_class(m.type), m.topic, self._on_measurement, qos)
+        if config.pose.topic is not None:
+            self._pose_type = config.pose.type
+            self.create_subscription(message_class(config.pose.type), config.pose.topic,
+                                     self._on_pose, qos)
+        self.create_service(Trigger, "~/enable", self._srv_enable)
+        self.create_service(Trigger, "~/disable", self._srv_disable)
+        self.create_service(Trigger, "~/reset", self._srv_reset)
+        source = m.topic if self.objective is None else f"objective at {config.pose.topic}"
+        self.get_logger().info(
+            f"{self.controller.name} at {1 / self.dt:g} Hz: {source} -> {config.command.topic}; "
+            f"limits |v| <= {self.limits[2]:g} m/s, |omega| <= {self.limits[3]:g} rad/s")
+
+    # -- time -------------------------------------------------------------------------------------
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _record(self, topic: str, msgtype: str, msg: Any) -> None:
+        if self._bag is not None:
+            self._bag.write_raw(topic, msgtype, self.get_clock().now().nanoseconds,
+                                serialize_message(msg))
+
+    # -- inputs -------------------------------------------------------------------------------------
+    def _on_measurement(self, msg: Any) -> None:
+        wall = time.perf_counter()
+        self._record(self.config.measurement.topic, self._meas_type, msg)
+        m = self.config.measurement
+        try:
+            value = m.scale * reading_of(msg) + m.offset
+        except (TypeError, ValueError, OverflowError):
+            value = math.nan
+        self._take_reading(value, wall)
+
+    def _on_pose(self, msg: Any) -> None:
+        wall = time.perf_counter()
+        self._record(self.config.pose.topic, self._pose_type, msg)
+        x, y, yaw = pose_of(msg)
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            return                                  # a bad pose is no pose
+        self._heading = unwrap(self._heading, yaw)
+        self._position = (x, y)
+        self._fresh_pose = True
+        self._last_pose = self._now()
+        if self.objective is not None:              # the pose is the measurement
+            th = self._heading
+            px, py = x + self.offset * math.cos(th), y + self.offset * math.sin(th)
+            self._take_reading(float(self.objective.value((px, py))), wall)
+        else:
+            self._maybe_resolve_pending()
+
+    def _take_reading(self, value: float, wall: float) -> None:
+        self._reading, self._reading_wall = value, wall
+        if not math.isfinite(value):
+            self._fresh_reading = False
+            self._pending = None
+            self._safe_stop(f"non-finite measurement ({value!r}) on "
+                            f"{self.config.measurement.topic}: robot stopped until valid "
+                            "readings return")
+            return
+        self._fresh_reading = True
+        self._last_valid = self._now()
+        self._maybe_resolve_pending()
+
+    def _ready(self) -> bool:
+        pose_ok = self.config.pose.topic is None or self._fresh_pose
+        return self._fresh_reading and pose_ok
+
+    def _maybe_resolve_pending(self) -> None:
+        if self._pending is None or not self._ready():
+            return
+        if self._now() - self._pending <= self.config.wait_fraction * self.dt:
+            t, self._pending = self._pending, None
+            self._step(t)
+
+    # -- the control step ---------------------------------------------------------------------------
+    def _on_tick(self) -> None:
+        if self._pending is not None:          # last tick's reading never came: a dropout step
+            t, self._pending = self._pending, None
+            self._step(t)
+        if not self.enabled:
+            return
+        now = self._now()
+        reason = self._unsafe(now)
+        if reason is not None:
+            self._safe_stop(reason)
+            return
+        if self._safety is not None:
+            self._note(f"valid data again: {self.controller.name} resumes", warn=False)
+            self._safety = None
+        if self._ready() or self.config.wait_fraction == 0.0:
+            self._step(now)
+        else:
+            self._pending = now
+
+    def _unsafe(self, now: float) -> str | None:
+        timeout = self.config.measurement_timeout
+        if not math.isfinite(self._reading) and self._last_valid is not None:
+            return "the last measurement was not finite: robot stopped"
+        if self._last_valid is None:
+            return "waiting for the first measurement: robot stopped"
+        if now - self._last_valid > timeout:
+            return (f"no valid measurement for {now - self._last_valid:.2f} s (timeout "
+                    f"{timeout:g} s): robot stopped until readings return")
+        if self.config.pose.topic is not None and (
+                self._last_pose is None or now - self._last_pose > timeout):
+            return (f"no pose on {self.config.pose.topic} within {timeout:g} s: robot stopped")
+        return None
+
+    def _step(self, t: float) -> None:
+        """One controller sample at node time ``t``, with this sample's reading if it came."""
+        value = self._reading if self._fresh_reading else None
+        latency_from = self._reading_wall if self._fresh_reading else math.nan
+        if self._t_start is None:
+            if value is None:
+                return                          # a run starts on its first reading
+            self._t_start = t
+            self.controller.reset(0.0, self._heading if self._heading is not None else 0.0)
+        self._fresh_reading = self._fresh_pose = False
+        cmd = self.controller.step(t - self._t_start, value, self._heading)
+        v, w = self.clamp(cmd.v, cmd.omega)
+        self._publish(v, w)
+        latency = time.perf_counter() - latency_from
+        if math.isfinite(latency):
+            self.latencies.append(latency)
+        self._publish_state(t - self._t_start, value, v, w, dropout=value is None,
+                            latency=latency)
+
+    def clamp(self, v: float, omega: float) -> tuple[float, float]:
+        """The command within the robot's limits (speed, turn rate, wheel speed keeping the
+        turning radius: ``robots.drive_command`` without the driver's truncation); a non-finite
+        command is a zero."""
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            self._note(f"non-finite command ({v!r}, {omega!r}) replaced by zero")
+            return 0.0, 0.0
+        r, sep, vmax, wmax = self.limits
+        if sep > 0.0:
+            return drive_command(v, omega, r, sep, vmax, wmax, 0.0)[:2]
+        return max(-vmax, min(vmax, v)), max(-wmax, min(wmax, omega))
+
+    # -- outputs ------------------------------------------------------------------------------------
+    def _publish(self, v: float, omega: float) -> None:
+        msg = make_twist(self._cmd_type, v, omega, self.get_clock().now().to_msg(),
+                         self.config.command.frame_id)
+        self._cmd_pub.publish(msg)
+        self._record(self.config.command.topic, self.config.command.type, msg)
+
+    def publish_zero(self) -> None:
+        """Stop the robot now."""
+        self._publish(0.0, 0.0)
+
+    def _publish_state(self, t: float, value: float | None, v: float, w: float, *,
+                       dropout: bool, latency: float) -> None:
+        node = (t, math.nan if value is None else value, v, w, float(self.enabled),
+                float(self._safety is not None), float(dropout), latency)
+        sig = self.controller.signals
+        data = np.array(node + tuple(sig[n] for n in self.controller.signal_names))
+        msg = Float64MultiArray()
+        msg.layout.dim = [MultiArrayDimension(label=",".join(self.signal_names),
+                                              size=data.size, stride=data.size)]
+        msg.data = data.tolist()
+        self._state_pub.publish(msg)
+        self._record(self.state_topic, "std_msgs/msg/Float64MultiArray", msg)
+
+    def _note(self, text: str, warn: bool = True) -> None:
+        self.warnings.append(text) if warn else None
+        (self.get_logger().warning if warn else self.get_logger().info)(text)
+
+    def _safe_stop(self, reason: str) -> None:
+        self.publish_zero()
+        now = self._now()
+        if reason != self._safety or now - self._last_warn >= WARN_EVERY:
+            self._note(reason)
+            self._last_warn = now
+        self._safety = reason
+        t = math.nan if self._t_start is None else now - self._t_start
+        self._publish_state(t, None, 0.0, 0.0, dropout=True, latency=math.nan)
+
+    # -- services -----------------------------------------------------------------------------------
+    def _srv_enable(self, request: Any, response: Any) -> Any:
+        self.enabled = True
+        response.success, response.message = True, "enabled"
+        return response
+
+    def _srv_disable(self, request: Any, response: Any) -> Any:
+        self.enabled = False
+        self._pending = None
+        self.publish_zero()
+        response.success, response.message = True, "disabled: robot stopped"
+        return response
+
+    def _srv_reset(self, request: Any, response: Any) -> Any:
+        self._t_start = None          # the next reading starts the design afresh
+        self._pending = None
+        response.success, response.message = True, f"{self.controller.name} reset"
+        return response
+
+    def on_stop(self) -> None:
+        """The process is ending (SIGINT, SIGTERM): stop the robot."""
+        self.publish_zero()
+        self.get_logger().info("stopping: zero Twist published")
+
+    def destroy_node(self) -> None:
+        """Stop the robot, close the bag, then destroy."""
+        try:
+            self.publish_zero()
+        except Exception:  # noqa: BLE001 - the context may already be gone
+            pass
+        if self._bag is not None:
+            self._bag.close()
+        super().destroy_node()
