@@ -116,7 +116,8 @@ class _Msgs:
         return self.t["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
 
     def twist(self, v: float, w: float):
-        return self.t["geometry_msgs/msg/Twist"](linear=self.vector(v), angular=self.vector(0, 0, w))
+        return self.t["geometry_msgs/msg/Twist"](linear=self.vector(v),
+                                                 angular=self.vector(0, 0, w))
 
     def pose(self, x: float, y: float, theta: float):
         T = self.t

@@ -102,7 +102,7 @@ class SeekNode(Node):
             f"{self.controller.name} at {1 / self.dt:g} Hz: {source} -> {config.command.topic}; "
             f"limits |v| <= {self.limits[2]:g} m/s, |omega| <= {self.limits[3]:g} rad/s")
 
-    # -- time -------------------------------------------------------------------------------------
+    # -- time ----------
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
@@ -111,7 +111,7 @@ class SeekNode(Node):
             self._bag.write_raw(topic, msgtype, self.get_clock().now().nanoseconds,
                                 serialize_message(msg))
 
-    # -- inputs -------------------------------------------------------------------------------------
+    # -- inputs ----------
     def _on_measurement(self, msg: Any) -> None:
         wall = time.perf_counter()
         self._record(self.config.measurement.topic, self._meas_type, msg)
@@ -163,7 +163,7 @@ class SeekNode(Node):
             t, self._pending = self._pending, None
             self._step(t)
 
-    # -- the control step ---------------------------------------------------------------------------
+    # -- the control step ----------
     def _on_tick(self) -> None:
         if self._pending is not None:          # last tick's reading never came: a dropout step
             t, self._pending = self._pending, None
@@ -228,7 +228,7 @@ class SeekNode(Node):
             return drive_command(v, omega, r, sep, vmax, wmax, 0.0)[:2]
         return max(-vmax, min(vmax, v)), max(-wmax, min(wmax, omega))
 
-    # -- outputs ------------------------------------------------------------------------------------
+    # -- outputs ----------
     def _publish(self, v: float, omega: float) -> None:
         msg = make_twist(self._cmd_type, v, omega, self.get_clock().now().to_msg(),
                          self.config.command.frame_id)
@@ -266,7 +266,7 @@ class SeekNode(Node):
         t = math.nan if self._t_start is None else now - self._t_start
         self._publish_state(t, None, 0.0, 0.0, dropout=True, latency=math.nan)
 
-    # -- services -----------------------------------------------------------------------------------
+    # -- services ----------
     def _srv_enable(self, request: Any, response: Any) -> Any:
         self.enabled = True
         response.success, response.message = True, "enabled"

@@ -87,7 +87,8 @@ class SimNode(Node):
                  measurement_type: str = "sensor_msgs/msg/Illuminance",
                  command_type: str = "geometry_msgs/msg/Twist",
                  bag: str | Path | None = None, summary: str | Path | None = None,
-                 wait_for_controller: float = 30.0, node_name: str = "sourceseek_sim", context: Any = None) -> None:
+                 wait_for_controller: float = 30.0, node_name: str = "sourceseek_sim",
+                 context: Any = None) -> None:
         if scenario.clock != "sampled":
             raise SourceseekError(f"scenario {scenario.name} uses the continuous clock; a "
                                   "robot behind ROS 2 topics runs the sampled clock (try "
@@ -135,7 +136,7 @@ class SimNode(Node):
         self._cmd_sub = self.create_subscription(message_class(self.command_type), CMD_TOPIC,
                                                  self._on_cmd, qos)
 
-    # -- topics -----------------------------------------------------------------------------------
+    # -- topics ----------
     def _record(self, topic: str, msgtype: str, stamp_ns: int, msg: Any) -> None:
         if self._bag is not None:
             self._bag.write_raw(topic, msgtype, stamp_ns, serialize_message(msg))
@@ -197,7 +198,7 @@ class SimNode(Node):
         log = np.array(self._log)
         return log[:, 0], log[:, 1:3]
 
-    # -- the run ----------------------------------------------------------------------------------
+    # -- the run ----------
     def run_step(self, executor: Any) -> bool:
         """One sample of the run: publish, wait (lockstep) or pace (rate), advance. False when the
         run is over."""
