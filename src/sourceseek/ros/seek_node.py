@@ -157,7 +157,7 @@ class SeekNode(Node):
         return self._fresh_reading and pose_ok
 
     def _maybe_resolve_pending(self) -> None:
-        if self._pending is None or not self._ready():
+        if self._pending is None or not self._ready() or not self.enabled:
             return
         if self._now() - self._pending <= self.config.wait_fraction * self.dt:
             t, self._pending = self._pending, None
@@ -253,8 +253,11 @@ class SeekNode(Node):
         self._record(self.state_topic, "std_msgs/msg/Float64MultiArray", msg)
 
     def _note(self, text: str, warn: bool = True) -> None:
-        self.warnings.append(text) if warn else None
-        (self.get_logger().warning if warn else self.get_logger().info)(text)
+        if warn:   # (rclpy wants one severity per call site)
+            self.warnings.append(text)
+            self.get_logger().warning(text)
+        else:
+            self.get_logger().info(text)
 
     def _safe_stop(self, reason: str) -> None:
         self.publish_zero()
@@ -286,7 +289,10 @@ class SeekNode(Node):
         return response
 
     def on_stop(self) -> None:
-        """The process is ending (SIGINT, SIGTERM): stop the robot."""
+        """The process is ending (SIGINT, SIGTERM): no more steps, and stop the robot."""
+        self._timer.cancel()
+        self.enabled = False
+        self._pending = None
         self.publish_zero()
         self.get_logger().info("stopping: zero Twist published")
 

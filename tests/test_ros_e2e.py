@@ -1,0 +1,153 @@
+"""The whole ROS 2 loop as separate processes on loopback: the simulated robot and the controller
+node on sim time, and the controller node's shutdown under SIGINT and SIGTERM."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tests.ros_helpers import rclpy, spin_for
+
+from geometry_msgs.msg import Twist  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from std_msgs.msg import Float32  # noqa: E402
+
+from sourceseek.bag import read_bag  # noqa: E402
+from sourceseek.scenario import load_scenario  # noqa: E402
+
+EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
+CLI = [sys.executable, "-m", "sourceseek.cli"]
+
+
+def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout=20.0) -> str:
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return out
+
+
+@pytest.fixture(scope="module")
+def ros_run(tmp_path_factory):
+    """``sourceseek ros seek`` and ``sourceseek ros sim tb3-light`` (lock-step, sim time) as two
+    processes, each writing a bag; the sim writes its metrics."""
+    d = tmp_path_factory.mktemp("ros_e2e")
+    seek = subprocess.Popen([*CLI, "ros", "seek", "--params", str(EXAMPLE), "--bag",
+                             str(d / "seek_bag")], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        sim = subprocess.run([*CLI, "ros", "sim", "tb3-light", "--bag", str(d / "sim_bag"),
+                              "--summary", str(d / "summary.json")], capture_output=True,
+                             text=True, timeout=240)
+    finally:
+        seek_out = _stop(seek)
+    assert sim.returncode == 0, sim.stdout + sim.stderr
+    assert seek.returncode == 0, seek_out
+    return {"dir": d, "summary": json.loads((d / "summary.json").read_text()),
+            "seek_out": seek_out, "sim_out": sim.stdout + sim.stderr}
+
+
+def test_ros_loop_reaches_the_source_on_sim_time(ros_run):
+    s = ros_run["summary"]
+    assert s["samples"] == 1201 and s["sim_time"] == pytest.approx(120.0)
+    assert s["missed_commands"] == 0            # lock-step: every sample answered
+    m = s["metrics"]
+    assert m["reached"] and m["time_to_source_s"] < 120.0
+    assert m["final_distance_m"] < 0.1
+
+
+def test_ros_loop_and_plain_simulator_agree(ros_run):
+    # Same kernels on both paths (tests/test_plant.py holds the stepwise world to the compiled
+    # loop bit for bit); the ROS path adds only the heading's round trip through a quaternion
+    # and its unwrapping (~1e-16 rad per sample). A driver's 0.01 m/s truncation can turn such a
+    # difference into one quantum for one sample (1 mm), so: time to source within one
+    # sample, final distance within 1 mm. A ROS loop that lost or delayed a sample would
+    # differ by far more: a one-sample shift of the first command moves the time to source by
+    # 0.3 s and the final distance by 2.3 mm on this scenario (measured when it happened).
+    sc = load_scenario("tb3-light")
+    plain = sc.simulate(sc.make_controller("gekf")).metrics
+    ros = ros_run["summary"]["metrics"]
+    assert abs(ros["time_to_source_s"] - plain.time_to_source_s) <= 0.1 + 1e-9
+    assert ros["final_distance_m"] == pytest.approx(plain.final_distance_m, abs=1e-3)
+    assert ros["path_length_m"] == pytest.approx(plain.path_length_m, abs=0.01)
+
+
+def test_bags_hold_the_expected_topics_and_counts(ros_run):
+    sim = read_bag(ros_run["dir"] / "sim_bag")
+    seek = read_bag(ros_run["dir"] / "seek_bag")
+    n = ros_run["summary"]["samples"]
+    counts = {k: len(v) for k, v in sim.items()}
+    # one command per sample; the answer to the last sample may land before the sim closes
+    assert n - 1 <= counts.pop("/cmd_vel") <= n
+    assert counts == {"/light": n, "/odom": n, "/sim/pose": n}
+    assert set(seek) == {"/light", "/odom", "/cmd_vel", "/sourceseek_seek/state"}
+    assert len(seek["/light"]) == len(seek["/odom"]) == n
+    steps = len(seek["/sourceseek_seek/state"])      # one state message per step
+    assert steps in (n - 1, n)
+    # every step's command, then the zeros of the shutdown (on_stop and destroy_node)
+    assert len(seek["/cmd_vel"]) == steps + 2
+    assert all((m.linear.x, m.angular.z) == (0.0, 0.0) for _, m in seek["/cmd_vel"][-2:])
+    # the commands the robot got are the ones the controller sent, in order
+    sent = [(m.linear.x, m.angular.z) for _, m in seek["/cmd_vel"][:steps]]
+    got = [(m.linear.x, m.angular.z) for _, m in sim["/cmd_vel"]]
+    assert got == sent[:len(got)]
+    # sim time in the stamps: sample k at (k + 1.5) * 0.1 s
+    assert sim["/odom"][0][0] == 150_000_000 and sim["/odom"][-1][0] == 120_150_000_000
+
+
+def _node_params(tmp_path: Path, topic: str) -> Path:
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump({
+        "node_name": "seek_shutdown", "controller": {"scenario": "tb3-light"},
+        "measurement": {"topic": f"/{topic}_light", "type": "std_msgs/msg/Float32"},
+        "pose": {"topic": None}, "command": {"topic": f"/{topic}_cmd"}}))
+    return path
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_node_publishes_zero_on_shutdown(tmp_path, sig):
+    topic = f"shutdown_{sig.name.lower()}"
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("shutdown_driver", context=ctx)
+    cmds: list[tuple[float, float]] = []
+    node.create_subscription(Twist, f"/{topic}_cmd",
+                             lambda m: cmds.append((m.linear.x, m.angular.z)), 10)
+    pub = node.create_publisher(Float32, f"/{topic}_light", 10)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    proc = subprocess.Popen([*CLI, "ros", "seek", "--params", str(_node_params(tmp_path, topic))],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        assert spin_for(ex, 60.0, lambda: pub.get_subscription_count() > 0)
+        k = 0
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and sum(c != (0.0, 0.0) for c in cmds) < 5:
+            pub.publish(Float32(data=0.3 + 0.01 * math.sin(k)))
+            k += 1
+            spin_for(ex, 0.1)
+        assert any(c != (0.0, 0.0) for c in cmds), "the node never moved the robot"
+        pub.publish(Float32(data=0.3))
+        spin_for(ex, 0.05)
+        out = _stop(proc, sig)
+        spin_for(ex, 1.0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    assert proc.returncode == 0, out
+    assert cmds[-1] == (0.0, 0.0), out
+    assert "zero Twist published" in out
