@@ -1,3 +1,4 @@
+# ruff: noqa: E402, I001 - tests.ros_helpers first: it sets the ROS 2 environment and skips without rclpy
 """The whole ROS 2 loop as separate processes on loopback: the simulated robot and the controller
 node on sim time, and the controller node's shutdown under SIGINT and SIGTERM."""
 
@@ -16,12 +17,12 @@ import yaml
 
 from tests.ros_helpers import rclpy, spin_for
 
-from geometry_msgs.msg import Twist  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from std_msgs.msg import Float32  # noqa: E402
+from geometry_msgs.msg import Twist
+from rclpy.executors import SingleThreadedExecutor
+from std_msgs.msg import Float32
 
-from sourceseek.bag import read_bag  # noqa: E402
-from sourceseek.scenario import load_scenario  # noqa: E402
+from sourceseek.bag import read_bag
+from sourceseek.scenario import load_scenario
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
 CLI = [sys.executable, "-m", "sourceseek.cli"]

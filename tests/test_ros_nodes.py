@@ -1,3 +1,4 @@
+# ruff: noqa: E402, I001 - tests.ros_helpers first: it sets the ROS 2 environment and skips without rclpy
 """The controller node in one process with a test driver: tick logic, safety, limits, services.
 
 Wall clock (no sim time), 20 Hz, so the timing bounds below are in wall seconds: generous
@@ -10,15 +11,15 @@ import math
 
 import pytest
 
-from tests.ros_helpers import rclpy, spin_for  # noqa: F401 - sets the ROS env, skips w/o rclpy
+from tests.ros_helpers import rclpy, spin_for
 
-from geometry_msgs.msg import Twist  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from std_msgs.msg import Float32, Float64MultiArray  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from geometry_msgs.msg import Twist
+from rclpy.executors import SingleThreadedExecutor
+from std_msgs.msg import Float32, Float64MultiArray
+from std_srvs.srv import Trigger
 
-from sourceseek.ros.config import parse_seek_config  # noqa: E402
-from sourceseek.ros.seek_node import SeekNode  # noqa: E402
+from sourceseek.ros.config import parse_seek_config
+from sourceseek.ros.seek_node import SeekNode
 
 DT = 0.05
 TIMEOUT = 0.3
