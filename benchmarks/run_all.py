@@ -2,6 +2,7 @@
 
 import bench_compare
 import bench_core
+import bench_ros
 import bench_tb3
 
 if __name__ == "__main__":
@@ -10,3 +11,5 @@ if __name__ == "__main__":
     bench_tb3.main()
     print()
     bench_compare.main()
+    print()
+    bench_ros.main()

@@ -34,8 +34,10 @@ from ..robots import drive_command
 from .config import SeekConfig
 from .messages import make_twist, message_class, pose_of, reading_of, unwrap
 
+# latency: wall s from the receipt of the reading a step used to its Twist's publication;
+# step_time: wall s of the step itself (the design, the clamp, the publication)
 NODE_SIGNALS = ("t", "measurement_used", "v", "omega", "enabled", "safety_stop", "dropout_step",
-                "latency")
+                "latency", "step_time")
 WARN_EVERY = 5.0   # s between repeats of the same safety warning
 
 
@@ -63,7 +65,6 @@ class SeekNode(Node):
         self.offset = config.robot.sensor_offset
         self.signal_names = NODE_SIGNALS + tuple(self.controller.signal_names)
         self.warnings: list[str] = []
-        self.latencies: list[float] = []
         self.enabled = config.start_enabled
         self._t_start: float | None = None
         self._pending: float | None = None
@@ -165,9 +166,13 @@ class SeekNode(Node):
 
     # -- the control step ----------
     def _on_tick(self) -> None:
-        if self._pending is not None:          # last tick's reading never came: a dropout step
+        if self._pending is not None:
+            # Last tick's reading did not come within the wait: that step is a dropout, and a
+            # reading that came after the wait belongs to this tick, not that one.
             t, self._pending = self._pending, None
+            fresh, self._fresh_reading = self._fresh_reading, False
             self._step(t)
+            self._fresh_reading = fresh
         if not self.enabled:
             return
         now = self._now()
@@ -207,14 +212,13 @@ class SeekNode(Node):
             self._t_start = t
             self.controller.reset(0.0, self._heading if self._heading is not None else 0.0)
         self._fresh_reading = self._fresh_pose = False
+        begin = time.perf_counter()
         cmd = self.controller.step(t - self._t_start, value, self._heading)
         v, w = self.clamp(cmd.v, cmd.omega)
         self._publish(v, w)
-        latency = time.perf_counter() - latency_from
-        if math.isfinite(latency):
-            self.latencies.append(latency)
+        end = time.perf_counter()
         self._publish_state(t - self._t_start, value, v, w, dropout=value is None,
-                            latency=latency)
+                            latency=end - latency_from, step_time=end - begin)
 
     def clamp(self, v: float, omega: float) -> tuple[float, float]:
         """The command within the robot's limits (speed, turn rate, wheel speed keeping the
@@ -240,9 +244,9 @@ class SeekNode(Node):
         self._publish(0.0, 0.0)
 
     def _publish_state(self, t: float, value: float | None, v: float, w: float, *,
-                       dropout: bool, latency: float) -> None:
+                       dropout: bool, latency: float, step_time: float = math.nan) -> None:
         node = (t, math.nan if value is None else value, v, w, float(self.enabled),
-                float(self._safety is not None), float(dropout), latency)
+                float(self._safety is not None), float(dropout), latency, step_time)
         sig = self.controller.signals
         data = np.array(node + tuple(sig[n] for n in self.controller.signal_names))
         msg = Float64MultiArray()
