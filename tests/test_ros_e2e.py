@@ -1,4 +1,4 @@
-# ruff: noqa: E402, I001 - tests.ros_helpers first: it sets the ROS 2 environment and skips without rclpy
+# ruff: noqa: E402, I001 - ros_helpers first: it sets the ROS 2 environment and skips without rclpy
 """The whole ROS 2 loop as separate processes on loopback: the simulated robot and the controller
 node on sim time, and the controller node's shutdown under SIGINT and SIGTERM."""
 
@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tests.ros_helpers import rclpy, spin_for
+from ros_helpers import rclpy, spin_for
 
 from geometry_msgs.msg import Twist
 from rclpy.executors import SingleThreadedExecutor

@@ -1,12 +1,14 @@
-# ruff: noqa: E402, I001 - tests.ros_helpers first: it sets the ROS 2 environment and skips without rclpy
+# ruff: noqa: E402, I001 - ros_helpers first: it sets the ROS 2 environment and skips without rclpy
 """Both nodes in one process on one executor: lock-step until within 0.1 m (``stop_within``),
 and free-running on /clock at a multiple of real time (the asynchrony of a real robot)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
-from tests.ros_helpers import rclpy
+from ros_helpers import rclpy
 
 from rclpy.executors import SingleThreadedExecutor
 
@@ -15,7 +17,9 @@ from sourceseek.ros.config import load_seek_config
 from sourceseek.ros.seek_node import SeekNode
 from sourceseek.ros.sim_node import SimNode
 from sourceseek.scenario import load_scenario
-from tests.test_ros_e2e import EXAMPLE
+
+
+EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
 
 
 @pytest.fixture()

@@ -1,4 +1,4 @@
-# ruff: noqa: E402, I001 - tests.ros_helpers first: it sets the ROS 2 environment and skips without rclpy
+# ruff: noqa: E402, I001 - ros_helpers first: it sets the ROS 2 environment and skips without rclpy
 """The controller node in one process with a test driver: tick logic, safety, limits, services.
 
 Wall clock (no sim time), 20 Hz, so the timing bounds below are in wall seconds: generous
@@ -11,9 +11,9 @@ import math
 
 import pytest
 
-from tests.ros_helpers import rclpy, spin_for
+from ros_helpers import rclpy, spin_for
 
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import PoseStamped, Twist
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Float32, Float64MultiArray
 from std_srvs.srv import Trigger
@@ -178,3 +178,32 @@ def test_destroying_the_node_publishes_zero(context):
     assert r.cmds[-1] == (0.0, 0.0)
     r.ex.shutdown()
     r.driver.destroy_node()
+
+
+def test_known_objective_is_evaluated_at_the_motion_capture_pose(context):
+    from sourceseek.fields import QuadraticField
+    from sourceseek.ros.messages import set_pose
+
+    cfg = _config(pose={"topic": "/test_mocap", "type": "geometry_msgs/PoseStamped"},
+                  measurement={"objective": {"type": "quadratic", "peak": 10.0,
+                                             "center": [1.0, 1.0], "curvature": [1.0, 3.0]}},
+                  robot={"preset": "burger", "sensor_offset": 0.1})
+    r = Rig(context, cfg)
+    mocap = r.driver.create_publisher(PoseStamped, "/test_mocap", 10)
+    spin_for(r.ex, 5.0, lambda: mocap.get_subscription_count() > 0)
+    try:
+        poses = [(2.0 - 0.01 * k, 2.0, 0.5 * math.pi + 0.01 * k) for k in range(20)]
+        for x, y, th in poses:
+            msg = PoseStamped()
+            set_pose(msg.pose, x, y, th)
+            mocap.publish(msg)
+            spin_for(r.ex, DT)
+        field = QuadraticField(10.0, (1.0, 1.0), (1.0, 3.0))
+        expected = {round(float(field.value((x + 0.1 * math.cos(th), y + 0.1 * math.sin(th)))),
+                          9) for x, y, th in poses}
+        used = [s[1] for s in r.states if not math.isnan(s[1])]
+        assert len(used) >= 10
+        assert {round(u, 9) for u in used} <= expected      # f at the sensor, from the pose
+        assert any(c != (0.0, 0.0) for c in r.cmds)
+    finally:
+        r.close()

@@ -9,6 +9,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from .controllers import REGISTRY
@@ -24,7 +25,7 @@ err_console = Console(stderr=True)
 
 
 def _fail(exc: Exception) -> None:
-    err_console.print(f"[bold red]error:[/] {exc}", highlight=False)
+    err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
     raise typer.Exit(2)
 
 
@@ -231,6 +232,7 @@ def ros_seek(
     try:
         node = SeekNode(cfg, bag=bag)
     except SourceseekError as exc:
+        runtime.rclpy.shutdown()
         _fail(exc)
     runtime.spin_until(node, stop)
 

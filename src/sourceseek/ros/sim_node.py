@@ -153,9 +153,12 @@ class SimNode(Node):
     def peers_ready(self) -> bool:
         """A controller has matched our sensor, odometry and clock topics and our command
         subscription (messages sent before that would be lost)."""
+        # (Humble's Subscription has no get_publisher_count: count the graph's publishers)
+        cmd_count = getattr(self._cmd_sub, "get_publisher_count",
+                            lambda: self.count_publishers(CMD_TOPIC))
         return (self._meas_pub.get_subscription_count() > 0
                 and self._clock_pub.get_subscription_count() > 0
-                and self._cmd_sub.get_publisher_count() > 0)
+                and cmd_count() > 0)
 
     def publish_sample(self) -> None:
         """Read the instruments at the current sample and publish them, then the clock."""
