@@ -23,3 +23,15 @@ def paper_sim_runs():
     """The built-in ``paper-sim`` scenario, both controllers, full 600 s."""
     runs = run_scenario(load_scenario("paper-sim"))
     return {r.controller: r for r in runs}
+
+
+@pytest.fixture()
+def ros_context():
+    """An rclpy context of the test's own (ROS tests only: they import ``ros_helpers`` first,
+    which sets the loopback environment and skips without rclpy)."""
+    import rclpy
+
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.shutdown(context=ctx)

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import pytest
 
-from ros_helpers import rclpy
 
 from rclpy.executors import SingleThreadedExecutor
 
@@ -20,14 +19,6 @@ from sourceseek.scenario import load_scenario
 
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
-
-
-@pytest.fixture()
-def context():
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
 
 
 def _loop(context, timeout=None, **sim_options):
@@ -49,8 +40,8 @@ def _loop(context, timeout=None, **sim_options):
     return sim.summary
 
 
-def test_lockstep_until_within_stops_early_at_the_source(context):
-    s = _loop(context, stop_within=0.1)
+def test_lockstep_until_within_stops_early_at_the_source(ros_context):
+    s = _loop(ros_context, stop_within=0.1)
     m = s["metrics"]
     assert s["missed_commands"] == 0
     assert s["sim_time"] < 60.0                      # stopped early (the scenario is 120 s)
@@ -61,19 +52,19 @@ def test_lockstep_until_within_stops_early_at_the_source(context):
     assert m["final_distance_m"] == pytest.approx(plain.metrics.final_distance_m, abs=1e-3)
 
 
-def test_free_running_at_five_times_real_time_still_seeks(context):
+def test_free_running_at_five_times_real_time_still_seeks(ros_context):
     # The timeout is in sim seconds: at 5x real time 0.5 s would be 0.1 s of wall time, less
     # than a loaded machine's scheduling hiccups, so it is scaled with the rate.
-    s = _loop(context, timeout=2.5, lockstep=False, rate=5.0, duration=45.0)
+    s = _loop(ros_context, timeout=2.5, lockstep=False, rate=5.0, duration=45.0)
     # asynchronous: a command may land a sample late, or two in one sample; the design copes
     assert s["commands"] >= 0.85 * s["samples"]
     assert s["metrics"]["final_distance_m"] < 0.1
 
 
-def test_sim_node_refuses_what_it_cannot_run(context):
+def test_sim_node_refuses_what_it_cannot_run(ros_context):
     with pytest.raises(SourceseekError, match="continuous clock"):
-        SimNode(load_scenario("paper-sim"), context=context)
+        SimNode(load_scenario("paper-sim"), context=ros_context)
     with pytest.raises(SourceseekError, match="unsupported measurement"):
-        SimNode(load_scenario("tb3-light"), context=context, measurement_type="std_msgs/String")
+        SimNode(load_scenario("tb3-light"), context=ros_context, measurement_type="std_msgs/String")
     with pytest.raises(SourceseekError, match="rate"):
-        SimNode(load_scenario("tb3-light"), context=context, lockstep=False, rate=0.0)
+        SimNode(load_scenario("tb3-light"), context=ros_context, lockstep=False, rate=0.0)

@@ -67,16 +67,8 @@ class Rig:
 
 
 @pytest.fixture()
-def context():
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
-
-
-@pytest.fixture()
-def rig(context):
-    r = Rig(context, _config())
+def rig(ros_context):
+    r = Rig(ros_context, _config())
     yield r
     r.close()
 
@@ -112,8 +104,8 @@ def test_non_finite_readings_give_zero_commands_and_a_warning(rig):
     assert all(math.isfinite(v) and math.isfinite(w) for v, w in rig.cmds)
 
 
-def test_commands_never_exceed_the_burger_limits(context):
-    r = Rig(context, _config(controller={"scenario": "tb3-light", "params": {
+def test_commands_never_exceed_the_burger_limits(ros_context):
+    r = Rig(ros_context, _config(controller={"scenario": "tb3-light", "params": {
         "sample_time": DT, "initial_amplitude": 2.0, "objective_gain": 50.0}}))
     try:
         r.feed(1.0, value=lambda k: 0.3 + 0.2 * math.sin(0.7 * k))
@@ -169,8 +161,8 @@ def test_state_topic_names_its_signals(rig):
     assert rig.states[-1][names.index("v")] == rig.cmds[-1][0]
 
 
-def test_destroying_the_node_publishes_zero(context):
-    r = Rig(context, _config())
+def test_destroying_the_node_publishes_zero(ros_context):
+    r = Rig(ros_context, _config())
     r.feed(0.5)
     assert r.cmds[-1] != (0.0, 0.0)
     r.node.destroy_node()
@@ -180,7 +172,7 @@ def test_destroying_the_node_publishes_zero(context):
     r.driver.destroy_node()
 
 
-def test_known_objective_is_evaluated_at_the_motion_capture_pose(context):
+def test_known_objective_is_evaluated_at_the_motion_capture_pose(ros_context):
     from sourceseek.fields import QuadraticField
     from sourceseek.ros.messages import set_pose
 
@@ -188,7 +180,7 @@ def test_known_objective_is_evaluated_at_the_motion_capture_pose(context):
                   measurement={"objective": {"type": "quadratic", "peak": 10.0,
                                              "center": [1.0, 1.0], "curvature": [1.0, 3.0]}},
                   robot={"preset": "burger", "sensor_offset": 0.1})
-    r = Rig(context, cfg)
+    r = Rig(ros_context, cfg)
     mocap = r.driver.create_publisher(PoseStamped, "/test_mocap", 10)
     spin_for(r.ex, 5.0, lambda: mocap.get_subscription_count() > 0)
     try:

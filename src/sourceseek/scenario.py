@@ -271,17 +271,19 @@ def _key(loc: tuple) -> str:
     inserts (``robot.unicycle.start`` is ``robot.start`` in the file)."""
     parts = [str(x) for i, x in enumerate(loc)
              if not (x in _UNION_TAGS and i > 0
-                     and (loc[i - 1] in ("robot", "field") or isinstance(loc[i - 1], int)))]
+                     and (loc[i - 1] in ("robot", "field", "objective")
+                          or isinstance(loc[i - 1], int)))]
     return ".".join(parts)
 
 
-def _format_validation(exc: ValidationError, source: str) -> str:
-    lines = [f"scenario {source} is invalid:"]
+def format_validation(exc: ValidationError, title: str, spelling_hint: str) -> str:
+    """A pydantic error as one line per problem, each naming the key as the user wrote it
+    (also used for the ROS 2 node's parameter file)."""
+    lines = [title]
     for err in exc.errors():
         key = _key(err["loc"])
         if err["type"] == "extra_forbidden":
-            lines.append(f"  unknown key {key!r} (check its spelling against "
-                         "`sourceseek show paper-sim`)")
+            lines.append(f"  unknown key {key!r} ({spelling_hint})")
         elif err["type"] == "missing":
             lines.append(f"  missing key {key!r}")
         else:
@@ -296,7 +298,9 @@ def parse_scenario(data: dict[str, Any], source: str = "<data>") -> Scenario:
     try:
         return Scenario(**data)
     except ValidationError as exc:
-        raise ScenarioError(_format_validation(exc, source)) from None
+        raise ScenarioError(format_validation(
+            exc, f"scenario {source} is invalid:",
+            "check its spelling against `sourceseek show paper-sim`")) from None
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

@@ -13,14 +13,22 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from ..controllers import REGISTRY, Controller, controller_class
 from ..errors import ParameterError, SourceseekError
 from ..robots import PRESETS
-from ..scenario import FieldConfig, _key, load_scenario
+from ..scenario import FieldConfig, format_validation, load_scenario
 
 # The message types each input and output takes; short forms (std_msgs/Float32) are accepted.
 MEASUREMENT_TYPES = ("sensor_msgs/msg/Illuminance", "std_msgs/msg/Float32", "std_msgs/msg/Float64",
@@ -41,6 +49,16 @@ def _full_type(value: Any, allowed: tuple[str, ...], what: str) -> str:
         raise ValueError(f"unsupported {what} message type {value!r}; supported: "
                          f"{', '.join(allowed)}")
     return full
+
+
+def _message_type(allowed: tuple[str, ...], what: str) -> Any:
+    """A ``str`` field holding one of ``allowed`` message types (short forms expanded)."""
+    return Annotated[str, BeforeValidator(lambda v: _full_type(v, allowed, what))]
+
+
+MeasurementType = _message_type(MEASUREMENT_TYPES, "measurement")
+PoseType = _message_type(POSE_TYPES, "pose")
+CommandType = _message_type(COMMAND_TYPES, "command")
 
 
 class _Strict(BaseModel):
@@ -95,15 +113,10 @@ class MeasurementSection(_Strict):
     """
 
     topic: str = "/light"
-    type: str = "sensor_msgs/msg/Illuminance"
+    type: MeasurementType = "sensor_msgs/msg/Illuminance"
     scale: float = 1.0
     offset: float = 0.0
     objective: FieldConfig | None = None
-
-    @field_validator("type", mode="before")
-    @classmethod
-    def _type(cls, v: Any) -> str:
-        return _full_type(v, MEASUREMENT_TYPES, "measurement")
 
     @field_validator("scale")
     @classmethod
@@ -118,25 +131,15 @@ class PoseSection(_Strict):
     objective). ``topic: null`` runs without one (the design integrates its own turn rate)."""
 
     topic: str | None = "/odom"
-    type: str = "nav_msgs/msg/Odometry"
-
-    @field_validator("type", mode="before")
-    @classmethod
-    def _type(cls, v: Any) -> str:
-        return _full_type(v, POSE_TYPES, "pose")
+    type: PoseType = "nav_msgs/msg/Odometry"
 
 
 class CommandSection(_Strict):
     """``command``: the velocity output."""
 
     topic: str = "/cmd_vel"
-    type: str = "geometry_msgs/msg/Twist"
+    type: CommandType = "geometry_msgs/msg/Twist"
     frame_id: str = "base_link"
-
-    @field_validator("type", mode="before")
-    @classmethod
-    def _type(cls, v: Any) -> str:
-        return _full_type(v, COMMAND_TYPES, "command")
 
 
 class SeekConfig(_Strict):
@@ -209,16 +212,9 @@ def parse_seek_config(data: Any, source: str = "<data>") -> SeekConfig:
     try:
         return SeekConfig(**data)
     except ValidationError as exc:
-        lines = [f"parameter file {source} is invalid:"]
-        for err in exc.errors():
-            key = _key(err["loc"])
-            if err["type"] == "extra_forbidden":
-                lines.append(f"  unknown key {key!r} (see examples/ros/tb3-light.yaml for the "
-                             "keys)")
-            else:
-                msg = err["msg"].removeprefix("Value error, ")
-                lines.append(f"  {key}: {msg} (got {err.get('input')!r})")
-        raise ConfigError("\n".join(lines)) from None
+        raise ConfigError(format_validation(
+            exc, f"parameter file {source} is invalid:",
+            "see docs/turtlebot3.md or examples/ros/tb3-light.yaml for the keys")) from None
     except SourceseekError as exc:   # a named scenario that does not exist
         raise ConfigError(f"parameter file {source}: {exc}") from None
 
