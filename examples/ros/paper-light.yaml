@@ -43,11 +43,13 @@ robot:
 measurement:
   topic: /light
   type: sensor_msgs/msg/Illuminance
+  reliability: best_effort   # matches best-effort (sensor-data QoS) and reliable publishers
   scale: 1.0
   offset: 0.0
 pose:
   topic: /odom
   type: nav_msgs/msg/Odometry
+  reliability: best_effort
 command:
   topic: /cmd_vel
   type: geometry_msgs/msg/Twist

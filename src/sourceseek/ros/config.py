@@ -56,6 +56,9 @@ def _message_type(allowed: tuple[str, ...], what: str) -> Any:
     return Annotated[str, BeforeValidator(lambda v: _full_type(v, allowed, what))]
 
 
+# A best-effort subscription matches both best-effort publishers (most sensor drivers, the
+# sensor-data QoS) and reliable ones; a reliable one hears only reliable publishers.
+Reliability = Literal["best_effort", "reliable"]
 MeasurementType = _message_type(MEASUREMENT_TYPES, "measurement")
 PoseType = _message_type(POSE_TYPES, "pose")
 CommandType = _message_type(COMMAND_TYPES, "command")
@@ -114,6 +117,7 @@ class MeasurementSection(_Strict):
 
     topic: str = "/light"
     type: MeasurementType = "sensor_msgs/msg/Illuminance"
+    reliability: Reliability = "best_effort"
     scale: float = 1.0
     offset: float = 0.0
     objective: FieldConfig | None = None
@@ -132,6 +136,7 @@ class PoseSection(_Strict):
 
     topic: str | None = "/odom"
     type: PoseType = "nav_msgs/msg/Odometry"
+    reliability: Reliability = "best_effort"
 
 
 class CommandSection(_Strict):

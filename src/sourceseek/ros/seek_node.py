@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
@@ -90,11 +90,12 @@ class SeekNode(Node):
         m = config.measurement
         if self.objective is None:
             self._meas_type = m.type
-            self.create_subscription(message_class(m.type), m.topic, self._on_measurement, qos)
+            self.create_subscription(message_class(m.type), m.topic, self._on_measurement,
+                                     self._input_qos(m.reliability))
         if config.pose.topic is not None:
             self._pose_type = config.pose.type
             self.create_subscription(message_class(config.pose.type), config.pose.topic,
-                                     self._on_pose, qos)
+                                     self._on_pose, self._input_qos(config.pose.reliability))
         self.create_service(Trigger, "~/enable", self._srv_enable)
         self.create_service(Trigger, "~/disable", self._srv_disable)
         self.create_service(Trigger, "~/reset", self._srv_reset)
@@ -102,6 +103,11 @@ class SeekNode(Node):
         self.get_logger().info(
             f"{self.controller.name} at {1 / self.dt:g} Hz: {source} -> {config.command.topic}; "
             f"limits |v| <= {self.limits[2]:g} m/s, |omega| <= {self.limits[3]:g} rad/s")
+
+    def _input_qos(self, reliability: str) -> QoSProfile:
+        return QoSProfile(depth=self.config.qos_depth, reliability=(
+            ReliabilityPolicy.BEST_EFFORT if reliability == "best_effort"
+            else ReliabilityPolicy.RELIABLE))
 
     # -- time ----------
     def _now(self) -> float:
