@@ -114,3 +114,9 @@ def test_run_writes_a_bag_that_reads_back(tmp_path):
     assert state.data[names.index("a")] == run["a"][50]
     with pytest.raises(Exception, match="already exists"):
         write_run_bag(run, tmp_path / "bags" / "tb3-light-gekf")
+
+
+def test_run_bag_refuses_a_holonomic_design(tmp_path):
+    res = CliRunner().invoke(app, ["run", "paper-sim", "-c", "single-integrator", "--duration",
+                                   "1", "--no-plot", "--bag", str(tmp_path / "b")])
+    assert res.exit_code == 2 and "holonomic" in res.output

@@ -202,7 +202,7 @@ def reproduce(out: Annotated[Path, typer.Option(help="output folder")] = Path("o
 
 
 ros_app = typer.Typer(no_args_is_help=True, help="ROS 2 nodes: the controller for a real robot, "
-                      "and a simulated robot (needs rclpy: `pip install \"sourceseek[ros]\"` "
+                      "and a simulated robot (needs rclpy: `pip install \"sourceseek\\[ros]\"` "
                       "or a sourced ROS 2 install).")
 app.add_typer(ros_app, name="ros")
 
