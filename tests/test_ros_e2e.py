@@ -47,20 +47,23 @@ def ros_run(tmp_path_factory):
     seek = subprocess.Popen([*CLI, "ros", "seek", "--params", str(EXAMPLE), "--bag",
                              str(d / "seek_bag")], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
+    runs = {"1": [], "2": ["--seed", "1", "--duration", "60"]}   # the second: a restart
     try:
-        sim = subprocess.run([*CLI, "ros", "sim", "tb3-light", "--bag", str(d / "sim_bag"),
-                              "--summary", str(d / "summary.json")], capture_output=True,
-                             text=True, timeout=240)
+        sims = [subprocess.run([*CLI, "ros", "sim", "tb3-light", "--bag", str(d / f"sim_bag{k}"),
+                                "--summary", str(d / f"summary{k}.json"), *extra],
+                               capture_output=True, text=True, timeout=240)
+                for k, extra in runs.items()]
     finally:
         seek_out = _stop(seek)
-    assert sim.returncode == 0, sim.stdout + sim.stderr
+    for sim in sims:
+        assert sim.returncode == 0, sim.stdout + sim.stderr
     assert seek.returncode == 0, seek_out
-    return {"dir": d, "summary": json.loads((d / "summary.json").read_text()),
-            "seek_out": seek_out, "sim_out": sim.stdout + sim.stderr}
+    return {"dir": d, "seek_out": seek_out,
+            "summary": [json.loads((d / f"summary{k}.json").read_text()) for k in runs]}
 
 
 def test_ros_loop_reaches_the_source_on_sim_time(ros_run):
-    s = ros_run["summary"]
+    s = ros_run["summary"][0]
     assert s["samples"] == 1201 and s["sim_time"] == pytest.approx(120.0)
     assert s["missed_commands"] == 0            # lock-step: every sample answered
     m = s["metrics"]
@@ -77,34 +80,46 @@ def test_ros_loop_and_plain_simulator_agree(ros_run):
     # differ by far more: a one-sample shift of the first command moves the time to source by
     # 0.3 s and the final distance by 2.3 mm on this scenario (measured when it happened).
     sc = load_scenario("tb3-light")
-    plain = sc.simulate(sc.make_controller("gekf")).metrics
-    ros = ros_run["summary"]["metrics"]
-    assert abs(ros["time_to_source_s"] - plain.time_to_source_s) <= 0.1 + 1e-9
-    assert ros["final_distance_m"] == pytest.approx(plain.final_distance_m, abs=1e-3)
-    assert ros["path_length_m"] == pytest.approx(plain.path_length_m, abs=0.01)
+    # the second run restarted the simulator under the same controller process: the clock
+    # jumped back and the design started afresh, as a new process would
+    for summary, seed, duration in zip(ros_run["summary"], (0, 1), (120.0, 60.0), strict=True):
+        plain = sc.simulate(sc.make_controller("gekf"), seed=seed, duration=duration).metrics
+        ros = summary["metrics"]
+        assert summary["missed_commands"] == 0
+        assert plain.time_to_source_s is not None
+        assert abs(ros["time_to_source_s"] - plain.time_to_source_s) <= 0.1 + 1e-9
+        assert ros["final_distance_m"] == pytest.approx(plain.final_distance_m, abs=1e-3)
+        assert ros["path_length_m"] == pytest.approx(plain.path_length_m, abs=0.01)
+    assert "clock jumped back" in ros_run["seek_out"]
 
 
 def test_bags_hold_the_expected_topics_and_counts(ros_run):
-    sim = read_bag(ros_run["dir"] / "sim_bag")
-    seek = read_bag(ros_run["dir"] / "seek_bag")
-    n = ros_run["summary"]["samples"]
-    counts = {k: len(v) for k, v in sim.items()}
-    # one command per sample; the answer to the last sample may land before the sim closes
-    assert n - 1 <= counts.pop("/cmd_vel") <= n
-    assert counts == {"/light": n, "/odom": n, "/sim/pose": n}
-    assert set(seek) == {"/light", "/odom", "/cmd_vel", "/sourceseek_seek/state"}
-    assert len(seek["/light"]) == len(seek["/odom"]) == n
-    steps = len(seek["/sourceseek_seek/state"])      # one state message per step
-    assert steps in (n - 1, n)
-    # every step's command, then the zeros of the shutdown (on_stop and destroy_node)
-    assert len(seek["/cmd_vel"]) == steps + 2
-    assert all((m.linear.x, m.angular.z) == (0.0, 0.0) for _, m in seek["/cmd_vel"][-2:])
-    # the commands the robot got are the ones the controller sent, in order
-    sent = [(m.linear.x, m.angular.z) for _, m in seek["/cmd_vel"][:steps]]
-    got = [(m.linear.x, m.angular.z) for _, m in sim["/cmd_vel"]]
-    assert got == sent[:len(got)]
-    # sim time in the stamps: sample k at (k + 1.5) * 0.1 s
-    assert sim["/odom"][0][0] == 150_000_000 and sim["/odom"][-1][0] == 120_150_000_000
+    d = ros_run["dir"]
+    # the controller's bag: one per run (its clock jumped back at the restart)
+    for k, summary, seek_dir in zip("12", ros_run["summary"], ("seek_bag", "seek_bag-2"),
+                                    strict=True):
+        n = summary["samples"]
+        seek, sim = read_bag(d / seek_dir), read_bag(d / f"sim_bag{k}")
+        assert set(seek) == {"/light", "/odom", "/cmd_vel", "/sourceseek_seek/state"}
+        assert len(seek["/light"]) == len(seek["/odom"]) == n
+        # one state message and one command per step (the last sample may go unanswered as
+        # the simulator closes); the last run's bag ends with the shutdown's two zeros
+        steps = len(seek["/sourceseek_seek/state"])
+        assert n - 1 <= steps <= n
+        zeros = 2 if k == "2" else 0
+        assert len(seek["/cmd_vel"]) == steps + zeros
+        assert all((m.linear.x, m.angular.z) == (0.0, 0.0)
+                   for _, m in seek["/cmd_vel"][len(seek["/cmd_vel"]) - zeros:])
+        counts = {t: len(v) for t, v in sim.items()}
+        assert n - 1 <= counts.pop("/cmd_vel") <= steps
+        assert counts == {"/light": n, "/odom": n, "/sim/pose": n}
+        # the commands the robot got are the ones the controller sent, in order
+        sent = [(m.linear.x, m.angular.z) for _, m in seek["/cmd_vel"][:steps]]
+        got = [(m.linear.x, m.angular.z) for _, m in sim["/cmd_vel"]]
+        assert got == sent[:len(got)]
+        # sim time in the stamps: sample k at (k + 1.5) * 0.1 s
+        assert sim["/odom"][0][0] == 150_000_000
+        assert sim["/odom"][-1][0] == round((n - 1 + 1.5) * 1e8)
 
 
 def _node_params(tmp_path: Path, topic: str) -> Path:

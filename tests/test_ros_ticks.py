@@ -63,35 +63,44 @@ def test_each_step_uses_its_own_tick_reading_or_is_a_dropout(ros_context):
             return out
 
         clock(0.05)
-        clock(0.15)                       # no reading yet: stopped, waiting
+        clock(0.15)                       # no reading yet: the run's first tick waits ...
+        assert new_states(0) == []
+        clock(0.25)                       # ... and the next one stops the robot
         (t, used, drop, safe), = new_states(1)
         assert math.isnan(t) and safe == 1.0
         reading(0.30)
-        clock(0.25)                       # the reading came before the tick: used at once
+        clock(0.35)                       # the reading came before the tick: used at once
         assert new_states(1) == [(0.0, pytest_approx(0.30), 0.0, 0.0)]
-        clock(0.35)                       # nothing yet: the step waits ...
+        clock(0.45)                       # nothing yet: the step waits ...
         assert new_states(0) == []
-        clock(0.36)
+        clock(0.46)
         reading(0.31)                     # ... and takes it, 0.01 s late, within the wait
         assert new_states(1) == [(0.1, pytest_approx(0.31), 0.0, 0.0)]
-        clock(0.45)
-        clock(0.49)
+        clock(0.55)
+        clock(0.59)
         reading(0.32)                     # 0.04 s late: past the wait, kept for the next tick
         assert new_states(0) == []
-        clock(0.55)                       # the 0.45 step was a dropout; 0.55 uses 0.32
+        clock(0.65)                       # the 0.55 step was a dropout; 0.65 uses 0.32
         s = new_states(2)
         assert [x[0] for x in s] == [0.2, 0.3] and math.isnan(s[0][1]) and s[0][2] == 1.0
         assert s[1][1:] == (pytest_approx(0.32), 0.0, 0.0)
         # the sensor goes quiet: dropout steps (the design predicts) until 0.5 s after the
-        # last reading (0.49), then a stop
-        for t in (0.65, 0.75, 0.85, 0.95):
+        # last reading (0.59), then a stop
+        for t in (0.75, 0.85, 0.95, 1.05):
             clock(t)
         s = new_states(3)
         assert [x[0] for x in s] == [0.4, 0.5, 0.6] and all(x[2] == 1.0 for x in s)
-        clock(1.05)                       # 0.56 s since the last reading: stopped
+        clock(1.15)                       # 0.56 s since the last reading: stopped
         s = new_states(2)
         assert s[0][0] == 0.7 and s[-1][3] == 1.0
         assert any("no valid measurement for 0.56 s" in w for w in node.warnings)
+        # the clock jumps back (a restarted simulator): the design starts afresh, and the
+        # first tick uses the reading that came after the jump
+        clock(0.05)
+        reading(0.40)
+        clock(0.15)
+        assert new_states(1) == [(0.0, pytest_approx(0.40), 0.0, 0.0)]
+        assert any("clock jumped back by 1.100 s" in w for w in node.warnings)
     finally:
         ex.shutdown()
         node.destroy_node()

@@ -22,6 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -30,6 +32,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
 from ..bag import BagWriter
+from ..errors import SourceseekError
 from ..robots import drive_command
 from .config import SeekConfig
 from .messages import make_twist, message_class, pose_of, reading_of, unwrap
@@ -50,7 +53,8 @@ class SeekNode(Node):
         The validated parameter file (:func:`sourceseek.ros.config.load_seek_config`).
     bag
         A new folder to log ``/cmd_vel``, the measurement, the pose and the state topic to
-        (rosbag2, MCAP), or None.
+        (rosbag2, MCAP), or None. Stamps are the node's clock; when it jumps back (a
+        restarted simulator) the next run goes to a new bag, ``<bag>-2``, ``<bag>-3``, ...
     """
 
     def __init__(self, config: SeekConfig, *, bag: str | Path | None = None,
@@ -77,12 +81,19 @@ class SeekNode(Node):
         self._fresh_pose = False
         self._last_pose: float | None = None
         self._safety: str | None = None
+        self._first_wait = True
         self._last_warn = -math.inf
         self._cmd_type = message_class(config.command.type)
+        self._bag_base = Path(bag) if bag is not None else None
+        self._runs = 1
         self._bag = BagWriter(bag) if bag is not None else None
 
         # the timer first: under sim time it is then aligned with the clock's first ticks
         self._timer = self.create_timer(self.dt, self._on_tick)
+        # a clock that jumps back (a restarted simulator, a bag played again) starts a new run
+        self._jump_handler = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
+                          on_clock_change=False), post_callback=self._on_clock_jump)
         qos = QoSProfile(depth=config.qos_depth)
         self._cmd_pub = self.create_publisher(self._cmd_type, config.command.topic, qos)
         self._state_pub = self.create_publisher(Float64MultiArray, config.state_topic, qos)
@@ -172,6 +183,7 @@ class SeekNode(Node):
 
     # -- the control step ----------
     def _on_tick(self) -> None:
+        now = self._now()
         if self._pending is not None:
             # Last tick's reading did not come within the wait: that step is a dropout, and a
             # reading that came after the wait belongs to this tick, not that one.
@@ -181,8 +193,13 @@ class SeekNode(Node):
             self._fresh_reading = fresh
         if not self.enabled:
             return
-        now = self._now()
         reason = self._unsafe(now)
+        if reason is not None and self._t_start is None and self._first_wait:
+            # A run's first tick waits for its data like any tick (in lock-step the first
+            # reading and pose may arrive just after the clock); a stop comes at the next.
+            self._first_wait = False
+            self._pending = now
+            return
         if reason is not None:
             self._safe_stop(reason)
             return
@@ -193,6 +210,31 @@ class SeekNode(Node):
             self._step(now)
         else:
             self._pending = now
+
+    def _on_clock_jump(self, jump: Any) -> None:
+        if jump.delta.nanoseconds >= 0:
+            return
+        self._restart(f"clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s (a "
+                      "restarted simulator or bag): the design starts afresh")
+        self._runs += 1
+        if self._bag is not None:   # a bag's stamps must not go back: a new bag per run
+            self._bag.close()
+            path = self._bag_base.with_name(f"{self._bag_base.name}-{self._runs}")
+            try:
+                self._bag = BagWriter(path)
+                self._note(f"logging run {self._runs} to {path}", warn=False)
+            except SourceseekError as exc:
+                self._bag = None
+                self._note(f"not logging run {self._runs}: {exc}")
+
+    def _restart(self, why: str) -> None:
+        """Forget the run: the next reading (and pose) start the design afresh."""
+        self._note(why)
+        self._t_start = self._pending = self._last_valid = self._last_pose = None
+        self._heading = None
+        self._fresh_reading = self._fresh_pose = False
+        self._reading = math.nan
+        self._first_wait = True
 
     def _unsafe(self, now: float) -> str | None:
         timeout = self.config.measurement_timeout
