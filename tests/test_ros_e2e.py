@@ -122,6 +122,28 @@ def test_bags_hold_the_expected_topics_and_counts(ros_run):
         assert sim["/odom"][-1][0] == round((n - 1 + 1.5) * 1e8)
 
 
+def test_free_running_at_five_times_real_time_still_seeks(tmp_path):
+    # The timeout is in sim seconds: at 5x real time 0.5 s would be 0.1 s of wall time, less
+    # than a loaded machine's scheduling hiccups, so it is scaled with the rate.
+    params = yaml.safe_load(EXAMPLE.read_text())
+    params["measurement_timeout"] = 2.5
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    seek = subprocess.Popen([*CLI, "ros", "seek", "--params", str(tmp_path / "params.yaml")],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        sim = subprocess.run([*CLI, "ros", "sim", "tb3-light", "--rate", "5", "--duration", "45",
+                              "--summary", str(tmp_path / "summary.json")],
+                             capture_output=True, text=True, timeout=240)
+    finally:
+        seek_out = _stop(seek)
+    assert sim.returncode == 0, sim.stdout + sim.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["wall_time"] == pytest.approx(45.0 / 5, rel=0.25)   # paced, not lock-step
+    # asynchronous: a command may land a sample late, or two in one sample; the design copes
+    assert s["commands"] >= 0.85 * s["samples"], seek_out
+    assert s["metrics"]["final_distance_m"] < 0.1, seek_out
+
+
 def _node_params(tmp_path: Path, topic: str) -> Path:
     path = tmp_path / "params.yaml"
     path.write_text(yaml.safe_dump({

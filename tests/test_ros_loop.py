@@ -1,6 +1,7 @@
 # ruff: noqa: E402, I001 - ros_helpers first: it sets the ROS 2 environment and skips without rclpy
 """Both nodes in one process on one executor: lock-step until within 0.1 m (``stop_within``),
-and free-running on /clock at a multiple of real time (the asynchrony of a real robot)."""
+and what the simulated robot node refuses. (Free-running is tested as two processes, in
+test_ros_e2e.py: one Python thread serving both nodes faster than real time falls behind.)"""
 
 from __future__ import annotations
 
@@ -21,11 +22,8 @@ from sourceseek.scenario import load_scenario
 EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
 
 
-def _loop(context, timeout=None, **sim_options):
-    cfg = load_seek_config(EXAMPLE)
-    if timeout is not None:
-        cfg = cfg.model_copy(update={"measurement_timeout": timeout})
-    seek = SeekNode(cfg, context=context)
+def _loop(context, **sim_options):
+    seek = SeekNode(load_seek_config(EXAMPLE), context=context)
     sim = SimNode(load_scenario("tb3-light"), context=context, **sim_options)
     ex = SingleThreadedExecutor(context=context)
     ex.add_node(seek)
@@ -50,15 +48,6 @@ def test_lockstep_until_within_stops_early_at_the_source(ros_context):
     sc = load_scenario("tb3-light")
     plain = sc.simulate(sc.make_controller("gekf"), duration=s["sim_time"])
     assert m["final_distance_m"] == pytest.approx(plain.metrics.final_distance_m, abs=1e-3)
-
-
-def test_free_running_at_five_times_real_time_still_seeks(ros_context):
-    # The timeout is in sim seconds: at 5x real time 0.5 s would be 0.1 s of wall time, less
-    # than a loaded machine's scheduling hiccups, so it is scaled with the rate.
-    s = _loop(ros_context, timeout=2.5, lockstep=False, rate=5.0, duration=45.0)
-    # asynchronous: a command may land a sample late, or two in one sample; the design copes
-    assert s["commands"] >= 0.85 * s["samples"]
-    assert s["metrics"]["final_distance_m"] < 0.1
 
 
 def test_sim_node_refuses_what_it_cannot_run(ros_context):

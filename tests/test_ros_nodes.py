@@ -199,3 +199,27 @@ def test_known_objective_is_evaluated_at_the_motion_capture_pose(ros_context):
         assert any(c != (0.0, 0.0) for c in r.cmds)
     finally:
         r.close()
+
+
+def test_a_resent_stamped_reading_is_not_new_data(ros_context):
+    from sensor_msgs.msg import Illuminance
+
+    cfg = _config(measurement={"topic": "/dup_light", "type": "sensor_msgs/msg/Illuminance"})
+    r = Rig(ros_context, cfg)
+    pub = r.driver.create_publisher(Illuminance, "/dup_light", 10)
+    try:
+        assert spin_for(r.ex, 5.0, lambda: pub.get_subscription_count() > 0)
+        msg = Illuminance(illuminance=0.3)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 500
+        before = r.node._reading_wall
+        pub.publish(msg)
+        assert spin_for(r.ex, 2.0, lambda: r.node._reading_wall != before)
+        taken = r.node._reading_wall
+        pub.publish(msg)                       # the simulator's re-send of the same sample
+        spin_for(r.ex, 0.3)
+        assert r.node._reading_wall == taken   # ignored
+        msg.header.stamp.nanosec = 600         # the next sample
+        pub.publish(msg)
+        assert spin_for(r.ex, 2.0, lambda: r.node._reading_wall != taken)
+    finally:
+        r.close()

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -68,7 +69,10 @@ class SeekNode(Node):
         self.objective = config.objective_field()
         self.offset = config.robot.sensor_offset
         self.signal_names = NODE_SIGNALS + tuple(self.controller.signal_names)
-        self.warnings: list[str] = []
+        self.warnings: deque[str] = deque(maxlen=100)   # the latest, for tests and tools
+        self.late_ticks = 0
+        self._last_tick: float | None = None
+        self._last_late_warn = -math.inf
         self.enabled = config.start_enabled
         self._t_start: float | None = None
         self._pending: float | None = None
@@ -82,6 +86,7 @@ class SeekNode(Node):
         self._last_pose: float | None = None
         self._safety: str | None = None
         self._first_wait = True
+        self._last_stamp: dict[str, int] = {}
         self._last_warn = -math.inf
         self._cmd_type = message_class(config.command.type)
         self._bag_base = Path(bag) if bag is not None else None
@@ -130,8 +135,22 @@ class SeekNode(Node):
                                 serialize_message(msg))
 
     # -- inputs ----------
+    def _duplicate(self, key: str, msg: Any) -> bool:
+        """A stamped message with the stamp of the last one on its topic (a re-send after a
+        suspected loss) carries nothing new; it must not pass for the next sample's data."""
+        header = getattr(msg, "header", None)
+        if header is None:
+            return False
+        ns = header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+        if ns != 0 and self._last_stamp.get(key) == ns:
+            return True
+        self._last_stamp[key] = ns
+        return False
+
     def _on_measurement(self, msg: Any) -> None:
         wall = time.perf_counter()
+        if self._duplicate("measurement", msg):
+            return
         self._record(self.config.measurement.topic, self._meas_type, msg)
         m = self.config.measurement
         try:
@@ -142,6 +161,8 @@ class SeekNode(Node):
 
     def _on_pose(self, msg: Any) -> None:
         wall = time.perf_counter()
+        if self._duplicate("pose", msg):
+            return
         self._record(self.config.pose.topic, self._pose_type, msg)
         x, y, yaw = pose_of(msg)
         if not all(math.isfinite(v) for v in (x, y, yaw)):
@@ -184,6 +205,15 @@ class SeekNode(Node):
     # -- the control step ----------
     def _on_tick(self) -> None:
         now = self._now()
+        if self._last_tick is not None and now - self._last_tick > 1.5 * self.dt:
+            # the executor fell behind (an overloaded computer): samples were skipped
+            self.late_ticks += 1
+            if now - self._last_late_warn >= WARN_EVERY:
+                self._last_late_warn = now
+                self._note(f"tick {now - self._last_tick:.3f} s after the last one (sample "
+                           f"time {self.dt:g} s): the node is falling behind; "
+                           f"{self.late_ticks} late ticks so far")
+        self._last_tick = now
         if self._pending is not None:
             # Last tick's reading did not come within the wait: that step is a dropout, and a
             # reading that came after the wait belongs to this tick, not that one.
@@ -231,10 +261,12 @@ class SeekNode(Node):
         """Forget the run: the next reading (and pose) start the design afresh."""
         self._note(why)
         self._t_start = self._pending = self._last_valid = self._last_pose = None
+        self._last_tick = None
         self._heading = None
         self._fresh_reading = self._fresh_pose = False
         self._reading = math.nan
         self._first_wait = True
+        self._last_stamp = {}
 
     def _unsafe(self, now: float) -> str | None:
         timeout = self.config.measurement_timeout

@@ -11,11 +11,13 @@ Two ways to keep time, both on ``/clock`` (run the controller with ``use_sim_tim
 ``lockstep`` (default)
     After publishing sample ``k`` the simulator waits for the controller's command before it
     integrates to ``k + 1``: as fast as the loop goes, and the run is the plain simulator's run
-    (a test holds the two together). A controller silent for ``lockstep_timeout`` wall seconds
-    is not waited for (its last command is held, and it is counted).
+    (a test holds the two together). A sample not answered within ``RESEND`` wall seconds is
+    sent again (same stamps: a best-effort subscriber may have lost it, or the controller's side
+    of the discovery may not be complete yet); a controller silent for ``lockstep_timeout``
+    (the first sample: ``FIRST_WAIT``) is not waited for: its last command is held, and counted.
 ``rate``
-    Free-running at ``rate`` times real time, whatever the controller does: the asynchrony of
-    a real robot.
+    Free-running at ``rate`` times real time, whatever the controller does (the asynchrony of a
+    real robot), from the moment the controller has answered the first sample.
 
 Sim time 0 means "no clock yet", so the clock starts at a pre-roll (``SimNode._ros_t``).
 """
@@ -79,6 +81,8 @@ class SimNode(Node):
     """
 
     PREROLL = 0.5   # sample times between the clock's start and the first sample, minus one
+    RESEND = 0.25   # wall s before a lock-step sample without an answer is sent again
+    FIRST_WAIT = 10.0   # wall s the first sample waits (discovery may still be completing)
 
     def __init__(self, scenario: Scenario, *, design: str | None = None, seed: int | None = None,
                  duration: float | None = None, lockstep: bool = True, rate: float = 1.0,
@@ -122,6 +126,8 @@ class SimNode(Node):
         self.command = (0.0, 0.0)
         self.n_commands = 0
         self.missed = 0               # lockstep samples the controller did not answer in time
+        self.resent = 0               # samples sent again while waiting for an answer
+        self._outbox: list[tuple[Any, str, str, Any]] = []
         self._log: list[tuple[float, float, float, float]] = []   # t, x, y, v applied
         self._wall0: float | None = None
         self.wait_for_controller = wait_for_controller
@@ -171,19 +177,39 @@ class SimNode(Node):
         odom.child_frame_id = "base_footprint"
         set_pose(odom.pose.pose, x, y, r.heading)
         odom.twist.twist.linear.x, odom.twist.twist.angular.z = self.plant.applied
-        self._odom_pub.publish(odom)
-        self._record(ODOM_TOPIC, "nav_msgs/msg/Odometry", ns, odom)
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = stamp, "map"
         set_pose(pose.pose, x, y, th)
-        self._pose_pub.publish(pose)
-        self._record(POSE_TOPIC, "geometry_msgs/msg/PoseStamped", ns, pose)
+        self._outbox = [(self._odom_pub, ODOM_TOPIC, "nav_msgs/msg/Odometry", odom),
+                        (self._pose_pub, POSE_TOPIC, "geometry_msgs/msg/PoseStamped", pose)]
         if math.isfinite(r.value):      # a dropped sample is a message that never comes
-            meas = make_reading(self._meas_cls, r.value, stamp)
-            self._meas_pub.publish(meas)
-            self._record(self.measurement_topic, self.measurement_type, ns, meas)
-        self._clock_pub.publish(Clock(clock=stamp))
+            self._outbox.append((self._meas_pub, self.measurement_topic, self.measurement_type,
+                                 make_reading(self._meas_cls, r.value, stamp)))
+        for _, topic, msgtype, msg in self._outbox:
+            self._record(topic, msgtype, ns, msg)
+        self._outbox.append((self._clock_pub, "/clock", "", Clock(clock=stamp)))
+        self._send()
         self._log.append((r.t, x, y, self.plant.applied[0]))
+
+    def _send(self) -> None:
+        """Publish the current sample's messages (again, after a loss: same stamps)."""
+        for pub, _, _, msg in self._outbox:
+            pub.publish(msg)
+
+    def _await_command(self, executor: Any, n_before: int, wait: float) -> bool:
+        """Spin until a command newer than ``n_before`` arrives, re-sending the sample every
+        ``RESEND`` s (a best-effort subscriber, or one whose side of discovery is not done,
+        may have lost it); False after ``wait`` s."""
+        now = time.monotonic()
+        deadline, resend = now + wait, now + self.RESEND
+        while self.n_commands == n_before and now < deadline:
+            executor.spin_once(timeout_sec=0.01)
+            now = time.monotonic()
+            if now >= resend and self.n_commands == n_before:
+                self._send()
+                self.resent += 1
+                resend = now + self.RESEND
+        return self.n_commands != n_before
 
     def advance(self) -> None:
         """Hold the latest command for one sample."""
@@ -228,19 +254,18 @@ class SimNode(Node):
             return False
         n_before = self.n_commands
         self.publish_sample()
-        if self.lockstep:
-            # The first command may need a retransmission while the controller's side of the
-            # discovery completes (a reliable writer repeats it on its next heartbeat).
-            wait = self.lockstep_timeout if self.plant.k > 0 else max(self.lockstep_timeout, 5.0)
-            deadline = time.monotonic() + wait
-            while self.n_commands == n_before and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.01)
-            if self.n_commands == n_before:
+        if self.lockstep or self.plant.k == 0:
+            # (free-running starts once the controller has answered the first sample)
+            wait = self.lockstep_timeout if self.plant.k > 0 else max(self.lockstep_timeout,
+                                                                       self.FIRST_WAIT)
+            if not self._await_command(executor, n_before, wait):
                 self.missed += 1
                 if self.missed == 1:
                     self.get_logger().warning(
-                        f"no command within {self.lockstep_timeout:g} s of sample "
-                        f"{self.plant.k}: holding the last one (counted in the summary)")
+                        f"no command within {wait:g} s of sample {self.plant.k}: holding the "
+                        "last one (counted in the summary)")
+            if self.plant.k == 0:
+                self._wall0 = time.monotonic() - self.dt / self.rate
         else:
             deadline = self._wall0 + (self.plant.k + 1) * self.dt / self.rate
             while True:
@@ -261,6 +286,7 @@ class SimNode(Node):
                         "samples": len(t), "sim_time": float(t[-1]),
                         "wall_time": time.monotonic() - (self._wall0 or time.monotonic()),
                         "commands": self.n_commands, "missed_commands": self.missed,
+                        "resent_samples": self.resent,
                         "metrics": m.as_dict()}
         if self.summary_path is not None:
             self.summary_path.parent.mkdir(parents=True, exist_ok=True)
