@@ -105,7 +105,9 @@ def main() -> None:
         for rate, seconds in ((10.0, 20.0), (100.0, 10.0)):
             lat, step = _latency(rate, seconds, folder)
             print(f"ROS 2 controller node at {rate:g} Hz ({lat.size} steps, wall clock, reading "
-                  f"phase swept): receipt -> Twist median {np.median(lat) * 1e3:.2f} ms, p99 "
+                  f"phase swept): receipt -> Twist median {np.median(lat) * 1e3:.2f} ms, mean "
+                  f"{np.mean(lat) * 1e3:.2f} ms, served on arrival (< 1 ms) "
+                  f"{np.mean(lat < 1e-3):.0%}, p99 "
                   f"{np.percentile(lat, 99) * 1e3:.2f} ms; the step itself median "
                   f"{np.median(step) * 1e3:.3f} ms, p99 {np.percentile(step, 99) * 1e3:.3f} ms")
         s = _lockstep(folder)
