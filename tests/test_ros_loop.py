@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import ros_helpers  # noqa: F401 - sets the ROS 2 environment; skips without rclpy
 
 from rclpy.executors import SingleThreadedExecutor
 
@@ -17,7 +18,6 @@ from sourceseek.ros.config import load_seek_config
 from sourceseek.ros.seek_node import SeekNode
 from sourceseek.ros.sim_node import SimNode
 from sourceseek.scenario import load_scenario
-
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
 
