@@ -211,9 +211,9 @@ def test_a_resent_stamped_reading_is_not_new_data(ros_context):
         assert spin_for(r.ex, 5.0, lambda: pub.get_subscription_count() > 0)
         msg = Illuminance(illuminance=0.3)
         msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 500
-        before = r.node._reading_wall
+        assert math.isnan(r.node._reading_wall)   # nothing received yet
         pub.publish(msg)
-        assert spin_for(r.ex, 2.0, lambda: r.node._reading_wall != before)
+        assert spin_for(r.ex, 2.0, lambda: not math.isnan(r.node._reading_wall))
         taken = r.node._reading_wall
         pub.publish(msg)                       # the simulator's re-send of the same sample
         spin_for(r.ex, 0.3)
