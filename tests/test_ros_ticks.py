@@ -51,7 +51,8 @@ def test_each_step_uses_its_own_tick_reading_or_is_a_dropout(ros_context):
         def reading(v):
             before = node._reading_wall
             light.publish(Float32(data=v))
-            assert spin_for(ex, 5.0, lambda: node._reading_wall != before)
+            assert spin_for(ex, 5.0, lambda: not math.isnan(node._reading_wall)
+                            and node._reading_wall != before)
 
         def new_states(n):
             """The state messages since the last call: wait for ``n``, then for any extra."""
