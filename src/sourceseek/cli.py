@@ -207,6 +207,20 @@ ros_app = typer.Typer(no_args_is_help=True, help="ROS 2 nodes: the controller fo
 app.add_typer(ros_app, name="ros")
 
 
+def _run_node(build, stepped: bool = False):
+    """Start rclpy, build the node (a bad input ends here, exit code 2), spin it until it is
+    done or signalled; return it. ``stepped``: the node drives the loop (``run_step``)."""
+    from .ros import runtime
+    stop = runtime.init()
+    try:
+        node = build()
+    except SourceseekError as exc:
+        runtime.rclpy.shutdown()
+        _fail(exc)
+    runtime.spin_until(node, stop, step=node.run_step if stepped else None)
+    return node
+
+
 @ros_app.command("seek")
 def ros_seek(
     params: Annotated[Path, typer.Option(help="the node's YAML parameter file "
@@ -226,15 +240,8 @@ def ros_seek(
         require()
     except SourceseekError as exc:
         _fail(exc)
-    from .ros import runtime
     from .ros.seek_node import SeekNode
-    stop = runtime.init()
-    try:
-        node = SeekNode(cfg, bag=bag)
-    except SourceseekError as exc:
-        runtime.rclpy.shutdown()
-        _fail(exc)
-    runtime.spin_until(node, stop)
+    _run_node(lambda: SeekNode(cfg, bag=bag))
 
 
 @ros_app.command("sim")
@@ -265,20 +272,12 @@ def ros_sim(
         require()
     except SourceseekError as exc:
         _fail(exc)
-    from .ros import runtime
     from .ros.sim_node import SimNode
-    stop = runtime.init()
-    try:
-        node = SimNode(sc, design=design, seed=seed, duration=duration, lockstep=rate is None,
-                       rate=rate or 1.0, stop_within=stop_within,
-                       measurement_topic=measurement_topic, measurement_type=measurement_type,
-                       command_type=command_type, bag=bag, summary=summary,
-                       wait_for_controller=wait)
-    except SourceseekError as exc:
-        if runtime.rclpy.ok():
-            runtime.rclpy.shutdown()
-        _fail(exc)
-    runtime.spin_until(node, stop, step=node.run_step)
+    node = _run_node(lambda: SimNode(
+        sc, design=design, seed=seed, duration=duration, lockstep=rate is None,
+        rate=rate or 1.0, stop_within=stop_within, measurement_topic=measurement_topic,
+        measurement_type=measurement_type, command_type=command_type, bag=bag, summary=summary,
+        wait_for_controller=wait), stepped=True)
     if node.summary is not None:
         console.print_json(json.dumps(node.summary))
 
