@@ -189,3 +189,12 @@ def test_node_publishes_zero_on_shutdown(tmp_path, sig):
     assert proc.returncode == 0, out
     assert cmds[-1] == (0.0, 0.0), out
     assert "zero Twist published" in out
+
+
+@pytest.mark.parametrize("command", [["ros", "seek", "--params", str(EXAMPLE)],
+                                     ["ros", "sim", "tb3-light"]], ids=["seek", "sim"])
+def test_an_existing_bag_folder_fails_at_start_naming_it(tmp_path, command):
+    res = subprocess.run([*CLI, *command, "--bag", str(tmp_path)], capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert "already exists" in res.stderr and "Traceback" not in res.stderr

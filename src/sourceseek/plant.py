@@ -130,8 +130,3 @@ class SteppedPlant:
         self.state[:] = (x, y, th, path)
         self.wheels = (va, wa)
         self.k += 1
-
-    def distance_to_source(self) -> float:
-        """Distance (m) of the robot's centre to the nearest source now (for metrics only)."""
-        src = self.field.source_position(self.t)
-        return float(np.hypot(self.state[X] - src[0], self.state[Y] - src[1]))

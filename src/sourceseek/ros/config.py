@@ -41,7 +41,9 @@ class ConfigError(SourceseekError, ValueError):
     """A parameter file that cannot be read or does not validate."""
 
 
-def _full_type(value: Any, allowed: tuple[str, ...], what: str) -> str:
+def full_message_type(value: Any, allowed: tuple[str, ...], what: str) -> str:
+    """``value`` as a full message type name (``std_msgs/Float32`` -> ``std_msgs/msg/Float32``)
+    if it is one of ``allowed``; else a ValueError that lists them."""
     if not isinstance(value, str):
         raise ValueError(f"a message type name, one of {', '.join(allowed)}")
     full = value if "/msg/" in value else value.replace("/", "/msg/", 1)
@@ -53,7 +55,7 @@ def _full_type(value: Any, allowed: tuple[str, ...], what: str) -> str:
 
 def _message_type(allowed: tuple[str, ...], what: str) -> Any:
     """A ``str`` field holding one of ``allowed`` message types (short forms expanded)."""
-    return Annotated[str, BeforeValidator(lambda v: _full_type(v, allowed, what))]
+    return Annotated[str, BeforeValidator(lambda v: full_message_type(v, allowed, what))]
 
 
 # A best-effort subscription matches both best-effort publishers (most sensor drivers, the

@@ -60,6 +60,10 @@ class SeekNode(Node):
 
     def __init__(self, config: SeekConfig, *, bag: str | Path | None = None,
                  context: Any = None) -> None:
+        # the bag first: a folder that already exists must fail before a half-built node does
+        self._bag_base = Path(bag) if bag is not None else None
+        self._runs = 1
+        self._bag = BagWriter(bag) if bag is not None else None
         super().__init__(config.node_name, context=context, parameter_overrides=[
             Parameter("use_sim_time", Parameter.Type.BOOL, config.use_sim_time)])
         self.config = config
@@ -89,9 +93,6 @@ class SeekNode(Node):
         self._last_stamp: dict[str, int] = {}
         self._last_warn = -math.inf
         self._cmd_type = message_class(config.command.type)
-        self._bag_base = Path(bag) if bag is not None else None
-        self._runs = 1
-        self._bag = BagWriter(bag) if bag is not None else None
 
         # the timer first: under sim time it is then aligned with the clock's first ticks
         self._timer = self.create_timer(self.dt, self._on_tick)

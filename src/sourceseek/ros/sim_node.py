@@ -41,10 +41,10 @@ from rosgraph_msgs.msg import Clock
 
 from ..bag import CMD_TOPIC, MEASUREMENT_TOPIC, ODOM_TOPIC, POSE_TOPIC, BagWriter
 from ..errors import SourceseekError
-from ..metrics import compute_metrics, time_to_stay_within
+from ..metrics import compute_metrics
 from ..plant import SteppedPlant
 from ..scenario import Scenario
-from .config import COMMAND_TYPES, MEASUREMENT_TYPES, _full_type
+from .config import COMMAND_TYPES, MEASUREMENT_TYPES, full_message_type
 from .messages import make_reading, message_class, set_pose, twist_of
 
 
@@ -104,10 +104,13 @@ class SimNode(Node):
         if not (math.isfinite(rate) and rate > 0):
             raise SourceseekError(f"rate must be > 0 (times real time); got {rate}")
         try:
-            self.measurement_type = _full_type(measurement_type, MEASUREMENT_TYPES, "measurement")
-            self.command_type = _full_type(command_type, COMMAND_TYPES, "command")
+            self.measurement_type = full_message_type(measurement_type, MEASUREMENT_TYPES,
+                                                      "measurement")
+            self.command_type = full_message_type(command_type, COMMAND_TYPES, "command")
         except ValueError as exc:
             raise SourceseekError(str(exc)) from None
+        # the bag first: a folder that already exists must fail before a half-built node does
+        self._bag = BagWriter(bag) if bag is not None else None
         super().__init__(node_name, context=context)
         self.scenario = scenario
         self.robot = scenario.robot.build()
@@ -122,13 +125,16 @@ class SimNode(Node):
         self.stop_within = stop_within
         self.measurement_topic = measurement_topic
         self.summary_path = Path(summary) if summary is not None else None
-        self._bag = BagWriter(bag) if bag is not None else None
         self.command = (0.0, 0.0)
         self.n_commands = 0
         self.missed = 0               # lockstep samples the controller did not answer in time
         self.resent = 0               # samples sent again while waiting for an answer
         self._outbox: list[tuple[Any, str, str, Any]] = []
         self._log: list[tuple[float, float, float, float]] = []   # t, x, y, v applied
+        # the source at every sample, once (a source position is a numerical optimisation)
+        times = np.arange(self.plant.n_samples + 1) * self.dt
+        self._source = np.broadcast_to(self.field.source_track(times), (times.size, 2))
+        self._inside_since: float | None = None   # start of the current stay within stop_within
         self._wall0: float | None = None
         self.wait_for_controller = wait_for_controller
         self._created = time.monotonic()
@@ -190,6 +196,12 @@ class SimNode(Node):
         self._outbox.append((self._clock_pub, "/clock", "", Clock(clock=stamp)))
         self._send()
         self._log.append((r.t, x, y, self.plant.applied[0]))
+        if self.stop_within is not None:
+            sx, sy = self._source[r.k]
+            if math.hypot(x - sx, y - sy) > self.stop_within:
+                self._inside_since = None
+            elif self._inside_since is None:
+                self._inside_since = r.t
 
     def _send(self) -> None:
         """Publish the current sample's messages (again, after a loss: same stamps)."""
@@ -216,12 +228,12 @@ class SimNode(Node):
         self.plant.apply(*self.command)
 
     def within_for_dwell(self) -> bool:
-        if self.stop_within is None or len(self._log) < 2:
+        """Within ``stop_within`` of the source since a time at least a tenth of the run ago
+        (``metrics.time_to_stay_within`` with a dwell of 10 %, kept up sample by sample)."""
+        if self._inside_since is None or len(self._log) < 2:
             return False
-        t, pos = self._trajectory()
-        d = np.hypot(*(pos - self.field.source_track(t)).T)
-        reached = time_to_stay_within(t, d, self.stop_within, min_dwell=0.1 * t[-1])
-        return reached is not None and d[-1] <= self.stop_within
+        t_now = self._log[-1][0]
+        return t_now - self._inside_since >= 0.1 * t_now
 
     def _trajectory(self) -> tuple[np.ndarray, np.ndarray]:
         log = np.array(self._log)
@@ -280,7 +292,7 @@ class SimNode(Node):
         """The run's metrics (as the plain simulator computes them), logged and written."""
         t, pos = self._trajectory()
         v = np.array(self._log)[:, 3]
-        m = compute_metrics(t, pos, v, self.plant.path_length, self.field.source_track(t),
+        m = compute_metrics(t, pos, v, self.plant.path_length, self._source[:t.size],
                             self.scenario.metric_radius)
         self.summary = {"scenario": self.scenario.name, "seed": self.seed,
                         "samples": len(t), "sim_time": float(t[-1]),
