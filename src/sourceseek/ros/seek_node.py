@@ -75,23 +75,12 @@ class SeekNode(Node):
         self.signal_names = NODE_SIGNALS + tuple(self.controller.signal_names)
         self.warnings: deque[str] = deque(maxlen=100)   # the latest, for tests and tools
         self.late_ticks = 0
-        self._last_tick: float | None = None
         self._last_late_warn = -math.inf
         self.enabled = config.start_enabled
-        self._t_start: float | None = None
-        self._pending: float | None = None
-        self._reading: float = math.nan        # latest reading (scaled), NaN if non-finite
-        self._reading_wall = math.nan
-        self._fresh_reading = False
-        self._last_valid: float | None = None  # node time of the last finite reading
-        self._heading: float | None = None
-        self._position: tuple[float, float] | None = None
-        self._fresh_pose = False
-        self._last_pose: float | None = None
+        self._reading_wall = math.nan          # perf_counter at the latest reading's receipt
         self._safety: str | None = None
-        self._first_wait = True
-        self._last_stamp: dict[str, int] = {}
         self._last_warn = -math.inf
+        self._new_run()
         self._cmd_type = message_class(config.command.type)
 
         # the timer first: under sim time it is then aligned with the clock's first ticks
@@ -106,11 +95,9 @@ class SeekNode(Node):
         self.state_topic = self._state_pub.topic_name
         m = config.measurement
         if self.objective is None:
-            self._meas_type = m.type
             self.create_subscription(message_class(m.type), m.topic, self._on_measurement,
                                      self._input_qos(m.reliability))
         if config.pose.topic is not None:
-            self._pose_type = config.pose.type
             self.create_subscription(message_class(config.pose.type), config.pose.topic,
                                      self._on_pose, self._input_qos(config.pose.reliability))
         self.create_service(Trigger, "~/enable", self._srv_enable)
@@ -152,7 +139,7 @@ class SeekNode(Node):
         wall = time.perf_counter()
         if self._duplicate("measurement", msg):
             return
-        self._record(self.config.measurement.topic, self._meas_type, msg)
+        self._record(self.config.measurement.topic, self.config.measurement.type, msg)
         m = self.config.measurement
         try:
             value = m.scale * reading_of(msg) + m.offset
@@ -164,12 +151,11 @@ class SeekNode(Node):
         wall = time.perf_counter()
         if self._duplicate("pose", msg):
             return
-        self._record(self.config.pose.topic, self._pose_type, msg)
+        self._record(self.config.pose.topic, self.config.pose.type, msg)
         x, y, yaw = pose_of(msg)
         if not all(math.isfinite(v) for v in (x, y, yaw)):
             return                                  # a bad pose is no pose
         self._heading = unwrap(self._heading, yaw)
-        self._position = (x, y)
         self._fresh_pose = True
         self._last_pose = self._now()
         if self.objective is not None:              # the pose is the measurement
@@ -245,8 +231,9 @@ class SeekNode(Node):
     def _on_clock_jump(self, jump: Any) -> None:
         if jump.delta.nanoseconds >= 0:
             return
-        self._restart(f"clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s (a "
+        self._note(f"clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s (a "
                       "restarted simulator or bag): the design starts afresh")
+        self._new_run()
         self._runs += 1
         if self._bag is not None:   # a bag's stamps must not go back: a new bag per run
             self._bag.close()
@@ -258,16 +245,19 @@ class SeekNode(Node):
                 self._bag = None
                 self._note(f"not logging run {self._runs}: {exc}")
 
-    def _restart(self, why: str) -> None:
-        """Forget the run: the next reading (and pose) start the design afresh."""
-        self._note(why)
-        self._t_start = self._pending = self._last_valid = self._last_pose = None
-        self._last_tick = None
-        self._heading = None
+    def _new_run(self) -> None:
+        """No run yet (or forget the last one): the next reading (and pose) start the design
+        afresh."""
+        self._t_start: float | None = None     # node time of the run's first step
+        self._pending: float | None = None     # a tick waiting for its reading
+        self._last_tick: float | None = None
+        self._reading = math.nan               # latest reading (scaled), NaN if non-finite
         self._fresh_reading = self._fresh_pose = False
-        self._reading = math.nan
+        self._last_valid: float | None = None  # node time of the last finite reading
+        self._last_pose: float | None = None
+        self._heading: float | None = None
         self._first_wait = True
-        self._last_stamp = {}
+        self._last_stamp: dict[str, int] = {}
 
     def _unsafe(self, now: float) -> str | None:
         timeout = self.config.measurement_timeout
