@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .controllers import controller_class
 from .errors import ParameterError
 from .metrics import Metrics
 from .scenario import Scenario
@@ -42,6 +41,9 @@ class RunSummary:
     spec: RunSpec
     metrics: Metrics
     signals: dict[str, NDArray[np.float64]] | None = None
+    start_distance_m: float | None = None
+    bound_s: float | None = None
+    family: str | None = None
 
     @property
     def controller(self) -> str:
@@ -59,6 +61,11 @@ class RunSummary:
              "metrics": self.metrics.as_dict()}
         if self.spec.label:
             d["params"] = self.spec.label
+        if self.family is not None:
+            d["family"] = self.family
+        if self.start_distance_m is not None:
+            d["start_distance_m"] = self.start_distance_m
+            d["bound_s"] = self.bound_s
         return d
 
 
@@ -80,7 +87,7 @@ def run_batch(scenario: Scenario, specs: Sequence[RunSpec], *,
     Parameters
     ----------
     noise
-        Replaces the scenario's measurement noise.
+        Replaces the scenario's measurement noise (default: each run's world's own).
     keep, keep_every
         Signals to keep per run, sampled every ``keep_every`` s; ``"distance"`` (to the source)
         is kept as the largest distance in each window.
@@ -93,19 +100,18 @@ def run_batch(scenario: Scenario, specs: Sequence[RunSpec], *,
         raise ParameterError("run_batch", "specs", specs, "at least one run")
     if not keep_every > 0:
         raise ParameterError("run_batch", "keep_every", keep_every, "a number > 0 (s)")
-    noise = noise or scenario.noise.build()
-    base = {name: scenario.controllers.get(name, {}) for name in {s.controller for s in specs}}
     # validate every parameter set up front, and compile each design once before the threads
     for spec in specs:
-        controller_class(spec.controller)(**{**base[spec.controller], **spec.params})
-    for name in base:
-        warm = controller_class(name)(**base[name])
+        scenario.make_controller(spec.controller, **spec.params)
+    for name in dict.fromkeys(s.controller for s in specs):
+        warm = scenario.make_controller(name)
         scenario.simulate(warm, duration=warm.params.sample_time, noise=noise)
 
     def one(spec: RunSpec) -> RunSummary:
-        ctrl = controller_class(spec.controller)(**{**base[spec.controller], **spec.params})
-        run = scenario.simulate(ctrl, seed=spec.seed, duration=duration, noise=noise,
-                                controller_signals=any(k in ctrl.signal_names for k in keep))
+        world = scenario.world(spec.seed)
+        ctrl = world.make_controller(spec.controller, **spec.params)
+        run = world.simulate(ctrl, seed=spec.seed, duration=duration, noise=noise,
+                             controller_signals=any(k in ctrl.signal_names for k in keep))
         kept = None
         if keep:
             step = max(1, int(round(keep_every / ctrl.params.sample_time)))
@@ -117,7 +123,9 @@ def run_batch(scenario: Scenario, specs: Sequence[RunSpec], *,
                     kept[name] = np.maximum.reduceat(run.distance, idx)
                 else:
                     kept[name] = run[name][idx].copy()
-        summary = RunSummary(spec, run.metrics, kept)
+        summary = RunSummary(spec, run.metrics, kept, world.start_distance(),
+                             world.straight_line_bound(),
+                             scenario.name if scenario.family else None)
         if progress is not None:
             progress(1)
         return summary

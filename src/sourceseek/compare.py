@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import Any
 
 from .batch import RunSummary, make_specs, run_batch, summarise
-from .controllers import controller_class
 from .errors import ParameterError
 from .scenario import Scenario
 from .sensors import MeasurementNoise
@@ -20,6 +19,7 @@ class Comparison:
     noise: MeasurementNoise
     runs: list[RunSummary]
     stats: dict[str, dict[str, Any]]
+    noise_override: bool = True   # False: every run had its own world's noise
 
     def to_json_dict(self) -> dict[str, Any]:
         return {"scenario": self.scenario.name, "noise_std": self.noise.std,
@@ -39,9 +39,9 @@ def compare(scenario: Scenario, controllers: Sequence[str] | None = None, runs: 
         MeasurementNoise(noise_std, scenario.noise.dropout_probability)
     names = list(controllers or scenario.controllers)
     specs = make_specs(names, range(first_seed, first_seed + runs))
-    res = run_batch(scenario, specs, noise=noise, keep=("distance",), keep_every=1.0,
+    res = run_batch(scenario, specs, noise=noise if noise_std is not None else None, keep=("distance",), keep_every=1.0,
                     progress=progress, workers=workers)
-    return Comparison(scenario, noise, res, summarise(res))
+    return Comparison(scenario, noise, res, summarise(res), noise_std is not None)
 
 
 def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
@@ -63,14 +63,15 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
                            out / f"{name}-distance.png"),
              plotting.save(plotting.time_to_source_boxplot(tts, n_runs),
                            out / f"{name}-time-to-source.png")]
-    field = sc.field.build()
+    field = sc.world(cmp.runs[0].spec.seed).field.build()   # a family's: the first world's
     trajs = {}
     for r in cmp.runs:
         if r.name in trajs:
             continue
-        ctrl = controller_class(r.controller)(**{**sc.controllers.get(r.controller, {}),
-                                                 **r.spec.params})
-        run = sc.simulate(ctrl, seed=r.spec.seed, noise=cmp.noise, log_every=5)
+        world = sc.world(r.spec.seed)
+        ctrl = world.make_controller(r.controller, **r.spec.params)
+        run = world.simulate(ctrl, seed=r.spec.seed, log_every=5,
+                             noise=cmp.noise if cmp.noise_override else None)
         trajs[r.name] = {"x": run["x"], "y": run["y"]}
     paths.append(plotting.save(plotting.trajectories_figure(trajs, field, field.source_position()),
                                out / f"{name}-trajectories.png"))

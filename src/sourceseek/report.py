@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from . import plotting
-from .controllers import controller_class
 from .fields import Field
 from .metrics import Metrics, moves_reached
 from .results import RunResult
@@ -72,12 +71,11 @@ def readings(scenario: Scenario, controller: str = "gekf") -> list[ReadingResult
     """Run the scenario's design with the default reading, each literal reading alone, and all
     literal readings together."""
     field = scenario.field.build()
-    base = dict(scenario.controllers.get(controller, {}))
     variants = [("", "default (corrected) readings", {})] + READINGS + \
         [("all", "every literal reading together", ALL_PAPER)]
     out = []
     for ref, label, overrides in variants:
-        ctrl = controller_class(controller)(**{**base, **overrides})
+        ctrl = scenario.make_controller(controller, **overrides)
         run = scenario.simulate(ctrl)
         # keep the numbers, drop the arrays
         out.append(ReadingResult(ref, label, run.metrics, gradient_rms_error(run, field)))
@@ -168,7 +166,7 @@ def _scenario_runs(name: str, out: Path, all_runs: dict | None, controllers=None
     for c in controllers or list(sc.controllers):
         with warnings.catch_warnings():   # the paper's w dt >= pi is reported, not warned about
             warnings.simplefilter("ignore", UserWarning)
-            ctrl = controller_class(c)(**{**sc.controllers.get(c, {}), **overrides.get(c, {})})
+            ctrl = sc.make_controller(c, **overrides.get(c, {}))
         with np.errstate(all="ignore"):
             runs.append(sc.simulate(ctrl))
     if all_runs is None:

@@ -121,10 +121,13 @@ class Unicycle:
     sensor_offset
         Where the sensor sits, in m ahead of the wheel axle's centre along the heading (0: on
         the centre). Steering-based seekers (Cochran & Krstić) need it ahead.
+    rated_speed
+        A top speed (m/s) for the straight-line bound and for designs that take the robot's
+        limits; not enforced (None: no top speed).
     """
 
     def __init__(self, start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
-                 sensor_offset: float = 0.0) -> None:
+                 sensor_offset: float = 0.0, rated_speed: float | None = None) -> None:
         s = np.asarray(start, dtype=float)
         if s.shape != (2,) or not np.all(np.isfinite(s)):
             raise ParameterError("Unicycle", "start", start, "two finite numbers (m)")
@@ -133,9 +136,13 @@ class Unicycle:
         if not math.isfinite(sensor_offset):
             raise ParameterError("Unicycle", "sensor_offset", sensor_offset,
                                  "a finite distance (m)")
+        if rated_speed is not None and not (math.isfinite(rated_speed) and rated_speed > 0):
+            raise ParameterError("Unicycle", "rated_speed", rated_speed,
+                                 "a finite speed > 0 (m/s) or None")
         self.start = s
         self.heading = float(heading)
         self.sensor_offset = float(sensor_offset)
+        self.rated_speed = None if rated_speed is None else float(rated_speed)
         self.state = np.zeros(N_PLANT)
         self.reset()
 
@@ -163,9 +170,17 @@ class Unicycle:
         drift]`` for the compiled loop."""
         return np.array([self.sensor_offset, 0.0, 1.0, 1.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
 
+    @property
+    def top_speed(self) -> float | None:
+        """The robot's top speed (m/s), if it has one: the straight-line bound's speed."""
+        return self.rated_speed
+
     def to_config(self) -> dict:
-        return {"type": "unicycle", "start": self.start.tolist(), "heading": self.heading,
-                "sensor_offset": self.sensor_offset}
+        out = {"type": "unicycle", "start": self.start.tolist(), "heading": self.heading,
+               "sensor_offset": self.sensor_offset}
+        if self.rated_speed is not None:
+            out["rated_speed"] = self.rated_speed
+        return out
 
 
 # TurtleBot3 facts (ROBOTIS e-manual and turtlebot3_node parameters).
@@ -235,6 +250,10 @@ class DifferentialDrive(Unicycle):
     @property
     def ideal(self) -> bool:
         return False
+
+    @property
+    def top_speed(self) -> float:
+        return self.max_linear
 
     def wheel_speeds(self, v: float, omega: float) -> tuple[float, float]:
         """Right and left wheel speeds (rad/s) for a body command."""

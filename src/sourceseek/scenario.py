@@ -17,6 +17,7 @@ from typing import Annotated, Any, Literal
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from . import variation
 from .controllers import REGISTRY, Controller, controller_class
 from .errors import ParameterError, ScenarioError, UnknownNameError
 from .fields import Field as ScalarField
@@ -140,9 +141,12 @@ class UnicycleConfig(_Strict):
     start: tuple[float, float] = (0.0, 0.0)
     heading: float = 0.0
     sensor_offset: float = Field(0.0, description="sensor ahead of the axle centre, m")
+    rated_speed: float | None = Field(None, gt=0, description="top speed for the straight-line "
+                                      "bound and for designs that take the robot's limits, m/s "
+                                      "(not enforced: the unicycle is ideal)")
 
     def build(self) -> Unicycle:
-        return Unicycle(self.start, self.heading, self.sensor_offset)
+        return Unicycle(self.start, self.heading, self.sensor_offset, self.rated_speed)
 
 
 class DifferentialConfig(_Strict):
@@ -209,6 +213,8 @@ class Scenario(_Strict):
     noise: NoiseConfig = NoiseConfig()
     sensor: SensorConfig = SensorConfig()
     controllers: dict[str, dict[str, Any]] = Field(min_length=1)
+    vary: dict[str, Any] = Field(default_factory=dict, description="what a family draws per "
+                                 "seed (see sourceseek.variation)")
 
     @field_validator("controllers")
     @classmethod
@@ -232,13 +238,82 @@ class Scenario(_Strict):
                 getattr(self, name).build()
             except ParameterError as exc:
                 raise ValueError(f"{name}: {exc}") from None
+        self._check_vary()
         return self
+
+    def _check_vary(self) -> None:
+        """Every ``[vary]`` entry is a valid range whose both ends give a valid scenario."""
+        if not self.vary:
+            return
+        for key, spec in self.vary.items():
+            try:
+                variation.describe(key, spec)
+            except ValueError as exc:
+                raise ValueError(f"vary.{key}: {exc}") from None
+        if "start_bearing" in self.vary and "start_distance" not in self.vary:
+            raise ValueError("vary.start_bearing: needs vary.start_distance")
+        base = self._fixed_data()
+        for values in variation.ends(self.vary):
+            for key, value in values.items():
+                try:
+                    data = variation.apply(base, {key: value})
+                    Scenario(**data)
+                except KeyError as exc:
+                    raise ValueError(f"vary.{key}: no such setting ({exc.args[0]})") from None
+                except ValidationError as exc:
+                    err = exc.errors()[0]
+                    raise ValueError(f"vary.{key} = {value!r} gives an invalid scenario: "
+                                     f"{_key(err['loc'])}: {err['msg']}") from None
+                if key == "start_distance" and not value > 0:
+                    raise ValueError(f"vary.start_distance: {value} must be > 0 m")
+
+    def _fixed_data(self) -> dict[str, Any]:
+        data = self.model_dump(mode="json", exclude_none=True)
+        data.pop("vary")
+        return data
+
+    @property
+    def family(self) -> bool:
+        """Whether the scenario draws a world per seed (``[vary]``)."""
+        return bool(self.vary)
+
+    def world(self, seed: int) -> Scenario:
+        """The scenario for run ``seed``: itself, or for a family the world drawn for the seed
+        (its ``[vary]`` values set, the start placed relative to the drawn source)."""
+        if not self.vary:
+            return self
+        values = variation.draw_values(self.vary, seed)
+        data = variation.apply(self._fixed_data(), values)
+        world = Scenario(**data)
+        start = variation.start_from_source(world.field.build().source_position(0.0), values)
+        if start is not None:
+            data["robot"]["start"] = list(start)
+            world = Scenario(**data)
+        return world
+
+    def start_distance(self) -> float:
+        """Distance from the start to the source at time 0 (m)."""
+        src = self.field.build().source_position(0.0)
+        return float(math.hypot(self.robot.start[0] - src[0], self.robot.start[1] - src[1]))
+
+    def straight_line_bound(self) -> float | None:
+        """The start distance over the robot's top speed (s): no run can reach sooner; None
+        for a robot without a top speed."""
+        top = self.robot.build().top_speed
+        return None if top is None else self.start_distance() / top
 
     def simulate(self, controller: Controller, *, seed: int | None = None,
                  duration: float | None = None, noise: MeasurementNoise | None = None,
                  log_every: int = 1, controller_signals: bool = True) -> RunResult:
         """One run of ``controller`` in this scenario (its field, robot, sensor, noise, clock,
-        plant step and metric radius); the one place scenario settings reach the simulator."""
+        plant step and metric radius); the one place scenario settings reach the simulator. A
+        family runs in the world drawn for the seed (make the controller with
+        ``world(seed).make_controller`` so that it gets that world's robot)."""
+        if self.vary:
+            seed = self.seed if seed is None else seed
+            return self.world(seed).simulate(controller, seed=seed, duration=duration,
+                                             noise=noise, log_every=log_every,
+                                             controller_signals=controller_signals)
         return simulate(controller, self.field.build(), self.robot.build(),
                         duration or self.duration, clock=self.clock, plant_step=self.plant_step,
                         noise=noise or self.noise.build(), sensor=self.sensor.build(),
@@ -246,10 +321,16 @@ class Scenario(_Strict):
                         metric_radius=self.metric_radius, scenario=self.name,
                         controller_signals=controller_signals)
 
-    def make_controller(self, name: str) -> Controller:
-        """The controller ``name`` with this scenario's parameters (or its defaults)."""
+    def controller_params(self, name: str, **overrides: Any) -> dict[str, Any]:
+        """The parameters of controller ``name`` here: what the robot supplies (its limits, for
+        a design that takes them), then this scenario's section, then ``overrides``."""
         cls = controller_class(name)
-        return cls(**self.controllers.get(name, {}))
+        return {**cls.robot_defaults(self.robot.build()), **self.controllers.get(name, {}),
+                **overrides}
+
+    def make_controller(self, name: str, **overrides: Any) -> Controller:
+        """The controller ``name`` with this scenario's parameters (or its defaults)."""
+        return controller_class(name)(**self.controller_params(name, **overrides))
 
     def to_toml(self) -> str:
         """The resolved scenario (every parameter explicit) as TOML that loads back as is."""
@@ -341,8 +422,11 @@ def _resolve_map_paths(table: Any, base: Path) -> None:
 def run_scenario(scenario: Scenario, controllers: list[str] | None = None, *,
                  seed: int | None = None, duration: float | None = None,
                  log_every: int = 1) -> list[RunResult]:
-    """Run the named controllers (default: all the scenario configures) once each."""
+    """Run the named controllers (default: all the scenario configures) once each (in a
+    family, in the world drawn for the seed)."""
     names = controllers or list(scenario.controllers)
-    ctrls = [scenario.make_controller(n) for n in names]  # fail on a bad name before running
-    return [scenario.simulate(c, seed=seed, duration=duration, log_every=log_every)
+    seed = scenario.seed if seed is None else seed
+    world = scenario.world(seed)
+    ctrls = [world.make_controller(n) for n in names]  # fail on a bad name before running
+    return [world.simulate(c, seed=seed, duration=duration, log_every=log_every)
             for c in ctrls]

@@ -7,12 +7,14 @@ from .base import Command, Controller, ControllerKernels, ParamsModel, PointComm
 from .cochran import Cochran, CochranParams
 from .durr import Durr, DurrParams
 from .gekf_esc import GekfEsc, GekfEscParams
+from .robust import Robust, RobustParams
 from .scheinker import Scheinker, ScheinkerParams
 from .single_integrator import SingleIntegrator, SingleIntegratorParams
 from .zhang import Zhang, ZhangParams
 
 REGISTRY: dict[str, type[Controller]] = {
-    cls.name: cls for cls in (GekfEsc, Durr, SingleIntegrator, Zhang, Cochran, Scheinker)}
+    cls.name: cls for cls in (GekfEsc, Durr, SingleIntegrator, Zhang, Cochran, Scheinker,
+                                  Robust)}
 
 
 def controller_class(name: str) -> type[Controller]:
@@ -25,5 +27,5 @@ def controller_class(name: str) -> type[Controller]:
 
 __all__ = ["REGISTRY", "Cochran", "CochranParams", "Command", "Controller", "ControllerKernels",
            "Durr", "DurrParams", "GekfEsc", "GekfEscParams", "ParamsModel", "PointCommand",
-           "Scheinker", "ScheinkerParams", "SingleIntegrator", "SingleIntegratorParams", "Zhang",
+           "Robust", "RobustParams", "Scheinker", "ScheinkerParams", "SingleIntegrator", "SingleIntegratorParams", "Zhang",
            "ZhangParams", "controller_class"]

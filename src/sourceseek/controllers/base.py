@@ -163,6 +163,12 @@ class Controller:
 
     # -- subclass hooks -------------------------------------------------------------------------
     @classmethod
+    def robot_defaults(cls, robot: Any) -> dict[str, Any]:
+        """Parameters the robot supplies when a setting leaves them out (its limits, for a
+        design that takes them); none by default."""
+        return {}
+
+    @classmethod
     def pack(cls, params: ParamsModel) -> NDArray[np.float64]:  # pragma: no cover - abstract
         raise NotImplementedError
 

@@ -1,0 +1,495 @@
+"""``robust``: our design that seeks from wherever the robot is put down, and stops on evidence.
+
+Why the paper's design cannot: its amplitude decays at the adaptation rate wherever the gradient
+is weak, so its stop is in effect a timer (``a0 exp(-lambda t) < eps``), and its speed scales
+with the reading. This design keeps the paper's idea, estimate the gradient from the reading
+along the robot's own motion, and changes what the estimate is used for:
+
+* **Estimator**: a local quadratic model of the reading about the sensor, ``f + g.d + d^T H d/2``,
+  fitted by forgetting least squares over the dead-reckoned path
+  (:mod:`sourceseek.estimators.local_quadratic`). Its residual variance is the noise level, so
+  every decision below is a statistic (a t-value, a confidence radius) that does not change when
+  the reading is scaled or offset.
+* **Steering**: the estimate steers speed and heading. Without a significant gradient
+  (``t < confidence``) the robot explores on loops of radius ``explore_radius``; with one it
+  drives along it at a speed that grows with the t-value, weaving ``+-weave_amplitude`` about
+  the direction so that the cross-gradient stays observable; once the curvature is confidently
+  negative (both eigenvalues of ``H`` below zero by two standard deviations) and the Newton step
+  ``-H^-1 g`` is within reach, it drives to the estimated peak, slowing as it nears it.
+* **Stop on evidence**: it stops when the estimated peak lies within ``stop_radius`` of the
+  sensor with 95 % confidence (``|H^-1 g| + 2 sigma < stop_radius``) and the fitted level is
+  not below the best seen (the reading no longer improves), for ``confirm_samples`` samples in
+  a row. Far from the source, in a weak gradient, the curvature is not negative (the tail of a
+  light or a plume is convex), so it keeps seeking however long that takes; nothing counts
+  elapsed time.
+* **Re-arm**: stopped, it watches the smoothed reading; when it leaves its level at the stop by
+  more than ``rearm_sigmas`` of its own standard error (the source moved, a light changed), the
+  fit is forgotten and seeking resumes.
+* **Defaults from the robot**: the speed and turn-rate limits, the wheel separation, the
+  driver's quantisation and the sensor's mount come from the robot (a scenario or the ROS
+  node fills them in when left out); every command is clamped to them by the same driver
+  model the simulator uses, so the dead reckoning integrates what the wheels will do. On an
+  ideal unicycle ``max_speed`` alone sets the scale.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field
+
+from .._jit import kernel
+from ..estimators.local_quadratic import (
+    LQ_COV,
+    LQ_N,
+    LQ_SIZE,
+    LQ_THETA,
+    N_LQ,
+    lq_add,
+    lq_move,
+    lq_reset,
+    residual_variance,
+    solve,
+)
+from ..loop import closed_loop
+from ..robots import drive_command
+from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, accept_measurement
+
+# the minimum turning radius a robot without a turn-rate limit is given (m)
+TURN_RADIUS = 0.08
+
+
+class RobustParams(ParamsModel):
+    """Parameters of ``robust``. Only ``sample_time`` and the robot's limits matter to a user;
+    every other default serves every benchmark suite."""
+
+    sample_time: float = Field(0.1, gt=0, le=1.0, description="[dt] controller sample time, s",
+                               json_schema_extra={"symbol": "dt"})
+    # -- the robot (filled in from the scenario's robot or the ROS node's preset) -------------
+    max_speed: float | None = Field(None, gt=0, le=10.0, description="largest forward speed, "
+                                    "m/s (default: the robot's, else 0.22)")
+    max_turn_rate: float | None = Field(None, gt=0, le=50.0, description="largest turn rate, "
+                                        "rad/s (default: the robot's, else max_speed / 0.08 m)")
+    wheel_separation: float | None = Field(None, ge=0, le=5.0, description="m; each wheel is "
+                                           "held to max_speed (default: the robot's, else 0: "
+                                           "no wheel limit)")
+    command_quantisation: float | None = Field(None, ge=0, le=0.1, description="the driver "
+                                               "truncates commands to multiples of this "
+                                               "(default: the robot's, else 0)")
+    sensor_offset: float | None = Field(None, ge=-1.0, le=1.0, description="sensor ahead of "
+                                        "the axle, m (default: the robot's, else 0)")
+    # -- the design ---------------------------------------------------------------------------
+    cruise_fraction: float = Field(0.9, gt=0, le=1, description="cruise speed / max_speed")
+    explore_radius: float = Field(0.15, gt=0, le=2.0, description="radius of the exploration "
+                                  "loops while no gradient is significant, m")
+    memory_time: float = Field(20.0, gt=0, le=1e4, description="[tau] readings fade with age, s")
+    memory_length: float = Field(1.0, gt=0, le=100.0, description="[ell] readings fade with "
+                                 "the distance travelled since, m")
+    confidence: float = Field(2.5, gt=0, le=20, description="gradient t-value above which the "
+                              "robot follows the gradient")
+    weave_amplitude: float = Field(0.6, ge=0, le=1.5, description="[beta] heading weave about "
+                                   "the gradient direction, rad")
+    weave_frequency: float | None = Field(None, gt=0, le=100.0, description="heading weave, "
+                                          "rad/s (default min(1, pi / (4 dt)): far under "
+                                          "Nyquist)")
+    heading_gain: float = Field(1.5, gt=0, le=20, description="heading error -> turn rate, 1/s")
+    approach_time: float = Field(2.0, gt=0, le=100, description="speed near the peak = Newton "
+                                 "distance / approach_time, s")
+    trust_radius: float = Field(0.5, gt=0, le=10, description="Newton steps longer than this "
+                                "are not trusted (gradient steering instead), m")
+    stop_radius: float = Field(0.03, gt=0, le=1.0, description="stop when the estimated peak "
+                               "is this close with 95 % confidence, m")
+    confirm_samples: int = Field(5, ge=1, le=1000, description="samples in a row the stop "
+                                 "evidence must hold")
+    rearm_sigmas: float = Field(6.0, gt=0, le=100, description="departure of the smoothed "
+                                "reading from its level at the stop that restarts seeking, in "
+                                "its standard errors")
+    outlier_sigmas: float = Field(6.0, gt=1, le=1000, description="a reading this many "
+                                  "standard deviations off the fit is skipped (three in a row "
+                                  "are taken: the field changed)")
+    stop_mode: Literal["rearm", "latch", "never"] = Field(
+        "rearm", description="stop on evidence and re-arm when the reading changes, stay "
+        "stopped, or never stop")
+
+    def resolved(self) -> dict[str, float]:
+        """The robot-dependent values with their fallbacks applied."""
+        v = self.max_speed if self.max_speed is not None else 0.22
+        return {"max_speed": v,
+                "max_turn_rate": self.max_turn_rate if self.max_turn_rate is not None
+                else v / TURN_RADIUS,
+                "wheel_separation": self.wheel_separation or 0.0,
+                "command_quantisation": self.command_quantisation or 0.0,
+                "sensor_offset": self.sensor_offset or 0.0,
+                "weave_frequency": self.weave_frequency if self.weave_frequency is not None
+                else min(1.0, math.pi / (4.0 * self.sample_time))}
+
+
+(P_DT, P_VMAX, P_WMAX, P_SEP, P_QUANT, P_OFFSET, P_CRUISE, P_REXP, P_TAU, P_ELL, P_CONF,
+ P_BETA, P_WWEAVE, P_KH, P_TAPP, P_TRUST, P_RSTOP, P_CONFIRM, P_REARM, P_OUTLIER,
+ P_STOPMODE) = range(21)
+N_PARAMS = 21
+
+MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED = 0.0, 1.0, 2.0, 3.0
+STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
+         "pos_y", "heading", "prev_t", "have_prev", "mode", "stopped", "stop_time", "sigma",
+         "t_value", "newton_distance", "newton_sigma", "hess_max", "level", "best_level",
+         "stop_level", "ema", "ema_var", "rearms", "outliers", "outlier_run", "confirm",
+         "grad_x", "grad_y", "explore_phase", "y_prev", "y_prev2", "d2_mean", "noise",
+         "stop_level_sd")
+(_, _, S_DROPOUTS, S_YLAST, S_READY, S_YREF, S_YMIN, S_YMAX, S_PX, S_PY, S_HEADING, S_PREV_T,
+ S_HAVE_PREV, S_MODE, S_STOPPED, S_STOP_TIME, S_SIGMA, S_TVAL, S_NDIST, S_NSIG, S_HMAX,
+ S_LEVEL, S_BEST, S_YSTOP, S_EMA, S_EMAVAR, S_REARMS, S_OUTLIERS, S_ORUN, S_CONFIRM, S_GX,
+ S_GY, S_EPHASE, S_Y1, S_Y2, S_D2, S_NOISE,
+ S_YSTOP_SD) = range(len(STATE))
+S_LQ = len(STATE)
+S_WORK = S_LQ + LQ_SIZE
+N_STATE = S_WORK + 72
+SIGNALS = ("measurement", "level", "sigma", "t_value", "grad_x", "grad_y", "hess_max",
+           "newton_distance", "newton_sigma", "mode", "stopped", "stop_time", "dropouts",
+           "outliers", "rearms", "pos_x", "pos_y")
+# a reading this large cannot be a measurement of anything (and its square would overflow)
+HUGE = 1e100
+NOISE_TIME = 20.0       # s, the window of the model-free noise estimate
+MISFIT_RATIO = 2.0      # fit residual / sensor noise above which readings fade faster
+MISFIT_MEMORY = 30.0    # readings kept, at least, while they do
+
+
+@kernel
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@kernel
+def _init(p, s, xc, t0, heading0):
+    s[:] = 0.0
+    s[S_YLAST] = np.nan
+    s[S_STOP_TIME] = np.nan
+    s[S_SIGMA] = np.nan
+    s[S_NDIST] = np.nan
+    s[S_NSIG] = np.nan
+    s[S_HMAX] = np.nan
+    s[S_LEVEL] = np.nan
+    s[S_BEST] = -np.inf
+    s[S_EMA] = np.nan
+    s[S_Y1] = np.nan
+    s[S_Y2] = np.nan
+    s[S_D2] = np.nan
+    s[S_NOISE] = np.nan
+    s[S_HEADING] = heading0
+    s[S_PREV_T] = t0
+    xc[:] = 0.0
+
+
+@kernel
+def _dead_reckon(p, s, t, heading):
+    """The sensor's displacement over the interval just ended, from the held command and the
+    headings at both ends (the chord of a constant-curvature arc)."""
+    th0 = s[S_HEADING]
+    dth = heading - th0
+    half = 0.5 * dth
+    sinc = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+    chord = s[S_V] * (t - s[S_PREV_T]) * sinc
+    mid = th0 + half
+    off = p[P_OFFSET]
+    dx = chord * math.cos(mid) + off * (math.cos(heading) - math.cos(th0))
+    dy = chord * math.sin(mid) + off * (math.sin(heading) - math.sin(th0))
+    return dx, dy
+
+
+@kernel
+def _take_reading(p, s, yr):
+    """Add a reading (relative to the first) unless it is an outlier against the fit; three
+    outliers in a row are taken (the field changed, not the sensor)."""
+    sig = s[S_SIGMA]
+    if sig == sig and s[S_LQ + LQ_N] > N_LQ + 1.0:
+        pred = s[S_LQ + LQ_THETA]
+        sd = sig * math.sqrt(1.0 + max(s[S_LQ + LQ_COV], 0.0))
+        if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < 3.0:
+            s[S_ORUN] += 1.0
+            s[S_OUTLIERS] += 1.0
+            return
+    s[S_ORUN] = 0.0
+    lq_add(s, S_LQ, yr)
+    s[S_YMIN] = min(s[S_YMIN], yr)
+    s[S_YMAX] = max(s[S_YMAX], yr)
+
+
+@kernel
+def _track_noise(p, s, y):
+    """The sensor's noise, model-free: the mean of ``|y_k - 2 y_(k-1) + y_(k-2)|`` over about
+    NOISE_TIME s, which for white noise of std sigma is ``sigma sqrt(6) sqrt(2 / pi)`` (the
+    field's own second difference along a smooth path is far smaller)."""
+    y1, y2 = s[S_Y1], s[S_Y2]
+    if y1 == y1 and y2 == y2:
+        d2 = abs(y - 2.0 * y1 + y2)
+        m = s[S_D2]
+        s[S_D2] = d2 if m != m else m + min(1.0, p[P_DT] / NOISE_TIME) * (d2 - m)
+        s[S_NOISE] = s[S_D2] * math.sqrt(0.5 * math.pi / 6.0)
+    s[S_Y2], s[S_Y1] = y1, y
+
+
+@kernel
+def _evidence(p, s):
+    """Fit the model; set sigma, the gradient's t-value, the largest curvature and the Newton
+    step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``."""
+    o = S_LQ
+    work = s[S_WORK:S_WORK + 72]
+    if s[o + LQ_N] < 2.0 * N_LQ or not solve(s, o, 1.0, 0.5 * p[P_REXP], work):
+        return False, 0.0, 0.0, False, 0.0, 0.0
+    var = residual_variance(s, o)
+    floor = 1e-9 * max(s[S_YMAX] - s[S_YMIN], 1e-300)   # a noise-free field
+    if not var == var:
+        return False, 0.0, 0.0, False, 0.0, 0.0
+    var = max(var, floor * floor)
+    sig = math.sqrt(var)
+    s[S_SIGMA] = sig
+    th = s[o + LQ_THETA:o + LQ_THETA + N_LQ]
+    cov = s[o + LQ_COV:o + LQ_COV + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
+    s[S_LEVEL] = th[0] + s[S_YREF]
+    gx, gy = th[1], th[2]
+    s[S_GX], s[S_GY] = gx, gy
+    # gradient t-value: sqrt(g^T Sigma_g^-1 g)
+    a, b, c = var * cov[1, 1], var * cov[1, 2], var * cov[2, 2]
+    det = a * c - b * b
+    t2 = (c * gx * gx - 2.0 * b * gx * gy + a * gy * gy) / det if det > 0.0 else 0.0
+    s[S_TVAL] = math.sqrt(max(t2, 0.0))
+    # the largest curvature and its standard deviation (along its eigenvector)
+    hxx, hxy, hyy = th[3], th[4], th[5]
+    m = 0.5 * (hxx + hyy)
+    r = math.sqrt(0.25 * (hxx - hyy) ** 2 + hxy * hxy)
+    lmax = m + r
+    ux, uy = (hxy, lmax - hxx) if abs(hxy) > 1e-300 else ((1.0, 0.0) if hxx >= hyy
+                                                           else (0.0, 1.0))
+    nu = math.hypot(ux, uy)
+    ux, uy = ux / nu, uy / nu
+    j0, j1, j2 = ux * ux, 2.0 * ux * uy, uy * uy
+    vl = var * (j0 * (j0 * cov[3, 3] + j1 * cov[3, 4] + j2 * cov[3, 5])
+                + j1 * (j0 * cov[4, 3] + j1 * cov[4, 4] + j2 * cov[4, 5])
+                + j2 * (j0 * cov[5, 3] + j1 * cov[5, 4] + j2 * cov[5, 5]))
+    s[S_HMAX] = lmax
+    s[S_NDIST] = np.nan
+    s[S_NSIG] = np.nan
+    hdet = hxx * hyy - hxy * hxy
+    if not (lmax < 0.0 and lmax * lmax > 4.0 * max(vl, 0.0) and hdet > 0.0):
+        return True, gx, gy, False, 0.0, 0.0
+    # Newton step -H^-1 g and its spread from the gradient's uncertainty, H^-1 Sigma_g H^-1
+    i00, i01, i11 = hyy / hdet, -hxy / hdet, hxx / hdet
+    nx = -(i00 * gx + i01 * gy)
+    ny = -(i01 * gx + i11 * gy)
+    c00 = i00 * (i00 * a + i01 * b) + i01 * (i00 * b + i01 * c)
+    c11 = i01 * (i01 * a + i11 * b) + i11 * (i01 * b + i11 * c)
+    s[S_NDIST] = math.hypot(nx, ny)
+    s[S_NSIG] = math.sqrt(max(c00 + c11, 0.0))
+    return True, gx, gy, s[S_NDIST] < p[P_TRUST], nx, ny
+
+
+@kernel
+def _steer(p, s, t, heading, dx, dy, speed):
+    """Turn rate and speed that drive along ``(dx, dy)``, weaving about it."""
+    beta, ww = p[P_BETA], p[P_WWEAVE]
+    ref = math.atan2(dy, dx) + beta * math.sin(ww * t)
+    err = _wrap(ref - heading)
+    w = p[P_KH] * err + beta * ww * math.cos(ww * t)
+    return speed * max(0.0, math.cos(err)), w
+
+
+@kernel
+def _sample(p, s, xc, t, y, heading, held):
+    valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
+    if valid and abs(y) > HUGE:
+        valid = False
+        s[S_DROPOUTS] += 1.0
+    if heading != heading:   # no heading measured: integrate our own turn-rate command
+        heading = s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0.0 \
+            else s[S_HEADING]
+    if s[S_HAVE_PREV] > 0.0 and s[S_READY] > 0.0:
+        dx, dy = _dead_reckon(p, s, t, heading)
+        forget = math.exp(-(t - s[S_PREV_T]) / p[P_TAU] - math.hypot(dx, dy) / p[P_ELL])
+        # readings the quadratic cannot explain (misfit well above the sensor's own noise)
+        # fade faster, down to a memory of about MISFIT_MEMORY readings
+        if s[S_SIGMA] > MISFIT_RATIO * s[S_NOISE] and s[S_LQ + LQ_N] > MISFIT_MEMORY:
+            forget *= 1.0 - 1.0 / MISFIT_MEMORY
+        lq_move(s, S_LQ, dx, dy, forget, s[S_WORK:S_WORK + 72])
+        s[S_PX] += dx
+        s[S_PY] += dy
+    s[S_HEADING] = heading
+    if valid:
+        if s[S_READY] == 0.0:
+            s[S_READY] = 1.0
+            s[S_YREF] = y
+        _take_reading(p, s, y - s[S_YREF])
+        _track_noise(p, s, y)
+        alpha = min(1.0, p[P_DT] / 1.0)   # the smoothed reading watched while stopped
+        if s[S_EMA] != s[S_EMA]:
+            s[S_EMA] = y
+        else:
+            s[S_EMA] += alpha * (y - s[S_EMA])
+    else:
+        s[S_Y1], s[S_Y2] = np.nan, np.nan
+    usable, gx, gy, newton, nx, ny = _evidence(p, s)
+    stopped = s[S_STOPPED] > 0.0
+    mode = int(p[P_STOPMODE])   # 0 rearm, 1 latch, 2 never
+    if stopped and mode == 0 and valid:
+        # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
+        # fitted level's at the stop
+        alpha = min(1.0, p[P_DT] / 1.0)
+        se = math.hypot(s[S_EMAVAR] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
+        if abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM] * se:
+            stopped = False
+            s[S_STOPPED] = 0.0
+            s[S_REARMS] += 1.0
+            lq_reset(s, S_LQ)
+            s[S_YREF] = y
+            s[S_YMIN], s[S_YMAX] = 0.0, 0.0
+            s[S_BEST] = -np.inf
+            s[S_SIGMA] = np.nan
+            usable, newton = False, False
+    v, w = 0.0, 0.0
+    if stopped:
+        s[S_MODE] = MODE_STOPPED
+    elif s[S_READY] > 0.0:
+        cruise = p[P_CRUISE] * p[P_VMAX]
+        if usable and s[S_LEVEL] > s[S_BEST]:
+            s[S_BEST] = s[S_LEVEL]
+        if newton:
+            s[S_MODE] = MODE_NEWTON
+            d = s[S_NDIST]
+            speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
+            v, w = _steer(p, s, t, heading, nx, ny, speed)
+            # the evidence to stop: the peak is within stop_radius with 95 % confidence and
+            # the reading here is as high as any seen (within its own noise)
+            lev_sd = s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
+            here = d + 2.0 * s[S_NSIG] < p[P_RSTOP] and \
+                s[S_LEVEL] >= s[S_BEST] - 2.0 * lev_sd - 2.0 * s[S_SIGMA]
+            s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
+            if mode != 2 and s[S_CONFIRM] >= p[P_CONFIRM]:
+                stopped = True
+                s[S_STOPPED] = 1.0
+                s[S_STOP_TIME] = t
+                # from here the smoothed reading starts at the fitted level, the reference
+                s[S_YSTOP] = s[S_LEVEL]
+                s[S_EMA] = s[S_LEVEL]
+                s[S_EMAVAR] = s[S_SIGMA]
+                s[S_YSTOP_SD] = lev_sd
+                s[S_MODE] = MODE_STOPPED
+                v, w = 0.0, 0.0
+        elif usable and s[S_TVAL] >= p[P_CONF]:
+            s[S_MODE] = MODE_GRADIENT
+            s[S_CONFIRM] = 0.0
+            speed = cruise * min(1.0, s[S_TVAL] / (2.0 * p[P_CONF]))
+            v, w = _steer(p, s, t, heading, gx, gy, speed)
+        else:
+            # explore: loops of radius explore_radius whose speed varies, so that they precess
+            # and excite every direction (a pure circle cannot tell curvature from gradient)
+            s[S_MODE] = MODE_EXPLORE
+            s[S_CONFIRM] = 0.0
+            ve = 0.5 * cruise
+            s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
+            v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
+            w = ve / p[P_REXP]
+    v, w, _, _, _, _ = drive_command(v, w, 1.0, p[P_SEP], p[P_VMAX], p[P_WMAX], p[P_QUANT])
+    if not (abs(v) < math.inf and abs(w) < math.inf):   # never a non-finite command
+        v, w = 0.0, 0.0
+    s[S_V], s[S_OMEGA] = v, w
+    s[S_HAVE_PREV] = 1.0
+    s[S_PREV_T] = t
+
+
+@kernel
+def _command(p, s, xc, t, y):
+    # a sampled-data design: the continuous clock holds its command too
+    return s[S_V], s[S_OMEGA]
+
+
+@kernel
+def _deriv(p, s, xc, t, y):
+    return 0.0, 0.0, 0.0, 0.0
+
+
+@kernel
+def _log(p, s, xc, row):
+    row[0] = s[S_YLAST]
+    row[1] = s[S_LEVEL]
+    row[2] = s[S_SIGMA]
+    row[3] = s[S_TVAL]
+    row[4] = s[S_GX]
+    row[5] = s[S_GY]
+    row[6] = s[S_HMAX]
+    row[7] = s[S_NDIST]
+    row[8] = s[S_NSIG]
+    row[9] = s[S_MODE]
+    row[10] = s[S_STOPPED]
+    row[11] = s[S_STOP_TIME]
+    row[12] = s[S_DROPOUTS]
+    row[13] = s[S_OUTLIERS]
+    row[14] = s[S_REARMS]
+    row[15] = s[S_PX]
+    row[16] = s[S_PY]
+
+
+@kernel
+def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
+    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec,
+                       start, cfg, noise, out)
+
+
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, 0,
+                            len(SIGNALS))
+
+
+class Robust(Controller):
+    """Seek from anywhere: local quadratic fit, gradient and Newton steering, stop on evidence.
+
+    ``Robust(sample_time=0.1, max_speed=0.22)`` is a complete setting; a scenario or the ROS
+    node fills in the robot's limits. ``signals``: the fitted ``level``, noise ``sigma``,
+    gradient (``grad_x``, ``grad_y``) and its ``t_value``, the largest curvature
+    ``hess_max``, the Newton distance to the estimated peak and its spread, the ``mode``
+    (0 explore, 1 gradient, 2 approach, 3 stopped), stop flag and time, dropouts, skipped
+    outliers, re-arms and the dead-reckoned sensor position.
+    """
+
+    name = "robust"
+    summary = ("ours: local quadratic fit, gradient/Newton steering within the robot's limits, "
+               "stop on evidence, re-arm")
+    Params = RobustParams
+    kernels = KERNELS
+    signal_names = SIGNALS
+
+    @classmethod
+    def robot_defaults(cls, robot: Any) -> dict[str, float]:
+        """The parameters a robot supplies when a setting leaves them out."""
+        out = {"sensor_offset": float(getattr(robot, "sensor_offset", 0.0))}
+        if hasattr(robot, "max_linear"):
+            out.update(max_speed=float(robot.max_linear),
+                       max_turn_rate=float(robot.max_angular),
+                       wheel_separation=float(robot.wheel_separation),
+                       command_quantisation=float(robot.quantisation))
+        elif getattr(robot, "rated_speed", None):
+            out["max_speed"] = float(robot.rated_speed)
+        return out
+
+    @classmethod
+    def pack(cls, params: RobustParams) -> np.ndarray:
+        r = params.resolved()
+        p = np.zeros(N_PARAMS)
+        p[P_DT] = params.sample_time
+        p[P_VMAX], p[P_WMAX] = r["max_speed"], r["max_turn_rate"]
+        p[P_SEP], p[P_QUANT], p[P_OFFSET] = (r["wheel_separation"], r["command_quantisation"],
+                                             r["sensor_offset"])
+        p[P_CRUISE] = params.cruise_fraction
+        p[P_REXP] = params.explore_radius
+        p[P_TAU], p[P_ELL] = params.memory_time, params.memory_length
+        p[P_CONF] = params.confidence
+        p[P_BETA], p[P_WWEAVE] = params.weave_amplitude, r["weave_frequency"]
+        p[P_KH], p[P_TAPP] = params.heading_gain, params.approach_time
+        p[P_TRUST], p[P_RSTOP] = params.trust_radius, params.stop_radius
+        p[P_CONFIRM] = params.confirm_samples
+        p[P_REARM], p[P_OUTLIER] = params.rearm_sigmas, params.outlier_sigmas
+        p[P_STOPMODE] = ("rearm", "latch", "never").index(params.stop_mode)
+        return p
+
+    @property
+    def stopped(self) -> bool:
+        return bool(self.s[S_STOPPED] > 0)
