@@ -99,8 +99,10 @@ class RobustParams(ParamsModel):
                                  "distance / approach_time, s")
     trust_radius: float = Field(0.5, gt=0, le=10, description="Newton steps longer than this "
                                 "are not trusted (gradient steering instead), m")
-    stop_radius: float = Field(0.03, gt=0, le=1.0, description="stop when the estimated peak "
-                               "is this close with 95 % confidence, m")
+    stop_radius: float = Field(0.04, gt=0, le=1.0, description="the 95 % confidence radius of "
+                               "the estimated peak that ends the search (the robot then moves "
+                               "onto the estimate and stops; it circles the peak at twice this "
+                               "radius to get there), m")
     confirm_samples: int = Field(5, ge=1, le=1000, description="samples in a row the stop "
                                  "evidence must hold")
     rearm_sigmas: float = Field(6.0, gt=0, le=100, description="departure of the smoothed "
@@ -131,18 +133,19 @@ class RobustParams(ParamsModel):
  P_STOPMODE) = range(21)
 N_PARAMS = 21
 
-MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED = 0.0, 1.0, 2.0, 3.0
+MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
+FINAL_TOLERANCE = 0.005   # m: the last move ends this close to the estimated peak
 STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
          "pos_y", "heading", "prev_t", "have_prev", "mode", "stopped", "stop_time", "sigma",
          "t_value", "newton_distance", "newton_sigma", "hess_max", "level", "best_level",
          "stop_level", "ema", "ema_var", "rearms", "outliers", "outlier_run", "confirm",
          "grad_x", "grad_y", "explore_phase", "y_prev", "y_prev2", "d2_mean", "noise",
-         "stop_level_sd")
+         "stop_level_sd", "fit_ok", "target_x", "target_y", "target_distance")
 (_, _, S_DROPOUTS, S_YLAST, S_READY, S_YREF, S_YMIN, S_YMAX, S_PX, S_PY, S_HEADING, S_PREV_T,
  S_HAVE_PREV, S_MODE, S_STOPPED, S_STOP_TIME, S_SIGMA, S_TVAL, S_NDIST, S_NSIG, S_HMAX,
  S_LEVEL, S_BEST, S_YSTOP, S_EMA, S_EMAVAR, S_REARMS, S_OUTLIERS, S_ORUN, S_CONFIRM, S_GX,
  S_GY, S_EPHASE, S_Y1, S_Y2, S_D2, S_NOISE,
- S_YSTOP_SD) = range(len(STATE))
+ S_YSTOP_SD, S_FIT, S_TX, S_TY, S_TDIST) = range(len(STATE))
 S_LQ = len(STATE)
 S_WORK = S_LQ + LQ_SIZE
 N_STATE = S_WORK + 72
@@ -151,9 +154,12 @@ SIGNALS = ("measurement", "level", "sigma", "t_value", "grad_x", "grad_y", "hess
            "outliers", "rearms", "pos_x", "pos_y")
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
+# the fit's prior, relative to the data in each direction: "no gradient, no curvature" (enough
+# to resolve directions the path leaves unexcited, too little to bias the others)
+PRIOR_LOADING = 1e-6
 NOISE_TIME = 20.0       # s, the window of the model-free noise estimate
 MISFIT_RATIO = 2.0      # fit residual / sensor noise above which readings fade faster
-MISFIT_MEMORY = 30.0    # readings kept, at least, while they do
+MISFIT_MEMORY = 3.0     # s of readings (and at least 30) kept, at least, while they do
 
 
 @kernel
@@ -202,8 +208,8 @@ def _dead_reckon(p, s, t, heading):
 def _take_reading(p, s, yr):
     """Add a reading (relative to the first) unless it is an outlier against the fit; three
     outliers in a row are taken (the field changed, not the sensor)."""
-    sig = s[S_SIGMA]
-    if sig == sig and s[S_LQ + LQ_N] > N_LQ + 1.0:
+    sig = max(s[S_SIGMA], s[S_NOISE])
+    if s[S_FIT] > 0.0 and sig == sig:
         pred = s[S_LQ + LQ_THETA]
         sd = sig * math.sqrt(1.0 + max(s[S_LQ + LQ_COV], 0.0))
         if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < 3.0:
@@ -236,12 +242,14 @@ def _evidence(p, s):
     step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``."""
     o = S_LQ
     work = s[S_WORK:S_WORK + 72]
-    if s[o + LQ_N] < 2.0 * N_LQ or not solve(s, o, 1.0, 0.5 * p[P_REXP], work):
+    s[S_FIT] = 0.0
+    if s[o + LQ_N] < 2.0 * N_LQ or not solve(s, o, PRIOR_LOADING, work):
         return False, 0.0, 0.0, False, 0.0, 0.0
     var = residual_variance(s, o)
     floor = 1e-9 * max(s[S_YMAX] - s[S_YMIN], 1e-300)   # a noise-free field
     if not var == var:
         return False, 0.0, 0.0, False, 0.0, 0.0
+    s[S_FIT] = 1.0
     var = max(var, floor * floor)
     sig = math.sqrt(var)
     s[S_SIGMA] = sig
@@ -272,27 +280,56 @@ def _evidence(p, s):
     s[S_NDIST] = np.nan
     s[S_NSIG] = np.nan
     hdet = hxx * hyy - hxy * hxy
-    if not (lmax < 0.0 and lmax * lmax > 4.0 * max(vl, 0.0) and hdet > 0.0):
+    # a peak ahead: the curvature is negative by two standard deviations, or, already
+    # approaching one, still negative (hysteresis, so that noise does not flip the mode)
+    sure = lmax < 0.0 and lmax * lmax > 4.0 * max(vl, 0.0)
+    if not ((sure or (s[S_MODE] == MODE_NEWTON and lmax < 0.0)) and hdet > 0.0):
         return True, gx, gy, False, 0.0, 0.0
-    # Newton step -H^-1 g and its spread from the gradient's uncertainty, H^-1 Sigma_g H^-1
+    # Newton step N = -H^-1 g and its spread by the delta method over gradient and curvature:
+    # dN = -H^-1 (dg + dH N), so Cov N = H^-1 B Sigma B^T H^-1 with B = [[1, 0, Nx, Ny, 0],
+    # [0, 1, 0, Nx, Ny]] over (g_x, g_y, h_xx, h_xy, h_yy). (The curvature's own uncertainty
+    # matters: on a circle about the peak, gradient and curvature are confounded, the peak not.)
     i00, i01, i11 = hyy / hdet, -hxy / hdet, hxx / hdet
     nx = -(i00 * gx + i01 * gy)
     ny = -(i01 * gx + i11 * gy)
-    c00 = i00 * (i00 * a + i01 * b) + i01 * (i00 * b + i01 * c)
-    c11 = i01 * (i01 * a + i11 * b) + i11 * (i01 * b + i11 * c)
+    b0 = (1.0, 0.0, nx, ny, 0.0)
+    b1 = (0.0, 1.0, 0.0, nx, ny)
+    s00 = s01 = s11 = 0.0
+    for i in range(5):
+        for j in range(5):
+            cij = var * cov[1 + i, 1 + j]
+            s00 += b0[i] * cij * b0[j]
+            s01 += b0[i] * cij * b1[j]
+            s11 += b1[i] * cij * b1[j]
+    c00 = i00 * (i00 * s00 + i01 * s01) + i01 * (i00 * s01 + i01 * s11)
+    c11 = i01 * (i01 * s00 + i11 * s01) + i11 * (i01 * s01 + i11 * s11)
     s[S_NDIST] = math.hypot(nx, ny)
     s[S_NSIG] = math.sqrt(max(c00 + c11, 0.0))
     return True, gx, gy, s[S_NDIST] < p[P_TRUST], nx, ny
 
 
 @kernel
-def _steer(p, s, t, heading, dx, dy, speed):
-    """Turn rate and speed that drive along ``(dx, dy)``, weaving about it."""
-    beta, ww = p[P_BETA], p[P_WWEAVE]
+def _steer(p, s, t, heading, dx, dy, speed, beta):
+    """Turn rate and speed that drive along ``(dx, dy)``, weaving ``beta`` about it."""
+    ww = p[P_WWEAVE]
     ref = math.atan2(dy, dx) + beta * math.sin(ww * t)
     err = _wrap(ref - heading)
     w = p[P_KH] * err + beta * ww * math.cos(ww * t)
     return speed * max(0.0, math.cos(err)), w
+
+
+@kernel
+def _stop(p, s, t):
+    """Stop; from here the smoothed reading, watched for re-arming, starts at the fitted
+    level."""
+    s[S_STOPPED] = 1.0
+    s[S_STOP_TIME] = t
+    s[S_YSTOP] = s[S_LEVEL]
+    s[S_EMA] = s[S_LEVEL]
+    s[S_EMAVAR] = s[S_SIGMA]
+    s[S_YSTOP_SD] = s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
+    s[S_MODE] = MODE_STOPPED
+    return True
 
 
 @kernel
@@ -309,8 +346,9 @@ def _sample(p, s, xc, t, y, heading, held):
         forget = math.exp(-(t - s[S_PREV_T]) / p[P_TAU] - math.hypot(dx, dy) / p[P_ELL])
         # readings the quadratic cannot explain (misfit well above the sensor's own noise)
         # fade faster, down to a memory of about MISFIT_MEMORY readings
-        if s[S_SIGMA] > MISFIT_RATIO * s[S_NOISE] and s[S_LQ + LQ_N] > MISFIT_MEMORY:
-            forget *= 1.0 - 1.0 / MISFIT_MEMORY
+        keep = max(30.0, MISFIT_MEMORY / p[P_DT])
+        if s[S_SIGMA] > MISFIT_RATIO * s[S_NOISE] and s[S_LQ + LQ_N] > keep:
+            forget *= 1.0 - 1.0 / keep
         lq_move(s, S_LQ, dx, dy, forget, s[S_WORK:S_WORK + 72])
         s[S_PX] += dx
         s[S_PY] += dy
@@ -351,35 +389,51 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_MODE] = MODE_STOPPED
     elif s[S_READY] > 0.0:
         cruise = p[P_CRUISE] * p[P_VMAX]
-        if usable and s[S_LEVEL] > s[S_BEST]:
-            s[S_BEST] = s[S_LEVEL]
-        if newton:
+        if usable:   # the best level seen, as a lower confidence bound (a misfit is no peak)
+            lcb = s[S_LEVEL] - 2.0 * s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
+            s[S_BEST] = max(s[S_BEST], lcb)
+        if s[S_MODE] == MODE_FINAL:
+            # the last move: to the estimated peak, then stop
+            tx, ty = s[S_TX] - s[S_PX], s[S_TY] - s[S_PY]
+            dist = math.hypot(tx, ty)
+            if dist < FINAL_TOLERANCE or dist > s[S_TDIST] + 1e-9:   # there, or passing it
+                stopped = _stop(p, s, t)
+            else:
+                s[S_TDIST] = dist
+                v, w = _steer(p, s, t, heading, tx, ty, min(0.25 * cruise, dist / p[P_DT]), 0.0)
+        elif newton:
             s[S_MODE] = MODE_NEWTON
             d = s[S_NDIST]
-            speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
-            v, w = _steer(p, s, t, heading, nx, ny, speed)
-            # the evidence to stop: the peak is within stop_radius with 95 % confidence and
-            # the reading here is as high as any seen (within its own noise)
+            orbit = 2.0 * p[P_RSTOP]
+            if d > orbit:   # approach the estimated peak, slowing as it nears
+                speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
+                v, w = _steer(p, s, t, heading, nx, ny, speed, p[P_BETA])
+            else:
+                # circle it at the orbit radius: readings all round the peak pin it down
+                if d > 1e-9:
+                    rx, ry = -nx / d, -ny / d
+                else:
+                    rx, ry = math.cos(heading), math.sin(heading)
+                k = (orbit - d) / orbit
+                v, w = _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, 0.5 * cruise, 0.0)
+            # the evidence to stop: the peak is located within stop_radius with 95 %
+            # confidence, and the level it predicts there, f + g.N / 2, is as high as any
+            # seen (within the noise): the reading can no longer improve
             lev_sd = s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
-            here = d + 2.0 * s[S_NSIG] < p[P_RSTOP] and \
-                s[S_LEVEL] >= s[S_BEST] - 2.0 * lev_sd - 2.0 * s[S_SIGMA]
+            peak = s[S_LEVEL] + 0.5 * (gx * nx + gy * ny)
+            here = d < orbit * 1.5 and 2.0 * s[S_NSIG] < p[P_RSTOP] and \
+                peak + 2.0 * lev_sd + s[S_SIGMA] >= s[S_BEST]
             s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
             if mode != 2 and s[S_CONFIRM] >= p[P_CONFIRM]:
-                stopped = True
-                s[S_STOPPED] = 1.0
-                s[S_STOP_TIME] = t
-                # from here the smoothed reading starts at the fitted level, the reference
-                s[S_YSTOP] = s[S_LEVEL]
-                s[S_EMA] = s[S_LEVEL]
-                s[S_EMAVAR] = s[S_SIGMA]
+                s[S_MODE] = MODE_FINAL
+                s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
+                s[S_TDIST] = math.inf
                 s[S_YSTOP_SD] = lev_sd
-                s[S_MODE] = MODE_STOPPED
-                v, w = 0.0, 0.0
         elif usable and s[S_TVAL] >= p[P_CONF]:
             s[S_MODE] = MODE_GRADIENT
             s[S_CONFIRM] = 0.0
             speed = cruise * min(1.0, s[S_TVAL] / (2.0 * p[P_CONF]))
-            v, w = _steer(p, s, t, heading, gx, gy, speed)
+            v, w = _steer(p, s, t, heading, gx, gy, speed, p[P_BETA])
         else:
             # explore: loops of radius explore_radius whose speed varies, so that they precess
             # and excite every direction (a pure circle cannot tell curvature from gradient)

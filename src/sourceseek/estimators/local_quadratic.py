@@ -18,9 +18,9 @@ Why this form: it needs no prior in the reading's units, so the estimates scale 
 (multiply the field by 100 and the gradient is 100 times larger, its t-statistic the same), and
 the information matrix depends on the path alone. The reading's noise level is the fit's own
 residual variance (which also absorbs the model's misfit, so confidence stays honest where the
-field is not quadratic). A small prior of ``n0`` readings at distance ``L`` saying "zero gradient
-and curvature" (:func:`solve`) resolves directions the path has not excited (a circle cannot tell
-the curvature's trace from a radial gradient) without biasing directions it has.
+field is not quadratic). A small relative prior saying "zero gradient and curvature"
+(:func:`solve`) resolves directions the path has not excited (a circle cannot tell the
+curvature's trace from a radial gradient) without biasing directions it has.
 """
 
 from __future__ import annotations
@@ -66,8 +66,9 @@ def shift_matrix(dx: float, dy: float, M: NDArray) -> None:
 
 @kernel
 def lq_move(s: NDArray, o: int, dx: float, dy: float, forget: float, work: NDArray) -> None:
-    """The sensor moved by ``(dx, dy)``: re-express the stored fit about the new position and
-    fade it by ``forget`` (in (0, 1]). ``work`` is 72-long scratch."""
+    """The sensor moved by ``(dx, dy)``: re-express the stored fit (and the last solution) about
+    the new position and fade the fit by ``forget`` (in (0, 1]). ``work`` is 72-long
+    scratch."""
     M = work[0:36].reshape((N_LQ, N_LQ))
     T = work[36:72].reshape((N_LQ, N_LQ))
     shift_matrix(-dx, -dy, M)
@@ -94,6 +95,16 @@ def lq_move(s: NDArray, o: int, dx: float, dy: float, forget: float, work: NDArr
         T[0, j] = acc
     for j in range(N_LQ):
         z[j] = forget * T[0, j]
+    # the last solution, re-expanded about the new position too (a prediction of the reading)
+    shift_matrix(dx, dy, M)
+    th = s[o + LQ_THETA:o + LQ_THETA + N_LQ]
+    for i in range(N_LQ):
+        acc = 0.0
+        for k in range(N_LQ):
+            acc += M[i, k] * th[k]
+        T[0, i] = acc
+    for i in range(N_LQ):
+        th[i] = T[0, i]
     s[o + LQ_YY] *= forget
     s[o + LQ_N] *= forget
 
@@ -108,21 +119,20 @@ def lq_add(s: NDArray, o: int, y: float) -> None:
 
 
 @kernel
-def solve(s: NDArray, o: int, prior_count: float, prior_length: float, work: NDArray) -> bool:
+def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
     """Solve ``(A + prior) theta = z`` by Cholesky; store ``theta`` and ``(A + prior)^-1``.
 
-    The prior is ``prior_count`` readings at distance ``prior_length`` (m) per direction saying
-    zero gradient and curvature. Returns False (and leaves the last solution) if the system is
-    not positive definite."""
+    The prior, ``loading`` times the diagonal of ``A`` (plus 1e-300), says "no gradient and no
+    curvature" with a weight relative to the data in each direction: it resolves directions the
+    path has left unexcited without biasing the others, at any scale of the path. Returns False
+    (and leaves the last solution) if the system is not positive definite."""
     L = work[0:36].reshape((N_LQ, N_LQ))
     A = s[o + LQ_A:o + LQ_A + 36].reshape((N_LQ, N_LQ))
-    l2 = prior_length * prior_length
-    pri = (1e-9, l2, l2, 0.25 * l2 * l2, l2 * l2, 0.25 * l2 * l2)
     for i in range(N_LQ):
         for j in range(N_LQ):
             L[i, j] = 0.0
     for j in range(N_LQ):
-        d = A[j, j] + prior_count * pri[j]
+        d = A[j, j] * (1.0 + loading) + 1e-300
         for k in range(j):
             d -= L[j, k] * L[j, k]
         if not d > 0.0:
