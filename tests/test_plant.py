@@ -31,11 +31,12 @@ def _stepwise(scenario, name, duration):
     return np.array(xs), plant
 
 
-@pytest.mark.parametrize("name", ["tb3-light", "tb3-moving-light"])
-def test_stepwise_plant_and_controller_reproduce_simulate_exactly(name):
+@pytest.mark.parametrize(("name", "design"), [("tb3-light", "gekf"), ("tb3-moving-light", "gekf"),
+                                              ("tb3-light", "robust")])
+def test_stepwise_plant_and_controller_reproduce_simulate_exactly(name, design):
     sc = load_scenario(name)
-    res = sc.simulate(sc.make_controller("gekf"), duration=30.0)
-    steps, _ = _stepwise(sc, "gekf", 30.0)
+    res = sc.simulate(sc.make_controller(design), duration=30.0)
+    steps, _ = _stepwise(sc, design, 30.0)
     assert steps.shape[0] == res.time.size
     np.testing.assert_array_equal(steps[:, 0], res.time)
     np.testing.assert_array_equal(steps[:, 1], res["x"])

@@ -1,4 +1,4 @@
-"""The command line: ``sourceseek list | show | run | reproduce``."""
+"""The command line: ``sourceseek list | show | run | compare | benchmark | reproduce | ros``."""
 
 from __future__ import annotations
 
@@ -189,6 +189,68 @@ def compare(
         console.print(f"metrics: {json_file}")
     if not no_plot:
         for path in write_figures(cmp, out):
+            console.print(f"figure: {path}")
+
+
+def benchmark_table(stats, title: str) -> Table:
+    """One row per family and design: the suite's figures."""
+    t = Table(title=title, title_justify="left")
+    for col in ("family", "design", "runs", "reach", "stop", "false stop",
+                "time / bound\n(median)", "time to source\n(median, s)", "final dist\n(median, m)"):
+        t.add_column(col, justify="left" if col in ("family", "design") else "right")
+    def f(x: float | None) -> str:
+        return "-" if x is None else f"{x:.1f}"
+
+    for st in stats:
+        t.add_row(st.family, st.design, str(st.runs), f"{st.reach_rate:.0%}",
+                  f"{st.stop_rate:.0%}", f"{st.false_stop_rate:.0%}", f(st.median_time_ratio),
+                  f(st.median_time_to_source_s), f"{st.median_final_distance_m:.3f}")
+    return t
+
+
+@app.command()
+def benchmark(
+    suite: Annotated[list[str] | None, typer.Argument(
+        help="built-in suite name(s) or TOML path(s); default: every built-in suite")] = None,
+    controller: Annotated[list[str] | None, typer.Option(
+        "--controller", "-c", help="design (repeatable); default: the suite's")] = None,
+    runs: Annotated[int | None, typer.Option(help="seeds per family and design "
+                                             "(default: the suite's)")] = None,
+    out: Annotated[Path, typer.Option(help="folder for figures")] = Path("out"),
+    json_file: Annotated[Path | None, typer.Option("--json", help="write per-run metrics")] = None,
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figures")] = False,
+) -> None:
+    """Measure designs on benchmark suites (families of worlds drawn per seed): reach, stop and
+    false-stop rates, time to source over the straight-line bound, final distance."""
+    from rich.progress import Progress
+
+    from .benchmark import builtin_suites, load_suite, run_suite
+    results = []
+    try:
+        suites = [load_suite(name) for name in (suite or builtin_suites())]
+        for su in suites:
+            names = controller or list(su.designs)
+            n = su.runs if runs is None else runs
+            with Progress(console=err_console, transient=True) as bar:
+                task = bar.add_task(f"{su.name}: {len(su.families)} families x {len(names)} "
+                                    f"designs x {n} runs", total=len(su.families) * len(names)
+                                    * max(n, 0))
+                res = run_suite(su, names, n,
+                                progress=lambda k, task=task: bar.advance(task, k))
+            console.print(benchmark_table(res.stats, f"{su.name}: {su.description}"))
+            results.append(res)
+    except SourceseekError as exc:
+        _fail(exc)
+    if json_file is not None:
+        json_file.parent.mkdir(parents=True, exist_ok=True)
+        json_file.write_text(json.dumps({"suites": [r.to_json_dict() for r in results]},
+                                        indent=2))
+        console.print(f"metrics: {json_file}")
+    if not no_plot:
+        from . import plotting
+        from .benchmark import reach_figure
+        for r in results:
+            path = plotting.save(reach_figure(r), out / f"benchmark-{r.suite.name}.png")
             console.print(f"figure: {path}")
 
 

@@ -39,8 +39,8 @@ def compare(scenario: Scenario, controllers: Sequence[str] | None = None, runs: 
         MeasurementNoise(noise_std, scenario.noise.dropout_probability)
     names = list(controllers or scenario.controllers)
     specs = make_specs(names, range(first_seed, first_seed + runs))
-    res = run_batch(scenario, specs, noise=noise if noise_std is not None else None, keep=("distance",), keep_every=1.0,
-                    progress=progress, workers=workers)
+    res = run_batch(scenario, specs, noise=noise if noise_std is not None else None,
+                    keep=("distance",), keep_every=1.0, progress=progress, workers=workers)
     return Comparison(scenario, noise, res, summarise(res), noise_std is not None)
 
 

@@ -335,6 +335,8 @@ class Scenario(_Strict):
     def to_toml(self) -> str:
         """The resolved scenario (every parameter explicit) as TOML that loads back as is."""
         data = self.model_dump(mode="json", exclude_none=True)
+        if not data["vary"]:
+            data.pop("vary")
         return tomli_w.dumps(data)
 
 

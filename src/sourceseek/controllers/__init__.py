@@ -27,5 +27,5 @@ def controller_class(name: str) -> type[Controller]:
 
 __all__ = ["REGISTRY", "Cochran", "CochranParams", "Command", "Controller", "ControllerKernels",
            "Durr", "DurrParams", "GekfEsc", "GekfEscParams", "ParamsModel", "PointCommand",
-           "Robust", "RobustParams", "Scheinker", "ScheinkerParams", "SingleIntegrator", "SingleIntegratorParams", "Zhang",
-           "ZhangParams", "controller_class"]
+           "Robust", "RobustParams", "Scheinker", "ScheinkerParams", "SingleIntegrator",
+           "SingleIntegratorParams", "Zhang", "ZhangParams", "controller_class"]
