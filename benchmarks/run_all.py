@@ -3,6 +3,7 @@
 import bench_compare
 import bench_core
 import bench_ros
+import bench_suites
 import bench_tb3
 
 if __name__ == "__main__":
@@ -13,3 +14,5 @@ if __name__ == "__main__":
     bench_compare.main()
     print()
     bench_ros.main()
+    print()
+    bench_suites.main()

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from sourceseek.batch import RunSummary, RunSpec
+from sourceseek.batch import RunSpec, RunSummary
 from sourceseek.benchmark import builtin_suites, false_stop, family_stats, load_suite, run_suite
 from sourceseek.cli import app
 from sourceseek.errors import ScenarioError
@@ -60,7 +60,8 @@ def test_straight_line_bound_uses_the_drawn_robot():
     ({"field.height": [0.5, 0.5]}, "empty or inverted"),
     ({"field.height": [-1.0, 0.5]}, "vary.field.height = -1.0 gives an invalid scenario"),
     ({"noise.std": {"low": 0.0, "high": 0.1, "log": True}}, "log-uniform range needs low > 0"),
-    ({"field.components.0.peak": [0.1, 1.0]}, "vary.field.components.0.peak = 0.1 gives an invalid"),
+    ({"field.components.0.peak": [0.1, 1.0]},
+     "vary.field.components.0.peak = 0.1 gives an invalid"),
     ({"field.hieght": [0.2, 0.8]}, "vary.field.hieght = 0.2 gives an invalid scenario"),
     ({"robot.preset": {"choices": []}}, "choices must be a non-empty list"),
     ({"start_bearing": [0.0, 1.0]}, "vary.start_bearing: needs vary.start_distance"),

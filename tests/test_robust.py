@@ -23,7 +23,8 @@ def test_shift_matrix_inverse_and_reexpansion():
     lq.shift_matrix(-0.3, 0.2, minv)
     np.testing.assert_allclose(m @ minv, np.eye(6), atol=1e-15)
     # theta about p of f = 1 + 2x - y + x^2/2 ... re-expanded about p + (0.3, -0.2)
-    f = lambda x, y: 1 + 2 * x - y + 0.5 * 1.0 * x * x + 0.7 * x * y - 0.5 * 2.0 * y * y
+    def f(x, y):
+        return 1 + 2 * x - y + 0.5 * 1.0 * x * x + 0.7 * x * y - 0.5 * 2.0 * y * y
     th0 = np.array([f(0, 0), 2.0, -1.0, 1.0, 0.7, -2.0])
     th1 = m @ th0
     x, y = 0.3, -0.2
@@ -34,7 +35,8 @@ def test_shift_matrix_inverse_and_reexpansion():
 
 def test_local_quadratic_recovers_a_quadratic_exactly():
     s, work = np.zeros(lq.LQ_SIZE), np.zeros(72)
-    f = lambda x, y: 10 - 0.5 * (1.0 * (x - 1) ** 2 + 3 * (y + 0.5) ** 2) + 0.3 * x * y
+    def f(x, y):
+        return 10 - 0.5 * (1.0 * (x - 1) ** 2 + 3 * (y + 0.5) ** 2) + 0.3 * x * y
     p, th, rng = np.zeros(2), 0.0, np.random.default_rng(0)
     for k in range(300):
         th += 0.3

@@ -1,0 +1,59 @@
+"""The benchmark suites at 100 runs per family and design, timed; writes docs/suites.md.
+
+Every number in docs/suites.md comes from this run (``make bench``, or
+``python benchmarks/bench_suites.py``); nothing there is typed by hand.
+"""
+
+import time
+from pathlib import Path
+
+from sourceseek.benchmark import builtin_suites, load_suite, run_suite
+
+DOC = Path(__file__).resolve().parent.parent / "docs" / "suites.md"
+RUNS = 100
+
+
+def _f(x, fmt):
+    return "-" if x is None else format(x, fmt)
+
+
+def main() -> None:
+    lines = ["# Benchmark suites", "",
+             "Written by `make bench` (`benchmarks/bench_suites.py`): every built-in suite at "
+             f"{RUNS} runs per family and design, the same seeds (worlds) for every design. "
+             "Reproduce one with `sourceseek benchmark SUITE --runs 100`. Reach: within the "
+             "metric radius to the end of the run; false stop: stopped farther than twice the "
+             "metric radius from the source; time / bound: time to source over the straight-line "
+             "bound (start distance / the robot's top speed), median over the runs that reached.",
+             ""]
+    total = 0.0
+    for name in builtin_suites():
+        su = load_suite(name)
+        t0 = time.perf_counter()
+        res = run_suite(su, runs=RUNS)
+        wall = time.perf_counter() - t0
+        total += wall
+        n = len(res.stats) * RUNS
+        print(f"suite {name}: {n} runs in {wall:.1f} s ({n / wall:.0f} runs/s)")
+        lines += [f"## {name}", "", su.description + ".", "",
+                  "| family | design | reach | stop | false stop | time / bound "
+                  "| time to source (s) | final distance (m) |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for st in res.stats:
+            print(f"  {st.family:<11} {st.design:<7} reach {st.reach_rate:4.0%}  stop "
+                  f"{st.stop_rate:4.0%}  false stop {st.false_stop_rate:4.0%}  time/bound "
+                  f"{_f(st.median_time_ratio, '.1f'):>5}  final {st.median_final_distance_m:.3f} m")
+            lines.append(f"| {st.family} | {st.design} | {st.reach_rate:.0%} | {st.stop_rate:.0%} "
+                         f"| {st.false_stop_rate:.0%} | {_f(st.median_time_ratio, '.1f')} "
+                         f"| {_f(st.median_time_to_source_s, '.1f')} "
+                         f"| {st.median_final_distance_m:.3f} |")
+        lines += ["", "Why every draw is solvable: " + " ".join(su.notes.split()), "",
+                  f"{n} runs in {wall:.1f} s on this machine.", ""]
+    print(f"all suites: {total:.1f} s")
+    lines.append(f"All suites: {total:.1f} s wall on the machine that wrote this page.")
+    DOC.write_text("\n".join(lines) + "\n")
+    print(f"written: {DOC}")
+
+
+if __name__ == "__main__":
+    main()
