@@ -133,3 +133,12 @@ def test_hostile_readings_give_finite_commands_within_limits(readings):
         cmd = c.step(0.1 * k, y, 0.0)
         assert math.isfinite(cmd.v) and math.isfinite(cmd.omega)
         assert abs(cmd.v) <= 0.22 + 1e-12 and abs(cmd.omega) <= 2.84 + 1e-12
+
+
+def test_the_ros_node_hands_its_preset_to_the_design():
+    from sourceseek.ros.config import SeekConfig
+    cfg = SeekConfig(controller={"design": "robust", "params": {"sample_time": 0.1}},
+                     robot={"preset": "waffle_pi", "sensor_offset": 0.05})
+    p = cfg.make_controller().params
+    assert (p.max_speed, p.max_turn_rate, p.wheel_separation) == (0.26, 1.82, 0.287)
+    assert (p.command_quantisation, p.sensor_offset) == (0.01, 0.05)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -108,6 +109,16 @@ class RobotSection(_Strict):
         return (pick("wheel_radius", 1.0), pick("wheel_separation", 0.0),
                 pick("max_linear", math.inf), pick("max_angular", math.inf))
 
+    def as_robot(self) -> SimpleNamespace:
+        """The robot as a design's ``robot_defaults`` reads it: the finite limits, the sensor
+        mount, and the TurtleBot3 driver's 0.01 truncation for a preset."""
+        _, sep, v, w = self.limits()
+        robot = SimpleNamespace(sensor_offset=self.sensor_offset)
+        if math.isfinite(v) and math.isfinite(w):
+            robot.max_linear, robot.max_angular, robot.wheel_separation = v, w, sep
+            robot.quantisation = 0.01 if self.preset else 0.0
+        return robot
+
 
 class MeasurementSection(_Strict):
     """``measurement``: where the objective comes from.
@@ -182,11 +193,13 @@ class SeekConfig(_Strict):
         return sc.controllers.get(self.controller.design, {}), sc.robot.model_dump()
 
     def make_controller(self) -> Controller:
-        """The design with the file's parameters (over the scenario's, if one is named)."""
+        """The design with the file's parameters, over the scenario's (if one is named), over
+        what the robot section supplies to a design that takes the robot's limits."""
         base, _ = self._scenario_values()
         cls = controller_class(self.controller.design)
         try:
-            return cls(**{**base, **self.controller.params})
+            return cls(**{**cls.robot_defaults(self.robot.as_robot()), **base,
+                          **self.controller.params})
         except ParameterError as exc:
             raise ValueError(f"controller.params: {exc}") from None
 
