@@ -14,7 +14,6 @@ over the runs that reached) and the median final distance.
 from __future__ import annotations
 
 import copy
-import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -25,7 +24,7 @@ import numpy as np
 
 from .batch import RunSummary, make_specs, run_batch
 from .errors import ParameterError, ScenarioError, UnknownNameError
-from .scenario import Scenario, parse_scenario
+from .scenario import Scenario, parse_scenario, read_toml
 
 FALSE_STOP_FACTOR = 2.0   # a stop farther than this many metric radii is a false stop
 
@@ -58,21 +57,7 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
 
 def load_suite(name_or_path: str | Path) -> Suite:
     """A built-in suite by name, or a suite file by path."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise ScenarioError(f"suite file {str(path)!r} does not exist; built-in suites: "
-                                f"{', '.join(builtin_suites())}")
-        text, source = path.read_text(), str(path)
-    else:
-        if str(name_or_path) not in builtin_suites():
-            raise UnknownNameError("suite", str(name_or_path), builtin_suites())
-        text = (resources.files("sourceseek") / "suites" / f"{name_or_path}.toml").read_text()
-        source = str(name_or_path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"suite {source} is not valid TOML: {exc}") from None
+    data, source, path = read_toml(name_or_path, "suite", "suites", builtin_suites())
     known = {"name", "description", "runs", "designs", "notes", "base", "families"}
     unknown = set(data) - known
     if unknown:

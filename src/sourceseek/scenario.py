@@ -386,24 +386,31 @@ def parse_scenario(data: dict[str, Any], source: str = "<data>") -> Scenario:
             "check its spelling against `sourceseek show paper-sim`")) from None
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """A built-in scenario by name, or a scenario file by path."""
+def read_toml(name_or_path: str | Path, what: str, folder: str,
+              builtin: list[str]) -> tuple[dict[str, Any], str, Path]:
+    """A built-in ``what`` (a TOML file in the package's ``folder``) by name, or a file by
+    path: ``(data, source name for messages, path)``."""
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
-            raise ScenarioError(f"scenario file {str(path)!r} does not exist; built-in "
-                                f"scenarios: {', '.join(builtin_names())}")
+            raise ScenarioError(f"{what} file {str(path)!r} does not exist; built-in "
+                                f"{what}s: {', '.join(builtin)}")
         text, source = path.read_text(), str(path)
     else:
         name = str(name_or_path)
-        if name not in builtin_names():
-            raise UnknownNameError("scenario", name, builtin_names())
-        text = (resources.files("sourceseek") / "scenarios" / f"{name}.toml").read_text()
+        if name not in builtin:
+            raise UnknownNameError(what, name, builtin)
+        text = (resources.files("sourceseek") / folder / f"{name}.toml").read_text()
         source = name
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text), source, path
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario {source} is not valid TOML: {exc}") from None
+        raise ScenarioError(f"{what} {source} is not valid TOML: {exc}") from None
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A built-in scenario by name, or a scenario file by path."""
+    data, source, path = read_toml(name_or_path, "scenario", "scenarios", builtin_names())
     if path.is_file():
         _resolve_map_paths(data.get("field"), path.parent)
     return parse_scenario(data, source)
