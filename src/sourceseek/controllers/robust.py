@@ -138,12 +138,12 @@ FINAL_TOLERANCE = 0.005   # m: the last move ends this close to the estimated pe
 STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
          "pos_y", "heading", "prev_t", "have_prev", "mode", "stopped", "stop_time", "sigma",
          "t_value", "newton_distance", "newton_sigma", "hess_max", "level", "best_level",
-         "stop_level", "ema", "ema_var", "rearms", "outliers", "outlier_run", "confirm",
+         "stop_level", "ema", "stop_sigma", "rearms", "outliers", "outlier_run", "confirm",
          "grad_x", "grad_y", "explore_phase", "y_prev", "y_prev2", "d2_mean", "noise",
          "stop_level_sd", "fit_ok", "target_x", "target_y", "target_distance")
 (_, _, S_DROPOUTS, S_YLAST, S_READY, S_YREF, S_YMIN, S_YMAX, S_PX, S_PY, S_HEADING, S_PREV_T,
  S_HAVE_PREV, S_MODE, S_STOPPED, S_STOP_TIME, S_SIGMA, S_TVAL, S_NDIST, S_NSIG, S_HMAX,
- S_LEVEL, S_BEST, S_YSTOP, S_EMA, S_EMAVAR, S_REARMS, S_OUTLIERS, S_ORUN, S_CONFIRM, S_GX,
+ S_LEVEL, S_BEST, S_YSTOP, S_EMA, S_STOP_SIGMA, S_REARMS, S_OUTLIERS, S_ORUN, S_CONFIRM, S_GX,
  S_GY, S_EPHASE, S_Y1, S_Y2, S_D2, S_NOISE,
  S_YSTOP_SD, S_FIT, S_TX, S_TY, S_TDIST) = range(len(STATE))
 S_LQ = len(STATE)
@@ -326,7 +326,7 @@ def _stop(p, s, t):
     s[S_STOP_TIME] = t
     s[S_YSTOP] = s[S_LEVEL]
     s[S_EMA] = s[S_LEVEL]
-    s[S_EMAVAR] = s[S_SIGMA]
+    s[S_STOP_SIGMA] = s[S_SIGMA]
     s[S_YSTOP_SD] = s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
     s[S_MODE] = MODE_STOPPED
     return True
@@ -373,7 +373,7 @@ def _sample(p, s, xc, t, y, heading, held):
         # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
         # fitted level's at the stop
         alpha = min(1.0, p[P_DT] / 1.0)
-        se = math.hypot(s[S_EMAVAR] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
+        se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
         if abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM] * se:
             stopped = False
             s[S_STOPPED] = 0.0
