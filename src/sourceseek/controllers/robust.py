@@ -135,17 +135,18 @@ N_PARAMS = 21
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
 FINAL_TOLERANCE = 0.005   # m: the last move ends this close to the estimated peak
+FINAL_ALIGN = 0.3         # rad: it turns on the spot until the peak is this close to ahead
 STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
          "pos_y", "heading", "prev_t", "have_prev", "mode", "stopped", "stop_time", "sigma",
          "t_value", "newton_distance", "newton_sigma", "hess_max", "level", "best_level",
          "stop_level", "ema", "stop_sigma", "rearms", "outliers", "outlier_run", "confirm",
          "grad_x", "grad_y", "explore_phase", "y_prev", "y_prev2", "d2_mean", "noise",
-         "stop_level_sd", "fit_ok", "target_x", "target_y", "target_distance")
+         "stop_level_sd", "fit_ok", "target_x", "target_y", "target_distance", "newton_path")
 (_, _, S_DROPOUTS, S_YLAST, S_READY, S_YREF, S_YMIN, S_YMAX, S_PX, S_PY, S_HEADING, S_PREV_T,
  S_HAVE_PREV, S_MODE, S_STOPPED, S_STOP_TIME, S_SIGMA, S_TVAL, S_NDIST, S_NSIG, S_HMAX,
  S_LEVEL, S_BEST, S_YSTOP, S_EMA, S_STOP_SIGMA, S_REARMS, S_OUTLIERS, S_ORUN, S_CONFIRM, S_GX,
  S_GY, S_EPHASE, S_Y1, S_Y2, S_D2, S_NOISE,
- S_YSTOP_SD, S_FIT, S_TX, S_TY, S_TDIST) = range(len(STATE))
+ S_YSTOP_SD, S_FIT, S_TX, S_TY, S_TDIST, S_NPATH) = range(len(STATE))
 S_LQ = len(STATE)
 S_WORK = S_LQ + LQ_SIZE
 N_STATE = S_WORK + 72
@@ -157,6 +158,9 @@ HUGE = 1e100
 # the fit's prior, relative to the data in each direction: "no gradient, no curvature" (enough
 # to resolve directions the path leaves unexcited, too little to bias the others)
 PRIOR_LOADING = 1e-6
+# stopped on a noise-free field, changes below this fraction of the readings' range seen while
+# seeking are rounding, not a moved source
+REARM_RESOLUTION = 1e-4
 NOISE_TIME = 20.0       # s, the window of the model-free noise estimate
 MISFIT_RATIO = 2.0      # fit residual / sensor noise above which readings fade faster
 MISFIT_MEMORY = 3.0     # s of readings (and at least 30) kept, at least, while they do
@@ -352,6 +356,8 @@ def _sample(p, s, xc, t, y, heading, held):
         lq_move(s, S_LQ, dx, dy, forget, s[S_WORK:S_WORK + 72])
         s[S_PX] += dx
         s[S_PY] += dy
+        if s[S_MODE] == MODE_NEWTON:   # the path travelled while approaching and circling
+            s[S_NPATH] += math.hypot(dx, dy)
     s[S_HEADING] = heading
     if valid:
         if s[S_READY] == 0.0:
@@ -374,6 +380,7 @@ def _sample(p, s, xc, t, y, heading, held):
         # fitted level's at the stop
         alpha = min(1.0, p[P_DT] / 1.0)
         se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
+        se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))   # a noise-free field
         if abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM] * se:
             stopped = False
             s[S_STOPPED] = 0.0
@@ -393,14 +400,18 @@ def _sample(p, s, xc, t, y, heading, held):
             lcb = s[S_LEVEL] - 2.0 * s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
             s[S_BEST] = max(s[S_BEST], lcb)
         if s[S_MODE] == MODE_FINAL:
-            # the last move: to the estimated peak, then stop
+            # the last move: turn to the estimated peak, drive onto it, stop
             tx, ty = s[S_TX] - s[S_PX], s[S_TY] - s[S_PY]
             dist = math.hypot(tx, ty)
-            if dist < FINAL_TOLERANCE or dist > s[S_TDIST] + 1e-9:   # there, or passing it
+            err = _wrap(math.atan2(ty, tx) - heading)
+            aligned = abs(err) < FINAL_ALIGN
+            if dist < FINAL_TOLERANCE or (aligned and dist > s[S_TDIST] + 1e-9):   # there/past
                 stopped = _stop(p, s, t)
             else:
-                s[S_TDIST] = dist
-                v, w = _steer(p, s, t, heading, tx, ty, min(0.25 * cruise, dist / p[P_DT]), 0.0)
+                if aligned:
+                    s[S_TDIST] = dist
+                    v = min(0.25 * cruise, dist / p[P_DT])
+                w = p[P_KH] * err
         elif newton:
             s[S_MODE] = MODE_NEWTON
             d = s[S_NDIST]
@@ -421,7 +432,10 @@ def _sample(p, s, xc, t, y, heading, held):
             # seen (within the noise): the reading can no longer improve
             lev_sd = s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
             peak = s[S_LEVEL] + 0.5 * (gx * nx + gy * ny)
+            # (and the readings go all round it: at least one orbit's length travelled, so that
+            # no fit of a short arc, however exact, can stop the robot)
             here = d < orbit * 1.5 and 2.0 * s[S_NSIG] < p[P_RSTOP] and \
+                s[S_NPATH] >= 2.0 * math.pi * orbit and \
                 peak + 2.0 * lev_sd + s[S_SIGMA] >= s[S_BEST]
             s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
             if mode != 2 and s[S_CONFIRM] >= p[P_CONFIRM]:
@@ -432,6 +446,7 @@ def _sample(p, s, xc, t, y, heading, held):
         elif usable and s[S_TVAL] >= p[P_CONF]:
             s[S_MODE] = MODE_GRADIENT
             s[S_CONFIRM] = 0.0
+            s[S_NPATH] = 0.0
             speed = cruise * min(1.0, s[S_TVAL] / (2.0 * p[P_CONF]))
             v, w = _steer(p, s, t, heading, gx, gy, speed, p[P_BETA])
         else:
@@ -439,6 +454,7 @@ def _sample(p, s, xc, t, y, heading, held):
             # and excite every direction (a pure circle cannot tell curvature from gradient)
             s[S_MODE] = MODE_EXPLORE
             s[S_CONFIRM] = 0.0
+            s[S_NPATH] = 0.0
             ve = 0.5 * cruise
             s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
             v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
