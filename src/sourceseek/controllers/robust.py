@@ -152,7 +152,7 @@ S_WORK = S_LQ + LQ_SIZE
 N_STATE = S_WORK + 72
 SIGNALS = ("measurement", "level", "sigma", "t_value", "grad_x", "grad_y", "hess_max",
            "newton_distance", "newton_sigma", "mode", "stopped", "stop_time", "dropouts",
-           "outliers", "rearms", "pos_x", "pos_y")
+           "outliers", "rearms", "pos_x", "pos_y", "best_level", "noise")
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
 # the fit's prior, relative to the data in each direction: "no gradient, no curvature" (enough
@@ -396,9 +396,8 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_MODE] = MODE_STOPPED
     elif s[S_READY] > 0.0:
         cruise = p[P_CRUISE] * p[P_VMAX]
-        if usable:   # the best level seen, as a lower confidence bound (a misfit is no peak)
-            lcb = s[S_LEVEL] - 2.0 * s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
-            s[S_BEST] = max(s[S_BEST], lcb)
+        if valid:   # the best smoothed reading seen (readings, not fits: a misfit is no peak)
+            s[S_BEST] = max(s[S_BEST], s[S_EMA])
         if s[S_MODE] == MODE_FINAL:
             # the last move: turn to the estimated peak, drive onto it, stop
             tx, ty = s[S_TX] - s[S_PX], s[S_TY] - s[S_PY]
@@ -428,15 +427,15 @@ def _sample(p, s, xc, t, y, heading, held):
                 k = (orbit - d) / orbit
                 v, w = _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, 0.5 * cruise, 0.0)
             # the evidence to stop: the peak is located within stop_radius with 95 %
-            # confidence, and the level it predicts there, f + g.N / 2, is as high as any
-            # seen (within the noise): the reading can no longer improve
+            # confidence, and the level it predicts there, f + g.N / 2, is as high as the best
+            # smoothed reading seen (within the noise): the reading can no longer improve
             lev_sd = s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
             peak = s[S_LEVEL] + 0.5 * (gx * nx + gy * ny)
             # (and the readings go all round it: at least one orbit's length travelled, so that
             # no fit of a short arc, however exact, can stop the robot)
             here = d < orbit * 1.5 and 2.0 * s[S_NSIG] < p[P_RSTOP] and \
                 s[S_NPATH] >= 2.0 * math.pi * orbit and \
-                peak + 2.0 * lev_sd + s[S_SIGMA] >= s[S_BEST]
+                peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
             s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
             if mode != 2 and s[S_CONFIRM] >= p[P_CONFIRM]:
                 s[S_MODE] = MODE_FINAL
@@ -497,6 +496,8 @@ def _log(p, s, xc, row):
     row[14] = s[S_REARMS]
     row[15] = s[S_PX]
     row[16] = s[S_PY]
+    row[17] = s[S_BEST]
+    row[18] = s[S_NOISE]
 
 
 @kernel
