@@ -347,7 +347,10 @@ def _sample(p, s, xc, t, y, heading, held):
             else s[S_HEADING]
     if s[S_HAVE_PREV] > 0.0 and s[S_READY] > 0.0:
         dx, dy = _dead_reckon(p, s, t, heading)
-        forget = math.exp(-(t - s[S_PREV_T]) / p[P_TAU] - math.hypot(dx, dy) / p[P_ELL])
+        # readings fade with age, and with the distance travelled unless the robot is circling
+        # a peak (there the readings all lie within the orbit, local however long the path)
+        travel = 0.0 if s[S_MODE] == MODE_NEWTON else math.hypot(dx, dy) / p[P_ELL]
+        forget = math.exp(-(t - s[S_PREV_T]) / p[P_TAU] - travel)
         # readings the quadratic cannot explain (misfit well above the sensor's own noise)
         # fade faster, down to a memory of about MISFIT_MEMORY readings
         keep = max(30.0, MISFIT_MEMORY / p[P_DT])
@@ -399,8 +402,11 @@ def _sample(p, s, xc, t, y, heading, held):
         if valid:   # the best smoothed reading seen (readings, not fits: a misfit is no peak)
             s[S_BEST] = max(s[S_BEST], s[S_EMA])
         if s[S_MODE] == MODE_FINAL:
-            # the last move: turn to the estimated peak, drive onto it, stop
-            tx, ty = s[S_TX] - s[S_PX], s[S_TY] - s[S_PY]
+            # the last move: turn on the spot towards the estimated peak, drive the robot's
+            # centre (the sensor is sensor_offset ahead of it) onto it, stop
+            off = p[P_OFFSET]
+            tx = s[S_TX] - (s[S_PX] - off * math.cos(heading))
+            ty = s[S_TY] - (s[S_PY] - off * math.sin(heading))
             dist = math.hypot(tx, ty)
             err = _wrap(math.atan2(ty, tx) - heading)
             aligned = abs(err) < FINAL_ALIGN
@@ -457,7 +463,9 @@ def _sample(p, s, xc, t, y, heading, held):
             ve = 0.5 * cruise
             s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
             v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
-            w = ve / p[P_REXP]
+            # where the curvature is already negative the robot is near a peak: small loops,
+            # at the orbit radius, keep it there while the evidence builds up
+            w = ve / (2.0 * p[P_RSTOP] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
     v, w, _, _, _, _ = drive_command(v, w, 1.0, p[P_SEP], p[P_VMAX], p[P_WMAX], p[P_QUANT])
     if not (abs(v) < math.inf and abs(w) < math.inf):   # never a non-finite command
         v, w = 0.0, 0.0
