@@ -135,6 +135,7 @@ N_PARAMS = 21
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
 FINAL_TOLERANCE = 0.005   # m: the last move ends this close to the estimated peak
+ORBIT = 2.0               # the peak is circled at this many stop radii
 FINAL_ALIGN = 0.3         # rad: it turns on the spot until the peak is this close to ahead
 STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
          "pos_y", "heading", "prev_t", "have_prev", "mode", "stopped", "stop_time", "sigma",
@@ -420,7 +421,7 @@ def _sample(p, s, xc, t, y, heading, held):
         elif newton:
             s[S_MODE] = MODE_NEWTON
             d = s[S_NDIST]
-            orbit = 2.0 * p[P_RSTOP]
+            orbit = ORBIT * p[P_RSTOP]
             if d > orbit:   # approach the estimated peak, slowing as it nears
                 speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
                 v, w = _steer(p, s, t, heading, nx, ny, speed, p[P_BETA])
@@ -453,6 +454,14 @@ def _sample(p, s, xc, t, y, heading, held):
             s[S_CONFIRM] = 0.0
             s[S_NPATH] = 0.0
             speed = cruise * min(1.0, s[S_TVAL] / (2.0 * p[P_CONF]))
+            # the curvature along the gradient, if negative, says where the reading peaks on
+            # this line (|g| / |k|): slow down before it rather than overshoot at cruise speed
+            th = s[S_LQ + LQ_THETA:S_LQ + LQ_THETA + N_LQ]
+            gn = math.hypot(gx, gy)
+            ux, uy = gx / gn, gy / gn
+            k = th[3] * ux * ux + 2.0 * th[4] * ux * uy + th[5] * uy * uy
+            if k < 0.0:
+                speed = min(speed, max(gn / -k / p[P_TAPP], 0.25 * cruise))
             v, w = _steer(p, s, t, heading, gx, gy, speed, p[P_BETA])
         else:
             # explore: loops of radius explore_radius whose speed varies, so that they precess
@@ -465,7 +474,7 @@ def _sample(p, s, xc, t, y, heading, held):
             v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
             # where the curvature is already negative the robot is near a peak: small loops,
             # at the orbit radius, keep it there while the evidence builds up
-            w = ve / (2.0 * p[P_RSTOP] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
+            w = ve / (ORBIT * p[P_RSTOP] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
     v, w, _, _, _, _ = drive_command(v, w, 1.0, p[P_SEP], p[P_VMAX], p[P_WMAX], p[P_QUANT])
     if not (abs(v) < math.inf and abs(w) < math.inf):   # never a non-finite command
         v, w = 0.0, 0.0
