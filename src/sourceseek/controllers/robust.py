@@ -135,6 +135,7 @@ N_PARAMS = 21
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
 FINAL_TOLERANCE = 0.005   # m: the last move ends this close to the estimated peak
+EXPLORE_SPEED = 0.66       # explore loops at this fraction of cruise (x 1.5 at their fastest)
 ORBIT = 2.0               # the peak is circled at this many stop radii
 FINAL_ALIGN = 0.3         # rad: it turns on the spot until the peak is this close to ahead
 STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
@@ -469,7 +470,7 @@ def _sample(p, s, xc, t, y, heading, held):
             s[S_MODE] = MODE_EXPLORE
             s[S_CONFIRM] = 0.0
             s[S_NPATH] = 0.0
-            ve = 0.5 * cruise
+            ve = EXPLORE_SPEED * cruise
             s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
             v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
             # where the curvature is already negative the robot is near a peak: small loops,
