@@ -463,7 +463,10 @@ def _sample(p, s, xc, t, y, heading, held):
             k = th[3] * ux * ux + 2.0 * th[4] * ux * uy + th[5] * uy * uy
             if k < 0.0:
                 speed = min(speed, max(gn / -k / p[P_TAPP], 0.25 * cruise))
-            v, w = _steer(p, s, t, heading, gx, gy, speed, p[P_BETA])
+            # a gradient known well needs less weave to keep its cross component observable
+            # (and a weave costs speed on a wide robot, whose wheels share the speed limit)
+            beta = p[P_BETA] * min(1.0, 2.0 * p[P_CONF] / s[S_TVAL])
+            v, w = _steer(p, s, t, heading, gx, gy, speed, beta)
         else:
             # explore: loops of radius explore_radius whose speed varies, so that they precess
             # and excite every direction (a pure circle cannot tell curvature from gradient)
