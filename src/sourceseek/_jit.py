@@ -50,6 +50,6 @@ kernel = nb.njit(cache=True, error_model="numpy", nogil=True)
 inline_kernel = nb.njit(cache=True, error_model="numpy", nogil=True, inline="always")
 
 # The shared closed loop takes the design's kernels as arguments. It is inlined (at numba IR
-# level) into each design's wrapper ``_run``: a real call would pass the kernels as run-time
-# pointers, which numba cannot cache, so every process would compile the loop again.
+# level) into each design's wrapper in ``runners.py``: a real call would pass the kernels as
+# run-time pointers, which numba cannot cache, so every process would compile the loop again.
 loop_kernel = inline_kernel

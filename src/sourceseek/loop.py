@@ -1,8 +1,9 @@
 """The compiled closed loop shared by every design (the hot path of every simulation).
 
-Each design compiles its own copy through a three-line wrapper in its module (``_run``), which
-passes its kernels to :func:`closed_loop`; the wrapper's signature holds only arrays and numbers,
-so numba can cache it across processes, which it cannot do for a function taking functions.
+Each design compiles its own copy through a three-line wrapper in :mod:`sourceseek.runners`,
+which passes its kernels to :func:`closed_loop`; the wrapper's signature holds only arrays and
+numbers, so numba can cache it across processes, which it cannot do for a function taking
+functions (the cache rule of :mod:`sourceseek.kernels`).
 """
 
 from __future__ import annotations
@@ -12,8 +13,8 @@ import math
 import numpy as np
 
 from ._jit import inline_kernel, kernel, loop_kernel
-from .controllers.base import S_OMEGA, S_V, XC_SIZE
 from .fields import field_value_kernel
+from .kernels import S_OMEGA, S_V, XC_SIZE
 from .robots import PATH, THETA, X, Y, advance_held, drive_command, unicycle_rhs
 from .sensors import sense
 

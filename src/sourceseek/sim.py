@@ -30,6 +30,7 @@ from .fields import Field
 from .loop import BASE_SIGNALS, N_BASE, loop_config
 from .results import RunResult
 from .robots import Unicycle
+from .runners import runner_for
 from .sensors import MeasurementNoise, SensorModel
 
 Clock = Literal["continuous", "sampled"]
@@ -120,7 +121,8 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
         robot_cfg[0] = 0.0   # a point has no "ahead"
     cfg = loop_config(0.0, n_samples, dt, n_sub, continuous, int(log_every), robot_cfg,
                       sensor.kernel_config(dt), holonomic, controller_signals)
-    r = k.run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
+    run = runner_for(type(controller))
+    r = run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
     data: NDArray = out[:r]
     signals = {name: data[:, i] for i, name in enumerate(BASE_SIGNALS)}
     if holonomic:   # the command is a velocity; "v" is then the speed, as the metrics expect

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from ..errors import UnknownNameError
-from .base import Command, Controller, ControllerKernels, ParamsModel, PointCommand
+from ..kernels import ControllerKernels
+from .base import Command, Controller, ParamsModel, PointCommand
 from .cochran import Cochran, CochranParams
 from .durr import Durr, DurrParams
 from .gekf_esc import GekfEsc, GekfEscParams

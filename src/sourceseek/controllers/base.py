@@ -5,28 +5,7 @@ A design is a *functional core* (numba step functions on plain arrays, collected
 parameters and state and calls those same functions. The compiled simulator calls the kernels
 directly; ``Controller.step`` calls them once per sample. There is no second implementation.
 
-Kernel contract (``p`` packed parameters, ``s`` discrete state, ``xc`` continuous state):
-
-``init(p, s, xc, t0, heading0)``
-    Reset every state for a run starting at ``t0`` with the robot's heading ``heading0``; the
-    first valid measurement starts the filters (so ``init`` needs none).
-``sample(p, s, xc, t, y, heading, held)``
-    One controller sample at time ``t``: measurement ``y`` (NaN/inf = dropout) and the robot's
-    heading. With ``held`` true (sampled clock: a robot) it computes the command, stores it in
-    ``s[0:2]`` and advances the discrete-time states ``xc``; with ``held`` false (continuous clock:
-    the paper's Simulink runs) it only runs the sampled parts (the GEKF) and ``xc`` is integrated by
-    the simulator through ``deriv``.
-``command(p, s, xc, t, y) -> (v, omega)``
-    The instantaneous command of the continuous-time law.
-``deriv(p, s, xc, t, y) -> (4 floats)``
-    Time derivatives of the continuous states.
-
-``xc`` always has ``XC_SIZE`` entries (unused ones stay zero); inside the simulator's fine-step
-loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.
-``log(p, s, xc, row)``
-    Write the design's logged signals (named by ``Controller.signal_names``) into ``row``.
-``run(...)``
-    The design's compiled closed loop: :func:`sourceseek.loop.closed_loop` with these kernels.
+The kernel contract (and the cache rule that shapes it) is in :mod:`sourceseek.kernels`.
 """
 
 from __future__ import annotations
@@ -34,45 +13,14 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, ValidationError
 
-from .._jit import inline_kernel
 from ..errors import ParameterError
-
-# Layout shared by every design: the held command lives at the front of the discrete state.
-S_V = 0
-S_OMEGA = 1
-XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
-
-
-@inline_kernel
-def accept_measurement(s, y, i_last, i_dropouts):
-    """The dropout rule every design follows: a non-finite measurement is counted in
-    ``s[i_dropouts]`` and replaced by the last valid one, ``s[i_last]`` (NaN before the first).
-    Returns ``(valid, y to use)``."""
-    if y != y or abs(y) == math.inf:
-        s[i_dropouts] += 1.0
-        return False, s[i_last]
-    s[i_last] = y
-    return True, y
-
-
-class ControllerKernels(NamedTuple):
-    """The compiled functions of one design, and the sizes of its state arrays."""
-
-    init: Any
-    sample: Any
-    command: Any
-    deriv: Any
-    log: Any
-    run: Any
-    n_state: int
-    n_cont: int
-    n_log: int
+from ..kernels import S_OMEGA, S_V, XC_SIZE, ControllerKernels, accept_measurement
 
 
 @dataclass(frozen=True)
@@ -148,6 +96,13 @@ class Controller:
     kernels: ClassVar[ControllerKernels]
     signal_names: ClassVar[tuple[str, ...]]
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        k, names = getattr(cls, "kernels", None), getattr(cls, "signal_names", None)
+        if k is not None and names is not None and k.n_log != len(names):
+            raise TypeError(f"{cls.__name__}: its kernels log {k.n_log} signals but "
+                            f"signal_names has {len(names)}")
+
     def __init__(self, params: ParamsModel | None = None, **values: Any) -> None:
         if params is not None and values:
             raise TypeError("pass either a Params object or keyword parameters, not both")
@@ -217,3 +172,8 @@ class Controller:
             lines.append(f"  {fname:<24} {sym:<6} = {getattr(self.params, fname)!r:<12} "
                          f"{field.description or ''}")
         return "\n".join(lines)
+
+
+# the kernel contract's names, re-exported for the design modules
+__all__ = ["S_OMEGA", "S_V", "XC_SIZE", "Command", "Controller", "ControllerKernels",
+           "ParamsModel", "PointCommand", "accept_measurement", "option_code"]

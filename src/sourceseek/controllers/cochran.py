@@ -22,7 +22,6 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from ..loop import closed_loop
 from .base import Controller, ControllerKernels
 from .hpf_design import (
     N_CONT,
@@ -71,19 +70,13 @@ def _command(p, s, xc, t, y):
     return command_hpf(_law, p, s, xc, t, y)
 
 
-@kernel
-def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(init_hpf, _sample, _command, deriv_hpf, log_hpf, n_state, n_log, cp, spec,
-                       start, cfg, noise, out)
-
-
 class Cochran(Controller):
     """Cochran & Krstić (2009): constant forward speed, extremum-seeking turn rate."""
 
     name = "cochran"
     summary = "angular-velocity tuning at constant speed (Cochran & Krstic 2009); never stops"
     Params = CochranParams
-    kernels = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, _run, N_STATE,
+    kernels = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE,
                                 N_CONT, len(SIGNALS))
     signal_names = SIGNALS
 

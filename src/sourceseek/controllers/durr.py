@@ -18,7 +18,6 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from ..loop import closed_loop
 from .base import Controller, ControllerKernels
 from .hpf_design import (
     N_CONT,
@@ -67,13 +66,7 @@ def _command(p, s, xc, t, y):
     return command_hpf(_law, p, s, xc, t, y)
 
 
-@kernel
-def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(init_hpf, _sample, _command, deriv_hpf, log_hpf, n_state, n_log, cp, spec,
-                       start, cfg, noise, out)
-
-
-KERNELS = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, _run, N_STATE,
+KERNELS = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE,
                             N_CONT, len(SIGNALS))
 
 

@@ -35,7 +35,6 @@ from pydantic import Field, field_validator
 
 from .._jit import inline_kernel, kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
-from ..loop import closed_loop
 from .base import (
     S_OMEGA,
     S_V,
@@ -409,13 +408,7 @@ def _log(p, s, xc, row):
     row[22] = gy
 
 
-@kernel
-def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec,
-                       start, cfg, noise, out)
-
-
-KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, N_CONT,
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT,
                             len(SIGNALS))
 
 

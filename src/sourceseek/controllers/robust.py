@@ -53,7 +53,6 @@ from ..estimators.local_quadratic import (
     residual_variance,
     solve,
 )
-from ..loop import closed_loop
 from ..robots import drive_command
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, accept_measurement
 
@@ -521,13 +520,7 @@ def _log(p, s, xc, row):
     row[18] = s[S_NOISE]
 
 
-@kernel
-def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec,
-                       start, cfg, noise, out)
-
-
-KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, 0,
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0,
                             len(SIGNALS))
 
 

@@ -24,7 +24,6 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from ..loop import closed_loop
 from .base import Controller, ControllerKernels
 from .hpf_design import (
     N_CONT,
@@ -72,19 +71,13 @@ def _command(p, s, xc, t, y):
     return command_hpf(_law, p, s, xc, t, y)
 
 
-@kernel
-def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(init_hpf, _sample, _command, deriv_hpf, log_hpf, n_state, n_log, cp, spec,
-                       start, cfg, noise, out)
-
-
 class Scheinker(Controller):
     """Scheinker & Krstić bounded-update ESC, forward-velocity form."""
 
     name = "scheinker"
     summary = "bounded-update ESC, forward-velocity form (Scheinker & Krstic 2014)"
     Params = ScheinkerParams
-    kernels = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, _run, N_STATE,
+    kernels = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE,
                                 N_CONT, len(SIGNALS))
     signal_names = SIGNALS
 

@@ -32,7 +32,6 @@ from pydantic import Field, field_validator
 
 from .._jit import kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
-from ..loop import closed_loop
 from .base import (
     S_OMEGA,
     S_V,
@@ -213,12 +212,6 @@ def _log(p, s, xc, row):
     row[13] = s[S_XI + 1]
 
 
-@kernel
-def _run(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(_init, _sample, _command, _deriv, _log, n_state, n_log, cp, spec,
-                       start, cfg, noise, out)
-
-
 class SingleIntegrator(Controller):
     """The reconstructed single-integrator design (ECC 2024) on a holonomic point robot."""
 
@@ -227,7 +220,7 @@ class SingleIntegrator(Controller):
                "and GEKF on a holonomic point robot")
     robot_kind: ClassVar[str] = "holonomic"
     Params = SingleIntegratorParams
-    kernels = ControllerKernels(_init, _sample, _command, _deriv, _log, _run, N_STATE, N_CONT,
+    kernels = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT,
                                 len(SIGNALS))
     signal_names = SIGNALS
 

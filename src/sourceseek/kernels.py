@@ -1,0 +1,69 @@
+"""The kernel contract: what every design's compiled core provides, and what the loop may rely
+on. A leaf module: the designs (``controllers/``) and the simulator (``loop.py``,
+``runners.py``) both import it, and it imports neither.
+
+A design is a set of numba kernels on plain arrays (``p`` packed parameters, ``s`` discrete
+state, ``xc`` continuous state):
+
+``init(p, s, xc, t0, heading0)``
+    Reset every state for a run starting at ``t0`` with the robot's heading ``heading0``; the
+    first valid measurement starts the filters (so ``init`` needs none).
+``sample(p, s, xc, t, y, heading, held)``
+    One controller sample at time ``t``: measurement ``y`` (NaN/inf = dropout) and the robot's
+    heading (NaN: not measured). With ``held`` true (sampled clock: a robot) it computes the
+    command, stores it in ``s[S_V]``, ``s[S_OMEGA]`` and advances the discrete-time states
+    ``xc``; with ``held`` false (continuous clock: the paper's Simulink runs) it only runs the
+    sampled parts (the GEKF) and ``xc`` is integrated by the simulator through ``deriv``.
+``command(p, s, xc, t, y) -> (v, omega)``
+    The instantaneous command of the continuous-time law.
+``deriv(p, s, xc, t, y) -> (4 floats)``
+    Time derivatives of the continuous states.
+``log(p, s, xc, row)``
+    Write the design's logged signals (named by ``Controller.signal_names``) into ``row``.
+
+``xc`` always has ``XC_SIZE`` entries (unused ones stay zero); inside the simulator's fine-step
+loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.
+
+**Cache rule.** numba caches a function that *calls* kernels it finds as globals, but not one
+that receives them as arguments. So the shared loop (:func:`sourceseek.loop.closed_loop`) is
+inlined into one small wrapper per design that names the design's kernels as globals; those
+wrappers live on the simulator's side, in :mod:`sourceseek.runners`, so that a design module
+(and the controller object a robot runs) imports no simulation code.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+from ._jit import inline_kernel
+
+# The held command lives at the front of every design's discrete state.
+S_V = 0
+S_OMEGA = 1
+XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
+
+
+@inline_kernel
+def accept_measurement(s, y, i_last, i_dropouts):
+    """The dropout rule every design follows: a non-finite measurement is counted in
+    ``s[i_dropouts]`` and replaced by the last valid one, ``s[i_last]`` (NaN before the first).
+    Returns ``(valid, y to use)``."""
+    if y != y or abs(y) == math.inf:
+        s[i_dropouts] += 1.0
+        return False, s[i_last]
+    s[i_last] = y
+    return True, y
+
+
+class ControllerKernels(NamedTuple):
+    """The compiled functions of one design, and the sizes of its state arrays."""
+
+    init: Any
+    sample: Any
+    command: Any
+    deriv: Any
+    log: Any
+    n_state: int
+    n_cont: int
+    n_log: int
