@@ -69,3 +69,18 @@ def test_a_design_defined_elsewhere_runs_through_a_built_runner():
     a = simulate(Other(), f, u, 5.0)
     b = simulate(GekfEsc(), f, u, 5.0)
     np.testing.assert_array_equal(a["x"], b["x"])
+
+
+def test_gekf_designs_share_one_layout_and_one_stop_code_table():
+    from sourceseek.controllers import gekf_design as gd
+    from sourceseek.controllers import gekf_esc, single_integrator
+    for mod, cls in ((gekf_esc, GekfEsc), (single_integrator, None)):
+        assert mod.N_STATE == gd.S_OWN + len(mod.STATE)
+        assert mod.N_PARAMS == gd.P_OWN + len(mod.PARAMS)
+    g = GekfEsc(stop_mode="latch")
+    assert g.p.size == gekf_esc.N_PARAMS and g.s.size == gekf_esc.N_STATE
+    assert g.p[gd.P_STOPMODE] == gd.STOP_LATCH
+    from sourceseek.controllers import SingleIntegrator
+    si = SingleIntegrator(stop_mode="latch")
+    assert si.p[gd.P_STOPMODE] == gd.STOP_LATCH     # latch is the same code in both designs
+    assert si.p[gd.P_EPS] == si.params.stop_threshold and g.p[gd.P_DT] == g.params.sample_time

@@ -21,8 +21,9 @@ over one sample ``[t1, t2]``:
 between samples (a robot) the displacement actually commanded is ``v(t1) dt`` and that is used
 instead (``dither_integral = "auto"``).
 
-Every ambiguity of the paper (DESIGN.md section 2) is a parameter whose value ``"paper"`` is the
-literal reading; the defaults are the corrected readings, chosen by measurement (README).
+Every ambiguity of the paper (the README's ambiguity table) is a parameter whose value
+``"paper"`` is the literal reading; the defaults are the corrected readings, chosen by
+measurement (README).
 """
 
 from __future__ import annotations
@@ -31,71 +32,55 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field
 
 from .._jit import inline_kernel, kernel
-from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
-from .base import (
-    S_OMEGA,
-    S_V,
-    Controller,
-    ControllerKernels,
-    ParamsModel,
-    accept_measurement,
-    option_code,
+from ..estimators.gekf import N_GEKF, reset_output_state
+from .base import S_OMEGA, S_V, Controller, ControllerKernels, option_code
+from .gekf_design import (
+    B_P,
+    P_A0,
+    P_C,
+    P_DT,
+    P_EPS,
+    P_H,
+    P_KAPPA,
+    P_LAM,
+    P_OWN,
+    P_R,
+    P_STOPMODE,
+    S_DROPOUTS,
+    S_GATE,
+    S_GEKF,
+    S_HAVE_PREV,
+    S_OWN,
+    S_PREV_T,
+    S_RATE,
+    S_STOP_TIME,
+    S_STOPPED,
+    S_UPDATES,
+    S_YLAST,
+    S_YOUT,
+    STOP_NEVER,
+    STOP_REARM,
+    X_E,
+    GekfDesignParams,
+    close_sample,
+    correct,
+    init_common,
+    init_covariance,
+    open_sample,
+    pack_common,
 )
-from .unicycle_law import esc_forward_speed, hpf_rate, start_hpf
-
-Positive5 = float | list[float]
+from .unicycle_law import esc_forward_speed, hpf_rate
 
 
-class GekfParams(ParamsModel):
-    """The GEKF's parameters, shared by every design that estimates its gradient with one."""
-
-    substeps: int = Field(10, ge=1, le=10000, description="[N] Euler substeps of the prediction",
-                          json_schema_extra={"symbol": "N"})
-    process_noise: Positive5 = Field(0.0005, description="[Q] process noise: q (Q = q I) or the "
-                                     "5 diagonal entries", json_schema_extra={"symbol": "Q"})
-    measurement_noise: float = Field(0.00999, gt=0, description="[R] measurement noise variance",
-                                     json_schema_extra={"symbol": "R"})
-    initial_covariance: Positive5 = Field(4.0, description="[P0] initial covariance: p (P0 = p I)"
-                                          " or the 5 diagonal entries",
-                                          json_schema_extra={"symbol": "P0"})
-
-    @field_validator("process_noise", "initial_covariance")
-    @classmethod
-    def _positive5(cls, v: Positive5) -> Positive5:
-        vals = [v] if isinstance(v, float | int) else list(v)
-        if len(vals) not in (1, 5) or not all(math.isfinite(x) and x > 0 for x in vals):
-            raise ValueError("must be one positive number or five positive numbers")
-        return v
-
-
-def five(v: Positive5) -> list[float]:
-    """A scalar or 5-list covariance setting as the 5 diagonal entries."""
-    return [float(v)] * 5 if isinstance(v, float | int) else [float(x) for x in v]
-
-
-class GekfEscParams(GekfParams):
+class GekfEscParams(GekfDesignParams):
     """Parameters of the paper's design (paper symbols in brackets; SI units)."""
 
-    dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
-                                    json_schema_extra={"symbol": "w"})
-    objective_gain: float = Field(0.3, gt=0, description="[c] gain on the filtered objective",
-                                  json_schema_extra={"symbol": "c"})
     turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
                              json_schema_extra={"symbol": "Omega"})
-    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s (0 = no HPF)",
-                            json_schema_extra={"symbol": "h"})
-    initial_amplitude: float = Field(1.0, gt=0, description="[a(0)] initial dither amplitude",
-                                     json_schema_extra={"symbol": "a0"})
-    adaptation_rate: float = Field(0.0105, gt=0, description="[lambda] amplitude adaptation rate",
-                                   json_schema_extra={"symbol": "lambda"})
-    stop_threshold: float = Field(0.01, ge=0, description="[eps] stop when a <= eps",
-                                  json_schema_extra={"symbol": "eps"})
-    sample_time: float = Field(0.01, gt=0, description="[dt] GEKF/controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
-    # -- readings of the paper's ambiguities (DESIGN.md section 2; "paper" = literal) --------
+    # -- readings of the paper's ambiguities (the README's table; "paper" = literal) -----------
     j_mode: Literal["norm", "abs_sum", "signed_sum"] = Field(
         "norm", description="[#1] J from the two LBS entries; signed_sum is literal (a >= 0 kept)")
     pairing: Literal["fixed", "paper"] = Field(
@@ -109,8 +94,6 @@ class GekfEscParams(GekfParams):
         "modelled", description="[#6] include the HPF drift -h dt y_out in the model (paper: no)")
     adaptation_units: Literal["per_second", "per_sample"] = Field(
         "per_second", description="[#7] lambda per second or per sample")
-    hpf_init: Literal["rest", "zero"] = Field(
-        "rest", description="[#10] e(0) = y(0)/h (filter at rest) or e(0) = 0")
     output_state: Literal["reset", "paper"] = Field(
         "reset", description="GEKF x5 reset to the latest output after each update, or filtered")
     dither_integral: Literal["auto", "paper"] = Field(
@@ -131,11 +114,6 @@ class GekfEscParams(GekfParams):
                                           "with (default: initial_amplitude)")
     stop_turning: Literal["halt", "paper"] = Field(
         "halt", description="after the stop also zero the turn rate (paper: keep turning)")
-    objective_gain_exponent: float = Field(
-        0.5, ge=0, le=1, description="[A18] kappa: the objective gain is c (a / a0)^kappa. 0 is "
-        "eq. extended_system (a scales the dither only), 1 the class of Section 2 (a scales both "
-        "terms); 0.5, measured, keeps sensor noise from driving the robot about as a decays",
-        json_schema_extra={"symbol": "kappa"})
     singularity_guard: float = Field(0.2, gt=0, lt=1, description="[#3] |cos|, |sin| clamp for "
                                      "the paper parametrisation (0.05 diverges on paper-sim)")
     amplitude_floor: float = Field(1e-3, gt=0, description="[#3] a clamp for the paper "
@@ -143,25 +121,24 @@ class GekfEscParams(GekfParams):
 
 
 
-# -- packed parameter indices ------------------------------------------------------------------
-(P_W, P_C, P_OMEGA, P_H, P_A0, P_LAM, P_EPS, P_DT, P_N, P_R, P_JMODE, P_PAIRING, P_PARAM,
- P_INNOV, P_DRIFT, P_LAMUNITS, P_HPFINIT, P_OUTSTATE, P_DITHER, P_STOPMODE, P_STOPTURN,
- P_GUARD, P_AMIN, P_SCALING, P_REARM_TH, P_REARM_TAU, P_REARM_A) = range(27)
-P_Q = 27            # 5 entries
-P_P0 = 32           # 5 entries
-N_PARAMS = 37
+# -- packed parameters: the common ones (gekf_design.COMMON_PARAMS), then these ----------------
+PARAMS = ("w", "Omega", "j_mode", "pairing", "parametrisation", "innovation", "hpf_drift",
+          "adaptation_units", "output_state", "dither_integral", "stop_turning",
+          "singularity_guard", "amplitude_floor", "rearm_threshold", "rearm_time_constant",
+          "rearm_amplitude")
+(P_W, P_OMEGA, P_JMODE, P_PAIRING, P_PARAM, P_INNOV, P_DRIFT, P_LAMUNITS, P_OUTSTATE, P_DITHER,
+ P_STOPTURN, P_GUARD, P_AMIN, P_REARM_TH, P_REARM_TAU,
+ P_REARM_A) = range(P_OWN, P_OWN + len(PARAMS))
+N_PARAMS = P_OWN + len(PARAMS)
 
-# -- discrete state indices (S_V, S_OMEGA first, as every design) ------------------------------
-(_, _, S_J, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T,
- S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_YOUT, S_INNOV, S_INNOV_VAR, S_UPDATES, S_GATE,
- S_RATE, S_CEFF, S_EMA, S_YSTOP, S_REARMS, S_YMAX) = range(25)
-S_XI = 25
-S_P = S_XI + N_GEKF
-S_C = S_P + N_GEKF * N_GEKF
-S_WORK = S_C + N_GEKF
-N_STATE = S_WORK + 2 * N_GEKF
+# -- state: the common slots and the filter's block (gekf_design.COMMON_STATE), then these -----
+STATE = ("J", "prev_theta", "prev_a", "prev_v", "heading", "innovation", "innovation_var",
+         "c_eff", "ema", "y_stop", "rearms", "y_max")
+(S_J, S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_INNOV, S_INNOV_VAR, S_CEFF, S_EMA, S_YSTOP,
+ S_REARMS, S_YMAX) = range(S_OWN, S_OWN + len(STATE))
+N_STATE = S_OWN + len(STATE)
 
-X_E, X_A = 0, 1
+X_A = 1   # after the HPF state X_E
 N_CONT = 2
 
 SIGNALS = ("measurement", "y_out", "e", "a", "J", "stopped", "stop_time", "dropouts", "updates",
@@ -171,25 +148,18 @@ SIGNALS = ("measurement", "y_out", "e", "a", "J", "stopped", "stop_time", "dropo
 
 @kernel
 def _init(p, s, xc, t0, heading0):
-    s[:] = 0.0
+    init_common(p, s, xc, t0)
     s[S_OMEGA] = p[P_OMEGA]
-    s[S_YLAST] = np.nan
-    s[S_STOP_TIME] = np.nan
     s[S_EMA] = np.nan
     s[S_YMAX] = np.nan
     s[S_HEADING] = heading0
-    s[S_PREV_T] = t0
-    xc[X_E] = 0.0
     xc[X_A] = p[P_A0]
-    for i in range(N_GEKF):
-        for j in range(N_GEKF):
-            s[S_P + N_GEKF * i + j] = p[P_P0 + i] if i == j else 0.0
 
 
 @inline_kernel
 def _objective_gain(p, a):
     """Objective gain ``c (a / a0)^kappa`` (kappa = 0: the paper's eq. extended_system)."""
-    return p[P_C] * (max(a, 0.0) / p[P_A0]) ** p[P_SCALING]
+    return p[P_C] * (max(a, 0.0) / p[P_A0]) ** p[P_KAPPA]
 
 
 @inline_kernel
@@ -269,65 +239,16 @@ def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
 
 
 @kernel
-def _sample(p, s, xc, t, y, heading, held):
-    valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
-    dt = p[P_DT]
-    h = p[P_H]
-    if heading != heading:  # no heading measured: integrate our own turn-rate command
-        heading = s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0 \
-            else s[S_HEADING]
-    s[S_HEADING] = heading
-    xi = s[S_XI:S_XI + N_GEKF]
-    P = s[S_P:S_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF))
-    C = s[S_C:S_C + N_GEKF]
-    first = valid and s[S_READY] == 0.0
-    ready = start_hpf(s, xc, y, valid, h, int(p[P_HPFINIT]) == 0, S_READY, X_E)
-    if first:   # and the GEKF's output state
-        xi[4] = y - h * xc[X_E]
-    e = xc[X_E]
-    if int(p[P_JMODE]) == 2 and xc[X_A] < 0.0:
-        xc[X_A] = 0.0
-    a = xc[X_A]
-    yout = y - h * e if ready else 0.0
-    s[S_YOUT] = yout
-    stopped = s[S_STOPPED] > 0.0
-
-    # GEKF over the interval just ended: predict, then update with this sample.
-    if s[S_HAVE_PREV] > 0.0 and not stopped and ready:
-        gekf_predict(xi, P, dt, int(p[P_N]), p[P_Q:P_Q + N_GEKF])
-        if valid:
-            hx = _measurement_model(p, xi, dt, s[S_PREV_T], s[S_PREV_THETA], s[S_PREV_A],
-                                    s[S_PREV_V], held, C)
-            if int(p[P_INNOV]) == 0:
-                innov = yout - hx
-            else:                      # the paper's y - C X
-                cx = 0.0
-                for i in range(N_GEKF):
-                    cx += C[i] * xi[i]
-                innov = yout - cx
-            var = gekf_update(xi, P, innov, C, p[P_R], s[S_WORK:S_WORK + 2 * N_GEKF])
-            if var > 0.0:
-                s[S_UPDATES] += 1.0
-                s[S_INNOV] = innov
-                s[S_INNOV_VAR] = var
-            if int(p[P_OUTSTATE]) == 0:   # x5 is the output at the start of the next interval
-                reset_output_state(xi, P, yout, p[P_R])
-    J = _j_value(p, xi, heading, a)
-    s[S_J] = J
-
-    # the smoothed measurement, watched for a departure while stopped
-    if valid:
-        ema = s[S_EMA]
-        s[S_EMA] = y if ema != ema else ema + min(1.0, dt / p[P_REARM_TAU]) * (y - ema)
-        s[S_YMAX] = s[S_EMA] if s[S_YMAX] != s[S_YMAX] else max(s[S_YMAX], s[S_EMA])
-    mode = int(p[P_STOPMODE])    # 0 rearm, 1 latch, 2 never
-    # The source has moved if, stopped, the reading leaves its level at the stop, or, about to
-    # stop (a within 4 eps: the design believes it is there), it falls below the best level
-    # seen since the last arming.
-    moved = mode == 0 and ((stopped and abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM_TH])
-                           or (not stopped and a <= 4.0 * p[P_EPS]
-                               and s[S_YMAX] - s[S_EMA] > p[P_REARM_TH]))
-    if mode != 2 and not stopped and a <= p[P_EPS] and not moved:
+def _stop_or_rearm(p, s, xc, xi, P, t, a, y_out, stopped):
+    """The stop rule (Algorithm 1) and, in ``rearm`` mode, the restart: watch the smoothed
+    measurement; the source has moved if, stopped, it leaves its level at the stop, or, about
+    to stop (a within 4 eps: the design believes it is there), it falls below the best level
+    seen since the last arming. Returns ``(stopped, a)``."""
+    mode = int(p[P_STOPMODE])
+    moved = mode == STOP_REARM and (
+        (stopped and abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM_TH])
+        or (not stopped and a <= 4.0 * p[P_EPS] and s[S_YMAX] - s[S_EMA] > p[P_REARM_TH]))
+    if mode != STOP_NEVER and not stopped and a <= p[P_EPS] and not moved:
         stopped = True
         s[S_STOPPED] = 1.0
         s[S_STOP_TIME] = t
@@ -340,11 +261,49 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_REARMS] += 1.0
         a = p[P_REARM_A]
         xc[X_A] = a
-        for i in range(N_GEKF):
-            xi[i] = 0.0
-            for j in range(N_GEKF):
-                P[i, j] = p[P_P0 + i] if i == j else 0.0
-        reset_output_state(xi, P, yout, p[P_R])
+        xi[:] = 0.0
+        init_covariance(s, p)
+        reset_output_state(xi, P, y_out, p[P_R])
+    return stopped, a
+
+
+@kernel
+def _sample(p, s, xc, t, y, heading, held):
+    if heading != heading:  # no heading measured: integrate our own turn-rate command
+        heading = s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0 \
+            else s[S_HEADING]
+    s[S_HEADING] = heading
+    # dropouts, the filters' start, y_out and the GEKF's prediction over the interval just ended
+    valid, y, xi, P, C, work, ready, e, yout, stopped, predicted = open_sample(p, s, xc, y)
+    dt, h = p[P_DT], p[P_H]
+    if int(p[P_JMODE]) == 2 and xc[X_A] < 0.0:
+        xc[X_A] = 0.0
+    a = xc[X_A]
+    if predicted:   # then the update with this sample
+        if valid:
+            hx = _measurement_model(p, xi, dt, s[S_PREV_T], s[S_PREV_THETA], s[S_PREV_A],
+                                    s[S_PREV_V], held, C)
+            if int(p[P_INNOV]) == 0:
+                innov = yout - hx
+            else:                      # the paper's y - C X
+                cx = 0.0
+                for i in range(N_GEKF):
+                    cx += C[i] * xi[i]
+                innov = yout - cx
+            # with output_state "reset", x5 is the output at the start of the next interval
+            var = correct(s, xi, P, C, work, innov, yout, p[P_R], int(p[P_OUTSTATE]) == 0)
+            if var > 0.0:
+                s[S_INNOV] = innov
+                s[S_INNOV_VAR] = var
+    J = _j_value(p, xi, heading, a)
+    s[S_J] = J
+
+    # the smoothed measurement, watched for a departure while stopped
+    if valid:
+        ema = s[S_EMA]
+        s[S_EMA] = y if ema != ema else ema + min(1.0, dt / p[P_REARM_TAU]) * (y - ema)
+        s[S_YMAX] = s[S_EMA] if s[S_YMAX] != s[S_YMAX] else max(s[S_YMAX], s[S_EMA])
+    stopped, a = _stop_or_rearm(p, s, xc, xi, P, t, a, yout, stopped)
 
     # What the continuous-time law needs until the next sample: gate, turn rate, adaptation rate.
     s[S_GATE] = 1.0 if (ready and not stopped) else 0.0
@@ -361,8 +320,7 @@ def _sample(p, s, xc, t, y, heading, held):
             xc[X_E] = e + dt * hpf_rate(e, y, h)
         xc[X_A] = a - dt * s[S_RATE] * (a - J)
 
-    s[S_HAVE_PREV] = 1.0
-    s[S_PREV_T] = t
+    close_sample(s, t)
     s[S_PREV_THETA] = heading
     s[S_PREV_A] = a
     s[S_PREV_V] = s[S_V]
@@ -383,7 +341,7 @@ def _deriv(p, s, xc, t, y):
 
 @kernel
 def _log(p, s, xc, row):
-    xi = s[S_XI:S_XI + N_GEKF]
+    xi = s[S_GEKF:S_GEKF + N_GEKF]
     row[0] = s[S_YLAST]
     row[1] = s[S_YOUT]
     row[2] = xc[X_E]
@@ -402,7 +360,7 @@ def _log(p, s, xc, row):
     row[14] = xi[3]
     row[15] = xi[4]
     for i in range(N_GEKF):
-        row[16 + i] = s[S_P + N_GEKF * i + i]
+        row[16 + i] = s[S_GEKF + B_P + N_GEKF * i + i]
     gx, gy = _gradient_estimate(p, xi, s[S_HEADING], xc[X_A])
     row[21] = gx
     row[22] = gy
@@ -433,43 +391,32 @@ class GekfEsc(Controller):
 
     @classmethod
     def pack(cls, params: GekfEscParams) -> np.ndarray:
-        p = np.zeros(N_PARAMS)
+        p = pack_common(params, N_PARAMS, params.stop_mode)
         p[P_W] = params.dither_frequency
-        p[P_C] = params.objective_gain
         p[P_OMEGA] = params.turn_rate
-        p[P_H] = params.hpf_gain
-        p[P_A0] = params.initial_amplitude
-        p[P_LAM] = params.adaptation_rate
-        p[P_EPS] = params.stop_threshold
-        p[P_DT] = params.sample_time
-        p[P_N] = params.substeps
-        p[P_R] = params.measurement_noise
         for idx, name in ((P_JMODE, "j_mode"), (P_PAIRING, "pairing"),
                           (P_PARAM, "parametrisation"), (P_INNOV, "innovation"),
                           (P_DRIFT, "hpf_drift"), (P_LAMUNITS, "adaptation_units"),
-                          (P_HPFINIT, "hpf_init"), (P_OUTSTATE, "output_state"),
-                          (P_DITHER, "dither_integral"), (P_STOPMODE, "stop_mode"),
+                          (P_OUTSTATE, "output_state"), (P_DITHER, "dither_integral"),
                           (P_STOPTURN, "stop_turning")):
             p[idx] = option_code(params, name)
-        p[P_SCALING] = params.objective_gain_exponent
         p[P_REARM_TH] = params.rearm_threshold
         p[P_REARM_TAU] = params.rearm_time_constant
         p[P_REARM_A] = params.rearm_amplitude or params.initial_amplitude
         p[P_GUARD] = params.singularity_guard
         p[P_AMIN] = params.amplitude_floor
-        p[P_Q:P_Q + 5] = five(params.process_noise)
-        p[P_P0:P_P0 + 5] = five(params.initial_covariance)
         return p
 
     @property
     def gekf_state(self) -> np.ndarray:
         """GEKF state ``X`` (5,), in the chosen parametrisation."""
-        return self.s[S_XI:S_XI + N_GEKF].copy()
+        return self.s[S_GEKF:S_GEKF + N_GEKF].copy()
 
     @property
     def covariance(self) -> np.ndarray:
         """GEKF covariance ``P`` (5, 5)."""
-        return self.s[S_P:S_P + N_GEKF * N_GEKF].reshape(N_GEKF, N_GEKF).copy()
+        o = S_GEKF + B_P
+        return self.s[o:o + N_GEKF * N_GEKF].reshape(N_GEKF, N_GEKF).copy()
 
     @property
     def amplitude(self) -> float:

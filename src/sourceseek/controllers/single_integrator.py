@@ -31,42 +31,46 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from .._jit import kernel
-from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
-from .base import (
-    S_OMEGA,
-    S_V,
-    Controller,
-    ControllerKernels,
-    PointCommand,
-    accept_measurement,
+from .base import S_OMEGA, S_V, Controller, ControllerKernels, PointCommand
+from .gekf_design import (
+    P_A0,
+    P_C,
+    P_DT,
+    P_H,
+    P_KAPPA,
+    P_LAM,
+    P_OWN,
+    P_R,
+    S_DROPOUTS,
+    S_GATE,
+    S_GEKF,
+    S_OWN,
+    S_PREV_T,
+    S_RATE,
+    S_STOP_TIME,
+    S_STOPPED,
+    S_UPDATES,
+    S_YLAST,
+    S_YOUT,
+    X_E,
+    GekfDesignParams,
+    close_sample,
+    correct,
+    init_common,
+    latch_stop,
+    open_sample,
+    pack_common,
 )
-from .gekf_esc import GekfParams, five
-from .unicycle_law import esc_forward_speed, hpf_rate, start_hpf
+from .unicycle_law import esc_forward_speed, hpf_rate
 
 
-class SingleIntegratorParams(GekfParams):
-    """Parameters of the reconstructed single-integrator design (SI units)."""
+class SingleIntegratorParams(GekfDesignParams):
+    """Parameters of the reconstructed single-integrator design (SI units); ``dither_frequency``
+    is the x axis', ``frequency_ratio`` sets the y axis'."""
 
-    dither_frequency: float = Field(120.0, gt=0, description="[w] x-axis dither frequency, rad/s",
-                                    json_schema_extra={"symbol": "w"})
     frequency_ratio: float = Field(1.3, gt=0, description="[r] y-axis dither frequency / w "
                                    "(not 1: the axes must not share a frequency)",
                                    json_schema_extra={"symbol": "r"})
-    objective_gain: float = Field(0.3, gt=0, description="[c] gain on the filtered objective",
-                                  json_schema_extra={"symbol": "c"})
-    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s",
-                            json_schema_extra={"symbol": "h"})
-    initial_amplitude: float = Field(1.0, gt=0, description="[a(0)] initial amplitude, each axis",
-                                     json_schema_extra={"symbol": "a0"})
-    adaptation_rate: float = Field(0.0105, gt=0, description="[lambda] adaptation rate, 1/s",
-                                   json_schema_extra={"symbol": "lambda"})
-    stop_threshold: float = Field(0.01, ge=0, description="[eps] stop when both a_i <= eps",
-                                  json_schema_extra={"symbol": "eps"})
-    sample_time: float = Field(0.01, gt=0, description="[dt] GEKF/controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
-    objective_gain_exponent: float = Field(0.5, ge=0, le=1, description="[kappa] c_i = c (a_i / "
-                                           "a0)^kappa, as in the unicycle design")
-    hpf_init: Literal["rest", "zero"] = Field("rest", description="HPF state at rest or 0")
     stop_mode: Literal["latch", "never"] = Field("latch", description="stop rule on or off")
 
     @field_validator("frequency_ratio")
@@ -77,21 +81,18 @@ class SingleIntegratorParams(GekfParams):
         return v
 
 
-(P_WX, P_WY, P_C, P_H, P_A0, P_LAM, P_EPS, P_DT, P_N, P_R, P_HPFINIT, P_STOPMODE,
- P_KAPPA) = range(13)
-P_Q = 13
-P_P0 = 18
-N_PARAMS = 23
+# after the common slots and the filter's block (gekf_design.COMMON_STATE, S_OWN)
+STATE = ("J_x", "J_y", "prev_a_x", "prev_a_y", "prev_u_x", "prev_u_y", "c_x", "c_y")
+(S_JX, S_JY, S_PREV_AX, S_PREV_AY, S_PREV_UX, S_PREV_UY, S_CX,
+ S_CY) = range(S_OWN, S_OWN + len(STATE))
+N_STATE = S_OWN + len(STATE)
 
-(_, _, S_JX, S_JY, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T,
- S_PREV_AX, S_PREV_AY, S_PREV_UX, S_PREV_UY, S_YOUT, S_UPDATES, S_GATE, S_RATE, S_CX,
- S_CY) = range(21)
-S_XI = 21
-S_P = S_XI + N_GEKF
-S_C = S_P + N_GEKF * N_GEKF
-S_WORK = S_C + N_GEKF
-N_STATE = S_WORK + 2 * N_GEKF
-X_E, X_AX, X_AY = 0, 1, 2
+# after the common parameters (gekf_design.COMMON_PARAMS, P_OWN)
+PARAMS = ("w_x", "w_y")
+P_WX, P_WY = range(P_OWN, P_OWN + len(PARAMS))
+N_PARAMS = P_OWN + len(PARAMS)
+
+X_AX, X_AY = 1, 2   # after the HPF state X_E
 N_CONT = 3
 SIGNALS = ("measurement", "y_out", "e", "a", "a_x", "a_y", "J_x", "J_y", "stopped", "stop_time",
            "dropouts", "updates", "grad_x", "grad_y")
@@ -104,16 +105,9 @@ def _gain(p, a):
 
 @kernel
 def _init(p, s, xc, t0, heading0):
-    s[:] = 0.0
-    s[S_YLAST] = np.nan
-    s[S_STOP_TIME] = np.nan
-    s[S_PREV_T] = t0
-    xc[:] = 0.0
+    init_common(p, s, xc, t0)
     xc[X_AX] = p[P_A0]
     xc[X_AY] = p[P_A0]
-    for i in range(N_GEKF):
-        for j in range(N_GEKF):
-            s[S_P + N_GEKF * i + j] = p[P_P0 + i] if i == j else 0.0
 
 
 @kernel
@@ -128,22 +122,12 @@ def _regressor(w, c, a, y1, t1, dt, u1, held):
 
 @kernel
 def _sample(p, s, xc, t, y, heading, held):
-    valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
+    valid, y, xi, P, C, work, ready, e, yout, stopped, predicted = open_sample(p, s, xc, y)
     dt, h = p[P_DT], p[P_H]
-    xi = s[S_XI:S_XI + N_GEKF]
-    P = s[S_P:S_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF))
-    C = s[S_C:S_C + N_GEKF]
-    first = valid and s[S_READY] == 0.0
-    ready = start_hpf(s, xc, y, valid, h, int(p[P_HPFINIT]) == 0, S_READY, X_E)
-    if first:   # and the GEKF's output state
-        xi[4] = y - h * xc[X_E]
-    e, ax, ay = xc[X_E], xc[X_AX], xc[X_AY]
-    yout = y - h * e if ready else 0.0
-    s[S_YOUT] = yout
-    stopped = s[S_STOPPED] > 0.0
-    if s[S_HAVE_PREV] > 0.0 and not stopped and ready:
-        gekf_predict(xi, P, dt, int(p[P_N]), p[P_Q:P_Q + N_GEKF])
+    ax, ay = xc[X_AX], xc[X_AY]
+    if predicted:
         if valid:
+            # y_out(t2) = y_out(t1) (1 - h dt) + g_x phi_x + g_y phi_y
             y1, t1 = xi[4], s[S_PREV_T]
             pax, pay = s[S_PREV_AX], s[S_PREV_AY]
             phx, dphx = _regressor(p[P_WX], _gain(p, pax), pax, y1, t1, dt, s[S_PREV_UX], held)
@@ -152,16 +136,11 @@ def _sample(p, s, xc, t, y, heading, held):
             C[0], C[1], C[2], C[3] = phx, phy, 0.0, 0.0
             C[4] = drift + xi[0] * dphx + xi[1] * dphy
             hx = y1 * drift + xi[0] * phx + xi[1] * phy
-            if gekf_update(xi, P, yout - hx, C, p[P_R], s[S_WORK:S_WORK + 2 * N_GEKF]) > 0.0:
-                s[S_UPDATES] += 1.0
-            reset_output_state(xi, P, yout, p[P_R])
+            correct(s, xi, P, C, work, yout - hx, yout, p[P_R], True)
     cx, cy = _gain(p, ax), _gain(p, ay)
     s[S_JX] = 0.5 * cx * ax * abs(xi[0])
     s[S_JY] = 0.5 * cy * ay * abs(xi[1])
-    if int(p[P_STOPMODE]) == 0 and not stopped and max(ax, ay) <= p[P_EPS]:
-        stopped = True
-        s[S_STOPPED] = 1.0
-        s[S_STOP_TIME] = t
+    stopped = latch_stop(s, p, max(ax, ay), t)
     s[S_GATE] = 1.0 if (ready and not stopped) else 0.0
     s[S_RATE] = 0.0 if stopped else p[P_LAM]
     s[S_CX], s[S_CY] = cx, cy
@@ -173,8 +152,7 @@ def _sample(p, s, xc, t, y, heading, held):
             xc[X_E] = e + dt * hpf_rate(e, y, h)
         xc[X_AX] = ax - dt * s[S_RATE] * (ax - s[S_JX])
         xc[X_AY] = ay - dt * s[S_RATE] * (ay - s[S_JY])
-    s[S_HAVE_PREV] = 1.0
-    s[S_PREV_T] = t
+    close_sample(s, t)
     s[S_PREV_AX], s[S_PREV_AY] = ax, ay
     s[S_PREV_UX], s[S_PREV_UY] = s[S_V], s[S_OMEGA]
 
@@ -208,8 +186,8 @@ def _log(p, s, xc, row):
     row[9] = s[S_STOP_TIME]
     row[10] = s[S_DROPOUTS]
     row[11] = s[S_UPDATES]
-    row[12] = s[S_XI]
-    row[13] = s[S_XI + 1]
+    row[12] = s[S_GEKF]        # X's first two entries: the gradient
+    row[13] = s[S_GEKF + 1]
 
 
 class SingleIntegrator(Controller):
@@ -226,22 +204,9 @@ class SingleIntegrator(Controller):
 
     @classmethod
     def pack(cls, params: SingleIntegratorParams) -> np.ndarray:
-        p = np.zeros(N_PARAMS)
+        p = pack_common(params, N_PARAMS, params.stop_mode)
         p[P_WX] = params.dither_frequency
         p[P_WY] = params.dither_frequency * params.frequency_ratio
-        p[P_C] = params.objective_gain
-        p[P_H] = params.hpf_gain
-        p[P_A0] = params.initial_amplitude
-        p[P_LAM] = params.adaptation_rate
-        p[P_EPS] = params.stop_threshold
-        p[P_DT] = params.sample_time
-        p[P_N] = params.substeps
-        p[P_R] = params.measurement_noise
-        p[P_HPFINIT] = 0.0 if params.hpf_init == "rest" else 1.0
-        p[P_STOPMODE] = 0.0 if params.stop_mode == "latch" else 1.0
-        p[P_KAPPA] = params.objective_gain_exponent
-        p[P_Q:P_Q + 5] = five(params.process_noise)
-        p[P_P0:P_P0 + 5] = five(params.initial_covariance)
         return p
 
     def step(self, t: float, measurement: float | None,
