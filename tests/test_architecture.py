@@ -74,7 +74,7 @@ def test_a_design_defined_elsewhere_runs_through_a_built_runner():
 def test_gekf_designs_share_one_layout_and_one_stop_code_table():
     from sourceseek.controllers import gekf_design as gd
     from sourceseek.controllers import gekf_esc, single_integrator
-    for mod, cls in ((gekf_esc, GekfEsc), (single_integrator, None)):
+    for mod in (gekf_esc, single_integrator):
         assert mod.N_STATE == gd.S_OWN + len(mod.STATE)
         assert mod.N_PARAMS == gd.P_OWN + len(mod.PARAMS)
     g = GekfEsc(stop_mode="latch")
