@@ -33,7 +33,6 @@ wrappers live on the simulator's side, in :mod:`sourceseek.runners`, so that a d
 
 from __future__ import annotations
 
-import math
 from typing import Any, NamedTuple
 
 from ._jit import inline_kernel
@@ -44,12 +43,16 @@ S_OMEGA = 1
 XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
 
 
+# A reading beyond this magnitude measures nothing (its square overflows): a dropout.
+MAX_READING = 1e100
+
+
 @inline_kernel
 def accept_measurement(s, y, i_last, i_dropouts):
-    """The dropout rule every design follows: a non-finite measurement is counted in
-    ``s[i_dropouts]`` and replaced by the last valid one, ``s[i_last]`` (NaN before the first).
-    Returns ``(valid, y to use)``."""
-    if y != y or abs(y) == math.inf:
+    """The dropout rule every design follows: a non-finite measurement, or one beyond
+    ``MAX_READING``, is counted in ``s[i_dropouts]`` and replaced by the last valid one,
+    ``s[i_last]`` (NaN before the first). Returns ``(valid, y to use)``."""
+    if y != y or abs(y) > MAX_READING:
         s[i_dropouts] += 1.0
         return False, s[i_last]
     s[i_last] = y

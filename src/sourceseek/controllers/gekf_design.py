@@ -40,15 +40,15 @@ GEKF_BLOCK = B_WORK + 2 * N_GEKF
 # Every GEKF design's state starts with these slots and the filter's block; its own follow
 # from S_OWN. Its packed parameters start with these; its own follow from P_OWN.
 COMMON_STATE = ("v", "omega", "stopped", "stop_time", "dropouts", "y_last", "ready", "have_prev",
-                "prev_t", "y_out", "updates", "gate", "rate")
+                "prev_t", "y_out", "updates", "gate", "rate", "outliers", "filter_resets")
 (_, _, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T, S_YOUT,
- S_UPDATES, S_GATE, S_RATE) = range(len(COMMON_STATE))
+ S_UPDATES, S_GATE, S_RATE, S_OUTLIERS, S_RESETS) = range(len(COMMON_STATE))
 S_GEKF = len(COMMON_STATE)
 S_OWN = S_GEKF + GEKF_BLOCK
 COMMON_PARAMS = ("dt", "h", "hpf_init", "N", "R", "a0", "c", "lambda", "eps", "kappa",
-                 "stop_mode")
-(P_DT, P_H, P_HPFINIT, P_N, P_R, P_A0, P_C, P_LAM, P_EPS, P_KAPPA,
- P_STOPMODE) = range(len(COMMON_PARAMS))
+                 "stop_mode", "innovation_gate", "a_max")
+(P_DT, P_H, P_HPFINIT, P_N, P_R, P_A0, P_C, P_LAM, P_EPS, P_KAPPA, P_STOPMODE, P_GATE,
+ P_AMAX) = range(len(COMMON_PARAMS))
 P_Q = len(COMMON_PARAMS)        # 5 entries
 P_P0 = P_Q + N_GEKF             # 5 entries
 P_OWN = P_P0 + N_GEKF
@@ -103,6 +103,15 @@ class GekfDesignParams(GekfParams):
         "eq. extended_system (a scales the dither only), 1 the class of Section 2 (a scales both "
         "terms); 0.5, measured, keeps sensor noise from driving the robot about as a decays",
         json_schema_extra={"symbol": "kappa"})
+    # -- bounds that keep the state finite whatever arrives (not in the paper) ---------------
+    innovation_gate: float = Field(0.0, ge=0, le=1e6, description="a measurement whose "
+                                   "innovation lies more than this many of its standard "
+                                   "deviations out is an outlier: counted, not fed to the GEKF "
+                                   "(0, the default: no gate; the paper has none, and at 10 it "
+                                   "changes the moving-light runs, whose innovations after a "
+                                   "re-arm are large)")
+    amplitude_limit: float = Field(10.0, ge=1, le=1e6, description="the amplitude (and J) are "
+                                   "held within [0, amplitude_limit * a(0)]")
 
 
 def five(v: Positive5) -> list[float]:
@@ -124,6 +133,8 @@ def pack_common(params: GekfDesignParams, n_params: int, stop_mode: str) -> np.n
     p[P_EPS] = params.stop_threshold
     p[P_KAPPA] = params.objective_gain_exponent
     p[P_STOPMODE] = STOP_MODES.index(stop_mode)
+    p[P_GATE] = params.innovation_gate
+    p[P_AMAX] = params.amplitude_limit * params.initial_amplitude
     p[P_Q:P_Q + N_GEKF] = five(params.process_noise)
     p[P_P0:P_P0 + N_GEKF] = five(params.initial_covariance)
     return p
@@ -182,16 +193,35 @@ def open_sample(p, s, xc, y):
 
 
 @inline_kernel
-def correct(s, xi, P, C, work, innovation, y_out, R, reset_output):
-    """The EKF update with this sample's innovation (counted in ``updates`` when taken), then,
-    with ``reset_output``, x5 made the latest output. Returns the innovation variance (0: the
+def correct(p, s, xi, P, C, work, innovation, y_out, reset_output):
+    """The EKF update with this sample's innovation (counted in ``updates`` when taken; an
+    outlier beyond the innovation gate is counted in ``outliers`` and skipped), then, with
+    ``reset_output``, x5 made the latest output. A filter whose state is no longer finite
+    starts afresh (counted in ``filter_resets``). Returns the innovation variance (<= 0: the
     update was skipped)."""
-    var = gekf_update(xi, P, innovation, C, R, work)
+    R = p[P_R]
+    var = gekf_update(xi, P, innovation, C, R, work, p[P_GATE])
     if var > 0.0:
         s[S_UPDATES] += 1.0
+    elif var < 0.0:
+        s[S_OUTLIERS] += 1.0
     if reset_output:
         reset_output_state(xi, P, y_out, R)
+    total = 0.0
+    for i in range(N_GEKF):
+        total += xi[i] + P[i, i]
+    if not abs(total) < math.inf:
+        s[S_RESETS] += 1.0
+        xi[:] = 0.0
+        init_covariance(s, p)
+        reset_output_state(xi, P, y_out, R)
     return var
+
+
+@inline_kernel
+def bounded_amplitude(p, a):
+    """An amplitude (or J) held within ``[0, amplitude_limit * a(0)]``; NaN becomes 0."""
+    return min(a, p[P_AMAX]) if a > 0.0 else 0.0
 
 
 @inline_kernel

@@ -40,6 +40,7 @@ from .base import S_OMEGA, S_V, Controller, ControllerKernels, option_code
 from .gekf_design import (
     B_P,
     P_A0,
+    P_AMAX,
     P_C,
     P_DT,
     P_EPS,
@@ -53,9 +54,11 @@ from .gekf_design import (
     S_GATE,
     S_GEKF,
     S_HAVE_PREV,
+    S_OUTLIERS,
     S_OWN,
     S_PREV_T,
     S_RATE,
+    S_RESETS,
     S_STOP_TIME,
     S_STOPPED,
     S_UPDATES,
@@ -65,6 +68,7 @@ from .gekf_design import (
     STOP_REARM,
     X_E,
     GekfDesignParams,
+    bounded_amplitude,
     close_sample,
     correct,
     init_common,
@@ -143,7 +147,7 @@ N_CONT = 2
 
 SIGNALS = ("measurement", "y_out", "e", "a", "J", "stopped", "stop_time", "dropouts", "updates",
            "rearms", "innovation", "x1", "x2", "x3", "x4", "x5", "P11", "P22", "P33", "P44", "P55",
-           "grad_x", "grad_y")
+           "grad_x", "grad_y", "outliers", "filter_resets")
 
 
 @kernel
@@ -276,9 +280,9 @@ def _sample(p, s, xc, t, y, heading, held):
     # dropouts, the filters' start, y_out and the GEKF's prediction over the interval just ended
     valid, y, xi, P, C, work, ready, e, yout, stopped, predicted = open_sample(p, s, xc, y)
     dt, h = p[P_DT], p[P_H]
-    if int(p[P_JMODE]) == 2 and xc[X_A] < 0.0:
-        xc[X_A] = 0.0
-    a = xc[X_A]
+    # a within [0, its limit] whatever arrived (J's signed_sum reading needs the 0 too)
+    a = bounded_amplitude(p, xc[X_A])
+    xc[X_A] = a
     if predicted:   # then the update with this sample
         if valid:
             hx = _measurement_model(p, xi, dt, s[S_PREV_T], s[S_PREV_THETA], s[S_PREV_A],
@@ -291,11 +295,11 @@ def _sample(p, s, xc, t, y, heading, held):
                     cx += C[i] * xi[i]
                 innov = yout - cx
             # with output_state "reset", x5 is the output at the start of the next interval
-            var = correct(s, xi, P, C, work, innov, yout, p[P_R], int(p[P_OUTSTATE]) == 0)
+            var = correct(p, s, xi, P, C, work, innov, yout, int(p[P_OUTSTATE]) == 0)
             if var > 0.0:
                 s[S_INNOV] = innov
                 s[S_INNOV_VAR] = var
-    J = _j_value(p, xi, heading, a)
+    J = min(_j_value(p, xi, heading, a), p[P_AMAX])
     s[S_J] = J
 
     # the smoothed measurement, watched for a departure while stopped
@@ -364,6 +368,8 @@ def _log(p, s, xc, row):
     gx, gy = _gradient_estimate(p, xi, s[S_HEADING], xc[X_A])
     row[21] = gx
     row[22] = gy
+    row[23] = s[S_OUTLIERS]
+    row[24] = s[S_RESETS]
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT,

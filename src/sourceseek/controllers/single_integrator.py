@@ -34,19 +34,21 @@ from .._jit import kernel
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, PointCommand
 from .gekf_design import (
     P_A0,
+    P_AMAX,
     P_C,
     P_DT,
     P_H,
     P_KAPPA,
     P_LAM,
     P_OWN,
-    P_R,
     S_DROPOUTS,
     S_GATE,
     S_GEKF,
+    S_OUTLIERS,
     S_OWN,
     S_PREV_T,
     S_RATE,
+    S_RESETS,
     S_STOP_TIME,
     S_STOPPED,
     S_UPDATES,
@@ -54,6 +56,7 @@ from .gekf_design import (
     S_YOUT,
     X_E,
     GekfDesignParams,
+    bounded_amplitude,
     close_sample,
     correct,
     init_common,
@@ -95,7 +98,7 @@ N_PARAMS = P_OWN + len(PARAMS)
 X_AX, X_AY = 1, 2   # after the HPF state X_E
 N_CONT = 3
 SIGNALS = ("measurement", "y_out", "e", "a", "a_x", "a_y", "J_x", "J_y", "stopped", "stop_time",
-           "dropouts", "updates", "grad_x", "grad_y")
+           "dropouts", "updates", "grad_x", "grad_y", "outliers", "filter_resets")
 
 
 @kernel
@@ -124,7 +127,8 @@ def _regressor(w, c, a, y1, t1, dt, u1, held):
 def _sample(p, s, xc, t, y, heading, held):
     valid, y, xi, P, C, work, ready, e, yout, stopped, predicted = open_sample(p, s, xc, y)
     dt, h = p[P_DT], p[P_H]
-    ax, ay = xc[X_AX], xc[X_AY]
+    ax, ay = bounded_amplitude(p, xc[X_AX]), bounded_amplitude(p, xc[X_AY])
+    xc[X_AX], xc[X_AY] = ax, ay
     if predicted:
         if valid:
             # y_out(t2) = y_out(t1) (1 - h dt) + g_x phi_x + g_y phi_y
@@ -136,10 +140,10 @@ def _sample(p, s, xc, t, y, heading, held):
             C[0], C[1], C[2], C[3] = phx, phy, 0.0, 0.0
             C[4] = drift + xi[0] * dphx + xi[1] * dphy
             hx = y1 * drift + xi[0] * phx + xi[1] * phy
-            correct(s, xi, P, C, work, yout - hx, yout, p[P_R], True)
+            correct(p, s, xi, P, C, work, yout - hx, yout, True)
     cx, cy = _gain(p, ax), _gain(p, ay)
-    s[S_JX] = 0.5 * cx * ax * abs(xi[0])
-    s[S_JY] = 0.5 * cy * ay * abs(xi[1])
+    s[S_JX] = min(0.5 * cx * ax * abs(xi[0]), p[P_AMAX])
+    s[S_JY] = min(0.5 * cy * ay * abs(xi[1]), p[P_AMAX])
     stopped = latch_stop(s, p, max(ax, ay), t)
     s[S_GATE] = 1.0 if (ready and not stopped) else 0.0
     s[S_RATE] = 0.0 if stopped else p[P_LAM]
@@ -188,6 +192,8 @@ def _log(p, s, xc, row):
     row[11] = s[S_UPDATES]
     row[12] = s[S_GEKF]        # X's first two entries: the gradient
     row[13] = s[S_GEKF + 1]
+    row[14] = s[S_OUTLIERS]
+    row[15] = s[S_RESETS]
 
 
 class SingleIntegrator(Controller):

@@ -48,12 +48,13 @@ def gekf_predict(xi: NDArray, P: NDArray, dt: float, substeps: int, q: NDArray) 
 
 @kernel
 def gekf_update(xi: NDArray, P: NDArray, innovation: float, C: NDArray, R: float,
-                work: NDArray) -> float:
+                work: NDArray, gate: float = 0.0) -> float:
     """Scalar EKF update ``L = P C^T / (C P C^T + R)``, ``X += L e``, ``P = (I - L C) P``.
 
     Returns the innovation variance ``C P C^T + R``. ``work`` is length-10 scratch. The update is
     skipped (and 0 returned) if the innovation or the variance is not finite, so a bad sample can
-    never poison the filter.
+    never poison the filter, and skipped (-1 returned) if the innovation lies more than ``gate``
+    standard deviations out (an outlier; ``gate <= 0``: no gate).
     """
     pc = work[0:N_GEKF]
     L = work[N_GEKF:2 * N_GEKF]
@@ -67,6 +68,8 @@ def gekf_update(xi: NDArray, P: NDArray, innovation: float, C: NDArray, R: float
     if not (s > 0.0) or s == float("inf") or innovation != innovation or \
             abs(innovation) == float("inf"):
         return 0.0
+    if gate > 0.0 and innovation * innovation > gate * gate * s:
+        return -1.0
     for i in range(N_GEKF):
         L[i] = pc[i] / s
         xi[i] += L[i] * innovation
