@@ -136,24 +136,25 @@ MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2
 FINAL_TOLERANCE = 0.005   # m: the last move ends this close to the estimated peak
 EXPLORE_SPEED = 0.66       # explore loops at this fraction of cruise (x 1.5 at their fastest)
 ORBIT = 2.0               # the peak is circled at this many stop radii
-FINAL_ALIGN = 0.3         # rad: it turns on the spot until the peak is this close to ahead
+FINAL_ALIGN = 0.05        # rad: it turns on the spot until the peak is this close to ahead
 STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
          "pos_y", "heading", "prev_t", "have_prev", "mode", "stopped", "stop_time", "sigma",
          "t_value", "newton_distance", "newton_sigma", "hess_max", "level", "best_level",
          "stop_level", "ema", "stop_sigma", "rearms", "outliers", "outlier_run", "confirm",
          "grad_x", "grad_y", "explore_phase", "y_prev", "y_prev2", "d2_mean", "noise",
-         "stop_level_sd", "fit_ok", "target_x", "target_y", "target_distance", "newton_path")
+         "stop_level_sd", "fit_ok", "target_x", "target_y", "target_distance", "newton_path",
+         "curvature_t")
 (_, _, S_DROPOUTS, S_YLAST, S_READY, S_YREF, S_YMIN, S_YMAX, S_PX, S_PY, S_HEADING, S_PREV_T,
  S_HAVE_PREV, S_MODE, S_STOPPED, S_STOP_TIME, S_SIGMA, S_TVAL, S_NDIST, S_NSIG, S_HMAX,
  S_LEVEL, S_BEST, S_YSTOP, S_EMA, S_STOP_SIGMA, S_REARMS, S_OUTLIERS, S_ORUN, S_CONFIRM, S_GX,
  S_GY, S_EPHASE, S_Y1, S_Y2, S_D2, S_NOISE,
- S_YSTOP_SD, S_FIT, S_TX, S_TY, S_TDIST, S_NPATH) = range(len(STATE))
+ S_YSTOP_SD, S_FIT, S_TX, S_TY, S_TDIST, S_NPATH, S_HT) = range(len(STATE))
 S_LQ = len(STATE)
 S_WORK = S_LQ + LQ_SIZE
 N_STATE = S_WORK + 72
 SIGNALS = ("measurement", "level", "sigma", "t_value", "grad_x", "grad_y", "hess_max",
            "newton_distance", "newton_sigma", "mode", "stopped", "stop_time", "dropouts",
-           "outliers", "rearms", "pos_x", "pos_y", "best_level", "noise")
+           "outliers", "rearms", "pos_x", "pos_y", "best_level", "noise", "curvature_t")
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
 # the fit's prior, relative to the data in each direction: "no gradient, no curvature" (enough
@@ -287,7 +288,8 @@ def _evidence(p, s):
     hdet = hxx * hyy - hxy * hxy
     # a peak ahead: the curvature is negative by two standard deviations, or, already
     # approaching one, still negative (hysteresis, so that noise does not flip the mode)
-    sure = lmax < 0.0 and lmax * lmax > 4.0 * max(vl, 0.0)
+    s[S_HT] = -lmax / math.sqrt(vl) if vl > 0.0 else (math.inf if lmax < 0.0 else 0.0)
+    sure = s[S_HT] > 2.0
     if not ((sure or (s[S_MODE] == MODE_NEWTON and lmax < 0.0)) and hdet > 0.0):
         return True, gx, gy, False, 0.0, 0.0
     # Newton step N = -H^-1 g and its spread by the delta method over gradient and curvature:
@@ -319,6 +321,10 @@ def _steer(p, s, t, heading, dx, dy, speed, beta):
     ww = p[P_WWEAVE]
     ref = math.atan2(dy, dx) + beta * math.sin(ww * t)
     err = _wrap(ref - heading)
+    if abs(err) > 0.5 * math.pi and s[S_OMEGA] != 0.0:
+        # facing away: keep turning the way it already turns (near +-pi the error's sign
+        # flips from sample to sample, and so would the turn)
+        err = math.copysign(abs(err), s[S_OMEGA])
     w = p[P_KH] * err + beta * ww * math.cos(ww * t)
     return speed * max(0.0, math.cos(err)), w
 
@@ -404,14 +410,19 @@ def _sample(p, s, xc, t, y, heading, held):
             s[S_BEST] = max(s[S_BEST], s[S_EMA])
         if s[S_MODE] == MODE_FINAL:
             # the last move: turn on the spot towards the estimated peak, drive the robot's
-            # centre (the sensor is sensor_offset ahead of it) onto it, stop
+            # centre (the sensor is sensor_offset ahead of it) onto it, stop. On the way the
+            # estimate keeps improving (its error from the curvature's shrinks with the
+            # distance): the target follows it, within the certified radius
+            if newton and math.hypot(s[S_PX] + nx - s[S_TX], s[S_PY] + ny - s[S_TY]) \
+                    < p[P_RSTOP]:
+                s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
             off = p[P_OFFSET]
             tx = s[S_TX] - (s[S_PX] - off * math.cos(heading))
             ty = s[S_TY] - (s[S_PY] - off * math.sin(heading))
             dist = math.hypot(tx, ty)
             err = _wrap(math.atan2(ty, tx) - heading)
             aligned = abs(err) < FINAL_ALIGN
-            if dist < FINAL_TOLERANCE or (aligned and dist > s[S_TDIST] + 1e-9):   # there/past
+            if dist < FINAL_TOLERANCE or (aligned and dist > s[S_TDIST] + FINAL_TOLERANCE):
                 stopped = _stop(p, s, t)
             else:
                 if aligned:
@@ -518,6 +529,7 @@ def _log(p, s, xc, row):
     row[16] = s[S_PY]
     row[17] = s[S_BEST]
     row[18] = s[S_NOISE]
+    row[19] = s[S_HT]
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0,
