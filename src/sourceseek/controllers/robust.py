@@ -135,6 +135,7 @@ N_PARAMS = 21
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
 FINAL_TOLERANCE = 0.005   # m: the last move ends this close to the estimated peak
 EXPLORE_SPEED = 0.66       # explore loops at this fraction of cruise (x 1.5 at their fastest)
+CIRCLING_MEMORY = 5.0      # memory_time is this many times longer while circling a peak
 ORBIT = 2.0               # the peak is circled at this many stop radii
 FINAL_ALIGN = 0.05        # rad: it turns on the spot until the peak is this close to ahead
 STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
@@ -356,8 +357,12 @@ def _sample(p, s, xc, t, y, heading, held):
         dx, dy = _dead_reckon(p, s, t, heading)
         # readings fade with age, and with the distance travelled unless the robot is circling
         # a peak (there the readings all lie within the orbit, local however long the path)
-        travel = 0.0 if s[S_MODE] == MODE_NEWTON else math.hypot(dx, dy) / p[P_ELL]
-        forget = math.exp(-(t - s[S_PREV_T]) / p[P_TAU] - travel)
+        # (circling a peak, the memory in time lengthens too: a flat, noisy peak needs minutes of
+        # readings to be located, and a source that moves shows as misfit, which fades them)
+        circling = s[S_MODE] == MODE_NEWTON
+        travel = 0.0 if circling else math.hypot(dx, dy) / p[P_ELL]
+        tau = p[P_TAU] * (CIRCLING_MEMORY if circling else 1.0)
+        forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
         # readings the quadratic cannot explain (misfit well above the sensor's own noise)
         # fade faster, down to a memory of about MISFIT_MEMORY readings
         keep = max(30.0, MISFIT_MEMORY / p[P_DT])
