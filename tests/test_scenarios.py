@@ -88,3 +88,28 @@ def test_unknown_controller_at_run_time():
 def test_run_override_duration_and_seed():
     runs = run_scenario(load_scenario("paper-sim"), ["durr"], duration=2.0, seed=5)
     assert runs[0].time[-1] == pytest.approx(2.0) and runs[0].seed == 5
+
+
+def test_a_folder_named_like_a_builtin_does_not_hide_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "paper-sim").mkdir()          # e.g. made by `--out paper-sim`
+    assert load_scenario("paper-sim").name == "paper-sim"
+
+
+def test_a_map_field_is_read_once_per_scenario(tmp_path, monkeypatch):
+    import numpy as np
+
+    from sourceseek import fields
+    from sourceseek.controllers import Durr
+    grid = tmp_path / "g.npy"
+    np.save(grid, np.add.outer(np.arange(5.0), np.arange(5.0)))
+    data = load_scenario("paper-sim").model_dump(mode="json", exclude_none=True)
+    data["field"] = {"type": "map", "path": str(grid), "spacing": 1.0}
+    sc = parse_scenario(data)
+    calls = []
+    real = fields.MapField.from_file.__func__
+    monkeypatch.setattr(fields.MapField, "from_file",
+                        classmethod(lambda cls, *a, **k: calls.append(1) or real(cls, *a, **k)))
+    for seed in range(3):
+        sc.simulate(Durr(), seed=seed, duration=0.5)
+    assert len(calls) == 1

@@ -110,7 +110,7 @@ def run(
             console.print(f"signals: {r.to_csv(out / f'{sc.name}-{r.controller}.csv')}")
     if not no_plot:
         from . import plotting
-        path = plotting.save(plotting.paper_figure(runs, sc.field.build(), sc.name),
+        path = plotting.save(plotting.paper_figure(runs, sc.built_field(), sc.name),
                              out / f"{sc.name}.png")
         console.print(f"figure: {path}")
     if bag is not None:
@@ -125,7 +125,7 @@ def run(
     if animate:
         from . import plotting
         for r in runs:
-            gif = plotting.animate(r, sc.field.build(), out / f"{sc.name}-{r.controller}.gif")
+            gif = plotting.animate(r, sc.built_field(), out / f"{sc.name}-{r.controller}.gif")
             console.print(f"animation: {gif}")
 
 
@@ -139,7 +139,7 @@ def stats_table(cmp, title: str) -> Table:
              "stop_time_s": "stop (s)", "residual_oscillation_m": "residual (m)",
              "path_length_m": "path (m)"}
     for m in METRIC_FIELDS:
-        t.add_column(f"{heads[m]}\nmedian [IQR]", justify="right")
+        t.add_column(f"{heads.get(m, m)}\nmedian [IQR]", justify="right")
     for name, row in cmp.stats.items():
         cells = []
         for m in METRIC_FIELDS:

@@ -63,7 +63,7 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
                            out / f"{name}-distance.png"),
              plotting.save(plotting.time_to_source_boxplot(tts, n_runs),
                            out / f"{name}-time-to-source.png")]
-    field = sc.world(cmp.runs[0].spec.seed).field.build()   # a family's: the first world's
+    field = sc.world(cmp.runs[0].spec.seed).built_field()   # a family's: the first world's
     trajs = {}
     for r in cmp.runs:
         if r.name in trajs:

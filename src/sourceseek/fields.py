@@ -216,10 +216,6 @@ class Field(ABC):
     def candidates(self, t: float = 0.0) -> NDArray[np.float64]:
         """Points ``(n, 2)`` where the maximum may be (each primitive's own peak)."""
 
-    @abstractmethod
-    def to_config(self) -> dict:
-        """The field as scenario data (the ``[field]`` table)."""
-
 
 class QuadraticField(Field):
     """``f(p) = peak - 1/2 (p - c)^T H (p - c)``, a concave quadratic with its peak at ``c``.
@@ -271,11 +267,6 @@ class QuadraticField(Field):
         h = self.hessian
         return [Component(KIND_QUADRATIC, [self.peak, *self.center, h[0, 0], h[0, 1], h[1, 1]])]
 
-    def to_config(self) -> dict:
-        h = self.hessian
-        diag = h[0, 1] == 0.0
-        return {"type": "quadratic", "peak": self.peak, "center": self.center.tolist(),
-                "curvature": [h[0, 0], h[1, 1]] if diag else h.tolist()}
 
     def __repr__(self) -> str:
         return (f"QuadraticField(peak={self.peak}, center={self.center.tolist()}, "
@@ -304,9 +295,6 @@ class GaussianField(Field):
     def components(self) -> list[Component]:
         return [Component(KIND_GAUSSIAN, [self.peak, *self.center, *self.sigma])]
 
-    def to_config(self) -> dict:
-        return {"type": "gaussian", "peak": self.peak, "center": self.center.tolist(),
-                "sigma": self.sigma.tolist()}
 
 
 class LightField(Field):
@@ -343,9 +331,6 @@ class LightField(Field):
             comps.append(Component(KIND_CONSTANT, [self.ambient]))
         return comps
 
-    def to_config(self) -> dict:
-        return {"type": "light", "intensity": self.intensity, "center": self.center.tolist(),
-                "height": self.height, "ambient": self.ambient}
 
 
 class MapField(Field):
@@ -400,9 +385,6 @@ class MapField(Field):
         return [Component(KIND_MAP, [*self.origin, *self.spacing, float(nx), float(ny),
                                      *self.values.ravel().tolist()])]
 
-    def to_config(self) -> dict:
-        return {"type": "map", "path": self.source, "origin": self.origin.tolist(),
-                "spacing": self.spacing.tolist()}
 
 
 class SumField(Field):
@@ -428,8 +410,6 @@ class SumField(Field):
     def components(self) -> list[Component]:
         return [c for f in self.fields for c in f.components()]
 
-    def to_config(self) -> dict:
-        return {"type": "sum", "components": [f.to_config() for f in self.fields]}
 
 
 class ScaledField(Field):
@@ -463,8 +443,6 @@ class ScaledField(Field):
             comps.append(Component(KIND_CONSTANT, [self.offset]))
         return comps
 
-    def to_config(self) -> dict:
-        return {**self.field.to_config(), "scale": self.scale, "offset": self.offset}
 
 
 class MovingSource(Field):
@@ -520,7 +498,3 @@ class MovingSource(Field):
         return [Component(c.kind, c.params, c.scale, (mode, self._shift))
                 for c in self.field.components()]
 
-    def to_config(self) -> dict:
-        return {**self.field.to_config(), "moving": {
-            "mode": self.mode, "times": self.times.tolist(),
-            "positions": self.positions.tolist()}}

@@ -70,7 +70,7 @@ def gradient_rms_error(run: RunResult, field: Field, t0: float = 5.0, t1: float 
 def readings(scenario: Scenario, controller: str = "gekf") -> list[ReadingResult]:
     """Run the scenario's design with the default reading, each literal reading alone, and all
     literal readings together."""
-    field = scenario.field.build()
+    field = scenario.built_field()
     variants = [("", "default (corrected) readings", {})] + READINGS + \
         [("all", "every literal reading together", ALL_PAPER)]
     out = []
@@ -108,7 +108,7 @@ def reproduce(out: str | Path) -> Path:
     sc = load_scenario("paper-sim")
     runs = run_scenario(sc)
     by = {r.controller: r for r in runs}
-    field = sc.field.build()
+    field = sc.built_field()
     plotting.save(plotting.paper_figure(runs, field, "paper-sim: proposed (red) vs baseline "
                                         "(blue)"), out / "paper-sim.png")
     plotting.save(plotting.signals_figure(runs), out / "paper-sim-signals.png")
@@ -172,7 +172,7 @@ def _scenario_runs(name: str, out: Path, all_runs: dict | None, controllers=None
     if all_runs is None:
         return sc, {r.controller: r for r in runs}
     all_runs[name] = runs
-    field = sc.field.build()
+    field = sc.built_field()
     plotting.save(plotting.paper_figure(runs, field, name), out / f"{name}.png")
     robot = sc.robot.build()
     limits = (robot.max_linear, robot.max_angular) if hasattr(robot, "max_linear") else None
@@ -267,7 +267,7 @@ def tb3_statistics(out: Path, all_runs: dict) -> list[str]:
     sc = load_scenario("tb3-light")
     runs = run_batch(sc, make_specs(["gekf", "durr"], range(TB3_RUNS)))
     start = np.asarray(sc.robot.start)
-    gap = float(np.linalg.norm(start - sc.field.build().source_position()))
+    gap = float(np.linalg.norm(start - sc.built_field().source_position()))
     bound = gap / 0.22
     lines += ["| scenario | controller | reached within 0.1 m by 120 s | median time (s) | "
               "median / straight-line bound | median final distance (m) |",

@@ -15,7 +15,15 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from . import variation
 from .controllers import REGISTRY, Controller, controller_class
@@ -215,6 +223,19 @@ class Scenario(_Strict):
     controllers: dict[str, dict[str, Any]] = Field(min_length=1)
     vary: dict[str, Any] = Field(default_factory=dict, description="what a family draws per "
                                  "seed (see sourceseek.variation)")
+    _built: dict[str, Any] = PrivateAttr(default_factory=dict)   # the field, built once
+
+    def built_field(self) -> ScalarField:
+        """The field, built once per scenario (a map is read from its file once, not per run)."""
+        if "field" not in self._built:
+            self._built["field"] = self.field.build()
+        return self._built["field"]
+
+    def source_at_start(self) -> Any:
+        """The source's position at time 0 (found once: for a sum it is a numerical search)."""
+        if "source" not in self._built:
+            self._built["source"] = self.built_field().source_position(0.0)
+        return self._built["source"]
 
     @field_validator("controllers")
     @classmethod
@@ -285,7 +306,7 @@ class Scenario(_Strict):
         values = variation.draw_values(self.vary, seed)
         data = variation.apply(self._fixed_data(), values)
         world = Scenario(**data)
-        start = variation.start_from_source(world.field.build().source_position(0.0), values)
+        start = variation.start_from_source(world.source_at_start(), values)
         if start is not None:
             data["robot"]["start"] = list(start)
             world = Scenario(**data)
@@ -293,7 +314,7 @@ class Scenario(_Strict):
 
     def start_distance(self) -> float:
         """Distance from the start to the source at time 0 (m)."""
-        src = self.field.build().source_position(0.0)
+        src = self.source_at_start()
         return float(math.hypot(self.robot.start[0] - src[0], self.robot.start[1] - src[1]))
 
     def straight_line_bound(self) -> float | None:
@@ -314,7 +335,7 @@ class Scenario(_Strict):
             return self.world(seed).simulate(controller, seed=seed, duration=duration,
                                              noise=noise, log_every=log_every,
                                              controller_signals=controller_signals)
-        return simulate(controller, self.field.build(), self.robot.build(),
+        return simulate(controller, self.built_field(), self.robot.build(),
                         duration or self.duration, clock=self.clock, plant_step=self.plant_step,
                         noise=noise or self.noise.build(), sensor=self.sensor.build(),
                         seed=self.seed if seed is None else seed, log_every=log_every,
@@ -391,7 +412,9 @@ def read_toml(name_or_path: str | Path, what: str, folder: str,
     """A built-in ``what`` (a TOML file in the package's ``folder``) by name, or a file by
     path: ``(data, source name for messages, path)``."""
     path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
+    # a built-in name wins over a folder of the same name (``--out paper-sim``), not a file
+    builtin_name = str(name_or_path) in builtin and not path.is_file()
+    if not builtin_name and (path.suffix == ".toml" or path.exists()):
         if not path.is_file():
             raise ScenarioError(f"{what} file {str(path)!r} does not exist; built-in "
                                 f"{what}s: {', '.join(builtin)}")

@@ -358,8 +358,7 @@ class SeekNode(Node):
         return response
 
     def _srv_reset(self, request: Any, response: Any) -> Any:
-        self._t_start = None          # the next reading starts the design afresh
-        self._pending = None
+        self._new_run()               # the next reading starts the design afresh, as a new run
         response.success, response.message = True, f"{self.controller.name} reset"
         return response
 
