@@ -17,6 +17,30 @@ def _f(x, fmt):
     return "-" if x is None else format(x, fmt)
 
 
+KAPPAS = (0.0, 0.5, 1.0)
+
+
+def kappa_section() -> list[str]:
+    """gekf's one departure from the printed equations, measured on the suites: the reach rate
+    of each objective_gain_exponent (0 = eq. extended_system as printed) per family."""
+    from sourceseek.batch import make_specs, run_batch
+    out = ["## gekf's objective_gain_exponent on the suites", "",
+           "The paper's design keeps its printed reading where it works; kappa = 0 (eq. "
+           "extended_system as printed) is not the default because on the suites it reaches "
+           f"less often than 0.5 wherever there is noise. Reach rate, {RUNS} runs per family:",
+           "", "| suite | family | " + " | ".join(f"kappa = {k:g}" for k in KAPPAS) + " |",
+           "|---|---|" + "---|" * len(KAPPAS)]
+    for name in builtin_suites():
+        for fam, sc in load_suite(name).families.items():
+            sets = {f"{k:g}": {"objective_gain_exponent": k} for k in KAPPAS}
+            res = run_batch(sc, make_specs(["gekf"], range(RUNS), sets))
+            rates = [sum(r.metrics.reached for r in res if r.spec.label == f"{k:g}") / RUNS
+                     for k in KAPPAS]
+            print(f"  gekf kappa on {name}/{fam}: " + ", ".join(f"{r:.0%}" for r in rates))
+            out.append(f"| {name} | {fam} | " + " | ".join(f"{r:.0%}" for r in rates) + " |")
+    return out
+
+
 def main() -> None:
     lines = ["# Benchmark suites", "",
              "Written by `make bench` (`benchmarks/bench_suites.py`): every built-in suite at "
@@ -51,6 +75,7 @@ def main() -> None:
                   f"{n} runs in {wall:.1f} s on this machine.", ""]
     print(f"all suites: {total:.1f} s")
     lines.append(f"All suites: {total:.1f} s wall on the machine that wrote this page.")
+    lines += ["", *kappa_section()]
     DOC.write_text("\n".join(lines) + "\n")
     print(f"written: {DOC}")
 
