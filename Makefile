@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 OUT    ?= out
 
-.PHONY: run test bench lint clean install
+.PHONY: run test test-fast bench lint clean install
 
 $(BIN)/sourceseek: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,14 +17,18 @@ install: $(BIN)/sourceseek
 run: install
 	$(BIN)/sourceseek reproduce --out $(OUT)
 
-test: install
+test: install lint
 	$(BIN)/python -m pytest -q
+
+test-fast: install
+	$(BIN)/python -m pytest -q -x -m "not slow and not ros"
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py
 
 lint: install
 	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/codespell src tests benchmarks docs examples README.md
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

@@ -35,3 +35,11 @@ def ros_context():
     rclpy.init(context=ctx)
     yield ctx
     rclpy.shutdown(context=ctx)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test in a ``test_ros_*`` module is a ``ros`` test (``make test-fast`` skips them,
+    with the ``slow`` ones)."""
+    for item in items:
+        if item.module.__name__.split(".")[-1].startswith("test_ros_"):
+            item.add_marker(pytest.mark.ros)

@@ -53,6 +53,7 @@ def test_kernels_and_signal_names_must_agree():
         type("Bad", (Controller,), {"kernels": Durr.kernels, "signal_names": ("a", "b", "c")})
 
 
+@pytest.mark.slow   # compiles a whole closed loop, uncached
 def test_a_design_defined_elsewhere_runs_through_a_built_runner():
     class MyDurr(Durr):   # the same kernels: the registered, cached runner
         name = "my-durr"

@@ -1,6 +1,7 @@
 import json
 import tomllib
 
+import pytest
 from typer.testing import CliRunner
 
 from sourceseek.cli import app
@@ -64,6 +65,7 @@ def test_run_scenario_file_with_typo(tmp_path):
     assert res.exit_code == 2 and "noise.sdt" in res.output
 
 
+@pytest.mark.slow
 def test_run_animate_writes_a_gif(tmp_path):
     from PIL import Image
     res = runner.invoke(app, ["run", "paper-sim", "-c", "gekf", "--duration", "5", "--animate",
