@@ -113,3 +113,33 @@ def test_a_map_field_is_read_once_per_scenario(tmp_path, monkeypatch):
     for seed in range(3):
         sc.simulate(Durr(), seed=seed, duration=0.5)
     assert len(calls) == 1
+
+
+@pytest.mark.parametrize(("key", "value", "needle"), [
+    ("name", "../../x", "name: must be 1-100 letters"),
+    ("name", "/tmp/abs", "name: must be 1-100 letters"),
+    ("name", "", "name: must be 1-100 letters"),
+    ("name", "a..b", "without '..'"),
+    ("duration", True, "duration: must be a number, not bool True"),
+    ("duration", "10", "duration: must be a number, not str '10'"),
+    ("duration", float("inf"), "duration: Input should be a finite number"),
+    ("plant_step", float("nan"), "plant_step: Input should be a finite number"),
+])
+def test_unsafe_names_and_coerced_or_non_finite_numbers_fail_at_load(key, value, needle):
+    data = load_scenario("tb3-light").model_dump(mode="json", exclude_none=True)
+    data[key] = value
+    with pytest.raises(ScenarioError) as exc:
+        parse_scenario(data)
+    assert needle in str(exc.value)
+    assert all(len(line) < 300 for line in str(exc.value).splitlines())   # one short line each
+
+
+def test_design_parameters_refuse_strings_booleans_and_non_finite_values():
+    from sourceseek.controllers import GekfEsc
+    from sourceseek.errors import ParameterError
+    for kw, needle in (({"sample_time": "0.1"}, "sample_time = '0.1'"),
+                       ({"substeps": True}, "substeps = True"),
+                       ({"turn_rate": float("nan")}, "turn_rate = nan; allowed: a finite number"),
+                       ({"adaptation_rate": float("inf")}, "adaptation_rate = inf")):
+        with pytest.raises(ParameterError, match=needle.replace("(", r"\(").replace(".", r"\.")):
+            GekfEsc(**kw)

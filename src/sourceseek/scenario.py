@@ -9,6 +9,7 @@ for, a built-in name or a path to a file will do.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -16,8 +17,6 @@ from typing import Annotated, Any, Literal
 
 import tomli_w
 from pydantic import (
-    BaseModel,
-    ConfigDict,
     Field,
     PrivateAttr,
     ValidationError,
@@ -43,10 +42,11 @@ from .results import RunResult
 from .robots import DifferentialDrive, Unicycle
 from .sensors import MeasurementNoise, SensorModel
 from .sim import simulate
+from .strict import StrictModel
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class _Strict(StrictModel):
+    """Every table of a scenario (see :class:`sourceseek.strict.StrictModel`)."""
 
 
 class MovingConfig(_Strict):
@@ -206,10 +206,15 @@ class SensorConfig(_Strict):
                            self.position_noise)
 
 
+# names become file names under --out: letters, digits, '.', '_', '-', no path, no '..'
+SAFE_NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$"
+
+
 class Scenario(_Strict):
     """A complete, runnable scenario."""
 
-    name: str
+    name: str = Field(description="also the stem of every file written for "
+                      "it: letters, digits, '.', '_', '-' (no path separators, no '..')")
     description: str = ""
     duration: float = Field(gt=0, description="run length, s")
     clock: Literal["continuous", "sampled"] = "continuous"
@@ -236,6 +241,15 @@ class Scenario(_Strict):
         if "source" not in self._built:
             self._built["source"] = self.built_field().source_position(0.0)
         return self._built["source"]
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v: str) -> str:
+        if not re.fullmatch(SAFE_NAME, v) or ".." in v:
+            raise ValueError("must be 1-100 letters, digits, '.', '_' or '-', starting with a "
+                             "letter or digit, without '..' (it names the files written under "
+                             "--out)")
+        return v
 
     @field_validator("controllers")
     @classmethod
@@ -391,9 +405,13 @@ def format_validation(exc: ValidationError, title: str, spelling_hint: str) -> s
         elif err["type"] == "missing":
             lines.append(f"  missing key {key!r}")
         else:
-            got = err.get("input")
             msg = err["msg"].removeprefix("Value error, ")
-            lines.append(f"  {key}: {msg} (got {got!r})")
+            if not key or isinstance(err.get("input"), dict):   # a table's own check
+                lines.append(f"  {key + ': ' if key else ''}{msg}")
+                continue
+            got = repr(err.get("input"))
+            got = got if len(got) <= 60 else got[:57] + "..."
+            lines.append(f"  {key}: {msg} (got {got})")
     return "\n".join(lines)
 
 

@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from ..errors import ParameterError
 from ..kernels import S_OMEGA, S_V, XC_SIZE, ControllerKernels, accept_measurement
+from ..strict import StrictModel, numeric
 
 
 @dataclass(frozen=True)
@@ -39,10 +40,11 @@ class PointCommand:
     vy: float
 
 
-class ParamsModel(BaseModel):
+class ParamsModel(StrictModel):
     """Base for parameter sets: keyword names that read as words, validated at construction."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True,
+                              allow_inf_nan=False)
 
     @classmethod
     def build(cls, owner: str, **values: Any) -> ParamsModel:
@@ -51,7 +53,11 @@ class ParamsModel(BaseModel):
             return cls(**values)
         except ValidationError as exc:
             err = exc.errors()[0]
-            name = ".".join(str(x) for x in err["loc"]) or "?"
+            if not err["loc"]:   # the model's own check names the parameter in its message
+                name = err["msg"].removeprefix("Value error, ").split(":")[0]
+                raise ParameterError(owner, name, values.get(name),
+                                     "a number (not a string or a boolean)") from None
+            name = ".".join(str(x) for x in err["loc"])
             if err["type"] == "extra_forbidden":
                 known = ", ".join(cls.model_fields)
                 raise ParameterError(owner, name, err.get("input"),
@@ -73,7 +79,9 @@ def _describe_allowed(field: Any) -> str:
         return "one of " + ", ".join(repr(c) for c in choices)
     desc = (field.description or "").strip()
     rng = " and ".join(parts)
-    return (f"a number {rng}" if rng else "a valid value") + (f" ({desc})" if desc else "")
+    what = (f"a finite number {rng}" if rng
+            else "a finite number" if numeric(ann) else "a valid value")
+    return what + (f" ({desc})" if desc else "")
 
 
 def option_code(params: BaseModel, name: str) -> float:

@@ -17,9 +17,7 @@ from types import SimpleNamespace
 from typing import Annotated, Any, Literal
 
 from pydantic import (
-    BaseModel,
     BeforeValidator,
-    ConfigDict,
     Field,
     ValidationError,
     field_validator,
@@ -30,6 +28,7 @@ from ..controllers import REGISTRY, Controller, controller_class
 from ..errors import ParameterError, SourceseekError
 from ..robots import PRESETS
 from ..scenario import FieldConfig, format_validation, load_scenario
+from ..strict import StrictModel
 
 # The message types each input and output takes; short forms (std_msgs/Float32) are accepted.
 MEASUREMENT_TYPES = ("sensor_msgs/msg/Illuminance", "std_msgs/msg/Float32", "std_msgs/msg/Float64",
@@ -67,8 +66,8 @@ PoseType = _message_type(POSE_TYPES, "pose")
 CommandType = _message_type(COMMAND_TYPES, "command")
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class _Strict(StrictModel):
+    """Every section of the node's file (see :class:`sourceseek.strict.StrictModel`)."""
 
 
 class ControllerSection(_Strict):
