@@ -73,3 +73,39 @@ def test_run_animate_writes_a_gif(tmp_path):
     assert res.exit_code == 0, res.output
     gif = Image.open(tmp_path / "paper-sim-gekf.gif")
     assert gif.n_frames == 120
+
+
+def test_outputs_are_checked_before_any_work(tmp_path):
+    afile = tmp_path / "a-file"
+    afile.write_text("x")
+    runner = CliRunner()
+    for args, needle in ((["--out", str(afile)], "--out"),
+                         (["--no-plot", "--json", str(tmp_path)], "is a folder"),
+                         (["--no-plot", "--csv", "--out", str(afile / "sub")],
+                          "cannot be created")):
+        res = runner.invoke(app, ["run", "tb3-light", "--duration", "1", *args])
+        assert res.exit_code == 2 and needle in " ".join(res.output.split()), res.output
+    (tmp_path / "bags" / "tb3-light-gekf").mkdir(parents=True)
+    res = runner.invoke(app, ["run", "tb3-light", "--duration", "1", "--out", str(tmp_path / "o"),
+                              "--json", str(tmp_path / "o" / "m.json"),
+                              "--bag", str(tmp_path / "bags")])
+    assert res.exit_code == 2 and "already exists" in " ".join(res.output.split())
+    assert not (tmp_path / "o").exists()        # the refusal wrote nothing
+
+
+def test_written_files_are_whole_or_absent(tmp_path, monkeypatch):
+    from sourceseek.output import write_with
+
+    def broken(tmp):
+        tmp.write_text("half")
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        write_with(tmp_path / "out.csv", broken)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_long_run_draws_its_figure(tmp_path):
+    res = CliRunner().invoke(app, ["run", "paper-sim", "-c", "durr", "--duration", "3000",
+                                   "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "paper-sim.png").stat().st_size > 10_000

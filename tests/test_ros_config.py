@@ -120,3 +120,28 @@ def test_run_bag_refuses_a_holonomic_design(tmp_path):
     res = CliRunner().invoke(app, ["run", "paper-sim", "-c", "single-integrator", "--duration",
                                    "1", "--no-plot", "--bag", str(tmp_path / "b")])
     assert res.exit_code == 2 and "holonomic" in res.output
+
+
+def test_duplicate_keys_and_binary_files_are_refused(tmp_path):
+    from sourceseek.ros.config import load_seek_config
+    dup = tmp_path / "dup.yaml"
+    dup.write_text("controller:\n  design: gekf\ncontroller:\n  design: durr\n")
+    with pytest.raises(ConfigError, match="key 'controller' is given twice"):
+        load_seek_config(dup)
+    binary = tmp_path / "bin.yaml"
+    binary.write_bytes(b"\xff\xfe\x00\x01")
+    with pytest.raises(ConfigError, match="not UTF-8 text"):
+        load_seek_config(binary)
+
+
+def test_binary_and_deeply_nested_scenario_files_are_exit_2(tmp_path):
+    from typer.testing import CliRunner
+
+    from sourceseek.cli import app
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\xff\xfe\x00\x01")
+    deep = tmp_path / "deep.toml"
+    deep.write_text("a = " + "[" * 50000 + "]" * 50000)
+    for path, needle in ((binary, "not UTF-8 text"), (deep, "nested too deeply")):
+        res = CliRunner().invoke(app, ["run", str(path), "--no-plot"])
+        assert res.exit_code == 2 and needle in " ".join(res.output.split())

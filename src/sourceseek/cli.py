@@ -14,6 +14,7 @@ from rich.table import Table
 
 from .controllers import REGISTRY
 from .errors import SourceseekError
+from .output import check_file, check_folder, check_new_folder, write_text
 from .results import RunResult
 from .scenario import builtin_names, load_scenario, run_scenario
 
@@ -95,13 +96,21 @@ def run(
         if duration is not None and not duration > 0:
             raise SourceseekError(f"--duration must be > 0 s; got {duration}")
         sc = load_scenario(scenario)
+        # every output checked before any work: a refusal writes nothing
+        if csv or animate or not no_plot:
+            check_folder(out, "--out")
+        if json_file is not None:
+            check_file(json_file, "--json")
+        if bag is not None:
+            check_folder(bag, "--bag")
+            for name in controller or list(sc.controllers):
+                check_new_folder(bag / f"{sc.name}-{name}", "the bag folder")
         runs = run_scenario(sc, controller, seed=seed, duration=duration)
     except SourceseekError as exc:
         _fail(exc)
     console.print(metrics_table(runs, f"{sc.name} (seed {runs[0].seed})"))
     if json_file is not None:
-        json_file.parent.mkdir(parents=True, exist_ok=True)
-        json_file.write_text(json.dumps(
+        write_text(json_file, json.dumps(
             {"scenario": sc.name, "runs": [r.to_json_dict() for r in runs]}, indent=2))
         console.print(f"metrics: {json_file}")
     if csv:
@@ -173,6 +182,7 @@ def compare(
     from .compare import write_figures
     try:
         sc = load_scenario(scenario)
+        _check_outputs(out, no_plot, json_file)
         names = controller or list(sc.controllers)
         with Progress(console=err_console, transient=True) as bar:
             task = bar.add_task(f"{sc.name}: {len(names)} x {runs} runs",
@@ -184,12 +194,19 @@ def compare(
     console.print(stats_table(cmp, f"{sc.name}: {runs} runs per controller, noise std "
                                    f"{cmp.noise.std:g}"))
     if json_file is not None:
-        json_file.parent.mkdir(parents=True, exist_ok=True)
-        json_file.write_text(json.dumps(cmp.to_json_dict(), indent=2))
+        write_text(json_file, json.dumps(cmp.to_json_dict(), indent=2))
         console.print(f"metrics: {json_file}")
     if not no_plot:
         for path in write_figures(cmp, out):
             console.print(f"figure: {path}")
+
+
+def _check_outputs(out: Path, no_plot: bool, json_file: Path | None) -> None:
+    """The figure folder and the JSON file can be written (before any run)."""
+    if not no_plot:
+        check_folder(out, "--out")
+    if json_file is not None:
+        check_file(json_file, "--json")
 
 
 def benchmark_table(stats, title: str) -> Table:
@@ -228,6 +245,7 @@ def benchmark(
     results = []
     try:
         suites = [load_suite(name) for name in (suite or builtin_suites())]
+        _check_outputs(out, no_plot, json_file)
         for su in suites:
             names = controller or list(su.designs)
             n = su.runs if runs is None else runs
@@ -242,9 +260,8 @@ def benchmark(
     except SourceseekError as exc:
         _fail(exc)
     if json_file is not None:
-        json_file.parent.mkdir(parents=True, exist_ok=True)
-        json_file.write_text(json.dumps({"suites": [r.to_json_dict() for r in results]},
-                                        indent=2))
+        write_text(json_file, json.dumps({"suites": [r.to_json_dict() for r in results]},
+                                         indent=2))
         console.print(f"metrics: {json_file}")
     if not no_plot:
         from . import plotting

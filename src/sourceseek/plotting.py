@@ -8,6 +8,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
+# long paths are drawn in chunks (Agg's own fix for "Exceeded cell block limit")
+matplotlib.rcParams["agg.path.chunksize"] = 10000
+MAX_POINTS = 50_000   # a line is drawn from at most this many of its samples
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
@@ -25,6 +28,11 @@ def _shown(a: np.ndarray, limit: float = 1e6) -> np.ndarray:
     """The values a figure can draw: a diverged run's inf and 1e250 become gaps."""
     a = np.asarray(a, dtype=float)
     return np.where(np.isfinite(a) & (np.abs(a) < limit), a, np.nan)
+
+
+def _stride(n: int) -> slice:
+    """Every k-th of ``n`` samples, so that at most MAX_POINTS are drawn (and the last)."""
+    return slice(None, None, max(1, -(-n // MAX_POINTS)))
 
 
 def style(name: str, index: int = 0) -> tuple[str, str]:
@@ -45,17 +53,19 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
     for i, run in reversed(list(enumerate(runs))):
         colour, label = style(run.controller, i)
         z = 3 + len(runs) - i
-        x, y = _shown(run["x"], 1e3), _shown(run["y"], 1e3)
-        ax_x.plot(run.time, x, color=colour, lw=0.8, label=label, zorder=z)
-        ax_y.plot(run.time, y, color=colour, lw=0.8, label=label, zorder=z)
+        k = _stride(run.time.size)
+        x, y = _shown(run["x"][k], 1e3), _shown(run["y"][k], 1e3)
+        ax_x.plot(run.time[k], x, color=colour, lw=0.8, label=label, zorder=z)
+        ax_y.plot(run.time[k], y, color=colour, lw=0.8, label=label, zorder=z)
         ax_xy.plot(x, y, color=colour, lw=0.6, label=label, zorder=z)
         stop = run.metrics.stop_time_s
         if stop is not None:
             for ax in (ax_x, ax_y):
                 ax.axvline(stop, color=colour, ls=":", lw=1)
     track = np.broadcast_to(src, (runs[0].time.size, 2)) if src.ndim == 1 else src
+    k0 = _stride(runs[0].time.size)
     for ax, k, name in ((ax_x, 0, "x"), (ax_y, 1, "y")):
-        ax.plot(runs[0].time, track[:, k], color="k", ls="--", lw=0.8)   # the source
+        ax.plot(runs[0].time[k0], track[k0, k], color="k", ls="--", lw=0.8)   # the source
         ax.set_xlabel("t (s)")
         ax.set_ylabel(f"{name} (m)")
         ax.grid(alpha=0.3)
@@ -154,12 +164,13 @@ def animate(run: RunResult, field: Field, path: str | Path, frames: int = 120,
 
 
 def save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
-    """Write ``fig`` to ``path`` (PNG) and close it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    """Write ``fig`` to ``path`` (PNG, whole or not at all) and close it."""
+    from .output import write_with
+
+    try:
+        return write_with(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
+    finally:
+        plt.close(fig)
 
 
 def distance_band_figure(groups: dict[str, list[dict]], radius: float) -> Figure:

@@ -63,9 +63,11 @@ class RunResult:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write every signal as a CSV column (header = signal names)."""
+        from .output import atomic_path
+
         path = Path(path)
         names = list(self.signals)
-        with path.open("w", newline="") as fh:
+        with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(names)
             cols = np.column_stack([self.signals[n] for n in names])

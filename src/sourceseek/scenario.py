@@ -218,7 +218,7 @@ class Scenario(_Strict):
     description: str = ""
     duration: float = Field(gt=0, description="run length, s")
     clock: Literal["continuous", "sampled"] = "continuous"
-    plant_step: float = Field(1e-3, gt=0, le=1e-2, description="largest plant step, s")
+    plant_step: float = Field(1e-3, ge=1e-6, le=1e-2, description="largest plant step, s")
     metric_radius: float = Field(DEFAULT_RADIUS, gt=0, description="radius of 'at the source', m")
     seed: int = 0
     field: FieldConfig
@@ -436,7 +436,13 @@ def read_toml(name_or_path: str | Path, what: str, folder: str,
         if not path.is_file():
             raise ScenarioError(f"{what} file {str(path)!r} does not exist; built-in "
                                 f"{what}s: {', '.join(builtin)}")
-        text, source = path.read_text(), str(path)
+        try:
+            text, source = path.read_bytes().decode("utf-8"), str(path)
+        except UnicodeDecodeError:
+            raise ScenarioError(f"{what} file {str(path)!r} is not UTF-8 text") from None
+        except OSError as exc:
+            raise ScenarioError(f"{what} file {str(path)!r} cannot be read: "
+                                f"{exc.strerror}") from None
     else:
         name = str(name_or_path)
         if name not in builtin:
@@ -447,6 +453,8 @@ def read_toml(name_or_path: str | Path, what: str, folder: str,
         return tomllib.loads(text), source, path
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{what} {source} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{what} {source} is nested too deeply to read") from None
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

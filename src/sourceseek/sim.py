@@ -34,6 +34,8 @@ from .runners import runner_for
 from .sensors import MeasurementNoise, SensorModel
 
 Clock = Literal["continuous", "sampled"]
+MAX_MEMORY = 2 * 2**30     # bytes a run may hold (its noise draws and its log)
+MAX_STEPS = 2e10           # plant steps a run may take (minutes of compiled loop)
 CLOCKS = ("continuous", "sampled")
 
 
@@ -92,8 +94,8 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
         raise ParameterError("simulate", "clock", clock, "one of 'continuous', 'sampled'")
     if not (math.isfinite(duration) and duration > 0):
         raise ParameterError("simulate", "duration", duration, "a number > 0 (s)")
-    if not (math.isfinite(plant_step) and 0 < plant_step <= 1e-2):
-        raise ParameterError("simulate", "plant_step", plant_step, "a number in (0, 0.01] s")
+    if not (math.isfinite(plant_step) and 1e-6 <= plant_step <= 1e-2):
+        raise ParameterError("simulate", "plant_step", plant_step, "a number in [1e-6, 0.01] s")
     if int(log_every) < 1:
         raise ParameterError("simulate", "log_every", log_every, "an integer >= 1")
     dt = float(controller.params.sample_time)
@@ -110,10 +112,23 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     if holonomic and not robot.ideal:
         raise ParameterError("simulate", "robot", type(robot).__name__,
                              f"an ideal robot for {controller.name}, a holonomic design")
-    noise_arr = draw_noise(noise, sensor, robot, n_samples + 1, seed)
     k = controller.kernels
     n_rows = n_samples // int(log_every) + 2
     n_log = k.n_log if controller_signals else 0
+    need = 8 * (4 * (n_samples + 1) + n_rows * (N_BASE + n_log))
+    if need > MAX_MEMORY:
+        raise ParameterError("simulate", "duration", duration,
+                             f"a run needing at most {MAX_MEMORY / 2**30:.0f} GiB; this one "
+                             f"needs {need / 2**30:.1f} GiB for {n_samples} samples (shorten "
+                             "it, or keep every n-th sample with log_every)")
+    if n_samples * n_sub > MAX_STEPS:
+        raise ParameterError("simulate", "plant_step", plant_step,
+                             f"at most {MAX_STEPS:.0e} plant steps per run; this one needs "
+                             f"{n_samples * n_sub:.2e} (a larger plant_step or a shorter run)")
+    if sensor.delay > n_samples:
+        raise ParameterError("simulate", "sensor.delay", sensor.delay,
+                             f"at most the run's {n_samples} samples")
+    noise_arr = draw_noise(noise, sensor, robot, n_samples + 1, seed)
     out = np.empty((n_rows, N_BASE + n_log))
     start = np.array([robot.start[0], robot.start[1], robot.heading, 0.0])
     robot_cfg = robot.kernel_config()

@@ -242,11 +242,29 @@ def load_seek_config(path: str | Path) -> SeekConfig:
     """Read and validate a YAML parameter file."""
     import yaml
 
+    class _UniqueKeys(yaml.SafeLoader):
+        """A YAML loader that refuses a key written twice (the last would silently win)."""
+
+    def _mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
+        seen = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is given twice", key_node.start_mark)
+            seen.add(key)
+        return loader.construct_mapping(node)
+
+    _UniqueKeys.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"parameter file {str(path)!r} does not exist")
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"parameter file {path} is not valid YAML: {exc}") from None
+        data = yaml.load(path.read_bytes().decode("utf-8"), Loader=_UniqueKeys)  # noqa: S506
+    except UnicodeDecodeError:
+        raise ConfigError(f"parameter file {path} is not UTF-8 text") from None
+    except (yaml.YAMLError, RecursionError) as exc:
+        raise ConfigError(f"parameter file {path} is not valid YAML: "
+                          f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                          ) from None
     return parse_seek_config(data, str(path))
