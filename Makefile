@@ -4,18 +4,25 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 OUT    ?= out
 
-.PHONY: run test test-fast bench lint clean install
+.PHONY: run test test-fast bench lint docs clean install
 
 $(BIN)/sourceseek: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test,ros]"
+	$(BIN)/pip install --quiet -e ".[test,ros,docs]"
 	@touch $@
 
 install: $(BIN)/sourceseek
 
 run: install
 	$(BIN)/sourceseek reproduce --out $(OUT)
+	$(BIN)/python tools/readme_results.py $(OUT)/summary.md README.md
+
+# the docs site, strict: the generated pages (CLI, keys, parameters) and make run's report
+docs: install
+	@test -f $(OUT)/report.md || $(BIN)/sourceseek reproduce --out $(OUT)
+	$(BIN)/python tools/gen_docs.py $(OUT)
+	$(BIN)/mkdocs build --strict --quiet
 
 test: install lint
 	$(BIN)/python -m pytest -q
@@ -31,4 +38,4 @@ lint: install
 	$(BIN)/codespell src tests benchmarks docs examples README.md
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache
+	rm -rf $(VENV) $(OUT) .pytest_cache site docs/reference docs/results

@@ -19,10 +19,12 @@ import numpy as np
 from . import plotting
 from .fields import Field
 from .metrics import Metrics, moves_reached
+from .output import write_text
 from .results import RunResult
 from .scenario import Scenario, load_scenario, run_scenario
 
-# Alternative readings of the paper's ambiguities (DESIGN.md section 2), as GEKF-design overrides.
+# Alternative readings of the paper's ambiguities (the ambiguity table of docs/paper.md), as
+# GEKF-design overrides.
 READINGS: list[tuple[str, str, dict]] = [
     ("#1", "J = x1 + x2 (literal signed sum, a clamped at 0)", {"j_mode": "signed_sum"}),
     ("#1", "J = |x1| + |x2|", {"j_mode": "abs_sum"}),
@@ -117,7 +119,8 @@ def reproduce(out: str | Path) -> Path:
         "## Simulation (`paper-sim`)", "",
         f"Quadratic field, start (2, 2), {sc.duration:.0f} s, {sc.clock} clock, plant RK4 at "
         f"{sc.plant_step * 1e3:g} ms, metric radius {sc.metric_radius} m.", "",
-        "![paper-sim](paper-sim.png)", "", "![signals](paper-sim-signals.png)", "",
+        "![paper-sim](paper-sim.png)", "", "![signals](paper-sim-signals.png)", ""]
+    claims = [
         "| the paper says | paper | ours (default readings) |", "|---|---|---|",
         f"| proposed design converges faster than the baseline | figure only | proposed within "
         f"{sc.metric_radius} m for good at {_fmt(g.time_to_source_s, unit=' s')}; baseline "
@@ -126,7 +129,8 @@ def reproduce(out: str | Path) -> Path:
         f"{g.residual_oscillation_m:.2g} m vs {d.residual_oscillation_m:.2g} m |",
         f"| the robot fully stops at the source | stated | stop at "
         f"{_fmt(g.stop_time_s, unit=' s')}, final distance {g.final_distance_m * 1e3:.2g} mm; "
-        f"baseline never stops |", "",
+        f"baseline never stops |"]
+    lines += [*claims, "",
         "| controller | time to source (s) | stop (s) | final distance (m) | residual (m) "
         "| path (m) |", "|---|---|---|---|---|---|",
         f"| proposed (gekf) | {_metrics_row(g)} |",
@@ -139,7 +143,8 @@ def reproduce(out: str | Path) -> Path:
     lines += ["",
         "### Each literal reading of the paper on its own", "",
         "The proposed design on `paper-sim` with the default readings, then with one literal "
-        "(`paper`) reading at a time, then with all of them (see the README's ambiguity table).",
+        "(`paper`) reading at a time, then with all of them (see the ambiguity table of "
+        "docs/paper.md).",
         "The last column is the RMS error of the GEKF's gradient estimate from 5 s to 60 s (the "
         "true gradient there has norm 0.3 to 2.5): it is where the readings differ most.", "",
         "| # | reading | time to source (s) | stop (s) | final distance (m) | residual (m) "
@@ -150,10 +155,11 @@ def reproduce(out: str | Path) -> Path:
     all_runs = {sc.name: runs}
     lines += [""] + experiments(out, all_runs)
     lines += ["", f"Wall time of this report: {time.perf_counter() - t0:.1f} s.", ""]
-    (out / "runs.json").write_text(json.dumps(
+    write_text(out / "runs.json", json.dumps(
         {name: [r.to_json_dict() for r in rs] for name, rs in all_runs.items()}, indent=2))
-    path = out / "report.md"
-    path.write_text("\n".join(lines))
+    # the table the README shows (make run puts it there, with tools/readme_results.py)
+    write_text(out / "summary.md", "\n".join(claims) + "\n")
+    path = write_text(out / "report.md", "\n".join(lines))
     return path
 
 
@@ -191,7 +197,7 @@ def experiments(out: Path, all_runs: dict) -> list[str]:
              "Each experiment runs as the paper ran it, with its own numbers, at 10 Hz with a "
              "zero-order hold: on an ideal unicycle (`-ideal`) and on a TurtleBot3 Burger "
              "(`-tb3`: 0.22 m/s, 2.84 rad/s, wheel limits, 0.01 truncation). Metric radius "
-             "0.1 m. The light layout is ours (the paper gives none): see the README.", ""]
+             "0.1 m. The light layout is ours (the paper gives none): see docs/paper.md.", ""]
     rows = ["| the paper reports | paper | ours | scenario, reading |", "|---|---|---|---|"]
     per = ["| scenario | controller | time to source (s) | stop (s) | final distance (m) | "
            "residual (m) | path (m) |", "|---|---|---|---|---|---|---|"]

@@ -1,6 +1,6 @@
 """The closed loop: field -> sensor -> controller -> robot, integrated at a fine plant step.
 
-Two clocks (DESIGN.md section 3):
+Two clocks:
 
 ``continuous``
     The paper's Simulink runs: the ESC law, the HPF and the adaptation evolve with the plant, in

@@ -21,9 +21,9 @@ over one sample ``[t1, t2]``:
 between samples (a robot) the displacement actually commanded is ``v(t1) dt`` and that is used
 instead (``dither_integral = "auto"``).
 
-Every ambiguity of the paper (the README's ambiguity table) is a parameter whose value
-``"paper"`` is the literal reading; the defaults are the corrected readings, chosen by
-measurement (README).
+Every ambiguity of the paper (the ambiguity table of docs/paper.md) is a parameter whose
+value ``"paper"`` is the literal reading; the defaults are the corrected readings, chosen by
+measurement (``out/report.md``, made by ``make run``).
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ class GekfEscParams(GekfDesignParams):
 
     turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
                              json_schema_extra={"symbol": "Omega"})
-    # -- readings of the paper's ambiguities (the README's table; "paper" = literal) -----------
+    # -- readings of the paper's ambiguities (docs/paper.md; "paper" = literal) ---------------
     j_mode: Literal["norm", "abs_sum", "signed_sum"] = Field(
         "norm", description="[#1] J from the two LBS entries; signed_sum is literal (a >= 0 kept)")
     pairing: Literal["fixed", "paper"] = Field(

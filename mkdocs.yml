@@ -1,0 +1,42 @@
+site_name: sourceseek
+site_description: Model-free source seeking by wheeled robots
+docs_dir: docs
+site_dir: site
+theme:
+  name: material
+  features: [navigation.sections, content.code.copy]
+nav:
+  - Home: index.md
+  - Using sourceseek: usage.md
+  - Command line: reference/cli.md
+  - Designs: designs.md
+  - Design parameters: reference/design-parameters.md
+  - The paper beside ours: paper.md
+  - Results (make run): results/report.md
+  - Scenarios: scenarios.md
+  - Scenario keys: reference/scenario-keys.md
+  - Fields, robots, sensors: simulator.md
+  - Benchmark suites: suites.md
+  - Benchmarks: benchmarks.md
+  - ROS 2: ros.md
+  - TurtleBot3 guide: turtlebot3.md
+  - Architecture and contributing: architecture.md
+  - API: api.md
+markdown_extensions:
+  - tables
+  - admonition
+  - pymdownx.superfences
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            heading_level: 3
+validation:
+  links:
+    not_found: warn
+    anchors: warn

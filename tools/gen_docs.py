@@ -1,0 +1,103 @@
+"""Write the generated pages of the docs site: the CLI reference (from the typer app), every
+scenario key and every design parameter (from the pydantic models), and the Results page (a
+copy of ``make run``'s report). ``make docs`` runs this before ``mkdocs build --strict``."""
+
+import shutil
+import subprocess
+import sys
+import typing
+from pathlib import Path
+
+from pydantic import BaseModel
+
+from sourceseek.controllers import REGISTRY
+from sourceseek.scenario import (
+    DifferentialConfig,
+    GaussianFieldConfig,
+    LightFieldConfig,
+    MapFieldConfig,
+    MovingConfig,
+    NoiseConfig,
+    QuadraticFieldConfig,
+    Scenario,
+    SensorConfig,
+    SumFieldConfig,
+    UnicycleConfig,
+)
+
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+REF = DOCS / "reference"
+
+
+def _type(ann) -> str:
+    text = str(ann).replace("typing.", "").replace("<class '", "").replace("'>", "")
+    return text.replace("sourceseek.scenario.", "").replace("|", "\\|")
+
+
+def _range(field) -> str:
+    parts = []
+    for m in field.metadata:
+        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            if getattr(m, attr, None) is not None:
+                parts.append(f"{sym} {getattr(m, attr)}")
+    if typing.get_origin(field.annotation) is typing.Literal:
+        parts.append("one of " + ", ".join(f"`{v}`" for v in typing.get_args(field.annotation)))
+    return ", ".join(parts)
+
+
+def model_table(model: type[BaseModel]) -> list[str]:
+    out = ["| key | type | default | allowed | meaning |", "|---|---|---|---|---|"]
+    for name, f in model.model_fields.items():
+        default = "required" if f.is_required() else f"`{f.default!r}`"
+        desc = (f.description or "").replace("|", "\\|")
+        out.append(f"| `{name}` | {_type(f.annotation)} | {default} | {_range(f)} | {desc} |")
+    return out
+
+
+def scenario_keys() -> str:
+    lines = ["# Scenario keys", "", "Generated from the models that validate a scenario file "
+             "(`sourceseek show NAME` prints a complete one). Every number must be finite and a "
+             "number (not a string or a boolean); unknown keys fail, naming the key.", ""]
+    for title, model in (("Top level", Scenario), ("[field], type = \"quadratic\"",
+                         QuadraticFieldConfig), ("[field], type = \"gaussian\"",
+                         GaussianFieldConfig), ("[field], type = \"light\"", LightFieldConfig),
+                         ("[field], type = \"map\"", MapFieldConfig), ("[field], type = \"sum\"",
+                         SumFieldConfig), ("[field.moving]", MovingConfig),
+                         ("[robot], type = \"unicycle\"", UnicycleConfig),
+                         ("[robot], type = \"differential\"", DifferentialConfig),
+                         ("[noise]", NoiseConfig), ("[sensor]", SensorConfig)):
+        lines += [f"## {title}", "", *model_table(model), ""]
+    lines += ["## [vary]", "", "A family's draws per seed: see "
+              "[the designs page](../designs.md#seek-from-anywhere-robust) and the module "
+              "`sourceseek.variation`.", ""]
+    return "\n".join(lines)
+
+
+def design_parameters() -> str:
+    lines = ["# Design parameters", "", "Generated from each design's parameter model "
+             "(`[controllers.NAME]` in a scenario, `controller.params` in the ROS node's file).",
+             ""]
+    for name, cls in REGISTRY.items():
+        lines += [f"## `{name}`", "", cls.summary + ".", "", *model_table(cls.Params), ""]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    REF.mkdir(parents=True, exist_ok=True)
+    subprocess.run([str(Path(sys.executable).parent / "typer"), "sourceseek.cli", "utils",
+                    "docs", "--name", "sourceseek", "--title", "Command-line reference",
+                    "--output", str(REF / "cli.md")], check=True, capture_output=True)
+    (REF / "scenario-keys.md").write_text(scenario_keys())
+    (REF / "design-parameters.md").write_text(design_parameters())
+    report = Path(sys.argv[1]) if len(sys.argv) > 1 else None
+    results = DOCS / "results"
+    if report is not None:
+        shutil.rmtree(results, ignore_errors=True)
+        results.mkdir()
+        for f in report.iterdir():
+            if f.suffix in (".md", ".png"):
+                shutil.copy(f, results / f.name)
+
+
+if __name__ == "__main__":
+    main()
