@@ -76,12 +76,12 @@ def test_run_animate_writes_a_gif(tmp_path):
 
 
 def test_outputs_are_checked_before_any_work(tmp_path):
-    afile = tmp_path / "a-file"
-    afile.write_text("x")
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
     runner = CliRunner()
-    for args, needle in ((["--out", str(afile)], "--out"),
+    for args, needle in ((["--out", str(a_file)], "--out"),
                          (["--no-plot", "--json", str(tmp_path)], "is a folder"),
-                         (["--no-plot", "--csv", "--out", str(afile / "sub")],
+                         (["--no-plot", "--csv", "--out", str(a_file / "sub")],
                           "cannot be created")):
         res = runner.invoke(app, ["run", "tb3-light", "--duration", "1", *args])
         assert res.exit_code == 2 and needle in " ".join(res.output.split()), res.output
