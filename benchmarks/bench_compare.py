@@ -31,20 +31,31 @@ def measure(controllers: str, runs: int, cold: bool) -> dict:
         env = dict(os.environ)
         if cold:
             env["NUMBA_CACHE_DIR"] = tmp
-        out = subprocess.run([sys.executable, "-c", CHILD, controllers, str(runs)], env=env,
-                             check=True, capture_output=True, text=True)
+        out = subprocess.run(
+            [sys.executable, "-c", CHILD, controllers, str(runs)],
+            env=env,
+            check=True,
+            capture_output=True,
+            text=True,
+        )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
-    print(f"compare paper-sim-noisy --runs 200 on {os.cpu_count()} cores "
-          "(600 s runs, 1 ms plant step, per-run metrics at full rate)")
-    for label, names, cold in (("gekf + durr, cold (compile included)", "gekf,durr", True),
-                               ("gekf + durr, warm cache", "gekf,durr", False),
-                               ("all six designs, warm cache", "", False)):
+    print(
+        f"compare paper-sim-noisy --runs 200 on {os.cpu_count()} cores "
+        "(600 s runs, 1 ms plant step, per-run metrics at full rate)"
+    )
+    for label, names, cold in (
+        ("gekf + durr, cold (compile included)", "gekf,durr", True),
+        ("gekf + durr, warm cache", "gekf,durr", False),
+        ("all six designs, warm cache", "", False),
+    ):
         r = measure(names, 200, cold)
-        print(f"  {label:<40} {r['wall']:6.1f} s  {r['runs'] / r['wall']:5.1f} runs/s  "
-              f"peak {r['peak_mb']:.0f} MB  ({r['runs']} runs)")
+        print(
+            f"  {label:<40} {r['wall']:6.1f} s  {r['runs'] / r['wall']:5.1f} runs/s  "
+            f"peak {r['peak_mb']:.0f} MB  ({r['runs']} runs)"
+        )
 
 
 if __name__ == "__main__":

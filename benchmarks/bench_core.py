@@ -23,8 +23,14 @@ from sourceseek.scenario import load_scenario
 
 def compiled_run(scenario, duration):
     ctrl = scenario.make_controller("gekf")
-    return simulate(ctrl, scenario.field.build(), scenario.robot.build(), duration,
-                    clock=scenario.clock, plant_step=scenario.plant_step)
+    return simulate(
+        ctrl,
+        scenario.field.build(),
+        scenario.robot.build(),
+        duration,
+        clock=scenario.clock,
+        plant_step=scenario.plant_step,
+    )
 
 
 def solve_ivp_run(scenario, duration):
@@ -43,10 +49,15 @@ def solve_ivp_run(scenario, duration):
     def rhs(t, X):
         x, y, th, e, a = X
         f = field.value((x, y), t)
-        c = s[K.S_CEFF]   # the objective gain c (a / a0)^kappa, held over the sample
+        c = s[K.S_CEFF]  # the objective gain c (a / a0)^kappa, held over the sample
         v = s[K.S_GATE] * math.sqrt(w) * (c * (f - h * e) * math.sin(w * t) + a * math.cos(w * t))
-        return [v * math.cos(th), v * math.sin(th), s[K.S_OMEGA], -h * e + f,
-                -s[K.S_RATE] * (a - s[K.S_J])]
+        return [
+            v * math.cos(th),
+            v * math.sin(th),
+            s[K.S_OMEGA],
+            -h * e + f,
+            -s[K.S_RATE] * (a - s[K.S_J]),
+        ]
 
     n = int(round(duration / dt))
     for k in range(n + 1):
@@ -56,8 +67,9 @@ def solve_ivp_run(scenario, duration):
         X[3], X[4] = xc[0], xc[1]
         if k == n:
             break
-        sol = solve_ivp(rhs, (t, t + dt), X, method="RK45", max_step=scenario.plant_step,
-                        rtol=1e-8, atol=1e-10)
+        sol = solve_ivp(
+            rhs, (t, t + dt), X, method="RK45", max_step=scenario.plant_step, rtol=1e-8, atol=1e-10
+        )
         X = sol.y[:, -1].copy()
     return X
 
@@ -74,10 +86,14 @@ def main() -> None:
         walls.append(time.perf_counter() - t0)
     wall = statistics.median(walls)
     steps = int(round(sc.duration / sc.plant_step))
-    print(f"paper-sim, proposed design, {sc.duration:.0f} s at a {sc.plant_step * 1e3:g} ms "
-          f"RK4 plant step ({steps:,} steps), continuous clock")
-    print(f"  compiled loop: first call (compile or cache load) {first:.2f} s; "
-          f"run median of 5 {wall * 1e3:.0f} ms ({steps / wall / 1e6:.1f} M plant steps/s)")
+    print(
+        f"paper-sim, proposed design, {sc.duration:.0f} s at a {sc.plant_step * 1e3:g} ms "
+        f"RK4 plant step ({steps:,} steps), continuous clock"
+    )
+    print(
+        f"  compiled loop: first call (compile or cache load) {first:.2f} s; "
+        f"run median of 5 {wall * 1e3:.0f} ms ({steps / wall / 1e6:.1f} M plant steps/s)"
+    )
     m = run.metrics
     print(f"    final distance {m.final_distance_m:.2e} m, stop at {m.stop_time_s} s")
     cold = cold_compile_seconds()
@@ -85,21 +101,26 @@ def main() -> None:
     t0 = time.perf_counter()
     X = solve_ivp_run(sc, sc.duration)
     ivp_wall = time.perf_counter() - t0
-    print(f"  scipy solve_ivp (RK45, max_step {sc.plant_step:g} s) of the same loop: "
-          f"{ivp_wall:.1f} s; ratio {ivp_wall / wall:.0f}x")
+    print(
+        f"  scipy solve_ivp (RK45, max_step {sc.plant_step:g} s) of the same loop: "
+        f"{ivp_wall:.1f} s; ratio {ivp_wall / wall:.0f}x"
+    )
     gap = np.hypot(X[0] - run["x"][-1], X[1] - run["y"][-1])
     print(f"    final positions agree to {gap:.1e} m")
 
 
 def cold_compile_seconds() -> float:
     """Time to compile the proposed design's loop from nothing, in a fresh process."""
-    code = ("import time; t0 = time.perf_counter(); from sourceseek import *; "
-            "simulate(GekfEsc(), QuadraticField(), Unicycle((2, 2)), 1.0); "
-            "print(time.perf_counter() - t0)")
+    code = (
+        "import time; t0 = time.perf_counter(); from sourceseek import *; "
+        "simulate(GekfEsc(), QuadraticField(), Unicycle((2, 2)), 1.0); "
+        "print(time.perf_counter() - t0)"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "NUMBA_CACHE_DIR": tmp}
-        out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
-                             capture_output=True, text=True)
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
+        )
     return float(out.stdout.strip().splitlines()[-1])
 
 

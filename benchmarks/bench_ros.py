@@ -37,13 +37,22 @@ def _latency(rate: float, seconds: float, folder: Path) -> tuple[np.ndarray, np.
     from std_msgs.msg import Float32, Float64MultiArray
 
     params = folder / f"bench-{rate:g}.yaml"
-    params.write_text(yaml.safe_dump({
-        "node_name": "seek_bench", "controller": {"scenario": "tb3-light",
-                                                  "params": {"sample_time": 1.0 / rate}},
-        "measurement": {"topic": "/bench_light", "type": "std_msgs/msg/Float32"},
-        "pose": {"topic": None}, "command": {"topic": "/bench_cmd"}}))
-    proc = subprocess.Popen([*CLI, "ros", "seek", "--params", str(params)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    params.write_text(
+        yaml.safe_dump(
+            {
+                "node_name": "seek_bench",
+                "controller": {"scenario": "tb3-light", "params": {"sample_time": 1.0 / rate}},
+                "measurement": {"topic": "/bench_light", "type": "std_msgs/msg/Float32"},
+                "pose": {"topic": None},
+                "command": {"topic": "/bench_cmd"},
+            }
+        )
+    )
+    proc = subprocess.Popen(
+        [*CLI, "ros", "seek", "--params", str(params)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     ctx = rclpy.context.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("bench_driver", context=ctx)
@@ -76,18 +85,24 @@ def _latency(rate: float, seconds: float, folder: Path) -> tuple[np.ndarray, np.
         ex.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=ctx)
-    data = np.array(states[int(rate):])        # skip the first second (start-up)
+    data = np.array(states[int(rate) :])  # skip the first second (start-up)
     lat, step = data[:, names.index("latency")], data[:, names.index("step_time")]
     return lat[np.isfinite(lat)], step[np.isfinite(step)]
 
 
 def _lockstep(folder: Path) -> dict:
-    seek = subprocess.Popen([*CLI, "ros", "seek", "--params", str(EXAMPLE)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    seek = subprocess.Popen(
+        [*CLI, "ros", "seek", "--params", str(EXAMPLE)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
-        subprocess.run([*CLI, "ros", "sim", "tb3-light", "--summary",
-                        str(folder / "summary.json")], check=True, capture_output=True,
-                       timeout=300)
+        subprocess.run(
+            [*CLI, "ros", "sim", "tb3-light", "--summary", str(folder / "summary.json")],
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
     finally:
         seek.send_signal(2)
         seek.wait(timeout=20)
@@ -104,16 +119,20 @@ def main() -> None:
         folder = Path(tmp)
         for rate, seconds in ((10.0, 20.0), (100.0, 10.0)):
             lat, step = _latency(rate, seconds, folder)
-            print(f"ROS 2 controller node at {rate:g} Hz ({lat.size} steps, wall clock, reading "
-                  f"phase swept): receipt -> Twist median {np.median(lat) * 1e3:.2f} ms, mean "
-                  f"{np.mean(lat) * 1e3:.2f} ms, served on arrival (< 1 ms) "
-                  f"{np.mean(lat < 1e-3):.0%}, p99 "
-                  f"{np.percentile(lat, 99) * 1e3:.2f} ms; the step itself median "
-                  f"{np.median(step) * 1e3:.3f} ms, p99 {np.percentile(step, 99) * 1e3:.3f} ms")
+            print(
+                f"ROS 2 controller node at {rate:g} Hz ({lat.size} steps, wall clock, reading "
+                f"phase swept): receipt -> Twist median {np.median(lat) * 1e3:.2f} ms, mean "
+                f"{np.mean(lat) * 1e3:.2f} ms, served on arrival (< 1 ms) "
+                f"{np.mean(lat < 1e-3):.0%}, p99 "
+                f"{np.percentile(lat, 99) * 1e3:.2f} ms; the step itself median "
+                f"{np.median(step) * 1e3:.3f} ms, p99 {np.percentile(step, 99) * 1e3:.3f} ms"
+            )
         s = _lockstep(folder)
-        print(f"ROS 2 lock-step loop, tb3-light ({s['samples']} samples, {s['sim_time']:.0f} s "
-              f"sim): {s['wall_time']:.1f} s wall = {s['samples'] / s['wall_time']:.0f} samples/s"
-              f" ({s['sim_time'] / s['wall_time']:.0f}x real time)")
+        print(
+            f"ROS 2 lock-step loop, tb3-light ({s['samples']} samples, {s['sim_time']:.0f} s "
+            f"sim): {s['wall_time']:.1f} s wall = {s['samples'] / s['wall_time']:.0f} samples/s"
+            f" ({s['sim_time'] / s['wall_time']:.0f}x real time)"
+        )
 
 
 if __name__ == "__main__":

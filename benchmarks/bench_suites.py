@@ -24,32 +24,42 @@ def kappa_section() -> list[str]:
     """gekf's one departure from the printed equations, measured on the suites: the reach rate
     of each objective_gain_exponent (0 = eq. extended_system as printed) per family."""
     from sourceseek.batch import make_specs, run_batch
-    out = ["## gekf's objective_gain_exponent on the suites", "",
-           "The paper's design keeps its printed reading where it works; kappa = 0 (eq. "
-           "extended_system as printed) is not the default because on the suites it reaches "
-           f"less often than 0.5 wherever there is noise. Reach rate, {RUNS} runs per family:",
-           "", "| suite | family | " + " | ".join(f"kappa = {k:g}" for k in KAPPAS) + " |",
-           "|---|---|" + "---|" * len(KAPPAS)]
+
+    out = [
+        "## gekf's objective_gain_exponent on the suites",
+        "",
+        "The paper's design keeps its printed reading where it works; kappa = 0 (eq. "
+        "extended_system as printed) is not the default because on the suites it reaches "
+        f"less often than 0.5 wherever there is noise. Reach rate, {RUNS} runs per family:",
+        "",
+        "| suite | family | " + " | ".join(f"kappa = {k:g}" for k in KAPPAS) + " |",
+        "|---|---|" + "---|" * len(KAPPAS),
+    ]
     for name in builtin_suites():
         for fam, sc in load_suite(name).families.items():
             sets = {f"{k:g}": {"objective_gain_exponent": k} for k in KAPPAS}
             res = run_batch(sc, make_specs(["gekf"], range(RUNS), sets))
-            rates = [sum(r.metrics.reached for r in res if r.spec.label == f"{k:g}") / RUNS
-                     for k in KAPPAS]
+            rates = [
+                sum(r.metrics.reached for r in res if r.spec.label == f"{k:g}") / RUNS
+                for k in KAPPAS
+            ]
             print(f"  gekf kappa on {name}/{fam}: " + ", ".join(f"{r:.0%}" for r in rates))
             out.append(f"| {name} | {fam} | " + " | ".join(f"{r:.0%}" for r in rates) + " |")
     return out
 
 
 def main() -> None:
-    lines = ["# Benchmark suites", "",
-             "Written by `make bench` (`benchmarks/bench_suites.py`): every built-in suite at "
-             f"{RUNS} runs per family and design, the same seeds (worlds) for every design. "
-             "Reproduce one with `sourceseek benchmark SUITE --runs 100`. Reach: within the "
-             "metric radius to the end of the run; false stop: stopped farther than twice the "
-             "metric radius from the source; time / bound: time to source over the straight-line "
-             "bound (start distance / the robot's top speed), median over the runs that reached.",
-             ""]
+    lines = [
+        "# Benchmark suites",
+        "",
+        "Written by `make bench` (`benchmarks/bench_suites.py`): every built-in suite at "
+        f"{RUNS} runs per family and design, the same seeds (worlds) for every design. "
+        "Reproduce one with `sourceseek benchmark SUITE --runs 100`. Reach: within the "
+        "metric radius to the end of the run; false stop: stopped farther than twice the "
+        "metric radius from the source; time / bound: time to source over the straight-line "
+        "bound (start distance / the robot's top speed), median over the runs that reached.",
+        "",
+    ]
     total = 0.0
     for name in builtin_suites():
         su = load_suite(name)
@@ -59,20 +69,34 @@ def main() -> None:
         total += wall
         n = len(res.stats) * RUNS
         print(f"suite {name}: {n} runs in {wall:.1f} s ({n / wall:.0f} runs/s)")
-        lines += [f"## {name}", "", su.description + ".", "",
-                  "| family | design | reach | stop | false stop | time / bound "
-                  "| time to source (s) | final distance (m) |",
-                  "|---|---|---|---|---|---|---|---|"]
+        lines += [
+            f"## {name}",
+            "",
+            su.description + ".",
+            "",
+            "| family | design | reach | stop | false stop | time / bound "
+            "| time to source (s) | final distance (m) |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for st in res.stats:
-            print(f"  {st.family:<11} {st.design:<7} reach {st.reach_rate:4.0%}  stop "
-                  f"{st.stop_rate:4.0%}  false stop {st.false_stop_rate:4.0%}  time/bound "
-                  f"{_f(st.median_time_ratio, '.1f'):>5}  final {st.median_final_distance_m:.3f} m")
-            lines.append(f"| {st.family} | {st.design} | {st.reach_rate:.0%} | {st.stop_rate:.0%} "
-                         f"| {st.false_stop_rate:.0%} | {_f(st.median_time_ratio, '.1f')} "
-                         f"| {_f(st.median_time_to_source_s, '.1f')} "
-                         f"| {st.median_final_distance_m:.3f} |")
-        lines += ["", "Why every draw is solvable: " + " ".join(su.notes.split()), "",
-                  f"{n} runs in {wall:.1f} s on this machine.", ""]
+            print(
+                f"  {st.family:<11} {st.design:<7} reach {st.reach_rate:4.0%}  stop "
+                f"{st.stop_rate:4.0%}  false stop {st.false_stop_rate:4.0%}  time/bound "
+                f"{_f(st.median_time_ratio, '.1f'):>5}  final {st.median_final_distance_m:.3f} m"
+            )
+            lines.append(
+                f"| {st.family} | {st.design} | {st.reach_rate:.0%} | {st.stop_rate:.0%} "
+                f"| {st.false_stop_rate:.0%} | {_f(st.median_time_ratio, '.1f')} "
+                f"| {_f(st.median_time_to_source_s, '.1f')} "
+                f"| {st.median_final_distance_m:.3f} |"
+            )
+        lines += [
+            "",
+            "Why every draw is solvable: " + " ".join(su.notes.split()),
+            "",
+            f"{n} runs in {wall:.1f} s on this machine.",
+            "",
+        ]
     print(f"all suites: {total:.1f} s")
     lines.append(f"All suites: {total:.1f} s wall on the machine that wrote this page.")
     lines += ["", *kappa_section()]

@@ -18,8 +18,10 @@ def main() -> None:
         t0 = time.perf_counter()
         sc.simulate(ctrl, seed=seed)
         walls.append(time.perf_counter() - t0)
-    print(f"tb3-light (Burger, 10 Hz, 1 ms plant step, 120 s): one run "
-          f"{statistics.median(walls) * 1e3:.0f} ms (median of 5)")
+    print(
+        f"tb3-light (Burger, 10 Hz, 1 ms plant step, 120 s): one run "
+        f"{statistics.median(walls) * 1e3:.0f} ms (median of 5)"
+    )
     t0 = time.perf_counter()
     runs = run_batch(sc, make_specs(["gekf"], range(100)))
     wall = time.perf_counter() - t0

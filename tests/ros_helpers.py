@@ -14,9 +14,11 @@ os.environ["ROS_LOCALHOST_ONLY"] = "1"
 os.environ.setdefault("ROS_DOMAIN_ID", str(20 + os.getpid() % 80))
 
 # ImportError too: a half-sourced ROS 2 install fails to load rclpy's C extension
-rclpy = pytest.importorskip("rclpy", reason="rclpy cannot be imported (pip install "
-                            "'sourceseek[ros]', or source a ROS 2 install)",
-                            exc_type=ImportError)
+rclpy = pytest.importorskip(
+    "rclpy",
+    reason="rclpy cannot be imported (pip install 'sourceseek[ros]', or source a ROS 2 install)",
+    exc_type=ImportError,
+)
 
 
 def spin_for(executor, seconds: float, until=None) -> bool:

@@ -17,8 +17,19 @@ from sourceseek.controllers.base import Controller
 from sourceseek.runners import runner_for
 
 PKG = Path(sourceseek.__file__).parent
-SIM_SIDE = {"loop", "sim", "runners", "batch", "plant", "scenario", "compare", "benchmark",
-            "report", "cli", "plotting"}
+SIM_SIDE = {
+    "loop",
+    "sim",
+    "runners",
+    "batch",
+    "plant",
+    "scenario",
+    "compare",
+    "benchmark",
+    "report",
+    "cli",
+    "plotting",
+}
 
 
 def _imports(path: Path) -> set[str]:
@@ -38,8 +49,16 @@ def test_no_design_module_imports_the_simulator(path):
 
 
 def test_the_kernel_contract_is_a_leaf():
-    assert _imports(PKG / "kernels.py") <= {"__future__", "annotations", "math", "typing", "Any",
-                                            "NamedTuple", "_jit", "inline_kernel"}
+    assert _imports(PKG / "kernels.py") <= {
+        "__future__",
+        "annotations",
+        "math",
+        "typing",
+        "Any",
+        "NamedTuple",
+        "_jit",
+        "inline_kernel",
+    }
 
 
 def test_loop_imports_before_the_controllers():
@@ -53,18 +72,20 @@ def test_kernels_and_signal_names_must_agree():
         type("Bad", (Controller,), {"kernels": Durr.kernels, "signal_names": ("a", "b", "c")})
 
 
-@pytest.mark.slow   # compiles a whole closed loop, uncached
+@pytest.mark.slow  # compiles a whole closed loop, uncached
 def test_a_design_defined_elsewhere_runs_through_a_built_runner():
-    class MyDurr(Durr):   # the same kernels: the registered, cached runner
+    class MyDurr(Durr):  # the same kernels: the registered, cached runner
         name = "my-durr"
+
     assert runner_for(MyDurr) is runner_for(Durr)
 
-    class Other(Controller):   # new kernels: a runner compiled for it
+    class Other(Controller):  # new kernels: a runner compiled for it
         name, summary = "other", "test"
         Params = GekfEsc.Params
         kernels = GekfEsc.kernels._replace(n_state=GekfEsc.kernels.n_state)
         signal_names = GekfEsc.signal_names
         pack = GekfEsc.pack
+
     assert runner_for(Other) is not runner_for(GekfEsc)
     f, u = QuadraticField(), Unicycle((2.0, 2.0))
     a = simulate(Other(), f, u, 5.0)
@@ -75,6 +96,7 @@ def test_a_design_defined_elsewhere_runs_through_a_built_runner():
 def test_gekf_designs_share_one_layout_and_one_stop_code_table():
     from sourceseek.controllers import gekf_design as gd
     from sourceseek.controllers import gekf_esc, single_integrator
+
     for mod in (gekf_esc, single_integrator):
         assert mod.N_STATE == gd.S_OWN + len(mod.STATE)
         assert mod.N_PARAMS == gd.P_OWN + len(mod.PARAMS)
@@ -82,6 +104,7 @@ def test_gekf_designs_share_one_layout_and_one_stop_code_table():
     assert g.p.size == gekf_esc.N_PARAMS and g.s.size == gekf_esc.N_STATE
     assert g.p[gd.P_STOPMODE] == gd.STOP_LATCH
     from sourceseek.controllers import SingleIntegrator
+
     si = SingleIntegrator(stop_mode="latch")
-    assert si.p[gd.P_STOPMODE] == gd.STOP_LATCH     # latch is the same code in both designs
+    assert si.p[gd.P_STOPMODE] == gd.STOP_LATCH  # latch is the same code in both designs
     assert si.p[gd.P_EPS] == si.params.stop_threshold and g.p[gd.P_DT] == g.params.sample_time

@@ -23,10 +23,17 @@ def test_batch_run_equals_single_run():
     specs = [RunSpec("gekf", 11), RunSpec("durr", 4), RunSpec("gekf", 12, {"hpf_gain": 2.0}, "h2")]
     batch = run_batch(NOISY, specs, duration=30.0, workers=2)
     for spec, res in zip(specs, batch, strict=True):
-        ctrl = controller_class(spec.controller)(**{**NOISY.controllers[spec.controller],
-                                                    **spec.params})
-        single = simulate(ctrl, NOISY.field.build(), NOISY.robot.build(), 30.0,
-                          noise=NOISY.noise.build(), seed=spec.seed)
+        ctrl = controller_class(spec.controller)(
+            **{**NOISY.controllers[spec.controller], **spec.params}
+        )
+        single = simulate(
+            ctrl,
+            NOISY.field.build(),
+            NOISY.robot.build(),
+            30.0,
+            noise=NOISY.noise.build(),
+            seed=spec.seed,
+        )
         assert res.metrics == single.metrics
         assert res.spec == spec
 
@@ -39,12 +46,19 @@ def test_threads_do_not_change_results():
 
 
 def test_kept_signals_are_decimated_envelopes():
-    res = run_batch(NOISY, [RunSpec("durr", 0)], duration=20.0, keep=("distance", "x"),
-                    keep_every=2.0)[0]
+    res = run_batch(
+        NOISY, [RunSpec("durr", 0)], duration=20.0, keep=("distance", "x"), keep_every=2.0
+    )[0]
     assert set(res.signals) == {"t", "distance", "x"}
-    assert res.signals["t"].size == 11                     # 0, 2, ..., 18 and the final sample
-    full = simulate(NOISY.make_controller("durr"), NOISY.field.build(), NOISY.robot.build(), 20.0,
-                    noise=NOISY.noise.build(), seed=0)
+    assert res.signals["t"].size == 11  # 0, 2, ..., 18 and the final sample
+    full = simulate(
+        NOISY.make_controller("durr"),
+        NOISY.field.build(),
+        NOISY.robot.build(),
+        20.0,
+        noise=NOISY.noise.build(),
+        seed=0,
+    )
     assert res.signals["distance"][0] == pytest.approx(full.distance[:200].max())
     np.testing.assert_array_equal(res.signals["x"][:3], full["x"][[0, 200, 400]])
 
@@ -81,8 +95,25 @@ runner = CliRunner()
 
 def test_compare_cli(tmp_path):
     js = tmp_path / "c.json"
-    res = runner.invoke(app, ["compare", "paper-sim-noisy", "--runs", "3", "--out", str(tmp_path),
-                              "--json", str(js), "--noise", "0.05", "-c", "gekf", "-c", "durr"])
+    res = runner.invoke(
+        app,
+        [
+            "compare",
+            "paper-sim-noisy",
+            "--runs",
+            "3",
+            "--out",
+            str(tmp_path),
+            "--json",
+            str(js),
+            "--noise",
+            "0.05",
+            "-c",
+            "gekf",
+            "-c",
+            "durr",
+        ],
+    )
     assert res.exit_code == 0, res.output
     data = json.loads(js.read_text())
     assert data["scenario"] == "paper-sim-noisy" and data["noise_std"] == 0.05
@@ -92,9 +123,15 @@ def test_compare_cli(tmp_path):
     assert "reach" in res.output and "gekf" in res.output
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["--runs", "0"], "runs"), (["--runs", "-3"], "runs"), (["--noise", "-1"], "noise"),
-    (["-c", "nobody"], "unknown controller")])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--runs", "0"], "runs"),
+        (["--runs", "-3"], "runs"),
+        (["--noise", "-1"], "noise"),
+        (["-c", "nobody"], "unknown controller"),
+    ],
+)
 def test_compare_cli_bad_input(args, needle):
     res = runner.invoke(app, ["compare", "paper-sim-noisy", "--no-plot", *args])
     assert res.exit_code == 2 and needle in res.output
@@ -109,7 +146,8 @@ def test_compare_cli_scenario_with_unknown_key(tmp_path):
 
 
 def test_noise_override_keeps_the_dropouts():
-    sc = NOISY.model_copy(update={"noise": NOISY.noise.model_copy(
-        update={"dropout_probability": 0.1})})
+    sc = NOISY.model_copy(
+        update={"noise": NOISY.noise.model_copy(update={"dropout_probability": 0.1})}
+    )
     cmp = compare(sc, ["durr"], runs=1, noise_std=0.0)
     assert cmp.noise == MeasurementNoise(0.0, 0.1)

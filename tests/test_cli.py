@@ -24,24 +24,47 @@ def test_show_prints_loadable_toml():
 
 def test_run_writes_json_csv_and_figure(tmp_path):
     js = tmp_path / "m.json"
-    res = runner.invoke(app, ["run", "paper-sim", "--duration", "3", "--json", str(js),
-                              "--out", str(tmp_path), "--csv"])
+    res = runner.invoke(
+        app,
+        ["run", "paper-sim", "--duration", "3", "--json", str(js), "--out", str(tmp_path), "--csv"],
+    )
     assert res.exit_code == 0, res.output
     data = json.loads(js.read_text())
     assert data["scenario"] == "paper-sim"
     assert [r["controller"] for r in data["runs"]] == ["gekf", "durr"]
-    keys = {"time_to_source_s", "final_distance_m", "stop_time_s", "residual_oscillation_m",
-            "path_length_m", "reached", "stopped"}
+    keys = {
+        "time_to_source_s",
+        "final_distance_m",
+        "stop_time_s",
+        "residual_oscillation_m",
+        "path_length_m",
+        "reached",
+        "stopped",
+    }
     assert set(data["runs"][0]["metrics"]) == keys
-    assert data["runs"][0]["metrics"]["stop_time_s"] is None       # 3 s: not stopped yet
+    assert data["runs"][0]["metrics"]["stop_time_s"] is None  # 3 s: not stopped yet
     assert (tmp_path / "paper-sim.png").stat().st_size > 10_000
     header = (tmp_path / "paper-sim-gekf.csv").read_text().splitlines()[0].split(",")
     assert {"t", "x", "y", "v", "a", "J", "x5"} <= set(header)
 
 
 def test_run_one_controller_no_plot(tmp_path):
-    res = runner.invoke(app, ["run", "paper-sim", "-c", "durr", "--duration", "1", "--no-plot",
-                              "--out", str(tmp_path), "--seed", "3"])
+    res = runner.invoke(
+        app,
+        [
+            "run",
+            "paper-sim",
+            "-c",
+            "durr",
+            "--duration",
+            "1",
+            "--no-plot",
+            "--out",
+            str(tmp_path),
+            "--seed",
+            "3",
+        ],
+    )
     assert res.exit_code == 0
     assert "durr" in res.output and "gekf" not in res.output
     assert not (tmp_path / "paper-sim.png").exists()
@@ -68,8 +91,22 @@ def test_run_scenario_file_with_typo(tmp_path):
 @pytest.mark.slow
 def test_run_animate_writes_a_gif(tmp_path):
     from PIL import Image
-    res = runner.invoke(app, ["run", "paper-sim", "-c", "gekf", "--duration", "5", "--animate",
-                              "--no-plot", "--out", str(tmp_path)])
+
+    res = runner.invoke(
+        app,
+        [
+            "run",
+            "paper-sim",
+            "-c",
+            "gekf",
+            "--duration",
+            "5",
+            "--animate",
+            "--no-plot",
+            "--out",
+            str(tmp_path),
+        ],
+    )
     assert res.exit_code == 0, res.output
     gif = Image.open(tmp_path / "paper-sim-gekf.gif")
     assert gif.n_frames == 120
@@ -79,18 +116,31 @@ def test_outputs_are_checked_before_any_work(tmp_path):
     a_file = tmp_path / "a-file"
     a_file.write_text("x")
     runner = CliRunner()
-    for args, needle in ((["--out", str(a_file)], "--out"),
-                         (["--no-plot", "--json", str(tmp_path)], "is a folder"),
-                         (["--no-plot", "--csv", "--out", str(a_file / "sub")],
-                          "cannot be created")):
+    for args, needle in (
+        (["--out", str(a_file)], "--out"),
+        (["--no-plot", "--json", str(tmp_path)], "is a folder"),
+        (["--no-plot", "--csv", "--out", str(a_file / "sub")], "cannot be created"),
+    ):
         res = runner.invoke(app, ["run", "tb3-light", "--duration", "1", *args])
         assert res.exit_code == 2 and needle in " ".join(res.output.split()), res.output
     (tmp_path / "bags" / "tb3-light-gekf").mkdir(parents=True)
-    res = runner.invoke(app, ["run", "tb3-light", "--duration", "1", "--out", str(tmp_path / "o"),
-                              "--json", str(tmp_path / "o" / "m.json"),
-                              "--bag", str(tmp_path / "bags")])
+    res = runner.invoke(
+        app,
+        [
+            "run",
+            "tb3-light",
+            "--duration",
+            "1",
+            "--out",
+            str(tmp_path / "o"),
+            "--json",
+            str(tmp_path / "o" / "m.json"),
+            "--bag",
+            str(tmp_path / "bags"),
+        ],
+    )
     assert res.exit_code == 2 and "already exists" in " ".join(res.output.split())
-    assert not (tmp_path / "o").exists()        # the refusal wrote nothing
+    assert not (tmp_path / "o").exists()  # the refusal wrote nothing
 
 
 def test_written_files_are_whole_or_absent(tmp_path, monkeypatch):
@@ -99,13 +149,15 @@ def test_written_files_are_whole_or_absent(tmp_path, monkeypatch):
     def broken(tmp):
         tmp.write_text("half")
         raise KeyboardInterrupt
+
     with pytest.raises(KeyboardInterrupt):
         write_with(tmp_path / "out.csv", broken)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_a_long_run_draws_its_figure(tmp_path):
-    res = CliRunner().invoke(app, ["run", "paper-sim", "-c", "durr", "--duration", "3000",
-                                   "--out", str(tmp_path)])
+    res = CliRunner().invoke(
+        app, ["run", "paper-sim", "-c", "durr", "--duration", "3000", "--out", str(tmp_path)]
+    )
     assert res.exit_code == 0, res.output
     assert (tmp_path / "paper-sim.png").stat().st_size > 10_000

@@ -18,9 +18,16 @@ from sourceseek import (
 
 
 @pytest.mark.parametrize("cls", [GekfEsc, Durr])
-@pytest.mark.parametrize("name,value,allowed", [
-    ("dither_frequency", -1.0, "> 0"), ("dither_frequency", 0.0, "> 0"),
-    ("objective_gain", 0.0, "> 0"), ("hpf_gain", -0.5, ">= 0"), ("sample_time", 0.0, "> 0")])
+@pytest.mark.parametrize(
+    "name,value,allowed",
+    [
+        ("dither_frequency", -1.0, "> 0"),
+        ("dither_frequency", 0.0, "> 0"),
+        ("objective_gain", 0.0, "> 0"),
+        ("hpf_gain", -0.5, ">= 0"),
+        ("sample_time", 0.0, "> 0"),
+    ],
+)
 def test_invalid_parameter_names_parameter_and_range(cls, name, value, allowed):
     with pytest.raises(ParameterError) as exc:
         cls(**{name: value})
@@ -28,14 +35,19 @@ def test_invalid_parameter_names_parameter_and_range(cls, name, value, allowed):
     assert name in msg and allowed in msg and cls.__name__ in msg
 
 
-@pytest.mark.parametrize("kw,needle", [
-    ({"adaptation_rate": 0.0}, "adaptation_rate"), ({"substeps": 0}, "substeps"),
-    ({"measurement_noise": -1.0}, "measurement_noise"),
-    ({"process_noise": [1.0, 2.0]}, "process_noise"),
-    ({"initial_covariance": [1, 1, 1, 1, -1]}, "initial_covariance"),
-    ({"j_mode": "max"}, "'norm', 'abs_sum', 'signed_sum'"),
-    ({"pairing": "swapped"}, "'fixed', 'paper'"),
-    ({"dither_frequency": "fast"}, "dither_frequency")])
+@pytest.mark.parametrize(
+    "kw,needle",
+    [
+        ({"adaptation_rate": 0.0}, "adaptation_rate"),
+        ({"substeps": 0}, "substeps"),
+        ({"measurement_noise": -1.0}, "measurement_noise"),
+        ({"process_noise": [1.0, 2.0]}, "process_noise"),
+        ({"initial_covariance": [1, 1, 1, 1, -1]}, "initial_covariance"),
+        ({"j_mode": "max"}, "'norm', 'abs_sum', 'signed_sum'"),
+        ({"pairing": "swapped"}, "'fixed', 'paper'"),
+        ({"dither_frequency": "fast"}, "dither_frequency"),
+    ],
+)
 def test_invalid_gekf_parameters(kw, needle):
     with pytest.raises(ParameterError, match=needle):
         GekfEsc(**kw)
@@ -54,7 +66,7 @@ def test_unknown_controller_name():
 
 def test_dither_above_nyquist_warns():
     with pytest.warns(UserWarning, match="Nyquist"):
-        GekfEsc(dither_frequency=100.0, sample_time=0.1)   # w dt = 10 rad, the light experiment
+        GekfEsc(dither_frequency=100.0, sample_time=0.1)  # w dt = 10 rad, the light experiment
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         GekfEsc(dither_frequency=120.0, sample_time=0.01)  # w dt = 1.2 rad: fine
@@ -105,7 +117,7 @@ def test_signals_expose_every_internal_state():
     assert ctrl.covariance.shape == (5, 5)
     np.testing.assert_allclose(ctrl.covariance, ctrl.covariance.T)
     assert ctrl.gekf_state.shape == (5,)
-    assert s["updates"] == 49                # every sample after the first updates the GEKF
+    assert s["updates"] == 49  # every sample after the first updates the GEKF
 
 
 def test_hpf_starts_at_rest_or_zero():
@@ -127,7 +139,7 @@ def test_stop_rule_latches_and_zeroes_the_command():
     assert after and all(c.v == 0.0 and c.omega == 0.0 for c in after)
     keep = GekfEsc(initial_amplitude=0.02, adaptation_rate=5.0, stop_turning="paper")
     last = [keep.step(k * 0.01, 8.0) for k in range(200)][-1]
-    assert last.v == 0.0 and last.omega == 3.0    # the literal stop only zeroes v
+    assert last.v == 0.0 and last.omega == 3.0  # the literal stop only zeroes v
 
 
 def test_reset_gives_the_same_commands_again():
@@ -149,17 +161,22 @@ def test_maximisation_climbs(name, clock, paper_field, paper_robot):
 
 
 def test_rearm_restarts_when_the_measurement_departs_and_latch_does_not():
-    kw = dict(initial_amplitude=0.02, adaptation_rate=5.0, stop_threshold=0.01,
-              rearm_threshold=0.05, rearm_time_constant=0.1)
+    kw = dict(
+        initial_amplitude=0.02,
+        adaptation_rate=5.0,
+        stop_threshold=0.01,
+        rearm_threshold=0.05,
+        rearm_time_constant=0.1,
+    )
     re, la = GekfEsc(**kw), GekfEsc(stop_mode="latch", **kw)
-    for k in range(100):                    # stops on a constant reading
+    for k in range(100):  # stops on a constant reading
         re.step(k * 0.01, 8.0)
         la.step(k * 0.01, 8.0)
     assert re.stopped and la.stopped
-    for k in range(100, 200):               # noise-sized wiggles do not restart it
+    for k in range(100, 200):  # noise-sized wiggles do not restart it
         assert re.step(k * 0.01, 8.0 + 0.02 * (-1) ** k).v == 0.0
     assert re.stopped and re.signals["rearms"] == 0
-    for k in range(200, 300):               # the source moved: the reading drops by 0.3
+    for k in range(200, 300):  # the source moved: the reading drops by 0.3
         re.step(k * 0.01, 7.7)
         la.step(k * 0.01, 7.7)
     assert re.signals["rearms"] >= 1 and la.stopped and la.signals["rearms"] == 0
@@ -167,9 +184,10 @@ def test_rearm_restarts_when_the_measurement_departs_and_latch_does_not():
 
 def test_rearm_tracks_a_moved_source(paper_field):
     from sourceseek.fields import MovingSource
+
     moved = MovingSource(paper_field, [0.0, 500.0], [(1.0, 1.0), (1.5, 0.6)])
     rearm = simulate(GekfEsc(), moved, Unicycle((2.0, 2.0)), 1100.0)
     latch = simulate(GekfEsc(stop_mode="latch"), moved, Unicycle((2.0, 2.0)), 1100.0)
     assert rearm["rearms"][-1] == 1 and rearm.metrics.stopped
-    assert rearm.metrics.final_distance_m < 0.01          # at the new position, stopped again
-    assert latch.metrics.final_distance_m > 0.5           # the literal stop stays behind
+    assert rearm.metrics.final_distance_m < 0.01  # at the new position, stopped again
+    assert latch.metrics.final_distance_m > 0.5  # the literal stop stays behind

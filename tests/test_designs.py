@@ -12,8 +12,9 @@ from sourceseek.controllers import Cochran, Scheinker, SingleIntegrator, Zhang
 
 
 def _follow(run, field, rhs, t_end):
-    sol = solve_ivp(rhs, (0.0, t_end), run.position[0], t_eval=run.time, rtol=1e-10,
-                    atol=1e-12, max_step=0.01)
+    sol = solve_ivp(
+        rhs, (0.0, t_end), run.position[0], t_eval=run.time, rtol=1e-10, atol=1e-12, max_step=0.01
+    )
     return np.hypot(run["x"] - sol.y[0], run["y"] - sol.y[1])
 
 
@@ -26,8 +27,8 @@ def test_climbs_to_the_source(cls, paper_field, paper_robot):
 
 def test_cochran_climbs_and_circles_with_the_sensor_ahead(paper_field):
     run = simulate(Cochran(), paper_field, Unicycle((2.0, 2.0), 0.0, sensor_offset=0.1), 300.0)
-    assert run.distance[run.time >= 50].max() < 0.5 * run.distance[0]   # into a ring, and stays
-    assert np.all(run["v"] == 0.05)                                       # never stops
+    assert run.distance[run.time >= 50].max() < 0.5 * run.distance[0]  # into a ring, and stays
+    assert np.all(run["v"] == 0.05)  # never stops
 
 
 def test_cochran_cannot_seek_with_the_sensor_on_the_axle(paper_field, paper_robot):
@@ -47,7 +48,7 @@ def test_zhang_follows_its_classic_average(paper_field, paper_robot):
         return c * a / 2.0 * d * (d @ paper_field.gradient(z))
 
     y_hp_max = np.abs(run["y_out"]).max()
-    tol = a + c * y_hp_max / ctrl.params.dither_frequency     # dither + f-term excursion
+    tol = a + c * y_hp_max / ctrl.params.dither_frequency  # dither + f-term excursion
     assert _follow(run, paper_field, rhs, 10.0).max() <= tol
     assert run.distance[-1] < 0.7 * run.distance[0]
 
@@ -75,16 +76,23 @@ def test_single_integrator_follows_its_per_axis_average(paper_field, paper_robot
     pr = ctrl.params
     run = simulate(ctrl, paper_field, paper_robot, 10.0, plant_step=1e-4)
     t = run.time
-    ca = {ax: pr.objective_gain * (run[f"a_{ax}"] / pr.initial_amplitude) **
-          pr.objective_gain_exponent * run[f"a_{ax}"] for ax in ("x", "y")}
+    ca = {
+        ax: pr.objective_gain
+        * (run[f"a_{ax}"] / pr.initial_amplitude) ** pr.objective_gain_exponent
+        * run[f"a_{ax}"]
+        for ax in ("x", "y")
+    }
 
     def rhs(tt, z):
         g = paper_field.gradient(z)
         return [np.interp(tt, t, ca["x"]) / 2 * g[0], np.interp(tt, t, ca["y"]) / 2 * g[1]]
 
     w_min = pr.dither_frequency * min(1.0, pr.frequency_ratio)
-    tol = (pr.initial_amplitude + pr.objective_gain * np.abs(run["y_out"]).max()) / \
-        math.sqrt(w_min) * math.sqrt(2)                     # both axes' excursions
+    tol = (
+        (pr.initial_amplitude + pr.objective_gain * np.abs(run["y_out"]).max())
+        / math.sqrt(w_min)
+        * math.sqrt(2)
+    )  # both axes' excursions
     assert _follow(run, paper_field, rhs, 10.0).max() <= tol
     assert run.distance[-1] < 0.2 * run.distance[0]
 

@@ -25,8 +25,9 @@ def _blocks(lang: set[str]):
                 yield page.name, m.group(2)
 
 
-@pytest.mark.parametrize("page", [p for p in PAGES if "```python" in p.read_text()],
-                         ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "page", [p for p in PAGES if "```python" in p.read_text()], ids=lambda p: p.name
+)
 def test_python_blocks_run(page):
     namespace: dict = {}
     for m in BLOCK.finditer(page.read_text()):

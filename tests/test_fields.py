@@ -23,8 +23,10 @@ def test_vectorised_value_matches_pointwise(paper_field):
 def test_gradient_matches_finite_differences(paper_field):
     p = np.array([0.3, 1.7])
     eps = 1e-6
-    fd = [(paper_field.value(p + eps * e) - paper_field.value(p - eps * e)) / (2 * eps)
-          for e in np.eye(2)]
+    fd = [
+        (paper_field.value(p + eps * e) - paper_field.value(p - eps * e)) / (2 * eps)
+        for e in np.eye(2)
+    ]
     np.testing.assert_allclose(paper_field.gradient(p), fd, atol=1e-6)
 
 

@@ -25,10 +25,10 @@ def test_light_hand_values_and_peak():
     assert f.value((1.0, 0.5)) == pytest.approx(8.1)
     assert f.peak == pytest.approx(8.1)
     # 0.5 m to the side: d^2 = 0.25 + 0.25, E = I H / d^3 = 2 * 0.5 / 0.5^1.5
-    assert f.value((1.5, 0.5)) == pytest.approx(1.0 / 0.5 ** 1.5 + 0.1)
+    assert f.value((1.5, 0.5)) == pytest.approx(1.0 / 0.5**1.5 + 0.1)
     np.testing.assert_allclose(f.source_position(), [1.0, 0.5])
     g = f.gradient((1.2, 0.5))
-    assert g[0] < 0 and abs(g[1]) < 1e-6          # downhill away from the light
+    assert g[0] < 0 and abs(g[1]) < 1e-6  # downhill away from the light
 
 
 def test_gaussian_hand_value():
@@ -42,7 +42,7 @@ def test_sum_and_scaled_and_source_of_a_sum():
     s = SumField([a, b])
     assert s.value((0.3, 0.1)) == pytest.approx(a.value((0.3, 0.1)) + b.value((0.3, 0.1)))
     src = s.source_position()
-    assert np.linalg.norm(src - [0.0, 0.0]) < 0.05     # the brighter light wins, nudged by b
+    assert np.linalg.norm(src - [0.0, 0.0]) < 0.05  # the brighter light wins, nudged by b
     assert s.value(src) >= s.value((0.0, 0.0))
     n = ScaledField(s, scale=1 / s.value(src), offset=-0.1)
     assert n.value(src) == pytest.approx(0.9)
@@ -74,11 +74,11 @@ def test_moving_source_bad_schedules():
 
 
 def test_map_bilinear_hand_value_and_clamping():
-    v = np.array([[0.0, 1.0], [2.0, 3.0]])        # rows y = 0, 1; columns x = 0, 1
+    v = np.array([[0.0, 1.0], [2.0, 3.0]])  # rows y = 0, 1; columns x = 0, 1
     f = MapField(v, origin=(0, 0), spacing=1.0)
     assert f.value((0.5, 0.5)) == pytest.approx(1.5)
-    assert f.value((1.0, 0.25)) == pytest.approx(1.5)   # 1 + 0.25 * (3 - 1)
-    assert f.value((5.0, 5.0)) == 3.0                   # clamped at the far corner
+    assert f.value((1.0, 0.25)) == pytest.approx(1.5)  # 1 + 0.25 * (3 - 1)
+    assert f.value((5.0, 5.0)) == 3.0  # clamped at the far corner
     np.testing.assert_allclose(f.source_position(), [1.0, 1.0], atol=1e-6)
 
 
@@ -105,13 +105,18 @@ def _scenario(field_toml: str, tmp_path, duration=20.0):
     start = base.index("[field]")
     end = base.index("[robot]")
     p = tmp_path / "s.toml"
-    p.write_text(base[:start] + field_toml + "\n" + base[end:].replace("duration = 600.0",
-                                                                        f"duration = {duration}"))
+    p.write_text(
+        base[:start]
+        + field_toml
+        + "\n"
+        + base[end:].replace("duration = 600.0", f"duration = {duration}")
+    )
     return p
 
 
 def test_scenario_with_a_moving_light(tmp_path):
-    p = _scenario('''[field]
+    p = _scenario(
+        """[field]
 type = "light"
 intensity = 1.0
 center = [1.0, 1.0]
@@ -123,7 +128,9 @@ scale = 0.25
 mode = "jump"
 times = [0.0, 10.0]
 positions = [[1.0, 1.0], [1.5, 1.0]]
-''', tmp_path)
+""",
+        tmp_path,
+    )
     sc = load_scenario(p)
     f = sc.field.build()
     assert f.value((1.0, 1.0), 0.0) == pytest.approx(0.25 * 4.05)
@@ -135,26 +142,32 @@ positions = [[1.0, 1.0], [1.5, 1.0]]
 
 def test_scenario_with_a_sum_and_a_map(tmp_path):
     np.save(tmp_path / "room.npy", np.ones((4, 4)) * 0.1)
-    p = _scenario('''[field]
+    p = _scenario(
+        """[field]
 type = "sum"
 components = [
     {type = "map", path = "room.npy", spacing = 1.0},
     {type = "gaussian", peak = 1.0, center = [1.0, 1.0], sigma = 0.5},
 ]
-''', tmp_path)
+""",
+        tmp_path,
+    )
     f = load_scenario(p).field.build()
     assert f.value((1.0, 1.0)) == pytest.approx(1.1)
 
 
 def test_scenario_with_bad_field_fails_at_load(tmp_path):
-    p = _scenario('''[field]
+    p = _scenario(
+        """[field]
 type = "light"
 center = [1.0, 1.0]
 
 [field.moving]
 times = [5.0, 1.0]
 positions = [[1.0, 1.0], [2.0, 2.0]]
-''', tmp_path)
+""",
+        tmp_path,
+    )
     with pytest.raises(ScenarioError, match="strictly increasing"):
         load_scenario(p)
     p = _scenario('[field]\ntype = "map"\npath = "nowhere.csv"\n', tmp_path)

@@ -58,8 +58,8 @@ def test_update_hand_computed():
     P = np.eye(5)
     C = np.array([1.0, 0.0, 0.0, 0.0, 0.0])
     var = gekf_update(xi, P, 2.0, C, 1.0, np.zeros(10))
-    assert var == 2.0                       # C P C^T + R
-    assert xi[0] == pytest.approx(1.0)      # gain 1/2 times innovation 2
+    assert var == 2.0  # C P C^T + R
+    assert xi[0] == pytest.approx(1.0)  # gain 1/2 times innovation 2
     assert P[0, 0] == pytest.approx(0.5)
     assert P[1, 1] == 1.0
 
@@ -88,7 +88,7 @@ def _true_output_change(field, p1, th1, t1, y_out1):
 
 
 def _predicted(field, p1, th1, t1, y_out1, **options):
-    ctrl = GekfEsc(objective_gain_exponent=0.0, **options)   # the law integrated above
+    ctrl = GekfEsc(objective_gain_exponent=0.0, **options)  # the law integrated above
     g = field.gradient(p1)
     xi = np.array([g[0], g[1], 0.0, 0.0, y_out1])
     return _measurement_model(ctrl.p, xi, DT, t1, th1, A, 0.0, False, np.zeros(5))
@@ -108,14 +108,19 @@ def test_measurement_model_predicts_the_true_one_step_output(paper_field):
         changes.append(abs(y2 - y_out1))
         errors.append(abs(_predicted(paper_field, p1, th1, t1, y_out1) - y2))
     assert max(errors) <= bound
-    assert max(changes) > 5 * max(errors)     # the first-order signal is really there
+    assert max(changes) > 5 * max(errors)  # the first-order signal is really there
 
 
 def test_printed_pairing_mispredicts(paper_field):
     """The paper's printed pairing (f-term with K cos) is off by as much as the signal."""
     p1, th1, y_out1 = np.array([1.6, 1.4]), 0.7, 0.4
-    errs = [abs(_predicted(paper_field, p1, th1, t1, y_out1, pairing="paper")
-                - _true_output_change(paper_field, p1, th1, t1, y_out1)) for t1 in T1S]
+    errs = [
+        abs(
+            _predicted(paper_field, p1, th1, t1, y_out1, pairing="paper")
+            - _true_output_change(paper_field, p1, th1, t1, y_out1)
+        )
+        for t1 in T1S
+    ]
     assert max(errs) > 0.05
 
 
@@ -134,8 +139,9 @@ def test_paper_parametrisation_is_the_same_model_when_consistent(paper_field):
     x1 = C_GAIN * A / 2 * g[0] * math.cos(th1) ** 2
     x2 = C_GAIN * A / 2 * g[1] * math.sin(th1) ** 2
     lit = GekfEsc(parametrisation="paper", objective_gain_exponent=0.0)
-    hx_lit = _measurement_model(lit.p, np.array([x1, x2, 0, 0, y_out1]), DT, t1, th1, A, 0.0,
-                                False, np.zeros(5))
+    hx_lit = _measurement_model(
+        lit.p, np.array([x1, x2, 0, 0, y_out1]), DT, t1, th1, A, 0.0, False, np.zeros(5)
+    )
     assert hx_lit == pytest.approx(_predicted(paper_field, p1, th1, t1, y_out1), rel=1e-12)
 
 
@@ -148,14 +154,17 @@ def test_jacobian_matches_finite_differences(paper_field):
     for i in range(5):
         e = np.zeros(5)
         e[i] = 1e-6
-        fd = (_measurement_model(ctrl.p, xi + e, *args, np.zeros(5))
-              - _measurement_model(ctrl.p, xi - e, *args, np.zeros(5))) / 2e-6
+        fd = (
+            _measurement_model(ctrl.p, xi + e, *args, np.zeros(5))
+            - _measurement_model(ctrl.p, xi - e, *args, np.zeros(5))
+        ) / 2e-6
         assert C[i] == pytest.approx(fd, abs=1e-8)
 
 
 def test_objective_gain_scales_with_the_amplitude():
     """c (a / a0)^kappa: with c = 0.3, a0 = 1, a = 0.25, kappa = 1/2 the gain is 0.15."""
     from sourceseek.controllers.gekf_esc import _objective_gain
+
     assert _objective_gain(GekfEsc(objective_gain_exponent=0.5).p, 0.25) == pytest.approx(0.15)
     assert _objective_gain(GekfEsc(objective_gain_exponent=0.0).p, 0.25) == pytest.approx(0.3)
     assert _objective_gain(GekfEsc(objective_gain_exponent=1.0).p, 0.25) == pytest.approx(0.075)

@@ -11,15 +11,28 @@ from hypothesis import strategies as st
 
 from sourceseek.controllers import REGISTRY
 
-HOSTILE = st.lists(st.one_of(st.floats(allow_nan=True, allow_infinity=True),
-                             st.sampled_from([1e308, -1e308, 1e200, 1e30, -1e30, 1e3, 5e-324,
-                                              math.nan, math.inf, 0.0])),
-                   min_size=1, max_size=40)
+HOSTILE = st.lists(
+    st.one_of(
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.sampled_from([1e308, -1e308, 1e200, 1e30, -1e30, 1e3, 5e-324, math.nan, math.inf, 0.0]),
+    ),
+    min_size=1,
+    max_size=40,
+)
 TB3 = {"dither_frequency": 4.0, "objective_gain": 4.0, "turn_rate": 0.6, "sample_time": 0.1}
-SETTINGS = {"gekf": {**TB3, "initial_amplitude": 0.1, "adaptation_rate": 0.03,
-                     "stop_threshold": 0.005, "substeps": 20, "process_noise": 0.005,
-                     "measurement_noise": 0.001},
-            "durr": {**TB3, "amplitude": 0.1}, "robust": {"sample_time": 0.1}}
+SETTINGS = {
+    "gekf": {
+        **TB3,
+        "initial_amplitude": 0.1,
+        "adaptation_rate": 0.03,
+        "stop_threshold": 0.005,
+        "substeps": 20,
+        "process_noise": 0.005,
+        "measurement_noise": 0.001,
+    },
+    "durr": {**TB3, "amplitude": 0.1},
+    "robust": {"sample_time": 0.1},
+}
 
 
 def _make(name):
@@ -39,14 +52,14 @@ def test_commands_stay_finite_and_seeking_resumes(name, readings):
         assert all(math.isfinite(v) for v in (getattr(cmd, f) for f in cmd.__dataclass_fields__))
         k += 1
     good = []
-    for j in range(60):   # good data: a gentle slope
+    for j in range(60):  # good data: a gentle slope
         cmd = c.step(k * dt, 1.0 + 0.001 * j, 0.0)
         vals = [getattr(cmd, f) for f in cmd.__dataclass_fields__]
         assert all(math.isfinite(v) for v in vals)
         good.append(abs(vals[0]))
         k += 1
     sig = c.signals
-    assert all(math.isfinite(v) or v != v for v in sig.values())     # NaN = "not yet"
+    assert all(math.isfinite(v) or v != v for v in sig.values())  # NaN = "not yet"
     if "a" in sig:
         assert 0.0 <= sig["a"] <= c.params.amplitude_limit * c.params.initial_amplitude
     assert max(good) > 0.0, "the design does not move again on good data"
@@ -58,9 +71,9 @@ def test_one_huge_reading_no_longer_disables_the_paper_design():
     for k in range(20):
         c.step(0.1 * k, 0.5 + 0.01 * k, 0.0)
     a_before = c.signals["a"]
-    c.step(2.0, 1e200, 0.0)              # was: a -> inf -> NaN, v = 0 from then on
+    c.step(2.0, 1e200, 0.0)  # was: a -> inf -> NaN, v = 0 from then on
     assert c.signals["dropouts"] == 1
-    c.step(2.1, 1e30, 0.0)               # finite spike: a stays within its limit
+    c.step(2.1, 1e30, 0.0)  # finite spike: a stays within its limit
     for k in range(22, 60):
         cmd = c.step(0.1 * k, 0.5 + 0.01 * k, 0.0)
     assert math.isfinite(c.signals["a"]) and c.signals["a"] <= 10 * 0.1
@@ -74,6 +87,6 @@ def test_the_innovation_gate_skips_and_counts_outliers():
         c.step(0.1 * k, 0.5, 0.0)
     updates = c.signals["updates"]
     c.step(3.0, 1e6, 0.0)
-    assert c.signals["outliers"] == 1 and c.signals["updates"] == updates   # not fed in
+    assert c.signals["outliers"] == 1 and c.signals["updates"] == updates  # not fed in
     c.step(3.1, 0.5, 0.0)
     assert c.signals["updates"] == updates + 1

@@ -15,9 +15,16 @@ from sourceseek.scenario import load_scenario, parse_scenario
 def _stepwise(scenario, name, duration):
     ctrl = scenario.make_controller(name)
     robot = scenario.robot.build()
-    plant = SteppedPlant(scenario.field.build(), robot, ctrl.params.sample_time, duration,
-                         plant_step=scenario.plant_step, noise=scenario.noise.build(),
-                         sensor=scenario.sensor.build(), seed=scenario.seed)
+    plant = SteppedPlant(
+        scenario.field.build(),
+        robot,
+        ctrl.params.sample_time,
+        duration,
+        plant_step=scenario.plant_step,
+        noise=scenario.noise.build(),
+        sensor=scenario.sensor.build(),
+        seed=scenario.seed,
+    )
     ctrl.reset(0.0, robot.heading)
     xs = []
     while True:
@@ -31,8 +38,10 @@ def _stepwise(scenario, name, duration):
     return np.array(xs), plant
 
 
-@pytest.mark.parametrize(("name", "design"), [("tb3-light", "gekf"), ("tb3-moving-light", "gekf"),
-                                              ("tb3-light", "robust")])
+@pytest.mark.parametrize(
+    ("name", "design"),
+    [("tb3-light", "gekf"), ("tb3-moving-light", "gekf"), ("tb3-light", "robust")],
+)
 def test_stepwise_plant_and_controller_reproduce_simulate_exactly(name, design):
     sc = load_scenario(name)
     res = sc.simulate(sc.make_controller(design), duration=30.0)
@@ -60,7 +69,7 @@ def test_stepwise_plant_with_lag_delay_rate_and_odometry_errors_matches_simulate
 def test_plant_clamps_commands_and_treats_non_finite_as_zero():
     sc = load_scenario("tb3-light")
     plant = SteppedPlant(sc.field.build(), sc.robot.build(), 0.1, 1.0)
-    plant.apply(5.0, 0.0)                    # Burger: 0.22 m/s
+    plant.apply(5.0, 0.0)  # Burger: 0.22 m/s
     assert plant.applied == (pytest.approx(0.22), 0.0)
     x0 = plant.pose
     plant.apply(math.nan, math.inf)

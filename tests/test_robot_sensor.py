@@ -17,8 +17,12 @@ BURGER = DifferentialDrive(preset="burger")
 
 def test_presets_are_the_turtlebot3_facts():
     w = DifferentialDrive(preset="waffle_pi")
-    assert (BURGER.wheel_radius, BURGER.wheel_separation, BURGER.max_linear,
-            BURGER.max_angular) == (0.033, 0.160, 0.22, 2.84)
+    assert (
+        BURGER.wheel_radius,
+        BURGER.wheel_separation,
+        BURGER.max_linear,
+        BURGER.max_angular,
+    ) == (0.033, 0.160, 0.22, 2.84)
     assert (w.wheel_separation, w.max_linear, w.max_angular) == (0.287, 0.26, 1.82)
 
 
@@ -44,12 +48,11 @@ def test_driver_hand_values():
     v, w, *_, tr = drive_command(0.1234, -0.4567, 0.033, 0.16, 0.22, 2.84, 0.01)
     assert (v, w, tr) == (pytest.approx(0.12), pytest.approx(-0.45), 1.0)
     v, w, *_ = drive_command(0.009, 0.0, 0.033, 0.16, 0.22, 2.84, 0.01)
-    assert v == 0.0                                  # below 0.01 m/s the robot does not move
+    assert v == 0.0  # below 0.01 m/s the robot does not move
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.floats(-50, 50), st.floats(-50, 50),
-       st.sampled_from(["burger", "waffle_pi"]))
+@given(st.floats(-50, 50), st.floats(-50, 50), st.sampled_from(["burger", "waffle_pi"]))
 def test_driver_keeps_both_wheels_within_limits(v, w, preset):
     robot = DifferentialDrive(preset=preset)
     vo, wo = robot.drive(v, w)
@@ -57,25 +60,34 @@ def test_driver_keeps_both_wheels_within_limits(v, w, preset):
     wheel_max = robot.max_linear / robot.wheel_radius
     assert abs(right) <= wheel_max * (1 + 1e-9) and abs(left) <= wheel_max * (1 + 1e-9)
     assert abs(vo) <= robot.max_linear + 1e-12 and abs(wo) <= robot.max_angular + 1e-12
-    assert vo * v >= 0 and wo * w >= 0              # never reverses a command
+    assert vo * v >= 0 and wo * w >= 0  # never reverses a command
 
 
 def test_limits_are_logged_and_commands_kept():
     f = QuadraticField(10, (1, 1), (1, 3))
     run = simulate(GekfEsc(), f, DifferentialDrive((2.0, 2.0)), 20.0, clock="sampled")
     assert np.abs(run["v"]).max() <= 0.22 + 1e-12
-    assert np.abs(run["v_cmd"]).max() > 1.0          # the paper's dither is far past the limit
+    assert np.abs(run["v_cmd"]).max() > 1.0  # the paper's dither is far past the limit
     assert run["limit_speed"][-1] > 0 and run["truncated"][-1] > 0
     assert np.all(np.diff(run["limit_speed"]) >= 0)  # cumulative counts
 
 
 def test_actuator_lag_slows_the_response():
     f = QuadraticField(10, (1, 1), (1, 3))
-    fast = simulate(Durr(dither_frequency=2.0, sample_time=0.1), f,
-                    DifferentialDrive((2.0, 2.0), quantisation=0.0), 5.0, clock="sampled")
-    slow = simulate(Durr(dither_frequency=2.0, sample_time=0.1), f,
-                    DifferentialDrive((2.0, 2.0), quantisation=0.0, actuator_lag=0.5), 5.0,
-                    clock="sampled")
+    fast = simulate(
+        Durr(dither_frequency=2.0, sample_time=0.1),
+        f,
+        DifferentialDrive((2.0, 2.0), quantisation=0.0),
+        5.0,
+        clock="sampled",
+    )
+    slow = simulate(
+        Durr(dither_frequency=2.0, sample_time=0.1),
+        f,
+        DifferentialDrive((2.0, 2.0), quantisation=0.0, actuator_lag=0.5),
+        5.0,
+        clock="sampled",
+    )
     assert slow["path_length"][-1] < fast["path_length"][-1]
 
 
@@ -84,13 +96,19 @@ def test_robot_limits_need_the_sampled_clock_and_a_unicycle_design():
     with pytest.raises(ParameterError, match="sampled"):
         simulate(GekfEsc(), f, DifferentialDrive((2.0, 2.0)), 1.0, clock="continuous")
     from sourceseek.controllers import SingleIntegrator
+
     with pytest.raises(ParameterError, match="holonomic"):
         simulate(SingleIntegrator(), f, DifferentialDrive((2.0, 2.0)), 1.0, clock="sampled")
 
 
-@pytest.mark.parametrize("kw,name", [({"preset": "roomba"}, "preset"),
-                                     ({"preset": None}, "wheel_radius"),
-                                     ({"actuator_lag": -1.0}, "actuator_lag")])
+@pytest.mark.parametrize(
+    "kw,name",
+    [
+        ({"preset": "roomba"}, "preset"),
+        ({"preset": None}, "wheel_radius"),
+        ({"actuator_lag": -1.0}, "actuator_lag"),
+    ],
+)
 def test_bad_robot(kw, name):
     with pytest.raises(ParameterError, match=name):
         DifferentialDrive(**kw)
@@ -99,16 +117,21 @@ def test_bad_robot(kw, name):
 def test_sensor_reading_hand_values():
     assert sensor_reading(12.4, 1.0, 0.0, 100.0) == 12.0
     assert sensor_reading(12.6, 1.0, 0.0, 100.0) == 13.0
-    assert sensor_reading(150.0, 1.0, 0.0, 100.0) == 100.0     # saturated
+    assert sensor_reading(150.0, 1.0, 0.0, 100.0) == 100.0  # saturated
     assert sensor_reading(-3.0, 0.0, 0.0, 100.0) == 0.0
     assert math.isnan(sensor_reading(math.nan, 1.0, 0.0, 100.0))
 
 
-@pytest.mark.parametrize("kw,name", [({"range": (5.0, 5.0)}, "range"),
-                                     ({"range": (6.0, 5.0)}, "range"),
-                                     ({"delay": -1}, "delay"),
-                                     ({"quantisation": -1.0}, "quantisation"),
-                                     ({"sample_time": 0.0}, "sample_time")])
+@pytest.mark.parametrize(
+    "kw,name",
+    [
+        ({"range": (5.0, 5.0)}, "range"),
+        ({"range": (6.0, 5.0)}, "range"),
+        ({"delay": -1}, "delay"),
+        ({"quantisation": -1.0}, "quantisation"),
+        ({"sample_time": 0.0}, "sample_time"),
+    ],
+)
 def test_bad_sensor(kw, name):
     with pytest.raises(ParameterError, match=name):
         SensorModel(**kw)
@@ -117,29 +140,58 @@ def test_bad_sensor(kw, name):
 def test_sensor_delay_rate_and_dropouts_in_the_loop():
     f = QuadraticField(10, (1, 1), (1, 3))
     robot = Unicycle((2.0, 2.0))
-    ideal = simulate(Durr(sample_time=0.1, dither_frequency=5.0), f, robot, 10.0,
-                     clock="sampled")
-    late = simulate(Durr(sample_time=0.1, dither_frequency=5.0), f, robot, 10.0,
-                    clock="sampled", sensor=SensorModel(delay=3))
+    ideal = simulate(Durr(sample_time=0.1, dither_frequency=5.0), f, robot, 10.0, clock="sampled")
+    late = simulate(
+        Durr(sample_time=0.1, dither_frequency=5.0),
+        f,
+        robot,
+        10.0,
+        clock="sampled",
+        sensor=SensorModel(delay=3),
+    )
     # the controller sees the reading taken 3 samples earlier (and nothing for the first 3)
     assert late["dropouts"][3] == 3
     np.testing.assert_allclose(late["measurement"][10:20], late["f"][7:17], atol=1e-12)
     assert not np.array_equal(ideal["x"], late["x"])
-    slow = simulate(Durr(sample_time=0.1, dither_frequency=5.0), f, robot, 10.0,
-                    clock="sampled", sensor=SensorModel(sample_time=0.3))
-    assert slow["dropouts"][-1] == pytest.approx(2 / 3 * 100, abs=1)   # 2 of every 3 samples
+    slow = simulate(
+        Durr(sample_time=0.1, dither_frequency=5.0),
+        f,
+        robot,
+        10.0,
+        clock="sampled",
+        sensor=SensorModel(sample_time=0.3),
+    )
+    assert slow["dropouts"][-1] == pytest.approx(2 / 3 * 100, abs=1)  # 2 of every 3 samples
     with pytest.raises(ParameterError, match="multiple"):
-        simulate(Durr(sample_time=0.1, dither_frequency=5.0), f, robot, 1.0, clock="sampled",
-                 sensor=SensorModel(sample_time=0.25))
+        simulate(
+            Durr(sample_time=0.1, dither_frequency=5.0),
+            f,
+            robot,
+            1.0,
+            clock="sampled",
+            sensor=SensorModel(sample_time=0.25),
+        )
 
 
-@pytest.mark.parametrize("sensor", [SensorModel(quantisation=1.0, range=(0.0, 8.5)),
-                                    SensorModel(delay=5, sample_time=0.2),
-                                    SensorModel(position_noise=0.01)])
+@pytest.mark.parametrize(
+    "sensor",
+    [
+        SensorModel(quantisation=1.0, range=(0.0, 8.5)),
+        SensorModel(delay=5, sample_time=0.2),
+        SensorModel(position_noise=0.01),
+    ],
+)
 def test_non_ideal_sensors_never_give_non_finite_commands(sensor):
     f = QuadraticField(10, (1, 1), (1, 3))
-    run = simulate(GekfEsc(sample_time=0.1, dither_frequency=5.0), f,
-                   DifferentialDrive((2.0, 2.0)), 30.0, clock="sampled", sensor=sensor,
-                   noise=MeasurementNoise(0.05, 0.2), seed=3)
+    run = simulate(
+        GekfEsc(sample_time=0.1, dither_frequency=5.0),
+        f,
+        DifferentialDrive((2.0, 2.0)),
+        30.0,
+        clock="sampled",
+        sensor=sensor,
+        noise=MeasurementNoise(0.05, 0.2),
+        seed=3,
+    )
     assert np.all(np.isfinite(run["v"])) and np.all(np.isfinite(run["omega"]))
     assert run["dropouts"][-1] > 0

@@ -22,9 +22,11 @@ def test_shift_matrix_inverse_and_reexpansion():
     lq.shift_matrix(0.3, -0.2, m)
     lq.shift_matrix(-0.3, 0.2, minv)
     np.testing.assert_allclose(m @ minv, np.eye(6), atol=1e-15)
+
     # theta about p of f = 1 + 2x - y + x^2/2 ... re-expanded about p + (0.3, -0.2)
     def f(x, y):
         return 1 + 2 * x - y + 0.5 * 1.0 * x * x + 0.7 * x * y - 0.5 * 2.0 * y * y
+
     th0 = np.array([f(0, 0), 2.0, -1.0, 1.0, 0.7, -2.0])
     th1 = m @ th0
     x, y = 0.3, -0.2
@@ -35,8 +37,10 @@ def test_shift_matrix_inverse_and_reexpansion():
 
 def test_local_quadratic_recovers_a_quadratic_exactly():
     s, work = np.zeros(lq.LQ_SIZE), np.zeros(72)
+
     def f(x, y):
         return 10 - 0.5 * (1.0 * (x - 1) ** 2 + 3 * (y + 0.5) ** 2) + 0.3 * x * y
+
     p, th, rng = np.zeros(2), 0.0, np.random.default_rng(0)
     for k in range(300):
         th += 0.3
@@ -46,10 +50,14 @@ def test_local_quadratic_recovers_a_quadratic_exactly():
         p = p + d
         lq.lq_add(s, 0, f(*p))
     assert lq.solve(s, 0, 1e-6, work)
-    est = s[lq.LQ_THETA:lq.LQ_THETA + 6]
+    est = s[lq.LQ_THETA : lq.LQ_THETA + 6]
     x, y = p
-    np.testing.assert_allclose(est, [f(x, y), -(x - 1) + 0.3 * y, -3 * (y + 0.5) + 0.3 * x,
-                                     -1.0, 0.3, -3.0], rtol=0, atol=5e-3)
+    np.testing.assert_allclose(
+        est,
+        [f(x, y), -(x - 1) + 0.3 * y, -3 * (y + 0.5) + 0.3 * x, -1.0, 0.3, -3.0],
+        rtol=0,
+        atol=5e-3,
+    )
     assert lq.residual_variance(s, 0) < 1e-8
 
 
@@ -76,16 +84,27 @@ def _light_run(scale: float, offset: float, std: float, seed: int = 3):
     from sourceseek.fields import ScaledField
     from sourceseek.robots import DifferentialDrive
     from sourceseek.sensors import MeasurementNoise
-    return simulate(Robust(sample_time=0.1, max_speed=0.22, max_turn_rate=2.84,
-                           wheel_separation=0.16, command_quantisation=0.01),
-                    ScaledField(field, scale, offset),
-                    DifferentialDrive((1.3, 0.85), 0.0, preset="burger"), 90.0, clock="sampled",
-                    noise=MeasurementNoise(std), seed=seed)
+
+    return simulate(
+        Robust(
+            sample_time=0.1,
+            max_speed=0.22,
+            max_turn_rate=2.84,
+            wheel_separation=0.16,
+            command_quantisation=0.01,
+        ),
+        ScaledField(field, scale, offset),
+        DifferentialDrive((1.3, 0.85), 0.0, preset="burger"),
+        90.0,
+        clock="sampled",
+        noise=MeasurementNoise(std),
+        seed=seed,
+    )
 
 
 def test_scale_free_in_the_reading():
     base = _light_run(1.0, 0.0, 0.005)
-    scaled = _light_run(100.0, 50.0, 0.5)   # reading and noise x100, offset 50: same decisions
+    scaled = _light_run(100.0, 50.0, 0.5)  # reading and noise x100, offset 50: same decisions
     assert base.metrics.reached
     np.testing.assert_allclose(scaled["x"], base["x"], atol=1e-6)
     np.testing.assert_allclose(scaled["y"], base["y"], atol=1e-6)
@@ -93,16 +112,39 @@ def test_scale_free_in_the_reading():
 
 
 def test_never_stops_without_evidence_where_the_paper_design_stops_on_its_timer():
-    flat = QuadraticField(1.0, (0.0, 0.0), (1e-9, 1e-9))   # no usable gradient anywhere
+    flat = QuadraticField(1.0, (0.0, 0.0), (1e-9, 1e-9))  # no usable gradient anywhere
     from sourceseek.sensors import MeasurementNoise
-    r = simulate(Robust(sample_time=0.1), flat, Unicycle((2.0, 0.0)), 300.0, clock="sampled",
-                 noise=MeasurementNoise(0.01), seed=1)
+
+    r = simulate(
+        Robust(sample_time=0.1),
+        flat,
+        Unicycle((2.0, 0.0)),
+        300.0,
+        clock="sampled",
+        noise=MeasurementNoise(0.01),
+        seed=1,
+    )
     assert not r.metrics.stopped and np.nanmax(r["stopped"]) == 0
-    g = simulate(GekfEsc(sample_time=0.1, dither_frequency=4, objective_gain=4, turn_rate=0.6,
-                         initial_amplitude=0.1, adaptation_rate=0.03, stop_threshold=0.005,
-                         substeps=20, process_noise=0.005, measurement_noise=0.001),
-                 flat, Unicycle((2.0, 0.0)), 300.0, clock="sampled",
-                 noise=MeasurementNoise(0.01), seed=1)
+    g = simulate(
+        GekfEsc(
+            sample_time=0.1,
+            dither_frequency=4,
+            objective_gain=4,
+            turn_rate=0.6,
+            initial_amplitude=0.1,
+            adaptation_rate=0.03,
+            stop_threshold=0.005,
+            substeps=20,
+            process_noise=0.005,
+            measurement_noise=0.001,
+        ),
+        flat,
+        Unicycle((2.0, 0.0)),
+        300.0,
+        clock="sampled",
+        noise=MeasurementNoise(0.01),
+        seed=1,
+    )
     # its stop is a timer: not before a0 e^(-lambda t) < eps, ln(0.1 / 0.005) / 0.03 = 99.9 s
     # (noise in J holds a up for a while), wherever the robot is
     assert g.metrics.stopped and 99.8 < g.metrics.stop_time_s < 200
@@ -119,13 +161,20 @@ def test_rearms_when_the_light_moves():
     sc = load_scenario("tb3-moving-light")
     r = sc.simulate(sc.make_controller("robust"), seed=0)
     assert r["rearms"][-1] >= 1
-    assert r.distance[-1] < 0.1     # at the light's new position
+    assert r.distance[-1] < 0.1  # at the light's new position
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.lists(st.one_of(st.floats(allow_nan=True, allow_infinity=True),
-                          st.sampled_from([1e308, -1e308, 5e-324, 1e200, 0.0])),
-                min_size=1, max_size=60))
+@given(
+    st.lists(
+        st.one_of(
+            st.floats(allow_nan=True, allow_infinity=True),
+            st.sampled_from([1e308, -1e308, 5e-324, 1e200, 0.0]),
+        ),
+        min_size=1,
+        max_size=60,
+    )
+)
 def test_hostile_readings_give_finite_commands_within_limits(readings):
     c = Robust(sample_time=0.1, max_speed=0.22, max_turn_rate=2.84, wheel_separation=0.16)
     c.reset(0.0, 0.0)
@@ -137,8 +186,11 @@ def test_hostile_readings_give_finite_commands_within_limits(readings):
 
 def test_the_ros_node_hands_its_preset_to_the_design():
     from sourceseek.ros.config import SeekConfig
-    cfg = SeekConfig(controller={"design": "robust", "params": {"sample_time": 0.1}},
-                     robot={"preset": "waffle_pi", "sensor_offset": 0.05})
+
+    cfg = SeekConfig(
+        controller={"design": "robust", "params": {"sample_time": 0.1}},
+        robot={"preset": "waffle_pi", "sensor_offset": 0.05},
+    )
     p = cfg.make_controller().params
     assert (p.max_speed, p.max_turn_rate, p.wheel_separation) == (0.26, 1.82, 0.287)
     assert (p.command_quantisation, p.sensor_offset) == (0.01, 0.05)

@@ -21,9 +21,11 @@ EXAMPLES = Path(__file__).parent.parent / "examples" / "ros"
 def test_example_parameter_files_load_with_the_scenario_parameters(name):
     cfg = load_seek_config(EXAMPLES / name)
     scenario = {"tb3-light.yaml": "tb3-light", "paper-light.yaml": "paper-light-tb3"}[name]
-    assert cfg.make_controller().params.model_dump() == \
-        load_scenario(scenario).make_controller("gekf").params.model_dump()
-    assert cfg.robot.limits() == (0.033, 0.160, 0.22, 2.84)     # Burger
+    assert (
+        cfg.make_controller().params.model_dump()
+        == load_scenario(scenario).make_controller("gekf").params.model_dump()
+    )
+    assert cfg.robot.limits() == (0.033, 0.160, 0.22, 2.84)  # Burger
     assert cfg.measurement.type == "sensor_msgs/msg/Illuminance"
 
 
@@ -69,8 +71,9 @@ def test_bad_controller_parameter_is_named(tmp_path):
 
 
 def test_objective_needs_a_pose_and_a_missing_file_is_named(tmp_path):
-    msg = _bad(tmp_path, {"pose": {"topic": None},
-                          "measurement": {"objective": {"type": "quadratic"}}})
+    msg = _bad(
+        tmp_path, {"pose": {"topic": None}, "measurement": {"objective": {"type": "quadratic"}}}
+    )
     assert "pose topic" in msg
     with pytest.raises(ConfigError, match="does not exist"):
         load_seek_config(tmp_path / "nope.yaml")
@@ -80,11 +83,19 @@ def test_objective_needs_a_pose_and_a_missing_file_is_named(tmp_path):
 
 
 def test_ros2_params_file_layout_is_unwrapped():
-    cfg = parse_seek_config({"my_seeker": {"ros__parameters": {
-        "measurement": {"type": "std_msgs/Int32"}, "controller": {"scenario": "tb3-light"}}}})
+    cfg = parse_seek_config(
+        {
+            "my_seeker": {
+                "ros__parameters": {
+                    "measurement": {"type": "std_msgs/Int32"},
+                    "controller": {"scenario": "tb3-light"},
+                }
+            }
+        }
+    )
     assert cfg.node_name == "my_seeker"
-    assert cfg.measurement.type == "std_msgs/msg/Int32"       # short form accepted
-    assert cfg.sample_time == 0.1                              # tb3-light's gekf parameters
+    assert cfg.measurement.type == "std_msgs/msg/Int32"  # short form accepted
+    assert cfg.sample_time == 0.1  # tb3-light's gekf parameters
     assert parse_seek_config({"/**": {"ros__parameters": {}}}).node_name == "sourceseek_seek"
 
 
@@ -97,13 +108,29 @@ def test_cli_rejects_a_bad_parameter_file_before_any_ros_call(tmp_path):
 
 
 def test_run_writes_a_bag_that_reads_back(tmp_path):
-    res = CliRunner().invoke(app, ["run", "tb3-light", "-c", "gekf", "--duration", "10",
-                                   "--no-plot", "--bag", str(tmp_path / "bags")])
+    res = CliRunner().invoke(
+        app,
+        [
+            "run",
+            "tb3-light",
+            "-c",
+            "gekf",
+            "--duration",
+            "10",
+            "--no-plot",
+            "--bag",
+            str(tmp_path / "bags"),
+        ],
+    )
     assert res.exit_code == 0, res.output
     bag = read_bag(tmp_path / "bags" / "tb3-light-gekf")
     assert {k: len(v) for k, v in bag.items()} == {
-        "/cmd_vel": 101, "/light": 101, "/odom": 101, "/sim/pose": 101,
-        "/sourceseek_seek/state": 101}
+        "/cmd_vel": 101,
+        "/light": 101,
+        "/odom": 101,
+        "/sim/pose": 101,
+        "/sourceseek_seek/state": 101,
+    }
     sc = load_scenario("tb3-light")
     run = sc.simulate(sc.make_controller("gekf"), duration=10.0)
     stamp, odom = bag["/odom"][50]
@@ -117,13 +144,26 @@ def test_run_writes_a_bag_that_reads_back(tmp_path):
 
 
 def test_run_bag_refuses_a_holonomic_design(tmp_path):
-    res = CliRunner().invoke(app, ["run", "paper-sim", "-c", "single-integrator", "--duration",
-                                   "1", "--no-plot", "--bag", str(tmp_path / "b")])
+    res = CliRunner().invoke(
+        app,
+        [
+            "run",
+            "paper-sim",
+            "-c",
+            "single-integrator",
+            "--duration",
+            "1",
+            "--no-plot",
+            "--bag",
+            str(tmp_path / "b"),
+        ],
+    )
     assert res.exit_code == 2 and "holonomic" in res.output
 
 
 def test_duplicate_keys_and_binary_files_are_refused(tmp_path):
     from sourceseek.ros.config import load_seek_config
+
     dup = tmp_path / "dup.yaml"
     dup.write_text("controller:\n  design: gekf\ncontroller:\n  design: durr\n")
     with pytest.raises(ConfigError, match="key 'controller' is given twice"):
@@ -138,6 +178,7 @@ def test_binary_and_deeply_nested_scenario_files_are_exit_2(tmp_path):
     from typer.testing import CliRunner
 
     from sourceseek.cli import app
+
     binary = tmp_path / "bin.toml"
     binary.write_bytes(b"\xff\xfe\x00\x01")
     deep = tmp_path / "deep.toml"

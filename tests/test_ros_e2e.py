@@ -44,28 +44,49 @@ def ros_run(tmp_path_factory):
     """``sourceseek ros seek`` and ``sourceseek ros sim tb3-light`` (lock-step, sim time) as two
     processes, each writing a bag; the sim writes its metrics."""
     d = tmp_path_factory.mktemp("ros_e2e")
-    seek = subprocess.Popen([*CLI, "ros", "seek", "--params", str(EXAMPLE), "--bag",
-                             str(d / "seek_bag")], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    runs = {"1": [], "2": ["--seed", "1", "--duration", "60"]}   # the second: a restart
+    seek = subprocess.Popen(
+        [*CLI, "ros", "seek", "--params", str(EXAMPLE), "--bag", str(d / "seek_bag")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    runs = {"1": [], "2": ["--seed", "1", "--duration", "60"]}  # the second: a restart
     try:
-        sims = [subprocess.run([*CLI, "ros", "sim", "tb3-light", "--bag", str(d / f"sim_bag{k}"),
-                                "--summary", str(d / f"summary{k}.json"), *extra],
-                               capture_output=True, text=True, timeout=240)
-                for k, extra in runs.items()]
+        sims = [
+            subprocess.run(
+                [
+                    *CLI,
+                    "ros",
+                    "sim",
+                    "tb3-light",
+                    "--bag",
+                    str(d / f"sim_bag{k}"),
+                    "--summary",
+                    str(d / f"summary{k}.json"),
+                    *extra,
+                ],
+                capture_output=True,
+                text=True,
+                timeout=240,
+            )
+            for k, extra in runs.items()
+        ]
     finally:
         seek_out = _stop(seek)
     for sim in sims:
         assert sim.returncode == 0, sim.stdout + sim.stderr
     assert seek.returncode == 0, seek_out
-    return {"dir": d, "seek_out": seek_out,
-            "summary": [json.loads((d / f"summary{k}.json").read_text()) for k in runs]}
+    return {
+        "dir": d,
+        "seek_out": seek_out,
+        "summary": [json.loads((d / f"summary{k}.json").read_text()) for k in runs],
+    }
 
 
 def test_ros_loop_reaches_the_source_on_sim_time(ros_run):
     s = ros_run["summary"][0]
     assert s["samples"] == 1201 and s["sim_time"] == pytest.approx(120.0)
-    assert s["missed_commands"] == 0            # lock-step: every sample answered
+    assert s["missed_commands"] == 0  # lock-step: every sample answered
     m = s["metrics"]
     assert m["reached"] and m["time_to_source_s"] < 120.0
     assert m["final_distance_m"] < 0.1
@@ -96,8 +117,9 @@ def test_ros_loop_and_plain_simulator_agree(ros_run):
 def test_bags_hold_the_expected_topics_and_counts(ros_run):
     d = ros_run["dir"]
     # the controller's bag: one per run (its clock jumped back at the restart)
-    for k, summary, seek_dir in zip("12", ros_run["summary"], ("seek_bag", "seek_bag-2"),
-                                    strict=True):
+    for k, summary, seek_dir in zip(
+        "12", ros_run["summary"], ("seek_bag", "seek_bag-2"), strict=True
+    ):
         n = summary["samples"]
         seek, sim = read_bag(d / seek_dir), read_bag(d / f"sim_bag{k}")
         assert set(seek) == {"/light", "/odom", "/cmd_vel", "/sourceseek_seek/state"}
@@ -108,15 +130,17 @@ def test_bags_hold_the_expected_topics_and_counts(ros_run):
         assert n - 1 <= steps <= n
         zeros = 2 if k == "2" else 0
         assert len(seek["/cmd_vel"]) == steps + zeros
-        assert all((m.linear.x, m.angular.z) == (0.0, 0.0)
-                   for _, m in seek["/cmd_vel"][len(seek["/cmd_vel"]) - zeros:])
+        assert all(
+            (m.linear.x, m.angular.z) == (0.0, 0.0)
+            for _, m in seek["/cmd_vel"][len(seek["/cmd_vel"]) - zeros :]
+        )
         counts = {t: len(v) for t, v in sim.items()}
         assert n - 1 <= counts.pop("/cmd_vel") <= steps
         assert counts == {"/light": n, "/odom": n, "/sim/pose": n}
         # the commands the robot got are the ones the controller sent, in order
         sent = [(m.linear.x, m.angular.z) for _, m in seek["/cmd_vel"][:steps]]
         got = [(m.linear.x, m.angular.z) for _, m in sim["/cmd_vel"]]
-        assert got == sent[:len(got)]
+        assert got == sent[: len(got)]
         # sim time in the stamps: sample k at (k + 1.5) * 0.1 s
         assert sim["/odom"][0][0] == 150_000_000
         assert sim["/odom"][-1][0] == round((n - 1 + 1.5) * 1e8)
@@ -128,17 +152,35 @@ def test_free_running_at_five_times_real_time_still_seeks(tmp_path):
     params = yaml.safe_load(EXAMPLE.read_text())
     params["measurement_timeout"] = 2.5
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    seek = subprocess.Popen([*CLI, "ros", "seek", "--params", str(tmp_path / "params.yaml")],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    seek = subprocess.Popen(
+        [*CLI, "ros", "seek", "--params", str(tmp_path / "params.yaml")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
-        sim = subprocess.run([*CLI, "ros", "sim", "tb3-light", "--rate", "5", "--duration", "45",
-                              "--summary", str(tmp_path / "summary.json")],
-                             capture_output=True, text=True, timeout=240)
+        sim = subprocess.run(
+            [
+                *CLI,
+                "ros",
+                "sim",
+                "tb3-light",
+                "--rate",
+                "5",
+                "--duration",
+                "45",
+                "--summary",
+                str(tmp_path / "summary.json"),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=240,
+        )
     finally:
         seek_out = _stop(seek)
     assert sim.returncode == 0, sim.stdout + sim.stderr
     s = json.loads((tmp_path / "summary.json").read_text())
-    assert s["wall_time"] == pytest.approx(45.0 / 5, rel=0.25)   # paced, not lock-step
+    assert s["wall_time"] == pytest.approx(45.0 / 5, rel=0.25)  # paced, not lock-step
     # asynchronous: a command may land a sample late, or two in one sample; the design copes
     assert s["commands"] >= 0.85 * s["samples"], seek_out
     assert s["metrics"]["final_distance_m"] < 0.1, seek_out
@@ -146,10 +188,17 @@ def test_free_running_at_five_times_real_time_still_seeks(tmp_path):
 
 def _node_params(tmp_path: Path, topic: str) -> Path:
     path = tmp_path / "params.yaml"
-    path.write_text(yaml.safe_dump({
-        "node_name": "seek_shutdown", "controller": {"scenario": "tb3-light"},
-        "measurement": {"topic": f"/{topic}_light", "type": "std_msgs/msg/Float32"},
-        "pose": {"topic": None}, "command": {"topic": f"/{topic}_cmd"}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "node_name": "seek_shutdown",
+                "controller": {"scenario": "tb3-light"},
+                "measurement": {"topic": f"/{topic}_light", "type": "std_msgs/msg/Float32"},
+                "pose": {"topic": None},
+                "command": {"topic": f"/{topic}_cmd"},
+            }
+        )
+    )
     return path
 
 
@@ -160,13 +209,18 @@ def test_node_publishes_zero_on_shutdown(tmp_path, sig):
     rclpy.init(context=ctx)
     node = rclpy.create_node("shutdown_driver", context=ctx)
     cmds: list[tuple[float, float]] = []
-    node.create_subscription(Twist, f"/{topic}_cmd",
-                             lambda m: cmds.append((m.linear.x, m.angular.z)), 10)
+    node.create_subscription(
+        Twist, f"/{topic}_cmd", lambda m: cmds.append((m.linear.x, m.angular.z)), 10
+    )
     pub = node.create_publisher(Float32, f"/{topic}_light", 10)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
-    proc = subprocess.Popen([*CLI, "ros", "seek", "--params", str(_node_params(tmp_path, topic))],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        [*CLI, "ros", "seek", "--params", str(_node_params(tmp_path, topic))],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         assert spin_for(ex, 60.0, lambda: pub.get_subscription_count() > 0)
         k = 0
@@ -191,10 +245,14 @@ def test_node_publishes_zero_on_shutdown(tmp_path, sig):
     assert "zero Twist published" in out
 
 
-@pytest.mark.parametrize("command", [["ros", "seek", "--params", str(EXAMPLE)],
-                                     ["ros", "sim", "tb3-light"]], ids=["seek", "sim"])
+@pytest.mark.parametrize(
+    "command",
+    [["ros", "seek", "--params", str(EXAMPLE)], ["ros", "sim", "tb3-light"]],
+    ids=["seek", "sim"],
+)
 def test_an_existing_bag_folder_fails_at_start_naming_it(tmp_path, command):
-    res = subprocess.run([*CLI, *command, "--bag", str(tmp_path)], capture_output=True,
-                         text=True, timeout=120)
+    res = subprocess.run(
+        [*CLI, *command, "--bag", str(tmp_path)], capture_output=True, text=True, timeout=120
+    )
     assert res.returncode == 2, res.stdout + res.stderr
     assert "already exists" in res.stderr and "Traceback" not in res.stderr

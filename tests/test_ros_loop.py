@@ -42,7 +42,7 @@ def test_lockstep_until_within_stops_early_at_the_source(ros_context):
     s = _loop(ros_context, stop_within=0.1)
     m = s["metrics"]
     assert s["missed_commands"] == 0
-    assert s["sim_time"] < 60.0                      # stopped early (the scenario is 120 s)
+    assert s["sim_time"] < 60.0  # stopped early (the scenario is 120 s)
     assert m["final_distance_m"] <= 0.1
     # the plain simulator's run, cut at the same time, is at the same place
     sc = load_scenario("tb3-light")

@@ -36,7 +36,7 @@ def test_every_supported_measurement_type_round_trips():
     assert reading_of(make_reading(Illuminance, 412.5)) == 412.5
     assert reading_of(make_reading(Float32, 0.25)) == 0.25
     assert reading_of(make_reading(Float64, 0.1)) == 0.1
-    assert reading_of(make_reading(Int32, 412.6)) == 413.0      # an integer lux sensor
+    assert reading_of(make_reading(Int32, 412.6)) == 413.0  # an integer lux sensor
 
 
 @pytest.mark.parametrize("theta", [0.0, 0.3, -2.0, math.pi - 1e-9, 3.5])
@@ -47,13 +47,13 @@ def test_pose_yaw_round_trip(theta):
         x, y, yaw = pose_of(msg)
         assert (x, y) == (1.5, -0.25)
         assert yaw == pytest.approx(math.remainder(theta, 2 * math.pi), abs=1e-12)
-    q = PoseStamped().pose.orientation          # identity
+    q = PoseStamped().pose.orientation  # identity
     assert yaw_of(q) == 0.0
 
 
 def test_unwrap_continues_the_heading_across_pi():
     assert unwrap(None, 3.0) == 3.0
-    assert unwrap(3.1, -3.1) == pytest.approx(2 * math.pi - 3.1)        # crossed +pi
+    assert unwrap(3.1, -3.1) == pytest.approx(2 * math.pi - 3.1)  # crossed +pi
     assert unwrap(-3.1 + 4 * math.pi, 3.1) == pytest.approx(3.1 + 2 * math.pi)
     assert unwrap(0.2, 0.1) == pytest.approx(0.1)
 
@@ -66,12 +66,19 @@ def test_twist_and_twist_stamped():
 
 
 def test_node_publishes_twist_stamped_when_asked(ros_context):
-    cfg = parse_seek_config({
-        "node_name": "stamped_under_test", "controller": {"scenario": "tb3-light"},
-        "measurement": {"topic": "/stamped_light", "type": "std_msgs/Float32"},
-        "pose": {"topic": None},
-        "command": {"topic": "/stamped_cmd", "type": "geometry_msgs/TwistStamped",
-                    "frame_id": "base_footprint"}})
+    cfg = parse_seek_config(
+        {
+            "node_name": "stamped_under_test",
+            "controller": {"scenario": "tb3-light"},
+            "measurement": {"topic": "/stamped_light", "type": "std_msgs/Float32"},
+            "pose": {"topic": None},
+            "command": {
+                "topic": "/stamped_cmd",
+                "type": "geometry_msgs/TwistStamped",
+                "frame_id": "base_footprint",
+            },
+        }
+    )
     node = SeekNode(cfg, context=ros_context)
     driver = rclpy.create_node("stamped_driver", context=ros_context)
     got: list[TwistStamped] = []
@@ -87,7 +94,7 @@ def test_node_publishes_twist_stamped_when_asked(ros_context):
             spin_for(ex, 0.1)
         moving = [m for m in got if twist_of(m) != (0.0, 0.0)]
         assert moving and all(m.header.frame_id == "base_footprint" for m in got)
-        assert moving[-1].header.stamp.sec > 0                # stamped with the node's clock
+        assert moving[-1].header.stamp.sec > 0  # stamped with the node's clock
     finally:
         ex.shutdown()
         node.destroy_node()

@@ -26,11 +26,14 @@ TIMEOUT = 0.3
 
 
 def _config(**over):
-    data = {"node_name": "seek_under_test", "controller": {"scenario": "tb3-light",
-                                                           "params": {"sample_time": DT}},
-            "measurement": {"topic": "/test_light", "type": "std_msgs/Float32"},
-            "pose": {"topic": None}, "command": {"topic": "/test_cmd"},
-            "measurement_timeout": TIMEOUT}
+    data = {
+        "node_name": "seek_under_test",
+        "controller": {"scenario": "tb3-light", "params": {"sample_time": DT}},
+        "measurement": {"topic": "/test_light", "type": "std_msgs/Float32"},
+        "pose": {"topic": None},
+        "command": {"topic": "/test_cmd"},
+        "measurement_timeout": TIMEOUT,
+    }
     data.update(over)
     return parse_seek_config(data)
 
@@ -44,10 +47,12 @@ class Rig:
         self.pub = self.driver.create_publisher(Float32, "/test_light", 10)
         self.cmds: list[tuple[float, float]] = []
         self.states: list[list[float]] = []
-        self.driver.create_subscription(Twist, "/test_cmd", lambda m: self.cmds.append(
-            (m.linear.x, m.angular.z)), 10)
-        self.driver.create_subscription(Float64MultiArray, self.node.state_topic,
-                                        lambda m: self.states.append(list(m.data)), 10)
+        self.driver.create_subscription(
+            Twist, "/test_cmd", lambda m: self.cmds.append((m.linear.x, m.angular.z)), 10
+        )
+        self.driver.create_subscription(
+            Float64MultiArray, self.node.state_topic, lambda m: self.states.append(list(m.data)), 10
+        )
         self.ex = SingleThreadedExecutor(context=context)
         self.ex.add_node(self.node)
         self.ex.add_node(self.driver)
@@ -76,10 +81,10 @@ def rig(ros_context):
 def test_node_steps_the_design_and_stops_when_the_sensor_goes_quiet(rig):
     rig.feed(1.0)
     moving = [c for c in rig.cmds if c != (0.0, 0.0)]
-    assert len(moving) >= 10                          # it seeks: nonzero dither commands
+    assert len(moving) >= 10  # it seeks: nonzero dither commands
     assert all(abs(v) <= 0.22 + 1e-12 for v, _ in rig.cmds)
     n = len(rig.cmds)
-    spin_for(rig.ex, TIMEOUT + 4 * DT)               # the sensor stops publishing
+    spin_for(rig.ex, TIMEOUT + 4 * DT)  # the sensor stops publishing
     assert rig.cmds[-1] == (0.0, 0.0)
     assert any("no valid measurement" in w for w in rig.node.warnings)
     # within the timeout the node predicts (dropout steps, commands continue); after it, zeros
@@ -88,7 +93,7 @@ def test_node_steps_the_design_and_stops_when_the_sensor_goes_quiet(rig):
     assert first_zero <= TIMEOUT / DT + 2
     assert all(c == (0.0, 0.0) for c in tail[first_zero:])
     rig.cmds.clear()
-    rig.feed(0.5)                                     # data returns: the controller resumes
+    rig.feed(0.5)  # data returns: the controller resumes
     assert any(c != (0.0, 0.0) for c in rig.cmds)
 
 
@@ -105,13 +110,20 @@ def test_non_finite_readings_give_zero_commands_and_a_warning(rig):
 
 
 def test_commands_never_exceed_the_burger_limits(ros_context):
-    r = Rig(ros_context, _config(controller={"scenario": "tb3-light", "params": {
-        "sample_time": DT, "initial_amplitude": 2.0, "objective_gain": 50.0}}))
+    r = Rig(
+        ros_context,
+        _config(
+            controller={
+                "scenario": "tb3-light",
+                "params": {"sample_time": DT, "initial_amplitude": 2.0, "objective_gain": 50.0},
+            }
+        ),
+    )
     try:
         r.feed(1.0, value=lambda k: 0.3 + 0.2 * math.sin(0.7 * k))
         wheel = [max(abs(v + 0.08 * w), abs(v - 0.08 * w)) for v, w in r.cmds]
-        assert max(wheel) == pytest.approx(0.22)       # the design asks for more: clamped
-        for v, w in r.cmds:    # rated limits and the wheel limit (v_max / r per wheel)
+        assert max(wheel) == pytest.approx(0.22)  # the design asks for more: clamped
+        for v, w in r.cmds:  # rated limits and the wheel limit (v_max / r per wheel)
             assert abs(v) <= 0.22 + 1e-12 and abs(w) <= 2.84 + 1e-12
             assert max(abs(v + 0.08 * w), abs(v - 0.08 * w)) <= 0.22 + 1e-9
     finally:
@@ -139,7 +151,7 @@ def test_services_disable_enable_and_reset(rig):
     assert _call(rig, "disable").success
     rig.cmds.clear()
     rig.feed(0.5)
-    assert rig.cmds == [(0.0, 0.0)] or rig.cmds == []   # the zero sent on disable, then quiet
+    assert rig.cmds == [(0.0, 0.0)] or rig.cmds == []  # the zero sent on disable, then quiet
     assert _call(rig, "enable").success
     rig.feed(0.5)
     assert any(c != (0.0, 0.0) for c in rig.cmds)
@@ -149,7 +161,7 @@ def test_services_disable_enable_and_reset(rig):
     rig.states.clear()
     rig.feed(0.3)
     times = [s[0] for s in rig.states if not math.isnan(s[0])]
-    assert times[0] == 0.0 and times[-1] < t_before     # the design started afresh
+    assert times[0] == 0.0 and times[-1] < t_before  # the design started afresh
 
 
 def test_state_topic_names_its_signals(rig):
@@ -176,10 +188,18 @@ def test_known_objective_is_evaluated_at_the_motion_capture_pose(ros_context):
     from sourceseek.fields import QuadraticField
     from sourceseek.ros.messages import set_pose
 
-    cfg = _config(pose={"topic": "/test_mocap", "type": "geometry_msgs/PoseStamped"},
-                  measurement={"objective": {"type": "quadratic", "peak": 10.0,
-                                             "center": [1.0, 1.0], "curvature": [1.0, 3.0]}},
-                  robot={"preset": "burger", "sensor_offset": 0.1})
+    cfg = _config(
+        pose={"topic": "/test_mocap", "type": "geometry_msgs/PoseStamped"},
+        measurement={
+            "objective": {
+                "type": "quadratic",
+                "peak": 10.0,
+                "center": [1.0, 1.0],
+                "curvature": [1.0, 3.0],
+            }
+        },
+        robot={"preset": "burger", "sensor_offset": 0.1},
+    )
     r = Rig(ros_context, cfg)
     mocap = r.driver.create_publisher(PoseStamped, "/test_mocap", 10)
     spin_for(r.ex, 5.0, lambda: mocap.get_subscription_count() > 0)
@@ -191,11 +211,13 @@ def test_known_objective_is_evaluated_at_the_motion_capture_pose(ros_context):
             mocap.publish(msg)
             spin_for(r.ex, DT)
         field = QuadraticField(10.0, (1.0, 1.0), (1.0, 3.0))
-        expected = {round(float(field.value((x + 0.1 * math.cos(th), y + 0.1 * math.sin(th)))),
-                          9) for x, y, th in poses}
+        expected = {
+            round(float(field.value((x + 0.1 * math.cos(th), y + 0.1 * math.sin(th)))), 9)
+            for x, y, th in poses
+        }
         used = [s[1] for s in r.states if not math.isnan(s[1])]
         assert len(used) >= 10
-        assert {round(u, 9) for u in used} <= expected      # f at the sensor, from the pose
+        assert {round(u, 9) for u in used} <= expected  # f at the sensor, from the pose
         assert any(c != (0.0, 0.0) for c in r.cmds)
     finally:
         r.close()
@@ -211,14 +233,14 @@ def test_a_resent_stamped_reading_is_not_new_data(ros_context):
         assert spin_for(r.ex, 5.0, lambda: pub.get_subscription_count() > 0)
         msg = Illuminance(illuminance=0.3)
         msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 500
-        assert math.isnan(r.node._reading_wall)   # nothing received yet
+        assert math.isnan(r.node._reading_wall)  # nothing received yet
         pub.publish(msg)
         assert spin_for(r.ex, 2.0, lambda: not math.isnan(r.node._reading_wall))
         taken = r.node._reading_wall
-        pub.publish(msg)                       # the simulator's re-send of the same sample
+        pub.publish(msg)  # the simulator's re-send of the same sample
         spin_for(r.ex, 0.3)
-        assert r.node._reading_wall == taken   # ignored
-        msg.header.stamp.nanosec = 600         # the next sample
+        assert r.node._reading_wall == taken  # ignored
+        msg.header.stamp.nanosec = 600  # the next sample
         pub.publish(msg)
         assert spin_for(r.ex, 2.0, lambda: r.node._reading_wall != taken)
     finally:

@@ -23,65 +23,86 @@ from sourceseek.ros.sim_node import ros_time
 
 
 def test_each_step_uses_its_own_tick_reading_or_is_a_dropout(ros_context):
-    cfg = parse_seek_config({
-        "node_name": "tick_under_test", "use_sim_time": True, "wait_fraction": 0.2,
-        "measurement_timeout": 0.5, "controller": {"scenario": "tb3-light"},
-        "measurement": {"topic": "/tick_light", "type": "std_msgs/msg/Float32",
-                        "reliability": "reliable"},
-        "pose": {"topic": None}, "command": {"topic": "/tick_cmd"}})
+    cfg = parse_seek_config(
+        {
+            "node_name": "tick_under_test",
+            "use_sim_time": True,
+            "wait_fraction": 0.2,
+            "measurement_timeout": 0.5,
+            "controller": {"scenario": "tb3-light"},
+            "measurement": {
+                "topic": "/tick_light",
+                "type": "std_msgs/msg/Float32",
+                "reliability": "reliable",
+            },
+            "pose": {"topic": None},
+            "command": {"topic": "/tick_cmd"},
+        }
+    )
     node = SeekNode(cfg, context=ros_context)
     driver = rclpy.create_node("tick_driver", context=ros_context)
     clock_pub = driver.create_publisher(Clock, "/clock", 10)
     light = driver.create_publisher(Float32, "/tick_light", 10)
     states: list[dict[str, float]] = []
-    driver.create_subscription(Float64MultiArray, node.state_topic, lambda m: states.append(
-        dict(zip(m.layout.dim[0].label.split(","), m.data, strict=True))), 10)
+    driver.create_subscription(
+        Float64MultiArray,
+        node.state_topic,
+        lambda m: states.append(dict(zip(m.layout.dim[0].label.split(","), m.data, strict=True))),
+        10,
+    )
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(node)
     ex.add_node(driver)
     try:
-        assert spin_for(ex, 10.0, lambda: clock_pub.get_subscription_count() > 0
-                        and light.get_subscription_count() > 0)
+        assert spin_for(
+            ex,
+            10.0,
+            lambda: clock_pub.get_subscription_count() > 0 and light.get_subscription_count() > 0,
+        )
 
         def clock(t):
             clock_pub.publish(Clock(clock=ros_time(t)))
-            assert spin_for(ex, 5.0, lambda: abs(node.get_clock().now().nanoseconds * 1e-9 - t)
-                            < 1e-9)
+            assert spin_for(
+                ex, 5.0, lambda: abs(node.get_clock().now().nanoseconds * 1e-9 - t) < 1e-9
+            )
 
         def reading(v):
             before = node._reading_wall
             light.publish(Float32(data=v))
-            assert spin_for(ex, 5.0, lambda: not math.isnan(node._reading_wall)
-                            and node._reading_wall != before)
+            assert spin_for(
+                ex, 5.0, lambda: not math.isnan(node._reading_wall) and node._reading_wall != before
+            )
 
         def new_states(n):
             """The state messages since the last call: wait for ``n``, then for any extra."""
             spin_for(ex, 5.0, lambda: len(states) >= n)
             spin_for(ex, 0.1)
-            out = [(round(s["t"], 6), s["measurement_used"], s["dropout_step"],
-                    s["safety_stop"]) for s in states]
+            out = [
+                (round(s["t"], 6), s["measurement_used"], s["dropout_step"], s["safety_stop"])
+                for s in states
+            ]
             states.clear()
             return out
 
         clock(0.05)
-        clock(0.15)                       # no reading yet: the run's first tick waits ...
+        clock(0.15)  # no reading yet: the run's first tick waits ...
         assert new_states(0) == []
-        clock(0.25)                       # ... and the next one stops the robot
-        (t, used, drop, safe), = new_states(1)
+        clock(0.25)  # ... and the next one stops the robot
+        ((t, used, drop, safe),) = new_states(1)
         assert math.isnan(t) and safe == 1.0
         reading(0.30)
-        clock(0.35)                       # the reading came before the tick: used at once
+        clock(0.35)  # the reading came before the tick: used at once
         assert new_states(1) == [(0.0, pytest_approx(0.30), 0.0, 0.0)]
-        clock(0.45)                       # nothing yet: the step waits ...
+        clock(0.45)  # nothing yet: the step waits ...
         assert new_states(0) == []
         clock(0.46)
-        reading(0.31)                     # ... and takes it, 0.01 s late, within the wait
+        reading(0.31)  # ... and takes it, 0.01 s late, within the wait
         assert new_states(1) == [(0.1, pytest_approx(0.31), 0.0, 0.0)]
         clock(0.55)
         clock(0.59)
-        reading(0.32)                     # 0.04 s late: past the wait, kept for the next tick
+        reading(0.32)  # 0.04 s late: past the wait, kept for the next tick
         assert new_states(0) == []
-        clock(0.65)                       # the 0.55 step was a dropout; 0.65 uses 0.32
+        clock(0.65)  # the 0.55 step was a dropout; 0.65 uses 0.32
         s = new_states(2)
         assert [x[0] for x in s] == [0.2, 0.3] and math.isnan(s[0][1]) and s[0][2] == 1.0
         assert s[1][1:] == (pytest_approx(0.32), 0.0, 0.0)
@@ -91,7 +112,7 @@ def test_each_step_uses_its_own_tick_reading_or_is_a_dropout(ros_context):
             clock(t)
         s = new_states(3)
         assert [x[0] for x in s] == [0.4, 0.5, 0.6] and all(x[2] == 1.0 for x in s)
-        clock(1.15)                       # 0.56 s since the last reading: stopped
+        clock(1.15)  # 0.56 s since the last reading: stopped
         s = new_states(2)
         assert s[0][0] == 0.7 and s[-1][3] == 1.0
         assert any("no valid measurement for 0.56 s" in w for w in node.warnings)

@@ -35,8 +35,9 @@ def test_object_path_equals_compiled_path(cls, paper_field):
     trajectory as the compiled simulator in the sampled clock."""
     ctrl, robot = cls(), Unicycle((2.0, 2.0), 0.3)
     duration, seed, std = 5.0, 3, 0.02
-    compiled = simulate(ctrl, paper_field, robot, duration, clock="sampled",
-                        noise=MeasurementNoise(std), seed=seed)
+    compiled = simulate(
+        ctrl, paper_field, robot, duration, clock="sampled", noise=MeasurementNoise(std), seed=seed
+    )
     dt = ctrl.params.sample_time
     n = int(round(duration / dt))
     noise = MeasurementNoise(std).draw(np.random.default_rng(seed), n + 1)
@@ -76,7 +77,7 @@ def test_controllers_are_model_free(paper_field, paper_robot):
 
 def _lbs_reference(run, field, turn_rate, c, averaged):
     t = run.time
-    if "a" in run.signals:    # the paper's design: objective gain c (a / a0)^kappa
+    if "a" in run.signals:  # the paper's design: objective gain c (a / a0)^kappa
         a = run["a"]
         ca = c * (a / run.params["initial_amplitude"]) ** run.params["objective_gain_exponent"] * a
     else:
@@ -85,12 +86,13 @@ def _lbs_reference(run, field, turn_rate, c, averaged):
     def rhs(tt, z):
         cai, g = np.interp(tt, t, ca), field.gradient(z)
         if averaged:
-            return cai / 4.0 * g                          # over a turn: (c a / 4) grad f
+            return cai / 4.0 * g  # over a turn: (c a / 4) grad f
         d = np.array([math.cos(turn_rate * tt), math.sin(turn_rate * tt)])
-        return cai / 2.0 * d * (d @ g)                    # (c a / 2) d d^T grad f
+        return cai / 2.0 * d * (d @ g)  # (c a / 2) d d^T grad f
 
-    sol = solve_ivp(rhs, (t[0], t[-1]), run.position[0], t_eval=t, rtol=1e-10, atol=1e-12,
-                    max_step=0.01)
+    sol = solve_ivp(
+        rhs, (t[0], t[-1]), run.position[0], t_eval=t, rtol=1e-10, atol=1e-12, max_step=0.01
+    )
     return np.hypot(run["x"] - sol.y[0], run["y"] - sol.y[1])
 
 
@@ -124,10 +126,15 @@ def test_continuous_and_sampled_clocks_agree_for_fine_samples(paper_field, paper
     assert np.abs(a.position - b.position).max() < 0.01
 
 
-@pytest.mark.parametrize("kw,name", [({"clock": "discrete"}, "clock"),
-                                     ({"plant_step": 0.0}, "plant_step"),
-                                     ({"plant_step": 0.1}, "plant_step"),
-                                     ({"log_every": 0}, "log_every")])
+@pytest.mark.parametrize(
+    "kw,name",
+    [
+        ({"clock": "discrete"}, "clock"),
+        ({"plant_step": 0.0}, "plant_step"),
+        ({"plant_step": 0.1}, "plant_step"),
+        ({"log_every": 0}, "log_every"),
+    ],
+)
 def test_bad_simulation_arguments(kw, name, paper_field, paper_robot):
     with pytest.raises(ParameterError, match=name):
         simulate(GekfEsc(), paper_field, paper_robot, 1.0, **kw)

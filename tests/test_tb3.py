@@ -18,8 +18,8 @@ def test_tb3_light_reaches_within_a_tenth_of_a_metre_in_120_s():
 def test_tb3_light_respects_the_burger():
     sc = load_scenario("tb3-light")
     g = sc.controllers["gekf"]
-    assert g["initial_amplitude"] * g["dither_frequency"] ** 0.5 <= 0.22   # dither speed
-    assert g["dither_frequency"] * g["sample_time"] < np.pi / 4             # far below Nyquist
+    assert g["initial_amplitude"] * g["dither_frequency"] ** 0.5 <= 0.22  # dither speed
+    assert g["dither_frequency"] * g["sample_time"] < np.pi / 4  # far below Nyquist
     run = sc.simulate(sc.make_controller("gekf"), seed=1)
     assert np.abs(run["v"]).max() <= 0.22 + 1e-12
 
@@ -38,8 +38,9 @@ def test_paper_experiment_parameters_fail_under_burger_limits():
     (dither speed a sqrt(w) = 25 m/s, w dt = 5 rad) do not seek on a simulated Burger."""
     sc = load_scenario("paper-experiment-tb3")
     import warnings
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         run = sc.simulate(sc.make_controller("gekf"), duration=600.0)
     assert not run.metrics.reached
-    assert run["limit_speed"][-1] > 0.5 * run.time.size     # saturated most of the time
+    assert run["limit_speed"][-1] > 0.5 * run.time.size  # saturated most of the time

@@ -55,28 +55,47 @@ def model_table(model: type[BaseModel]) -> list[str]:
 
 
 def scenario_keys() -> str:
-    lines = ["# Scenario keys", "", "Generated from the models that validate a scenario file "
-             "(`sourceseek show NAME` prints a complete one). Every number must be finite and a "
-             "number (not a string or a boolean); unknown keys fail, naming the key.", ""]
-    for title, model in (("Top level", Scenario), ("[field], type = \"quadratic\"",
-                         QuadraticFieldConfig), ("[field], type = \"gaussian\"",
-                         GaussianFieldConfig), ("[field], type = \"light\"", LightFieldConfig),
-                         ("[field], type = \"map\"", MapFieldConfig), ("[field], type = \"sum\"",
-                         SumFieldConfig), ("[field.moving]", MovingConfig),
-                         ("[robot], type = \"unicycle\"", UnicycleConfig),
-                         ("[robot], type = \"differential\"", DifferentialConfig),
-                         ("[noise]", NoiseConfig), ("[sensor]", SensorConfig)):
+    lines = [
+        "# Scenario keys",
+        "",
+        "Generated from the models that validate a scenario file "
+        "(`sourceseek show NAME` prints a complete one). Every number must be finite and a "
+        "number (not a string or a boolean); unknown keys fail, naming the key.",
+        "",
+    ]
+    for title, model in (
+        ("Top level", Scenario),
+        ('[field], type = "quadratic"', QuadraticFieldConfig),
+        ('[field], type = "gaussian"', GaussianFieldConfig),
+        ('[field], type = "light"', LightFieldConfig),
+        ('[field], type = "map"', MapFieldConfig),
+        ('[field], type = "sum"', SumFieldConfig),
+        ("[field.moving]", MovingConfig),
+        ('[robot], type = "unicycle"', UnicycleConfig),
+        ('[robot], type = "differential"', DifferentialConfig),
+        ("[noise]", NoiseConfig),
+        ("[sensor]", SensorConfig),
+    ):
         lines += [f"## {title}", "", *model_table(model), ""]
-    lines += ["## [vary]", "", "A family's draws per seed: see "
-              "[the designs page](../designs.md#seek-from-anywhere-robust) and the module "
-              "`sourceseek.variation`.", ""]
+    lines += [
+        "## [vary]",
+        "",
+        "A family's draws per seed: see "
+        "[the designs page](../designs.md#seek-from-anywhere-robust) and the module "
+        "`sourceseek.variation`.",
+        "",
+    ]
     return "\n".join(lines)
 
 
 def design_parameters() -> str:
-    lines = ["# Design parameters", "", "Generated from each design's parameter model "
-             "(`[controllers.NAME]` in a scenario, `controller.params` in the ROS node's file).",
-             ""]
+    lines = [
+        "# Design parameters",
+        "",
+        "Generated from each design's parameter model "
+        "(`[controllers.NAME]` in a scenario, `controller.params` in the ROS node's file).",
+        "",
+    ]
     for name, cls in REGISTRY.items():
         lines += [f"## `{name}`", "", cls.summary + ".", "", *model_table(cls.Params), ""]
     return "\n".join(lines)
@@ -84,9 +103,22 @@ def design_parameters() -> str:
 
 def main() -> None:
     REF.mkdir(parents=True, exist_ok=True)
-    subprocess.run([str(Path(sys.executable).parent / "typer"), "sourceseek.cli", "utils",
-                    "docs", "--name", "sourceseek", "--title", "Command-line reference",
-                    "--output", str(REF / "cli.md")], check=True, capture_output=True)
+    subprocess.run(
+        [
+            str(Path(sys.executable).parent / "typer"),
+            "sourceseek.cli",
+            "utils",
+            "docs",
+            "--name",
+            "sourceseek",
+            "--title",
+            "Command-line reference",
+            "--output",
+            str(REF / "cli.md"),
+        ],
+        check=True,
+        capture_output=True,
+    )
     (REF / "scenario-keys.md").write_text(scenario_keys())
     (REF / "design-parameters.md").write_text(design_parameters())
     report = Path(sys.argv[1]) if len(sys.argv) > 1 else None

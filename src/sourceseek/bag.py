@@ -45,8 +45,10 @@ class BagWriter:
 
         self.path = Path(path)
         if self.path.exists():
-            raise SourceseekError(f"bag folder {str(self.path)!r} already exists; give a new "
-                                  "folder (rosbag2 never overwrites a bag)")
+            raise SourceseekError(
+                f"bag folder {str(self.path)!r} already exists; give a new "
+                "folder (rosbag2 never overwrites a bag)"
+            )
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.typestore = _typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
@@ -80,8 +82,12 @@ class BagWriter:
     def __enter__(self) -> BagWriter:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.close()
 
 
@@ -93,8 +99,7 @@ def read_bag(path: str | Path) -> dict[str, list[tuple[int, Any]]]:
     out: dict[str, list[tuple[int, Any]]] = {}
     with Reader(Path(path)) as reader:
         for conn, stamp, raw in reader.messages():
-            out.setdefault(conn.topic, []).append(
-                (stamp, ts.deserialize_cdr(raw, conn.msgtype)))
+            out.setdefault(conn.topic, []).append((stamp, ts.deserialize_cdr(raw, conn.msgtype)))
     return out
 
 
@@ -106,8 +111,9 @@ class _Msgs:
 
     def time(self, t: float):
         sec = math.floor(t)
-        return self.t["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=int(round((t - sec)
-                                                                                     * 1e9)))
+        return self.t["builtin_interfaces/msg/Time"](
+            sec=int(sec), nanosec=int(round((t - sec) * 1e9))
+        )
 
     def header(self, t: float, frame: str):
         return self.t["std_msgs/msg/Header"](stamp=self.time(t), frame_id=frame)
@@ -116,41 +122,52 @@ class _Msgs:
         return self.t["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
 
     def twist(self, v: float, w: float):
-        return self.t["geometry_msgs/msg/Twist"](linear=self.vector(v),
-                                                 angular=self.vector(0, 0, w))
+        return self.t["geometry_msgs/msg/Twist"](
+            linear=self.vector(v), angular=self.vector(0, 0, w)
+        )
 
     def pose(self, x: float, y: float, theta: float):
         T = self.t
-        q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(theta / 2),
-                                               w=math.cos(theta / 2))
-        return T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](
-            x=float(x), y=float(y), z=0.0), orientation=q)
+        q = T["geometry_msgs/msg/Quaternion"](
+            x=0.0, y=0.0, z=math.sin(theta / 2), w=math.cos(theta / 2)
+        )
+        return T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0), orientation=q
+        )
 
     def odometry(self, t: float, x: float, y: float, theta: float, v: float, w: float):
         T = self.t
         cov = np.zeros(36)
         return T["nav_msgs/msg/Odometry"](
-            header=self.header(t, "odom"), child_frame_id="base_footprint",
-            pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=self.pose(x, y, theta),
-                                                            covariance=cov),
-            twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=self.twist(v, w),
-                                                              covariance=cov.copy()))
+            header=self.header(t, "odom"),
+            child_frame_id="base_footprint",
+            pose=T["geometry_msgs/msg/PoseWithCovariance"](
+                pose=self.pose(x, y, theta), covariance=cov
+            ),
+            twist=T["geometry_msgs/msg/TwistWithCovariance"](
+                twist=self.twist(v, w), covariance=cov.copy()
+            ),
+        )
 
     def pose_stamped(self, t: float, x: float, y: float, theta: float):
-        return self.t["geometry_msgs/msg/PoseStamped"](header=self.header(t, "map"),
-                                                       pose=self.pose(x, y, theta))
+        return self.t["geometry_msgs/msg/PoseStamped"](
+            header=self.header(t, "map"), pose=self.pose(x, y, theta)
+        )
 
     def illuminance(self, t: float, value: float):
-        return self.t["sensor_msgs/msg/Illuminance"](header=self.header(t, "light_sensor"),
-                                                     illuminance=float(value), variance=0.0)
+        return self.t["sensor_msgs/msg/Illuminance"](
+            header=self.header(t, "light_sensor"), illuminance=float(value), variance=0.0
+        )
 
     def state(self, names: list[str], values: np.ndarray):
         T = self.t
-        dim = T["std_msgs/msg/MultiArrayDimension"](label=",".join(names), size=len(names),
-                                                    stride=len(names))
+        dim = T["std_msgs/msg/MultiArrayDimension"](
+            label=",".join(names), size=len(names), stride=len(names)
+        )
         return T["std_msgs/msg/Float64MultiArray"](
             layout=T["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0),
-            data=np.asarray(values, dtype=np.float64))
+            data=np.asarray(values, dtype=np.float64),
+        )
 
 
 def write_run_bag(run: Any, path: str | Path, time_offset: float = 0.0) -> dict[str, int]:
@@ -160,8 +177,10 @@ def write_run_bag(run: Any, path: str | Path, time_offset: float = 0.0) -> dict[
     state topic (every internal signal, names in the layout's label). Returns message counts."""
     s = run.signals
     if "omega" not in s:
-        raise SourceseekError(f"{run.controller} commands a holonomic point; a bag holds "
-                              "wheeled-robot topics (/cmd_vel, /odom) only")
+        raise SourceseekError(
+            f"{run.controller} commands a holonomic point; a bag holds "
+            "wheeled-robot topics (/cmd_vel, /odom) only"
+        )
     heading = s.get("heading_measured", s["theta"])
     skip = {"t", "x", "y", "theta", "path_length", "v", "omega", "f"}
     names = [n for n in s if n not in skip]
@@ -171,16 +190,28 @@ def write_run_bag(run: Any, path: str | Path, time_offset: float = 0.0) -> dict[
         for i, t in enumerate(s["t"]):
             tt = float(t) + time_offset
             ns = int(round(tt * 1e9))
-            bag.write(CMD_TOPIC, "geometry_msgs/msg/Twist", ns,
-                      m.twist(s.get("v_cmd", s["v"])[i], s.get("omega_cmd", s["omega"])[i]))
+            bag.write(
+                CMD_TOPIC,
+                "geometry_msgs/msg/Twist",
+                ns,
+                m.twist(s.get("v_cmd", s["v"])[i], s.get("omega_cmd", s["omega"])[i]),
+            )
             y = s["measurement"][i] if "measurement" in s else math.nan
             if math.isfinite(y):
-                bag.write(MEASUREMENT_TOPIC, "sensor_msgs/msg/Illuminance", ns,
-                          m.illuminance(tt, y))
-            bag.write(ODOM_TOPIC, "nav_msgs/msg/Odometry", ns,
-                      m.odometry(tt, s["x"][i], s["y"][i], heading[i], s["v"][i], s["omega"][i]))
-            bag.write(POSE_TOPIC, "geometry_msgs/msg/PoseStamped", ns,
-                      m.pose_stamped(tt, s["x"][i], s["y"][i], s["theta"][i]))
-            bag.write(STATE_TOPIC, "std_msgs/msg/Float64MultiArray", ns,
-                      m.state(names, state[i]))
+                bag.write(
+                    MEASUREMENT_TOPIC, "sensor_msgs/msg/Illuminance", ns, m.illuminance(tt, y)
+                )
+            bag.write(
+                ODOM_TOPIC,
+                "nav_msgs/msg/Odometry",
+                ns,
+                m.odometry(tt, s["x"][i], s["y"][i], heading[i], s["v"][i], s["omega"][i]),
+            )
+            bag.write(
+                POSE_TOPIC,
+                "geometry_msgs/msg/PoseStamped",
+                ns,
+                m.pose_stamped(tt, s["x"][i], s["y"][i], s["theta"][i]),
+            )
+            bag.write(STATE_TOPIC, "std_msgs/msg/Float64MultiArray", ns, m.state(names, state[i]))
         return dict(bag.counts)

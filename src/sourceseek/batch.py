@@ -52,13 +52,19 @@ class RunSummary:
     @property
     def name(self) -> str:
         """Controller name, with the parameter-set label if there is one."""
-        return f"{self.spec.controller}[{self.spec.label}]" if self.spec.label else \
-            self.spec.controller
+        return (
+            f"{self.spec.controller}[{self.spec.label}]"
+            if self.spec.label
+            else self.spec.controller
+        )
 
     def to_json_dict(self) -> dict[str, Any]:
         """The per-run schema shared with ``sourceseek run --json``."""
-        d = {"controller": self.spec.controller, "seed": self.spec.seed,
-             "metrics": self.metrics.as_dict()}
+        d = {
+            "controller": self.spec.controller,
+            "seed": self.spec.seed,
+            "metrics": self.metrics.as_dict(),
+        }
         if self.spec.label:
             d["params"] = self.spec.label
         if self.family is not None:
@@ -69,19 +75,33 @@ class RunSummary:
         return d
 
 
-def make_specs(controllers: Sequence[str], seeds: Iterable[int],
-               param_sets: dict[str, dict[str, Any]] | None = None) -> list[RunSpec]:
+def make_specs(
+    controllers: Sequence[str],
+    seeds: Iterable[int],
+    param_sets: dict[str, dict[str, Any]] | None = None,
+) -> list[RunSpec]:
     """Every combination of controller, parameter set and seed, controller-major."""
     seeds = list(seeds)
     sets = param_sets or {"": {}}
-    return [RunSpec(c, s, dict(p), label) for c in controllers for label, p in sets.items()
-            for s in seeds]
+    return [
+        RunSpec(c, s, dict(p), label)
+        for c in controllers
+        for label, p in sets.items()
+        for s in seeds
+    ]
 
 
-def run_batch(scenario: Scenario, specs: Sequence[RunSpec], *,
-              noise: MeasurementNoise | None = None, duration: float | None = None,
-              keep: Sequence[str] = (), keep_every: float = 1.0, workers: int | None = None,
-              progress: Callable[[int], None] | None = None) -> list[RunSummary]:
+def run_batch(
+    scenario: Scenario,
+    specs: Sequence[RunSpec],
+    *,
+    noise: MeasurementNoise | None = None,
+    duration: float | None = None,
+    keep: Sequence[str] = (),
+    keep_every: float = 1.0,
+    workers: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> list[RunSummary]:
     """Run every spec on ``scenario``; results in the order of ``specs``.
 
     Parameters
@@ -110,22 +130,32 @@ def run_batch(scenario: Scenario, specs: Sequence[RunSpec], *,
     def one(spec: RunSpec) -> RunSummary:
         world = scenario.world(spec.seed)
         ctrl = world.make_controller(spec.controller, **spec.params)
-        run = world.simulate(ctrl, seed=spec.seed, duration=duration, noise=noise,
-                             controller_signals=any(k in ctrl.signal_names for k in keep))
+        run = world.simulate(
+            ctrl,
+            seed=spec.seed,
+            duration=duration,
+            noise=noise,
+            controller_signals=any(k in ctrl.signal_names for k in keep),
+        )
         kept = None
         if keep:
             step = max(1, int(round(keep_every / ctrl.params.sample_time)))
             idx = np.r_[np.arange(0, run.time.size - 1, step), run.time.size - 1]
             kept = {"t": run.time[idx].copy()}
             for name in keep:
-                if name == "distance":   # the envelope: the largest distance in each window, so
+                if name == "distance":  # the envelope: the largest distance in each window, so
                     # the dither's own oscillation is not aliased by the coarse sampling
                     kept[name] = np.maximum.reduceat(run.distance, idx)
                 else:
                     kept[name] = run[name][idx].copy()
-        summary = RunSummary(spec, run.metrics, kept, world.start_distance(),
-                             world.straight_line_bound(),
-                             scenario.name if scenario.family else None)
+        summary = RunSummary(
+            spec,
+            run.metrics,
+            kept,
+            world.start_distance(),
+            world.straight_line_bound(),
+            scenario.name if scenario.family else None,
+        )
         if progress is not None:
             progress(1)
         return summary
@@ -137,8 +167,13 @@ def run_batch(scenario: Scenario, specs: Sequence[RunSpec], *,
         return list(pool.map(one, specs))
 
 
-METRIC_FIELDS = ("time_to_source_s", "final_distance_m", "stop_time_s", "residual_oscillation_m",
-                 "path_length_m")
+METRIC_FIELDS = (
+    "time_to_source_s",
+    "final_distance_m",
+    "stop_time_s",
+    "residual_oscillation_m",
+    "path_length_m",
+)
 
 
 @dataclass(frozen=True)
@@ -158,12 +193,16 @@ def summarise(runs: Sequence[RunSummary]) -> dict[str, dict[str, Any]]:
         groups.setdefault(r.name, []).append(r)
     out = {}
     for name, rs in groups.items():
-        row: dict[str, Any] = {"runs": len(rs),
-                               "reach_rate": float(np.mean([r.metrics.reached for r in rs])),
-                               "stop_rate": float(np.mean([r.metrics.stopped for r in rs]))}
+        row: dict[str, Any] = {
+            "runs": len(rs),
+            "reach_rate": float(np.mean([r.metrics.reached for r in rs])),
+            "stop_rate": float(np.mean([r.metrics.stopped for r in rs])),
+        }
         for m in METRIC_FIELDS:
-            vals = np.array([getattr(r.metrics, m) for r in rs
-                             if getattr(r.metrics, m) is not None], dtype=float)
+            vals = np.array(
+                [getattr(r.metrics, m) for r in rs if getattr(r.metrics, m) is not None],
+                dtype=float,
+            )
             vals = vals[np.isfinite(vals)]
             if vals.size:
                 q1, med, q3 = np.percentile(vals, [25, 50, 75])

@@ -26,7 +26,7 @@ from .batch import RunSummary, make_specs, run_batch
 from .errors import ParameterError, ScenarioError, UnknownNameError
 from .scenario import Scenario, parse_scenario, read_toml
 
-FALSE_STOP_FACTOR = 2.0   # a stop farther than this many metric radii is a false stop
+FALSE_STOP_FACTOR = 2.0  # a stop farther than this many metric radii is a false stop
 
 
 @dataclass(frozen=True)
@@ -50,8 +50,11 @@ def builtin_suites() -> list[str]:
 def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     out = copy.deepcopy(base)
     for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) \
-            and k != "vary" else copy.deepcopy(v)
+        out[k] = (
+            _merge(out[k], v)
+            if isinstance(v, dict) and isinstance(out.get(k), dict) and k != "vary"
+            else copy.deepcopy(v)
+        )
     return out
 
 
@@ -61,8 +64,10 @@ def load_suite(name_or_path: str | Path) -> Suite:
     known = {"name", "description", "runs", "designs", "notes", "base", "families"}
     unknown = set(data) - known
     if unknown:
-        raise ScenarioError(f"suite {source}: unknown key(s) {', '.join(sorted(unknown))}; "
-                            f"known: {', '.join(sorted(known))}")
+        raise ScenarioError(
+            f"suite {source}: unknown key(s) {', '.join(sorted(unknown))}; "
+            f"known: {', '.join(sorted(known))}"
+        )
     fams = data.get("families")
     if not isinstance(fams, dict) or not fams:
         raise ScenarioError(f"suite {source}: needs at least one [families.NAME] table")
@@ -77,8 +82,9 @@ def load_suite(name_or_path: str | Path) -> Suite:
     if not isinstance(runs, int) or isinstance(runs, bool) or runs < 1:
         raise ScenarioError(f"suite {source}: runs must be an integer >= 1 (got {runs!r})")
     designs = tuple(data.get("designs", ("robust", "gekf", "durr")))
-    return Suite(name, str(data.get("description", "")), runs, designs, families,
-                 str(data.get("notes", "")))
+    return Suite(
+        name, str(data.get("description", "")), runs, designs, families, str(data.get("notes", ""))
+    )
 
 
 @dataclass
@@ -104,40 +110,59 @@ def false_stop(run: RunSummary, radius: float) -> bool:
     return run.metrics.stopped and run.metrics.final_distance_m > FALSE_STOP_FACTOR * radius
 
 
-def family_stats(family: str, design: str, runs: Sequence[RunSummary],
-                 radius: float) -> FamilyStats:
+def family_stats(
+    family: str, design: str, runs: Sequence[RunSummary], radius: float
+) -> FamilyStats:
     """The suite's figures of one design over one family's runs."""
     reached = [r for r in runs if r.metrics.reached]
-    ratios = [r.metrics.time_to_source_s / r.bound_s for r in reached
-              if r.bound_s and r.metrics.time_to_source_s is not None]
+    ratios = [
+        r.metrics.time_to_source_s / r.bound_s
+        for r in reached
+        if r.bound_s and r.metrics.time_to_source_s is not None
+    ]
     tts = [r.metrics.time_to_source_s for r in reached]
 
     def med(v: list[float]) -> float | None:
         return float(np.median(v)) if v else None
 
-    return FamilyStats(family, design, len(runs), len(reached) / len(runs),
-                       float(np.mean([r.metrics.stopped for r in runs])),
-                       float(np.mean([false_stop(r, radius) for r in runs])), med(ratios),
-                       med(tts), float(np.median([r.metrics.final_distance_m for r in runs])))
+    return FamilyStats(
+        family,
+        design,
+        len(runs),
+        len(reached) / len(runs),
+        float(np.mean([r.metrics.stopped for r in runs])),
+        float(np.mean([false_stop(r, radius) for r in runs])),
+        med(ratios),
+        med(tts),
+        float(np.median([r.metrics.final_distance_m for r in runs])),
+    )
 
 
 @dataclass
 class BenchmarkResult:
     suite: Suite
-    runs: dict[str, list[RunSummary]]     # per family, every design's runs
+    runs: dict[str, list[RunSummary]]  # per family, every design's runs
     stats: list[FamilyStats]
 
     def to_json_dict(self) -> dict[str, Any]:
         """The per-run schema of ``run --json``, each run with its family, start distance and
         straight-line bound, and the per-family figures."""
-        return {"suite": self.suite.name,
-                "runs": [r.to_json_dict() for fam in self.runs.values() for r in fam],
-                "stats": [s.as_dict() for s in self.stats]}
+        return {
+            "suite": self.suite.name,
+            "runs": [r.to_json_dict() for fam in self.runs.values() for r in fam],
+            "stats": [s.as_dict() for s in self.stats],
+        }
 
 
-def run_suite(suite: Suite, designs: Sequence[str] | None = None, runs: int | None = None, *,
-              families: Sequence[str] | None = None, workers: int | None = None,
-              progress: Callable[[int], None] | None = None) -> BenchmarkResult:
+def run_suite(
+    suite: Suite,
+    designs: Sequence[str] | None = None,
+    runs: int | None = None,
+    *,
+    families: Sequence[str] | None = None,
+    workers: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> BenchmarkResult:
     """Every design over ``runs`` seeds (default: the suite's) of every family."""
     runs = suite.runs if runs is None else runs
     if not isinstance(runs, int) or runs < 1:
@@ -156,8 +181,9 @@ def run_suite(suite: Suite, designs: Sequence[str] | None = None, runs: int | No
             r.family = f
         out[f] = res
         for d in names:
-            stats.append(family_stats(f, d, [r for r in res if r.controller == d],
-                                      sc.metric_radius))
+            stats.append(
+                family_stats(f, d, [r for r in res if r.controller == d], sc.metric_radius)
+            )
     return BenchmarkResult(suite, out, stats)
 
 
@@ -166,8 +192,9 @@ def reach_figure(result: BenchmarkResult, bins: int = 6):
     from . import plotting
 
     fams = list(result.runs)
-    fig, axes = plotting.plt.subplots(1, len(fams), figsize=(4.2 * len(fams), 3.6),
-                                      layout="constrained", squeeze=False)
+    fig, axes = plotting.plt.subplots(
+        1, len(fams), figsize=(4.2 * len(fams), 3.6), layout="constrained", squeeze=False
+    )
     for ax, fam in zip(axes[0], fams, strict=True):
         runs = result.runs[fam]
         d = np.array([r.start_distance_m for r in runs])

@@ -18,8 +18,11 @@ from .output import check_file, check_folder, check_new_folder, write_text
 from .results import RunResult
 from .scenario import builtin_names, load_scenario, run_scenario
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="Model-free source seeking by wheeled robots (extremum seeking + GEKF).")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Model-free source seeking by wheeled robots (extremum seeking + GEKF).",
+)
 # Wide enough for the statistics tables when the output goes to a file or a pipe.
 console = Console(width=None if sys.stdout.isatty() else 160)
 err_console = Console(stderr=True)
@@ -59,8 +62,16 @@ def show(scenario: Annotated[str, typer.Argument(help="built-in name or TOML pat
 
 def metrics_table(runs: list[RunResult], title: str) -> Table:
     t = Table(title=title, title_justify="left")
-    for col in ("controller", "time to source (s)", "stop (s)", "final dist (m)",
-                "residual (m)", "path (m)", "reached", "stopped"):
+    for col in (
+        "controller",
+        "time to source (s)",
+        "stop (s)",
+        "final dist (m)",
+        "residual (m)",
+        "path (m)",
+        "reached",
+        "stopped",
+    ):
         t.add_column(col, justify="right" if col != "controller" else "left")
 
     def f(x: float | None, d: int = 2) -> str:
@@ -68,18 +79,26 @@ def metrics_table(runs: list[RunResult], title: str) -> Table:
 
     for r in runs:
         m = r.metrics
-        t.add_row(r.controller, f(m.time_to_source_s), f(m.stop_time_s),
-                  f"{m.final_distance_m:.4f}", f"{m.residual_oscillation_m:.4f}",
-                  f(m.path_length_m, 1), "yes" if m.reached else "no",
-                  "yes" if m.stopped else "no")
+        t.add_row(
+            r.controller,
+            f(m.time_to_source_s),
+            f(m.stop_time_s),
+            f"{m.final_distance_m:.4f}",
+            f"{m.residual_oscillation_m:.4f}",
+            f(m.path_length_m, 1),
+            "yes" if m.reached else "no",
+            "yes" if m.stopped else "no",
+        )
     return t
 
 
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="built-in name or TOML path")],
-    controller: Annotated[list[str] | None, typer.Option(
-        "--controller", "-c", help="controller (repeatable); default: the scenario's")] = None,
+    controller: Annotated[
+        list[str] | None,
+        typer.Option("--controller", "-c", help="controller (repeatable); default: the scenario's"),
+    ] = None,
     seed: Annotated[int | None, typer.Option(help="noise seed (default: the scenario's)")] = None,
     duration: Annotated[float | None, typer.Option(help="run length in s")] = None,
     out: Annotated[Path, typer.Option(help="folder for figures and CSV")] = Path("out"),
@@ -87,8 +106,10 @@ def run(
     csv: Annotated[bool, typer.Option(help="write every signal of every run as CSV")] = False,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figure")] = False,
     animate: Annotated[bool, typer.Option(help="also write an animated GIF of each run")] = False,
-    bag: Annotated[Path | None, typer.Option(
-        help="write each run as a rosbag2 (MCAP) in DIR/<scenario>-<controller>")] = None,
+    bag: Annotated[
+        Path | None,
+        typer.Option(help="write each run as a rosbag2 (MCAP) in DIR/<scenario>-<controller>"),
+    ] = None,
 ) -> None:
     """Run a scenario (default: the paper's design and the baseline); print metrics, save the
     figure that matches the paper's simulation figure."""
@@ -110,8 +131,10 @@ def run(
         _fail(exc)
     console.print(metrics_table(runs, f"{sc.name} (seed {runs[0].seed})"))
     if json_file is not None:
-        write_text(json_file, json.dumps(
-            {"scenario": sc.name, "runs": [r.to_json_dict() for r in runs]}, indent=2))
+        write_text(
+            json_file,
+            json.dumps({"scenario": sc.name, "runs": [r.to_json_dict() for r in runs]}, indent=2),
+        )
         console.print(f"metrics: {json_file}")
     if csv:
         out.mkdir(parents=True, exist_ok=True)
@@ -119,20 +142,25 @@ def run(
             console.print(f"signals: {r.to_csv(out / f'{sc.name}-{r.controller}.csv')}")
     if not no_plot:
         from . import plotting
-        path = plotting.save(plotting.paper_figure(runs, sc.built_field(), sc.name),
-                             out / f"{sc.name}.png")
+
+        path = plotting.save(
+            plotting.paper_figure(runs, sc.built_field(), sc.name), out / f"{sc.name}.png"
+        )
         console.print(f"figure: {path}")
     if bag is not None:
         from .bag import write_run_bag
+
         for r in runs:
             try:
                 counts = write_run_bag(r, bag / f"{sc.name}-{r.controller}")
             except SourceseekError as exc:
                 _fail(exc)
-            console.print(f"bag: {bag / f'{sc.name}-{r.controller}'} "
-                          f"({sum(counts.values())} messages)")
+            console.print(
+                f"bag: {bag / f'{sc.name}-{r.controller}'} ({sum(counts.values())} messages)"
+            )
     if animate:
         from . import plotting
+
         for r in runs:
             gif = plotting.animate(r, sc.built_field(), out / f"{sc.name}-{r.controller}.gif")
             console.print(f"animation: {gif}")
@@ -140,13 +168,18 @@ def run(
 
 def stats_table(cmp, title: str) -> Table:
     from .batch import METRIC_FIELDS
+
     t = Table(title=title, title_justify="left")
     t.add_column("controller")
     t.add_column("reach", justify="right")
     t.add_column("stop", justify="right")
-    heads = {"time_to_source_s": "time to source (s)", "final_distance_m": "final dist (m)",
-             "stop_time_s": "stop (s)", "residual_oscillation_m": "residual (m)",
-             "path_length_m": "path (m)"}
+    heads = {
+        "time_to_source_s": "time to source (s)",
+        "final_distance_m": "final dist (m)",
+        "stop_time_s": "stop (s)",
+        "residual_oscillation_m": "residual (m)",
+        "path_length_m": "path (m)",
+    }
     for m in METRIC_FIELDS:
         t.add_column(f"{heads.get(m, m)}\nmedian [IQR]", justify="right")
     for name, row in cmp.stats.items():
@@ -166,10 +199,13 @@ def stats_table(cmp, title: str) -> Table:
 def compare(
     scenario: Annotated[str, typer.Argument(help="built-in name or TOML path")],
     runs: Annotated[int, typer.Option(help="noisy runs (seeds) per controller")] = 100,
-    noise: Annotated[float | None, typer.Option(
-        help="measurement noise std (default: the scenario's)")] = None,
-    controller: Annotated[list[str] | None, typer.Option(
-        "--controller", "-c", help="controller (repeatable); default: the scenario's")] = None,
+    noise: Annotated[
+        float | None, typer.Option(help="measurement noise std (default: the scenario's)")
+    ] = None,
+    controller: Annotated[
+        list[str] | None,
+        typer.Option("--controller", "-c", help="controller (repeatable); default: the scenario's"),
+    ] = None,
     out: Annotated[Path, typer.Option(help="folder for figures")] = Path("out"),
     json_file: Annotated[Path | None, typer.Option("--json", help="write per-run metrics")] = None,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figures")] = False,
@@ -180,19 +216,23 @@ def compare(
 
     from .compare import compare as do_compare
     from .compare import write_figures
+
     try:
         sc = load_scenario(scenario)
         _check_outputs(out, no_plot, json_file)
         names = controller or list(sc.controllers)
         with Progress(console=err_console, transient=True) as bar:
-            task = bar.add_task(f"{sc.name}: {len(names)} x {runs} runs",
-                                total=len(names) * max(runs, 0))
-            cmp = do_compare(sc, names, runs, noise_std=noise,
-                             progress=lambda n: bar.advance(task, n))
+            task = bar.add_task(
+                f"{sc.name}: {len(names)} x {runs} runs", total=len(names) * max(runs, 0)
+            )
+            cmp = do_compare(
+                sc, names, runs, noise_std=noise, progress=lambda n: bar.advance(task, n)
+            )
     except SourceseekError as exc:
         _fail(exc)
-    console.print(stats_table(cmp, f"{sc.name}: {runs} runs per controller, noise std "
-                                   f"{cmp.noise.std:g}"))
+    console.print(
+        stats_table(cmp, f"{sc.name}: {runs} runs per controller, noise std {cmp.noise.std:g}")
+    )
     if json_file is not None:
         write_text(json_file, json.dumps(cmp.to_json_dict(), indent=2))
         console.print(f"metrics: {json_file}")
@@ -212,27 +252,52 @@ def _check_outputs(out: Path, no_plot: bool, json_file: Path | None) -> None:
 def benchmark_table(stats, title: str) -> Table:
     """One row per family and design: the suite's figures."""
     t = Table(title=title, title_justify="left")
-    for col in ("family", "design", "runs", "reach", "stop", "false stop",
-                "time / bound\n(median)", "time to source\n(median, s)", "final dist\n(median, m)"):
+    for col in (
+        "family",
+        "design",
+        "runs",
+        "reach",
+        "stop",
+        "false stop",
+        "time / bound\n(median)",
+        "time to source\n(median, s)",
+        "final dist\n(median, m)",
+    ):
         t.add_column(col, justify="left" if col in ("family", "design") else "right")
+
     def f(x: float | None) -> str:
         return "-" if x is None else f"{x:.1f}"
 
     for st in stats:
-        t.add_row(st.family, st.design, str(st.runs), f"{st.reach_rate:.0%}",
-                  f"{st.stop_rate:.0%}", f"{st.false_stop_rate:.0%}", f(st.median_time_ratio),
-                  f(st.median_time_to_source_s), f"{st.median_final_distance_m:.3f}")
+        t.add_row(
+            st.family,
+            st.design,
+            str(st.runs),
+            f"{st.reach_rate:.0%}",
+            f"{st.stop_rate:.0%}",
+            f"{st.false_stop_rate:.0%}",
+            f(st.median_time_ratio),
+            f(st.median_time_to_source_s),
+            f"{st.median_final_distance_m:.3f}",
+        )
     return t
 
 
 @app.command()
 def benchmark(
-    suite: Annotated[list[str] | None, typer.Argument(
-        help="built-in suite name(s) or TOML path(s); default: every built-in suite")] = None,
-    controller: Annotated[list[str] | None, typer.Option(
-        "--controller", "-c", help="design (repeatable); default: the suite's")] = None,
-    runs: Annotated[int | None, typer.Option(help="seeds per family and design "
-                                             "(default: the suite's)")] = None,
+    suite: Annotated[
+        list[str] | None,
+        typer.Argument(
+            help="built-in suite name(s) or TOML path(s); default: every built-in suite"
+        ),
+    ] = None,
+    controller: Annotated[
+        list[str] | None,
+        typer.Option("--controller", "-c", help="design (repeatable); default: the suite's"),
+    ] = None,
+    runs: Annotated[
+        int | None, typer.Option(help="seeds per family and design (default: the suite's)")
+    ] = None,
     out: Annotated[Path, typer.Option(help="folder for figures")] = Path("out"),
     json_file: Annotated[Path | None, typer.Option("--json", help="write per-run metrics")] = None,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figures")] = False,
@@ -242,6 +307,7 @@ def benchmark(
     from rich.progress import Progress
 
     from .benchmark import builtin_suites, load_suite, run_suite
+
     results = []
     try:
         suites = [load_suite(name) for name in (suite or builtin_suites())]
@@ -250,22 +316,22 @@ def benchmark(
             names = controller or list(su.designs)
             n = su.runs if runs is None else runs
             with Progress(console=err_console, transient=True) as bar:
-                task = bar.add_task(f"{su.name}: {len(su.families)} families x {len(names)} "
-                                    f"designs x {n} runs", total=len(su.families) * len(names)
-                                    * max(n, 0))
-                res = run_suite(su, names, n,
-                                progress=lambda k, task=task: bar.advance(task, k))
+                task = bar.add_task(
+                    f"{su.name}: {len(su.families)} families x {len(names)} designs x {n} runs",
+                    total=len(su.families) * len(names) * max(n, 0),
+                )
+                res = run_suite(su, names, n, progress=lambda k, task=task: bar.advance(task, k))
             console.print(benchmark_table(res.stats, f"{su.name}: {su.description}"))
             results.append(res)
     except SourceseekError as exc:
         _fail(exc)
     if json_file is not None:
-        write_text(json_file, json.dumps({"suites": [r.to_json_dict() for r in results]},
-                                         indent=2))
+        write_text(json_file, json.dumps({"suites": [r.to_json_dict() for r in results]}, indent=2))
         console.print(f"metrics: {json_file}")
     if not no_plot:
         from . import plotting
         from .benchmark import reach_figure
+
         for r in results:
             path = plotting.save(reach_figure(r), out / f"benchmark-{r.suite.name}.png")
             console.print(f"figure: {path}")
@@ -276,13 +342,17 @@ def reproduce(out: Annotated[Path, typer.Option(help="output folder")] = Path("o
     """Reproduce the paper's results: figures and out/report.md with the paper's numbers beside
     ours."""
     from .report import reproduce as do_reproduce
+
     path = do_reproduce(out)
     console.print(f"report: {path}")
 
 
-ros_app = typer.Typer(no_args_is_help=True, help="ROS 2 nodes: the controller for a real robot, "
-                      "and a simulated robot (needs rclpy: `pip install \"sourceseek\\[ros]\"` "
-                      "or a sourced ROS 2 install).")
+ros_app = typer.Typer(
+    no_args_is_help=True,
+    help="ROS 2 nodes: the controller for a real robot, "
+    'and a simulated robot (needs rclpy: `pip install "sourceseek\\[ros]"` '
+    "or a sourced ROS 2 install).",
+)
 app.add_typer(ros_app, name="ros")
 
 
@@ -290,6 +360,7 @@ def _run_node(build, stepped: bool = False):
     """Start rclpy, build the node (a bad input ends here, exit code 2), spin it until it is
     done or signalled; return it. ``stepped``: the node drives the loop (``run_step``)."""
     from .ros import runtime
+
     stop = runtime.init()
     try:
         node = build()
@@ -302,61 +373,91 @@ def _run_node(build, stepped: bool = False):
 
 @ros_app.command("seek")
 def ros_seek(
-    params: Annotated[Path, typer.Option(help="the node's YAML parameter file "
-                                         "(examples/ros/*.yaml)")],
+    params: Annotated[
+        Path, typer.Option(help="the node's YAML parameter file (examples/ros/*.yaml)")
+    ],
     bag: Annotated[Path | None, typer.Option(help="log to a new rosbag2 (MCAP) folder")] = None,
-    use_sim_time: Annotated[bool | None, typer.Option(
-        "--use-sim-time/--no-sim-time", help="override the file's use_sim_time")] = None,
+    use_sim_time: Annotated[
+        bool | None,
+        typer.Option("--use-sim-time/--no-sim-time", help="override the file's use_sim_time"),
+    ] = None,
 ) -> None:
     """Run the controller node: measurement in, /cmd_vel out, until SIGINT or SIGTERM (which
     publish a zero Twist first)."""
     from .ros import require
     from .ros.config import load_seek_config
+
     try:
-        cfg = load_seek_config(params)   # a bad file fails here, before any ROS 2 call
+        cfg = load_seek_config(params)  # a bad file fails here, before any ROS 2 call
         if use_sim_time is not None:
             cfg = cfg.model_copy(update={"use_sim_time": use_sim_time})
         require()
     except SourceseekError as exc:
         _fail(exc)
     from .ros.seek_node import SeekNode
+
     _run_node(lambda: SeekNode(cfg, bag=bag))
 
 
 @ros_app.command("sim")
 def ros_sim(
     scenario: Annotated[str, typer.Argument(help="built-in name or TOML path (sampled clock)")],
-    design: Annotated[str | None, typer.Option(
-        help="whose sample time sets the simulator's (default: the scenario's first)")] = None,
+    design: Annotated[
+        str | None,
+        typer.Option(help="whose sample time sets the simulator's (default: the scenario's first)"),
+    ] = None,
     seed: Annotated[int | None, typer.Option(help="noise seed (default: the scenario's)")] = None,
     duration: Annotated[float | None, typer.Option(help="run length in s (sim time)")] = None,
-    rate: Annotated[float | None, typer.Option(
-        help="free-running at RATE x real time instead of lock-step with the controller")] = None,
-    stop_within: Annotated[float | None, typer.Option(
-        help="end once within this distance (m) of the source for a dwell")] = None,
+    rate: Annotated[
+        float | None,
+        typer.Option(
+            help="free-running at RATE x real time instead of lock-step with the controller"
+        ),
+    ] = None,
+    stop_within: Annotated[
+        float | None,
+        typer.Option(help="end once within this distance (m) of the source for a dwell"),
+    ] = None,
     measurement_topic: Annotated[str, typer.Option(help="the sensor's topic")] = "/light",
-    measurement_type: Annotated[str, typer.Option(
-        help="sensor_msgs/msg/Illuminance, std_msgs/msg/Float32, Float64 or Int32")]
-        = "sensor_msgs/msg/Illuminance",
-    command_type: Annotated[str, typer.Option(help="geometry_msgs/msg/Twist or TwistStamped")]
-        = "geometry_msgs/msg/Twist",
+    measurement_type: Annotated[
+        str,
+        typer.Option(help="sensor_msgs/msg/Illuminance, std_msgs/msg/Float32, Float64 or Int32"),
+    ] = "sensor_msgs/msg/Illuminance",
+    command_type: Annotated[
+        str, typer.Option(help="geometry_msgs/msg/Twist or TwistStamped")
+    ] = "geometry_msgs/msg/Twist",
     bag: Annotated[Path | None, typer.Option(help="log to a new rosbag2 (MCAP) folder")] = None,
     summary: Annotated[Path | None, typer.Option(help="write the run's metrics as JSON")] = None,
     wait: Annotated[float, typer.Option(help="s to wait for a controller to connect")] = 30.0,
 ) -> None:
     """Run the simulated robot node: /cmd_vel in; the sensor, /odom, /sim/pose and /clock out."""
     from .ros import require
+
     try:
         sc = load_scenario(scenario)
         require()
     except SourceseekError as exc:
         _fail(exc)
     from .ros.sim_node import SimNode
-    node = _run_node(lambda: SimNode(
-        sc, design=design, seed=seed, duration=duration, lockstep=rate is None,
-        rate=rate or 1.0, stop_within=stop_within, measurement_topic=measurement_topic,
-        measurement_type=measurement_type, command_type=command_type, bag=bag, summary=summary,
-        wait_for_controller=wait), stepped=True)
+
+    node = _run_node(
+        lambda: SimNode(
+            sc,
+            design=design,
+            seed=seed,
+            duration=duration,
+            lockstep=rate is None,
+            rate=rate or 1.0,
+            stop_within=stop_within,
+            measurement_topic=measurement_topic,
+            measurement_type=measurement_type,
+            command_type=command_type,
+            bag=bag,
+            summary=summary,
+            wait_for_controller=wait,
+        ),
+        stepped=True,
+    )
     if node.summary is not None:
         console.print_json(json.dumps(node.summary))
 

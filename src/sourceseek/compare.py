@@ -19,28 +19,47 @@ class Comparison:
     noise: MeasurementNoise
     runs: list[RunSummary]
     stats: dict[str, dict[str, Any]]
-    noise_override: bool = True   # False: every run had its own world's noise
+    noise_override: bool = True  # False: every run had its own world's noise
 
     def to_json_dict(self) -> dict[str, Any]:
-        return {"scenario": self.scenario.name, "noise_std": self.noise.std,
-                "runs": [r.to_json_dict() for r in self.runs]}
+        return {
+            "scenario": self.scenario.name,
+            "noise_std": self.noise.std,
+            "runs": [r.to_json_dict() for r in self.runs],
+        }
 
 
-def compare(scenario: Scenario, controllers: Sequence[str] | None = None, runs: int = 100, *,
-            noise_std: float | None = None, first_seed: int = 0,
-            progress: Callable[[int], None] | None = None,
-            workers: int | None = None) -> Comparison:
+def compare(
+    scenario: Scenario,
+    controllers: Sequence[str] | None = None,
+    runs: int = 100,
+    *,
+    noise_std: float | None = None,
+    first_seed: int = 0,
+    progress: Callable[[int], None] | None = None,
+    workers: int | None = None,
+) -> Comparison:
     """``runs`` seeds of every controller (default: the scenario's) on ``scenario``."""
     if not isinstance(runs, int) or runs < 1:
         raise ParameterError("compare", "runs", runs, "an integer >= 1")
     if noise_std is not None and not noise_std >= 0:
         raise ParameterError("compare", "noise", noise_std, "a standard deviation >= 0")
-    noise = scenario.noise.build() if noise_std is None else \
-        MeasurementNoise(noise_std, scenario.noise.dropout_probability)
+    noise = (
+        scenario.noise.build()
+        if noise_std is None
+        else MeasurementNoise(noise_std, scenario.noise.dropout_probability)
+    )
     names = list(controllers or scenario.controllers)
     specs = make_specs(names, range(first_seed, first_seed + runs))
-    res = run_batch(scenario, specs, noise=noise if noise_std is not None else None,
-                    keep=("distance",), keep_every=1.0, progress=progress, workers=workers)
+    res = run_batch(
+        scenario,
+        specs,
+        noise=noise if noise_std is not None else None,
+        keep=("distance",),
+        keep_every=1.0,
+        progress=progress,
+        workers=workers,
+    )
     return Comparison(scenario, noise, res, summarise(res), noise_std is not None)
 
 
@@ -59,20 +78,29 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
         if r.metrics.time_to_source_s is not None:
             tts[r.name].append(r.metrics.time_to_source_s)
     n_runs = {k: len(v) for k, v in groups.items()}
-    paths = [plotting.save(plotting.distance_band_figure(groups, sc.metric_radius),
-                           out / f"{name}-distance.png"),
-             plotting.save(plotting.time_to_source_boxplot(tts, n_runs),
-                           out / f"{name}-time-to-source.png")]
-    field = sc.world(cmp.runs[0].spec.seed).built_field()   # a family's: the first world's
+    paths = [
+        plotting.save(
+            plotting.distance_band_figure(groups, sc.metric_radius), out / f"{name}-distance.png"
+        ),
+        plotting.save(
+            plotting.time_to_source_boxplot(tts, n_runs), out / f"{name}-time-to-source.png"
+        ),
+    ]
+    field = sc.world(cmp.runs[0].spec.seed).built_field()  # a family's: the first world's
     trajs = {}
     for r in cmp.runs:
         if r.name in trajs:
             continue
         world = sc.world(r.spec.seed)
         ctrl = world.make_controller(r.controller, **r.spec.params)
-        run = world.simulate(ctrl, seed=r.spec.seed, log_every=5,
-                             noise=cmp.noise if cmp.noise_override else None)
+        run = world.simulate(
+            ctrl, seed=r.spec.seed, log_every=5, noise=cmp.noise if cmp.noise_override else None
+        )
         trajs[r.name] = {"x": run["x"], "y": run["y"]}
-    paths.append(plotting.save(plotting.trajectories_figure(trajs, field, field.source_position()),
-                               out / f"{name}-trajectories.png"))
+    paths.append(
+        plotting.save(
+            plotting.trajectories_figure(trajs, field, field.source_position()),
+            out / f"{name}-trajectories.png",
+        )
+    )
     return paths

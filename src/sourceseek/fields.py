@@ -40,8 +40,9 @@ def _quadratic_value(spec: NDArray, i: int, x: float, y: float) -> float:
     peak = spec[i]
     dx = x - spec[i + 1]
     dy = y - spec[i + 2]
-    return peak - 0.5 * (spec[i + 3] * dx * dx + 2.0 * spec[i + 4] * dx * dy
-                         + spec[i + 5] * dy * dy)
+    return peak - 0.5 * (
+        spec[i + 3] * dx * dx + 2.0 * spec[i + 4] * dx * dy + spec[i + 5] * dy * dy
+    )
 
 
 @kernel
@@ -75,8 +76,10 @@ def _schedule_shift(spec: NDArray, j: int, n: int, mode: int, t: float) -> tuple
                 return spec[j + 3 * (k - 1) + 1], spec[j + 3 * (k - 1) + 2]
             tp = spec[j + 3 * (k - 1)]
             w = (t - tp) / (tk - tp)
-            return ((1 - w) * spec[j + 3 * (k - 1) + 1] + w * spec[j + 3 * k + 1],
-                    (1 - w) * spec[j + 3 * (k - 1) + 2] + w * spec[j + 3 * k + 2])
+            return (
+                (1 - w) * spec[j + 3 * (k - 1) + 1] + w * spec[j + 3 * k + 1],
+                (1 - w) * spec[j + 3 * (k - 1) + 2] + w * spec[j + 3 * k + 2],
+            )
     return spec[j + 3 * (n - 1) + 1], spec[j + 3 * (n - 1) + 2]
 
 
@@ -100,7 +103,7 @@ def field_value_kernel(spec: NDArray, x: float, y: float, t: float) -> float:
         j += 1
         if kind == KIND_QUADRATIC:
             v = _quadratic_value(spec, j, px, py)
-        elif kind == KIND_LIGHT:   # point light at height H: I cos(angle) / d^2 = I H / d^3
+        elif kind == KIND_LIGHT:  # point light at height H: I cos(angle) / d^2 = I H / d^3
             dx, dy, hh = px - spec[j + 1], py - spec[j + 2], spec[j + 3]
             d2 = dx * dx + dy * dy + hh * hh
             v = spec[j] * hh / (d2 * math.sqrt(d2))
@@ -152,14 +155,26 @@ def _positive(owner: str, name: str, value: float, unit: str = "") -> float:
 class Component:
     """One primitive of a flattened field: kind, parameters, scale and an optional schedule."""
 
-    def __init__(self, kind: int, params: list[float], scale: float = 1.0,
-                 schedule: tuple[int, NDArray] | None = None) -> None:
+    def __init__(
+        self,
+        kind: int,
+        params: list[float],
+        scale: float = 1.0,
+        schedule: tuple[int, NDArray] | None = None,
+    ) -> None:
         self.kind, self.params, self.scale, self.schedule = kind, params, scale, schedule
 
     def flat(self) -> list[float]:
         mode, way = self.schedule if self.schedule is not None else (MODE_JUMP, np.zeros((0, 3)))
-        return [float(self.kind), self.scale, float(mode), float(len(way)),
-                *way.ravel().tolist(), float(len(self.params)), *self.params]
+        return [
+            float(self.kind),
+            self.scale,
+            float(mode),
+            float(len(way)),
+            *way.ravel().tolist(),
+            float(len(self.params)),
+            *self.params,
+        ]
 
 
 class Field(ABC):
@@ -168,8 +183,12 @@ class Field(ABC):
     def value(self, points: ArrayLike, t: float = 0.0) -> NDArray[np.float64] | float:
         """Field value at one position ``(2,)`` or many ``(n, 2)`` at time ``t`` (s)."""
         p = _as_points(points)
-        out = _field_values(self.kernel_spec(), np.ascontiguousarray(p[:, 0]),
-                            np.ascontiguousarray(p[:, 1]), float(t))
+        out = _field_values(
+            self.kernel_spec(),
+            np.ascontiguousarray(p[:, 0]),
+            np.ascontiguousarray(p[:, 1]),
+            float(t),
+        )
         return float(out[0]) if np.ndim(points) == 1 else out
 
     def gradient(self, points: ArrayLike, t: float = 0.0) -> NDArray[np.float64]:
@@ -177,9 +196,13 @@ class Field(ABC):
         differences of :meth:`value`, unless a field knows better."""
         p = _as_points(points)
         h = 1e-6
-        g = np.column_stack([(np.asarray(self.value(p + h * e, t))
-                              - np.asarray(self.value(p - h * e, t))) / (2 * h)
-                             for e in np.eye(2)])
+        g = np.column_stack(
+            [
+                (np.asarray(self.value(p + h * e, t)) - np.asarray(self.value(p - h * e, t)))
+                / (2 * h)
+                for e in np.eye(2)
+            ]
+        )
         return g[0] if np.ndim(points) == 1 else g
 
     def source_position(self, t: float = 0.0) -> NDArray[np.float64]:
@@ -188,8 +211,12 @@ class Field(ABC):
         cands = self.candidates(t)
         vals = np.asarray(self.value(cands, t))
         best = cands[int(np.argmax(vals))]
-        res = minimize(lambda q: -self.value(q, t), best, method="Nelder-Mead",
-                       options={"xatol": 1e-9, "fatol": 1e-12, "maxiter": 2000})
+        res = minimize(
+            lambda q: -self.value(q, t),
+            best,
+            method="Nelder-Mead",
+            options={"xatol": 1e-9, "fatol": 1e-12, "maxiter": 2000},
+        )
         return res.x if -res.fun >= vals.max() else best
 
     def source_track(self, times: NDArray) -> NDArray[np.float64]:
@@ -234,18 +261,30 @@ class QuadraticField(Field):
     ``QuadraticField(peak=10, center=(1, 1), curvature=(1, 3))``.
     """
 
-    def __init__(self, peak: float = 10.0, center: Sequence[float] = (1.0, 1.0),
-                 curvature: ArrayLike = (1.0, 3.0)) -> None:
+    def __init__(
+        self,
+        peak: float = 10.0,
+        center: Sequence[float] = (1.0, 1.0),
+        curvature: ArrayLike = (1.0, 3.0),
+    ) -> None:
         c = _point("QuadraticField", "center", center)
         h = np.asarray(curvature, dtype=float)
         if h.shape == (2,):
             h = np.diag(h)
         if h.shape != (2, 2) or not np.all(np.isfinite(h)) or not np.allclose(h, h.T):
-            raise ParameterError("QuadraticField", "curvature", curvature,
-                                 "two positive numbers or a symmetric positive-definite 2x2 matrix")
+            raise ParameterError(
+                "QuadraticField",
+                "curvature",
+                curvature,
+                "two positive numbers or a symmetric positive-definite 2x2 matrix",
+            )
         if np.any(np.linalg.eigvalsh(h) <= 0):
-            raise ParameterError("QuadraticField", "curvature", curvature,
-                                 "positive definite (the peak must be a strict maximum)")
+            raise ParameterError(
+                "QuadraticField",
+                "curvature",
+                curvature,
+                "positive definite (the peak must be a strict maximum)",
+            )
         if not np.isfinite(peak):
             raise ParameterError("QuadraticField", "peak", peak, "a finite number")
         self.peak = float(peak)
@@ -267,24 +306,32 @@ class QuadraticField(Field):
         h = self.hessian
         return [Component(KIND_QUADRATIC, [self.peak, *self.center, h[0, 0], h[0, 1], h[1, 1]])]
 
-
     def __repr__(self) -> str:
-        return (f"QuadraticField(peak={self.peak}, center={self.center.tolist()}, "
-                f"curvature={self.hessian.tolist()})")
+        return (
+            f"QuadraticField(peak={self.peak}, center={self.center.tolist()}, "
+            f"curvature={self.hessian.tolist()})"
+        )
 
 
 class GaussianField(Field):
     """``f(p) = peak exp(-((x - cx)^2 / sx^2 + (y - cy)^2 / sy^2) / 2)``: a Gaussian plume."""
 
-    def __init__(self, peak: float = 1.0, center: Sequence[float] = (0.0, 0.0),
-                 sigma: float | Sequence[float] = 0.5) -> None:
+    def __init__(
+        self,
+        peak: float = 1.0,
+        center: Sequence[float] = (0.0, 0.0),
+        sigma: float | Sequence[float] = 0.5,
+    ) -> None:
         s = np.broadcast_to(np.asarray(sigma, dtype=float), (2,)).copy()
         for v in s:
             _positive("GaussianField", "sigma", float(v), " m")
         if not (math.isfinite(peak) and peak > 0):
             raise ParameterError("GaussianField", "peak", peak, "a finite number > 0")
-        self.peak, self.center, self.sigma = float(peak), _point("GaussianField", "center",
-                                                                 center), s
+        self.peak, self.center, self.sigma = (
+            float(peak),
+            _point("GaussianField", "center", center),
+            s,
+        )
 
     def source_position(self, t: float = 0.0) -> NDArray[np.float64]:
         return self.center.copy()
@@ -296,7 +343,6 @@ class GaussianField(Field):
         return [Component(KIND_GAUSSIAN, [self.peak, *self.center, *self.sigma])]
 
 
-
 class LightField(Field):
     """Illuminance on the floor under a point light of intensity ``I`` at height ``H`` (m) above
     ``center``: inverse-square falloff with the cosine of the incidence angle,
@@ -306,8 +352,13 @@ class LightField(Field):
     plus a uniform ``ambient`` level. The peak, ``I / H^2 + ambient``, is under the light.
     """
 
-    def __init__(self, intensity: float = 1.0, center: Sequence[float] = (0.0, 0.0),
-                 height: float = 0.5, ambient: float = 0.0) -> None:
+    def __init__(
+        self,
+        intensity: float = 1.0,
+        center: Sequence[float] = (0.0, 0.0),
+        height: float = 0.5,
+        ambient: float = 0.0,
+    ) -> None:
         self.intensity = _positive("LightField", "intensity", intensity)
         self.center = _point("LightField", "center", center)
         self.height = _positive("LightField", "height", height, " m")
@@ -317,7 +368,7 @@ class LightField(Field):
 
     @property
     def peak(self) -> float:
-        return self.intensity / self.height ** 2 + self.ambient
+        return self.intensity / self.height**2 + self.ambient
 
     def source_position(self, t: float = 0.0) -> NDArray[np.float64]:
         return self.center.copy()
@@ -332,25 +383,36 @@ class LightField(Field):
         return comps
 
 
-
 class MapField(Field):
     """A measured map: values on a regular grid, bilinear in between, clamped at the edges.
 
     ``values[iy, ix]`` is the value at ``(origin_x + ix * spacing_x, origin_y + iy * spacing_y)``.
     """
 
-    def __init__(self, values: ArrayLike, origin: Sequence[float] = (0.0, 0.0),
-                 spacing: float | Sequence[float] = 0.1, source: str = "<array>") -> None:
+    def __init__(
+        self,
+        values: ArrayLike,
+        origin: Sequence[float] = (0.0, 0.0),
+        spacing: float | Sequence[float] = 0.1,
+        source: str = "<array>",
+    ) -> None:
         v = np.asarray(values, dtype=float)
         if v.ndim != 2 or v.shape[0] < 2 or v.shape[1] < 2:
-            raise ParameterError("MapField", "values", f"{source} with shape {v.shape}",
-                                 "a 2-D grid of at least 2 x 2 cells (rows = y, columns = x)")
+            raise ParameterError(
+                "MapField",
+                "values",
+                f"{source} with shape {v.shape}",
+                "a 2-D grid of at least 2 x 2 cells (rows = y, columns = x)",
+            )
         bad = np.argwhere(~np.isfinite(v))
         if bad.size:
             iy, ix = bad[0]
-            raise ParameterError("MapField", "values", f"{source}: cell row {iy}, column {ix} "
-                                 f"is {v[iy, ix]}", "finite numbers in every cell (fill the "
-                                 f"{len(bad)} missing cells)")
+            raise ParameterError(
+                "MapField",
+                "values",
+                f"{source}: cell row {iy}, column {ix} is {v[iy, ix]}",
+                f"finite numbers in every cell (fill the {len(bad)} missing cells)",
+            )
         sp = np.broadcast_to(np.asarray(spacing, dtype=float), (2,)).copy()
         for s in sp:
             _positive("MapField", "spacing", float(s), " m")
@@ -358,8 +420,12 @@ class MapField(Field):
         self.source = source
 
     @classmethod
-    def from_file(cls, path: str | Path, origin: Sequence[float] = (0.0, 0.0),
-                  spacing: float | Sequence[float] = 0.1) -> MapField:
+    def from_file(
+        cls,
+        path: str | Path,
+        origin: Sequence[float] = (0.0, 0.0),
+        spacing: float | Sequence[float] = 0.1,
+    ) -> MapField:
         """Load a grid from ``.npy`` or ``.csv`` (comma-separated, one row per y)."""
         path = Path(path)
         if not path.is_file():
@@ -370,8 +436,9 @@ class MapField(Field):
             try:
                 data = np.genfromtxt(path, delimiter=",", dtype=float)
             except ValueError as exc:
-                raise ParameterError("MapField", "path", str(path),
-                                     f"a rectangular CSV of numbers ({exc})") from None
+                raise ParameterError(
+                    "MapField", "path", str(path), f"a rectangular CSV of numbers ({exc})"
+                ) from None
         else:
             raise ParameterError("MapField", "path", str(path), "a .csv or .npy file")
         return cls(data, origin, spacing, source=str(path))
@@ -382,9 +449,12 @@ class MapField(Field):
 
     def components(self) -> list[Component]:
         ny, nx = self.values.shape
-        return [Component(KIND_MAP, [*self.origin, *self.spacing, float(nx), float(ny),
-                                     *self.values.ravel().tolist()])]
-
+        return [
+            Component(
+                KIND_MAP,
+                [*self.origin, *self.spacing, float(nx), float(ny), *self.values.ravel().tolist()],
+            )
+        ]
 
 
 class SumField(Field):
@@ -409,7 +479,6 @@ class SumField(Field):
 
     def components(self) -> list[Component]:
         return [c for f in self.fields for c in f.components()]
-
 
 
 class ScaledField(Field):
@@ -437,12 +506,13 @@ class ScaledField(Field):
         return self.field.candidates(t)
 
     def components(self) -> list[Component]:
-        comps = [Component(c.kind, c.params, c.scale * self.scale, c.schedule)
-                 for c in self.field.components()]
+        comps = [
+            Component(c.kind, c.params, c.scale * self.scale, c.schedule)
+            for c in self.field.components()
+        ]
         if self.offset:
             comps.append(Component(KIND_CONSTANT, [self.offset]))
         return comps
-
 
 
 class MovingSource(Field):
@@ -451,25 +521,38 @@ class MovingSource(Field):
     in a straight line (``mode="linear"``). ``positions[0]`` is where ``field`` has its source.
     """
 
-    def __init__(self, field: Field, times: Sequence[float], positions: ArrayLike,
-                 mode: str = "jump") -> None:
+    def __init__(
+        self, field: Field, times: Sequence[float], positions: ArrayLike, mode: str = "jump"
+    ) -> None:
         t = np.asarray(times, dtype=float)
         pos = np.asarray(positions, dtype=float)
         if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)):
             raise ParameterError("MovingSource", "times", times, "one or more finite times (s)")
         if np.any(np.diff(t) <= 0):
             k = int(np.argmax(np.diff(t) <= 0))
-            raise ParameterError("MovingSource", "times", times,
-                                 f"strictly increasing times (entry {k + 1} = {t[k + 1]} does "
-                                 f"not come after entry {k} = {t[k]})")
+            raise ParameterError(
+                "MovingSource",
+                "times",
+                times,
+                f"strictly increasing times (entry {k + 1} = {t[k + 1]} does "
+                f"not come after entry {k} = {t[k]})",
+            )
         if pos.shape != (t.size, 2) or not np.all(np.isfinite(pos)):
-            raise ParameterError("MovingSource", "positions", positions,
-                                 f"{t.size} finite (x, y) pairs, one per time")
+            raise ParameterError(
+                "MovingSource",
+                "positions",
+                positions,
+                f"{t.size} finite (x, y) pairs, one per time",
+            )
         if mode not in ("jump", "linear"):
             raise ParameterError("MovingSource", "mode", mode, "'jump' or 'linear'")
         if field.moving:
-            raise ParameterError("MovingSource", "field", field, "a field that does not move "
-                                 "already (give one schedule)")
+            raise ParameterError(
+                "MovingSource",
+                "field",
+                field,
+                "a field that does not move already (give one schedule)",
+            )
         self.field, self.times, self.positions, self.mode = field, t, pos, mode
         self._shift = np.column_stack([t, pos - pos[0]])
 
@@ -479,9 +562,15 @@ class MovingSource(Field):
 
     def shift(self, t: float) -> NDArray[np.float64]:
         """How far the field has moved by time ``t`` (m)."""
-        return np.array(_schedule_shift(self._shift.ravel(), 0, len(self.times),
-                                        MODE_JUMP if self.mode == "jump" else MODE_LINEAR,
-                                        float(t)))
+        return np.array(
+            _schedule_shift(
+                self._shift.ravel(),
+                0,
+                len(self.times),
+                MODE_JUMP if self.mode == "jump" else MODE_LINEAR,
+                float(t),
+            )
+        )
 
     def source_position(self, t: float = 0.0) -> NDArray[np.float64]:
         return self.field.source_position(t) + self.shift(t)
@@ -495,6 +584,7 @@ class MovingSource(Field):
 
     def components(self) -> list[Component]:
         mode = MODE_JUMP if self.mode == "jump" else MODE_LINEAR
-        return [Component(c.kind, c.params, c.scale, (mode, self._shift))
-                for c in self.field.components()]
-
+        return [
+            Component(c.kind, c.params, c.scale, (mode, self._shift))
+            for c in self.field.components()
+        ]

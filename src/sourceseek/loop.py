@@ -21,8 +21,23 @@ from .sensors import sense
 # Logged by the loop for every design: time, plant state, applied command (after the robot's
 # limits), true field value, the controller's command, how many samples each limit of the
 # robot's driver was active (cumulative), and the heading the controller was given.
-BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f", "v_cmd", "omega_cmd",
-                "limit_speed", "limit_turn", "limit_wheel", "truncated", "heading_measured")
+BASE_SIGNALS = (
+    "t",
+    "x",
+    "y",
+    "theta",
+    "path_length",
+    "v",
+    "omega",
+    "f",
+    "v_cmd",
+    "omega_cmd",
+    "limit_speed",
+    "limit_turn",
+    "limit_wheel",
+    "truncated",
+    "heading_measured",
+)
 N_BASE = len(BASE_SIGNALS)
 
 
@@ -67,14 +82,15 @@ def _axpy(a, x, y):
 
 # Indices into the loop's settings array (see loop_config).
 (C_T0, C_N, C_DT, C_NSUB, C_CONT, C_LOGEVERY, C_HOLO, C_LOGCTRL) = range(8)
-C_ROBOT = 8      # Robot.kernel_config(): 10 entries
-C_SENSOR = 18    # SensorModel.kernel_config(): 6 entries
+C_ROBOT = 8  # Robot.kernel_config(): 10 entries
+C_SENSOR = 18  # SensorModel.kernel_config(): 6 entries
 N_CFG = 24
 
 
 @loop_kernel
-def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, start, cfg, noise,
-                out):
+def closed_loop(
+    init, sample, command, deriv, log, n_state, n_log, cp, spec, start, cfg, noise, out
+):
     """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
 
     ``cfg`` holds the settings (:func:`loop_config`), ``noise`` one row per controller sample:
@@ -86,14 +102,14 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
     """
     t0, n_samples, dt, n_sub = cfg[C_T0], int(cfg[C_N]), cfg[C_DT], int(cfg[C_NSUB])
     continuous, log_every, holo = cfg[C_CONT] > 0.0, int(cfg[C_LOGEVERY]), cfg[C_HOLO] > 0.0
-    n_log = n_log if cfg[C_LOGCTRL] > 0.0 else 0   # batches keeping only metrics skip the log
+    n_log = n_log if cfg[C_LOGCTRL] > 0.0 else 0  # batches keeping only metrics skip the log
     rb = C_ROBOT
     offset, diff = cfg[rb + 0], cfg[rb + 1] > 0.0
     tau, head_std, drift = cfg[rb + 7], cfg[rb + 8], cfg[rb + 9]
     sb = C_SENSOR
     s_quant, s_min, s_max = cfg[sb + 0], cfg[sb + 1], cfg[sb + 2]
     delay, period, pos_std = int(cfg[sb + 3]), int(cfg[sb + 4]), cfg[sb + 5]
-    ring = np.full(delay + 1, np.nan)   # readings waiting out the sensor's delay
+    ring = np.full(delay + 1, np.nan)  # readings waiting out the sensor's delay
     n_read = 0
     s = np.zeros(n_state)
     xc_arr = np.zeros(XC_SIZE)
@@ -102,7 +118,7 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
     row = np.zeros(n_log)
     h = dt / n_sub
     lag = math.exp(-h / tau) if tau > 0.0 else 0.0
-    v_act, w_act = 0.0, 0.0          # the wheels' actual body speeds (first-order lag)
+    v_act, w_act = 0.0, 0.0  # the wheels' actual body speeds (first-order lag)
     n_lim_v, n_lim_w, n_lim_wheel, n_trunc = 0.0, 0.0, 0.0, 0.0
     # The continuous-time law between samples sees the last valid reading; before the first one
     # the controllers gate their command off, so the 0 here never moves the robot.
@@ -110,13 +126,28 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
     r = 0
     for k in range(n_samples + 1):
         t = t0 + k * dt
-        nz = noise[k, 0]   # one sensor sample per controller sample, held until the next
+        nz = noise[k, 0]  # one sensor sample per controller sample, held until the next
         if k % period == 0:
-            meas = sense(spec, x, y, th, t, offset, pos_std, noise[k, 1], noise[k, 2], nz,
-                         s_quant, s_min, s_max, ring, n_read)
+            meas = sense(
+                spec,
+                x,
+                y,
+                th,
+                t,
+                offset,
+                pos_std,
+                noise[k, 1],
+                noise[k, 2],
+                nz,
+                s_quant,
+                s_min,
+                s_max,
+                ring,
+                n_read,
+            )
             n_read += 1
         else:
-            meas = np.nan      # no new reading from a slower sensor: the controller predicts
+            meas = np.nan  # no new reading from a slower sensor: the controller predicts
         if meas == meas:
             hold = meas
         th_meas = th + head_std * noise[k, 3] + drift * (t - t0)
@@ -129,8 +160,9 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
             v_cmd, w_cmd = s[S_V], s[S_OMEGA]
         v, w = v_cmd, w_cmd
         if diff:
-            v, w, lv, lw, lwh, tr = drive_command(v_cmd, w_cmd, cfg[rb + 2], cfg[rb + 3],
-                                                  cfg[rb + 4], cfg[rb + 5], cfg[rb + 6])
+            v, w, lv, lw, lwh, tr = drive_command(
+                v_cmd, w_cmd, cfg[rb + 2], cfg[rb + 3], cfg[rb + 4], cfg[rb + 5], cfg[rb + 6]
+            )
             n_lim_v += lv
             n_lim_w += lw
             n_lim_wheel += lwh
@@ -159,11 +191,12 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
         if k == n_samples:
             break
         if not continuous:
-            if holo:   # constant velocity: exact
+            if holo:  # constant velocity: exact
                 x, y, path = x + dt * v, y + dt * w, path + dt * math.sqrt(v * v + w * w)
                 continue
-            x, y, th, path, v_act, w_act = advance_held(x, y, th, path, v_act, w_act, v, w, h,
-                                                         n_sub, lag, tau > 0.0)
+            x, y, th, path, v_act, w_act = advance_held(
+                x, y, th, path, v_act, w_act, v, w, h, n_sub, lag, tau > 0.0
+            )
             continue
         for j in range(n_sub):
             tj = t + j * h
@@ -203,16 +236,31 @@ def closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec, sta
     return r
 
 
-
-
-def loop_config(t0: float, n_samples: int, dt: float, n_sub: int, continuous: bool,
-                log_every: int, robot: np.ndarray, sensor: np.ndarray, holonomic: bool = False,
-                log_controller: bool = True) -> np.ndarray:
+def loop_config(
+    t0: float,
+    n_samples: int,
+    dt: float,
+    n_sub: int,
+    continuous: bool,
+    log_every: int,
+    robot: np.ndarray,
+    sensor: np.ndarray,
+    holonomic: bool = False,
+    log_controller: bool = True,
+) -> np.ndarray:
     """The settings of :func:`closed_loop` in one array (indices ``C_*``), so that every design's
     wrapper keeps one short, stable signature. ``robot`` and ``sensor`` are the models'
     ``kernel_config()``."""
-    head = [t0, n_samples, dt, n_sub, 1.0 if continuous else 0.0, log_every,
-            1.0 if holonomic else 0.0, 1.0 if log_controller else 0.0]
+    head = [
+        t0,
+        n_samples,
+        dt,
+        n_sub,
+        1.0 if continuous else 0.0,
+        log_every,
+        1.0 if holonomic else 0.0,
+        1.0 if log_controller else 0.0,
+    ]
     cfg = np.concatenate([head, robot, sensor]).astype(float)
     assert cfg.size == N_CFG
     return cfg

@@ -49,8 +49,9 @@ def distance_to_source(position: NDArray, source: NDArray) -> NDArray:
     return np.hypot(position[:, 0] - source[..., 0], position[:, 1] - source[..., 1])
 
 
-def time_to_stay_within(t: NDArray, distance: NDArray, radius: float,
-                        min_dwell: float = 0.0) -> float | None:
+def time_to_stay_within(
+    t: NDArray, distance: NDArray, radius: float, min_dwell: float = 0.0
+) -> float | None:
     """First time after which ``distance <= radius`` holds to the end, if it then holds for at
     least ``min_dwell`` seconds; else None."""
     outside = np.flatnonzero(distance > radius)
@@ -71,8 +72,14 @@ def time_of_stop(t: NDArray, v: NDArray) -> float | None:
     return None if last == t.size - 1 else float(t[last + 1])
 
 
-def compute_metrics(t: NDArray, position: NDArray, v: NDArray, path_length: float,
-                    source: NDArray, radius: float = DEFAULT_RADIUS) -> Metrics:
+def compute_metrics(
+    t: NDArray,
+    position: NDArray,
+    v: NDArray,
+    path_length: float,
+    source: NDArray,
+    radius: float = DEFAULT_RADIUS,
+) -> Metrics:
     """All metrics of a run sampled at times ``t`` (s), positions ``(n, 2)`` and speeds ``v``."""
     if radius <= 0:
         raise ValueError(f"metric radius must be > 0 m; got {radius}")
@@ -82,17 +89,25 @@ def compute_metrics(t: NDArray, position: NDArray, v: NDArray, path_length: floa
     tts = time_to_stay_within(t, d, radius, min_dwell=RESIDUAL_FRACTION * (t[-1] - t[0]))
     stop = time_of_stop(t, v)
     tail = t >= t[0] + (1.0 - RESIDUAL_FRACTION) * (t[-1] - t[0])
-    return Metrics(time_to_source_s=tts, final_distance_m=float(d[-1]), stop_time_s=stop,
-                   residual_oscillation_m=float(d[tail].max()), path_length_m=float(path_length),
-                   reached=tts is not None, stopped=stop is not None)
+    return Metrics(
+        time_to_source_s=tts,
+        final_distance_m=float(d[-1]),
+        stop_time_s=stop,
+        residual_oscillation_m=float(d[tail].max()),
+        path_length_m=float(path_length),
+        reached=tts is not None,
+        stopped=stop is not None,
+    )
 
 
-def moves_reached(t: NDArray, position: NDArray, source: NDArray,
-                  radius: float) -> list[bool]:
+def moves_reached(t: NDArray, position: NDArray, source: NDArray, radius: float) -> list[bool]:
     """For a moving source ``(n, 2)``: whether the robot came within ``radius`` of each of the
     source's positions while the source was there (one entry per stay, in order)."""
     src = np.broadcast_to(source, position.shape)
     change = np.r_[0, np.flatnonzero(np.any(np.diff(src, axis=0) != 0, axis=1)) + 1, t.size]
     d = distance_to_source(position, src)
-    return [bool(np.any(d[a:b] <= radius)) for a, b in zip(change[:-1], change[1:], strict=True)
-            if b > a]
+    return [
+        bool(np.any(d[a:b] <= radius))
+        for a, b in zip(change[:-1], change[1:], strict=True)
+        if b > a
+    ]

@@ -54,9 +54,18 @@ class SteppedPlant:
         Largest plant integration step (s).
     """
 
-    def __init__(self, field: Field, robot: Unicycle, sample_time: float, duration: float, *,
-                 plant_step: float = 1e-3, noise: MeasurementNoise | None = None,
-                 sensor: SensorModel | None = None, seed: int = 0) -> None:
+    def __init__(
+        self,
+        field: Field,
+        robot: Unicycle,
+        sample_time: float,
+        duration: float,
+        *,
+        plant_step: float = 1e-3,
+        noise: MeasurementNoise | None = None,
+        sensor: SensorModel | None = None,
+        seed: int = 0,
+    ) -> None:
         if not (math.isfinite(sample_time) and sample_time > 0):
             raise ParameterError("SteppedPlant", "sample_time", sample_time, "a number > 0 (s)")
         if not (math.isfinite(duration) and duration > 0):
@@ -69,8 +78,9 @@ class SteppedPlant:
         self._spec = field.kernel_spec()
         self._cfg = robot.kernel_config()
         self._sensor_cfg = self.sensor.kernel_config(self.dt)
-        self._noise = draw_noise(noise or MeasurementNoise(), self.sensor, robot,
-                                 self.n_samples + 1, seed)
+        self._noise = draw_noise(
+            noise or MeasurementNoise(), self.sensor, robot, self.n_samples + 1, seed
+        )
         tau = self._cfg[7]
         self._lag = math.exp(-self.dt / self.n_sub / tau) if tau > 0 else 0.0
         self.reset()
@@ -79,8 +89,8 @@ class SteppedPlant:
         """Back to the robot's start pose at ``t = 0``, sensor delay line empty."""
         self.k = 0
         self.state = np.array([self.robot.start[0], self.robot.start[1], self.robot.heading, 0.0])
-        self.wheels = (0.0, 0.0)          # actual body speeds behind the actuator lag
-        self.applied = (0.0, 0.0)         # the command the driver let through, last sample
+        self.wheels = (0.0, 0.0)  # actual body speeds behind the actuator lag
+        self.applied = (0.0, 0.0)  # the command the driver let through, last sample
         self._ring = np.full(int(self._sensor_cfg[3]) + 1, np.nan)
         self._n_read = 0
 
@@ -108,8 +118,25 @@ class SteppedPlant:
         quant, lo, hi, _, period, pos_std = self._sensor_cfg
         value = math.nan
         if k % int(period) == 0:
-            value = float(sense(self._spec, x, y, th, t, self._cfg[0], pos_std, nz[1], nz[2],
-                                nz[0], quant, lo, hi, self._ring, self._n_read))
+            value = float(
+                sense(
+                    self._spec,
+                    x,
+                    y,
+                    th,
+                    t,
+                    self._cfg[0],
+                    pos_std,
+                    nz[1],
+                    nz[2],
+                    nz[0],
+                    quant,
+                    lo,
+                    hi,
+                    self._ring,
+                    self._n_read,
+                )
+            )
             self._n_read += 1
         heading = th + self._cfg[8] * nz[3] + self._cfg[9] * t
         return Reading(k, t, value, (x, y, th), float(heading))
@@ -124,9 +151,20 @@ class SteppedPlant:
             v, omega = drive_command(v, omega, r, sep, vmax, wmax, quant)[:2]
         self.applied = (v, omega)
         x, y, th, path = self.state
-        x, y, th, path, va, wa = advance_held(x, y, th, path, self.wheels[0], self.wheels[1], v,
-                                              omega, self.dt / self.n_sub, self.n_sub, self._lag,
-                                              self._cfg[7] > 0.0)
+        x, y, th, path, va, wa = advance_held(
+            x,
+            y,
+            th,
+            path,
+            self.wheels[0],
+            self.wheels[1],
+            v,
+            omega,
+            self.dt / self.n_sub,
+            self.n_sub,
+            self._lag,
+            self._cfg[7] > 0.0,
+        )
         self.state[:] = (x, y, th, path)
         self.wheels = (va, wa)
         self.k += 1

@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 # long paths are drawn in chunks (Agg's own fix for "Exceeded cell block limit")
 matplotlib.rcParams["agg.path.chunksize"] = 10000
-MAX_POINTS = 50_000   # a line is drawn from at most this many of its samples
+MAX_POINTS = 50_000  # a line is drawn from at most this many of its samples
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
@@ -40,8 +40,7 @@ def style(name: str, index: int = 0) -> tuple[str, str]:
     return COLOURS.get(name, _CYCLE[index % len(_CYCLE)]), LABELS.get(name, name)
 
 
-def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
-                 title: str = "") -> Figure:
+def paper_figure(runs: Sequence[RunResult], field: Field | None = None, title: str = "") -> Figure:
     """The paper's simulation figure: x(t), y(t) and the planar trajectory, one line per run."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2), layout="constrained")
     ax_x, ax_y, ax_xy = axes
@@ -65,13 +64,21 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None,
     track = np.broadcast_to(src, (runs[0].time.size, 2)) if src.ndim == 1 else src
     k0 = _stride(runs[0].time.size)
     for ax, k, name in ((ax_x, 0, "x"), (ax_y, 1, "y")):
-        ax.plot(runs[0].time[k0], track[k0, k], color="k", ls="--", lw=0.8)   # the source
+        ax.plot(runs[0].time[k0], track[k0, k], color="k", ls="--", lw=0.8)  # the source
         ax.set_xlabel("t (s)")
         ax.set_ylabel(f"{name} (m)")
         ax.grid(alpha=0.3)
-    stops = np.unique(np.round(track, 9), axis=0)   # every position the source took
-    ax_xy.plot(stops[:, 0], stops[:, 1], marker="*", color="gold", mec="k", ms=14, ls="",
-               label="source" if len(stops) == 1 else "source positions")
+    stops = np.unique(np.round(track, 9), axis=0)  # every position the source took
+    ax_xy.plot(
+        stops[:, 0],
+        stops[:, 1],
+        marker="*",
+        color="gold",
+        mec="k",
+        ms=14,
+        ls="",
+        label="source" if len(stops) == 1 else "source positions",
+    )
     start = runs[0].position[0]
     ax_xy.plot(*start, marker="o", color="k", ls="", label="start")
     ax_xy.set_xlabel("x (m)")
@@ -89,21 +96,22 @@ def _contour(ax, field: Field, pts: np.ndarray) -> None:
     """The field's contour lines over the box around ``pts`` (n, 2)."""
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = 0.15 * max(hi - lo) + 0.05
-    gx, gy = np.meshgrid(np.linspace(lo[0] - pad, hi[0] + pad, 120),
-                         np.linspace(lo[1] - pad, hi[1] + pad, 120))
+    gx, gy = np.meshgrid(
+        np.linspace(lo[0] - pad, hi[0] + pad, 120), np.linspace(lo[1] - pad, hi[1] + pad, 120)
+    )
     vals = np.asarray(field.value(np.column_stack([gx.ravel(), gy.ravel()]))).reshape(gx.shape)
     ax.contour(gx, gy, vals, levels=15, colors="0.75", linewidths=0.6)
 
 
-def signals_figure(runs: Sequence[RunResult],
-                   limits: tuple[float, float] | None = None) -> Figure:
+def signals_figure(runs: Sequence[RunResult], limits: tuple[float, float] | None = None) -> Figure:
     """Distance to the source, dither amplitude a(t), forward speed v(t) and turn rate omega(t),
     one line per run; ``limits = (v_max, omega_max)`` draws the robot's bands."""
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True, layout="constrained")
     for i, run in enumerate(runs):
         colour, label = style(run.controller, i)
-        axes[0].semilogy(run.time, np.maximum(_shown(run.distance), 1e-5), color=colour,
-                         lw=0.8, label=label)
+        axes[0].semilogy(
+            run.time, np.maximum(_shown(run.distance), 1e-5), color=colour, lw=0.8, label=label
+        )
         if "a" in run.signals:
             axes[1].semilogy(run.time, np.maximum(_shown(run["a"]), 1e-6), color=colour, lw=0.8)
         axes[2].plot(run.time, _shown(run["v"]), color=colour, lw=0.3, alpha=0.7)
@@ -127,8 +135,9 @@ def signals_figure(runs: Sequence[RunResult],
     return fig
 
 
-def animate(run: RunResult, field: Field, path: str | Path, frames: int = 120,
-            fps: int = 20) -> Path:
+def animate(
+    run: RunResult, field: Field, path: str | Path, frames: int = 120, fps: int = 20
+) -> Path:
     """An animated GIF of one run over the field's contour: the path so far, the robot, the
     source (moving, if it moves)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
@@ -141,9 +150,9 @@ def animate(run: RunResult, field: Field, path: str | Path, frames: int = 120,
     pts = np.column_stack([x, y])
     _contour(ax, field, np.vstack([pts[np.isfinite(pts).all(axis=1)], src]))
     colour, label = style(run.controller)
-    trail, = ax.plot([], [], color=colour, lw=0.7)
-    robot, = ax.plot([], [], "o", color=colour, ms=7)
-    star, = ax.plot([], [], "*", color="gold", mec="k", ms=15)
+    (trail,) = ax.plot([], [], color=colour, lw=0.7)
+    (robot,) = ax.plot([], [], "o", color=colour, ms=7)
+    (star,) = ax.plot([], [], "*", color="gold", mec="k", ms=15)
     title = ax.set_title("")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
@@ -152,7 +161,7 @@ def animate(run: RunResult, field: Field, path: str | Path, frames: int = 120,
 
     def draw(k):
         i = idx[k]
-        trail.set_data(x[:i + 1], y[:i + 1])
+        trail.set_data(x[: i + 1], y[: i + 1])
         robot.set_data([x[i]], [y[i]])
         star.set_data([src[i, 0]], [src[i, 1]])
         title.set_text(f"{label}, t = {run.time[i]:.0f} s")
@@ -184,10 +193,16 @@ def distance_band_figure(groups: dict[str, list[dict]], radius: float) -> Figure
         t = sigs[0]["t"]
         d = np.vstack([s["distance"] for s in sigs])
         q1, med, q3 = np.percentile(d, [25, 50, 75], axis=0)
-        ax.fill_between(t, np.maximum(q1, 1e-5), np.maximum(q3, 1e-5), color=colour, alpha=0.25,
-                        lw=0)
-        ax.semilogy(t, np.maximum(med, 1e-5), color=colour, lw=1.2,
-                    label=f"{label} (median, IQR)" if name == name.split("[")[0] else name)
+        ax.fill_between(
+            t, np.maximum(q1, 1e-5), np.maximum(q3, 1e-5), color=colour, alpha=0.25, lw=0
+        )
+        ax.semilogy(
+            t,
+            np.maximum(med, 1e-5),
+            color=colour,
+            lw=1.2,
+            label=f"{label} (median, IQR)" if name == name.split("[")[0] else name,
+        )
     ax.axhline(radius, color="k", ls="--", lw=0.8, label=f"{radius} m")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("distance to source (m), largest in each second")
@@ -201,8 +216,11 @@ def time_to_source_boxplot(values: dict[str, list[float]], n_runs: dict[str, int
     fig, ax = plt.subplots(figsize=(max(5, 1.6 * len(values)), 4.5), layout="constrained")
     names = list(values)
     data = [values[n] if values[n] else [np.nan] for n in names]
-    bp = ax.boxplot(data, tick_labels=[f"{n}\n{len(values[n])}/{n_runs[n]} reached"
-                                       for n in names], patch_artist=True)
+    bp = ax.boxplot(
+        data,
+        tick_labels=[f"{n}\n{len(values[n])}/{n_runs[n]} reached" for n in names],
+        patch_artist=True,
+    )
     for i, (patch, n) in enumerate(zip(bp["boxes"], names, strict=True)):
         patch.set_facecolor(style(n.split("[")[0], i)[0])
         patch.set_alpha(0.5)
@@ -214,8 +232,11 @@ def time_to_source_boxplot(values: dict[str, list[float]], n_runs: dict[str, int
 def trajectories_figure(trajs: dict[str, dict], field: Field, source: np.ndarray) -> Figure:
     """One trajectory per controller over the field's contour."""
     fig, ax = plt.subplots(figsize=(6.5, 6), layout="constrained")
-    _contour(ax, field, np.vstack([np.column_stack([s["x"], s["y"]]) for s in trajs.values()]
-                                  + [source[None]]))
+    _contour(
+        ax,
+        field,
+        np.vstack([np.column_stack([s["x"], s["y"]]) for s in trajs.values()] + [source[None]]),
+    )
     for i, (name, s) in enumerate(trajs.items()):
         colour, label = style(name.split("[")[0], i)
         ax.plot(s["x"], s["y"], color=colour, lw=0.6, label=name)

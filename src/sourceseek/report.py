@@ -29,26 +29,49 @@ READINGS: list[tuple[str, str, dict]] = [
     ("#1", "J = x1 + x2 (literal signed sum, a clamped at 0)", {"j_mode": "signed_sum"}),
     ("#1", "J = |x1| + |x2|", {"j_mode": "abs_sum"}),
     ("#2", "printed pairing (f-term with K cos, a-term with K sin)", {"pairing": "paper"}),
-    ("#3", "GEKF states = LBS entries, divided by cos, sin (clamped to >= 0.2) and a",
-     {"parametrisation": "paper"}),
-    ("#3", "the same with the clamp at 0.05", {"parametrisation": "paper",
-                                               "singularity_guard": 0.05}),
+    (
+        "#3",
+        "GEKF states = LBS entries, divided by cos, sin (clamped to >= 0.2) and a",
+        {"parametrisation": "paper"},
+    ),
+    (
+        "#3",
+        "the same with the clamp at 0.05",
+        {"parametrisation": "paper", "singularity_guard": 0.05},
+    ),
     ("#4", "innovation y - C X", {"innovation": "paper"}),
     ("#6", "no HPF drift term in the measurement model", {"hpf_drift": "paper"}),
     ("#7", "lambda per sample", {"adaptation_units": "per_sample"}),
     ("#10", "e(0) = 0 (HPF not at rest)", {"hpf_init": "zero"}),
-    ("-", "a scales the dither only, objective gain c (eq. extended_system, kappa = 0)",
-     {"objective_gain_exponent": 0.0}),
-    ("-", "a scales both terms, objective gain c a / a0 (the class of Section 2, kappa = 1)",
-     {"objective_gain_exponent": 1.0}),
+    (
+        "-",
+        "a scales the dither only, objective gain c (eq. extended_system, kappa = 0)",
+        {"objective_gain_exponent": 0.0},
+    ),
+    (
+        "-",
+        "a scales both terms, objective gain c a / a0 (the class of Section 2, kappa = 1)",
+        {"objective_gain_exponent": 1.0},
+    ),
     ("-", "x5 filtered, not reset to the latest output", {"output_state": "paper"}),
-    ("-", "one-sample displacement from K even when commands are held",
-     {"dither_integral": "paper"}),
+    (
+        "-",
+        "one-sample displacement from K even when commands are held",
+        {"dither_integral": "paper"},
+    ),
 ]
-ALL_PAPER = {"j_mode": "signed_sum", "pairing": "paper", "parametrisation": "paper",
-             "objective_gain_exponent": 0.0,
-             "innovation": "paper", "hpf_drift": "paper", "hpf_init": "zero",
-             "output_state": "paper", "dither_integral": "paper", "stop_turning": "paper"}
+ALL_PAPER = {
+    "j_mode": "signed_sum",
+    "pairing": "paper",
+    "parametrisation": "paper",
+    "objective_gain_exponent": 0.0,
+    "innovation": "paper",
+    "hpf_drift": "paper",
+    "hpf_init": "zero",
+    "output_state": "paper",
+    "dither_integral": "paper",
+    "stop_turning": "paper",
+}
 
 
 @dataclass
@@ -56,7 +79,7 @@ class ReadingResult:
     ref: str
     reading: str
     metrics: Metrics
-    gradient_rms_error: float   # GEKF gradient estimate vs the true gradient, 5 s to 60 s
+    gradient_rms_error: float  # GEKF gradient estimate vs the true gradient, 5 s to 60 s
 
 
 def gradient_rms_error(run: RunResult, field: Field, t0: float = 5.0, t1: float = 60.0) -> float:
@@ -73,8 +96,11 @@ def readings(scenario: Scenario, controller: str = "gekf") -> list[ReadingResult
     """Run the scenario's design with the default reading, each literal reading alone, and all
     literal readings together."""
     field = scenario.built_field()
-    variants = [("", "default (corrected) readings", {})] + READINGS + \
-        [("all", "every literal reading together", ALL_PAPER)]
+    variants = (
+        [("", "default (corrected) readings", {})]
+        + READINGS
+        + [("all", "every literal reading together", ALL_PAPER)]
+    )
     out = []
     for ref, label, overrides in variants:
         ctrl = scenario.make_controller(controller, **overrides)
@@ -91,10 +117,12 @@ def _fmt(x: float | None, digits: int = 1, unit: str = "") -> str:
 
 
 def _metrics_row(m: Metrics) -> str:
-    if not m.final_distance_m < 1e3:   # a literal reading that blew up: say so, not 1e253 m
+    if not m.final_distance_m < 1e3:  # a literal reading that blew up: say so, not 1e253 m
         return f"{_fmt(m.time_to_source_s)} | {_fmt(m.stop_time_s)} | diverged | diverged | -"
-    return (f"{_fmt(m.time_to_source_s)} | {_fmt(m.stop_time_s)} | "
-            f"{m.final_distance_m:.2g} | {m.residual_oscillation_m:.2g} | {m.path_length_m:.0f}")
+    return (
+        f"{_fmt(m.time_to_source_s)} | {_fmt(m.stop_time_s)} | "
+        f"{m.final_distance_m:.2g} | {m.residual_oscillation_m:.2g} | {m.path_length_m:.0f}"
+    )
 
 
 def reproduce(out: str | Path) -> Path:
@@ -102,26 +130,39 @@ def reproduce(out: str | Path) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    lines = ["# sourceseek: the paper reproduced", "",
-             "Elgohary, Eisa, Bajpai, *Model-Free and Real-Time Unicycle-Based Source Seeking "
-             "with Differential Wheeled Robotic Experiments* (arXiv 2501.02184), reproduced on "
-             "the built-in simulator. Made by `make run` (`sourceseek reproduce --out out`).", ""]
+    lines = [
+        "# sourceseek: the paper reproduced",
+        "",
+        "Elgohary, Eisa, Bajpai, *Model-Free and Real-Time Unicycle-Based Source Seeking "
+        "with Differential Wheeled Robotic Experiments* (arXiv 2501.02184), reproduced on "
+        "the built-in simulator. Made by `make run` (`sourceseek reproduce --out out`).",
+        "",
+    ]
 
     sc = load_scenario("paper-sim")
     runs = run_scenario(sc)
     by = {r.controller: r for r in runs}
     field = sc.built_field()
-    plotting.save(plotting.paper_figure(runs, field, "paper-sim: proposed (red) vs baseline "
-                                        "(blue)"), out / "paper-sim.png")
+    plotting.save(
+        plotting.paper_figure(runs, field, "paper-sim: proposed (red) vs baseline (blue)"),
+        out / "paper-sim.png",
+    )
     plotting.save(plotting.signals_figure(runs), out / "paper-sim-signals.png")
     g, d = by["gekf"].metrics, by["durr"].metrics
     lines += [
-        "## Simulation (`paper-sim`)", "",
+        "## Simulation (`paper-sim`)",
+        "",
         f"Quadratic field, start (2, 2), {sc.duration:.0f} s, {sc.clock} clock, plant RK4 at "
-        f"{sc.plant_step * 1e3:g} ms, metric radius {sc.metric_radius} m.", "",
-        "![paper-sim](paper-sim.png)", "", "![signals](paper-sim-signals.png)", ""]
+        f"{sc.plant_step * 1e3:g} ms, metric radius {sc.metric_radius} m.",
+        "",
+        "![paper-sim](paper-sim.png)",
+        "",
+        "![signals](paper-sim-signals.png)",
+        "",
+    ]
     claims = [
-        "| the paper says | paper | ours (default readings) |", "|---|---|---|",
+        "| the paper says | paper | ours (default readings) |",
+        "|---|---|---|",
         f"| proposed design converges faster than the baseline | figure only | proposed within "
         f"{sc.metric_radius} m for good at {_fmt(g.time_to_source_s, unit=' s')}; baseline "
         f"{_fmt(d.time_to_source_s, unit=' s')} |",
@@ -129,48 +170,67 @@ def reproduce(out: str | Path) -> Path:
         f"{g.residual_oscillation_m:.2g} m vs {d.residual_oscillation_m:.2g} m |",
         f"| the robot fully stops at the source | stated | stop at "
         f"{_fmt(g.stop_time_s, unit=' s')}, final distance {g.final_distance_m * 1e3:.2g} mm; "
-        f"baseline never stops |"]
-    lines += [*claims, "",
+        f"baseline never stops |",
+    ]
+    lines += [
+        *claims,
+        "",
         "| controller | time to source (s) | stop (s) | final distance (m) | residual (m) "
-        "| path (m) |", "|---|---|---|---|---|---|",
+        "| path (m) |",
+        "|---|---|---|---|---|---|",
         f"| proposed (gekf) | {_metrics_row(g)} |",
-        f"| baseline (durr) | {_metrics_row(d)} |"]
+        f"| baseline (durr) | {_metrics_row(d)} |",
+    ]
     sampled = run_scenario(sc.model_copy(update={"clock": "sampled"}))
     for r in sampled:
         dt = sc.controllers[r.controller]["sample_time"]
-        lines.append(f"| {r.controller}, sampled clock (controller every {dt:g} s, zero-order "
-                     f"hold) | {_metrics_row(r.metrics)} |")
-    lines += ["",
-        "### Each literal reading of the paper on its own", "",
+        lines.append(
+            f"| {r.controller}, sampled clock (controller every {dt:g} s, zero-order "
+            f"hold) | {_metrics_row(r.metrics)} |"
+        )
+    lines += [
+        "",
+        "### Each literal reading of the paper on its own",
+        "",
         "The proposed design on `paper-sim` with the default readings, then with one literal "
         "(`paper`) reading at a time, then with all of them (see the ambiguity table of "
         "docs/paper.md).",
         "The last column is the RMS error of the GEKF's gradient estimate from 5 s to 60 s (the "
-        "true gradient there has norm 0.3 to 2.5): it is where the readings differ most.", "",
+        "true gradient there has norm 0.3 to 2.5): it is where the readings differ most.",
+        "",
         "| # | reading | time to source (s) | stop (s) | final distance (m) | residual (m) "
-        "| path (m) | gradient error |", "|---|---|---|---|---|---|---|---|"]
+        "| path (m) | gradient error |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for rr in readings(sc):
-        lines.append(f"| {rr.ref} | {rr.reading} | {_metrics_row(rr.metrics)} | "
-                     f"{rr.gradient_rms_error:.3g} |")
+        lines.append(
+            f"| {rr.ref} | {rr.reading} | {_metrics_row(rr.metrics)} | "
+            f"{rr.gradient_rms_error:.3g} |"
+        )
     all_runs = {sc.name: runs}
     lines += [""] + experiments(out, all_runs)
     lines += ["", f"Wall time of this report: {time.perf_counter() - t0:.1f} s.", ""]
-    write_text(out / "runs.json", json.dumps(
-        {name: [r.to_json_dict() for r in rs] for name, rs in all_runs.items()}, indent=2))
+    write_text(
+        out / "runs.json",
+        json.dumps(
+            {name: [r.to_json_dict() for r in rs] for name, rs in all_runs.items()}, indent=2
+        ),
+    )
     # the table the README shows (make run puts it there, with tools/readme_results.py)
     write_text(out / "summary.md", "\n".join(claims) + "\n")
     path = write_text(out / "report.md", "\n".join(lines))
     return path
 
 
-def _scenario_runs(name: str, out: Path, all_runs: dict | None, controllers=None,
-                   **overrides) -> tuple[Scenario, dict[str, RunResult]]:
+def _scenario_runs(
+    name: str, out: Path, all_runs: dict | None, controllers=None, **overrides
+) -> tuple[Scenario, dict[str, RunResult]]:
     """Run a scenario's controllers; unless ``all_runs`` is None (a variant run with other
     controllers or parameters), save the scenario's figures and remember its runs."""
     sc = load_scenario(name)
     runs = []
     for c in controllers or list(sc.controllers):
-        with warnings.catch_warnings():   # the paper's w dt >= pi is reported, not warned about
+        with warnings.catch_warnings():  # the paper's w dt >= pi is reported, not warned about
             warnings.simplefilter("ignore", UserWarning)
             ctrl = sc.make_controller(c, **overrides.get(c, {}))
         with np.errstate(all="ignore"):
@@ -193,29 +253,61 @@ def _moves(run: RunResult) -> str:
 
 def experiments(out: Path, all_runs: dict) -> list[str]:
     """The paper's robot experiments, in simulation, and our TurtleBot3 parameter sets."""
-    lines = ["## The experiments, in simulation", "",
-             "Each experiment runs as the paper ran it, with its own numbers, at 10 Hz with a "
-             "zero-order hold: on an ideal unicycle (`-ideal`) and on a TurtleBot3 Burger "
-             "(`-tb3`: 0.22 m/s, 2.84 rad/s, wheel limits, 0.01 truncation). Metric radius "
-             "0.1 m. The light layout is ours (the paper gives none): see docs/paper.md.", ""]
+    lines = [
+        "## The experiments, in simulation",
+        "",
+        "Each experiment runs as the paper ran it, with its own numbers, at 10 Hz with a "
+        "zero-order hold: on an ideal unicycle (`-ideal`) and on a TurtleBot3 Burger "
+        "(`-tb3`: 0.22 m/s, 2.84 rad/s, wheel limits, 0.01 truncation). Metric radius "
+        "0.1 m. The light layout is ours (the paper gives none): see docs/paper.md.",
+        "",
+    ]
     rows = ["| the paper reports | paper | ours | scenario, reading |", "|---|---|---|---|"]
-    per = ["| scenario | controller | time to source (s) | stop (s) | final distance (m) | "
-           "residual (m) | path (m) |", "|---|---|---|---|---|---|---|"]
+    per = [
+        "| scenario | controller | time to source (s) | stop (s) | final distance (m) | "
+        "residual (m) | path (m) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     results = {}
-    for name in ("paper-experiment-ideal", "paper-experiment-tb3", "paper-light-ideal",
-                 "paper-light-tb3"):
+    for name in (
+        "paper-experiment-ideal",
+        "paper-experiment-tb3",
+        "paper-light-ideal",
+        "paper-light-tb3",
+    ):
         sc, by = _scenario_runs(name, out, all_runs)
         results[name] = by
         for c, r in by.items():
             per.append(f"| `{name}` | {c} | {_metrics_row(r.metrics)} |")
-    si_exp = _scenario_runs("paper-experiment-ideal", out, None, ["single-integrator"], **{
-        "single-integrator": {k: v for k, v in load_scenario("paper-experiment-ideal")
-                              .controllers["gekf"].items() if k in _SI_KEYS}})[1]
-    si_light = _scenario_runs("paper-light-ideal", out, None, ["single-integrator"], **{
-        "single-integrator": {k: v for k, v in load_scenario("paper-light-ideal")
-                              .controllers["gekf"].items() if k in _SI_KEYS}})[1]
-    per_sample = _scenario_runs("paper-light-tb3", out, None, ["gekf"],
-                                gekf={"adaptation_units": "per_sample"})[1]["gekf"]
+    si_exp = _scenario_runs(
+        "paper-experiment-ideal",
+        out,
+        None,
+        ["single-integrator"],
+        **{
+            "single-integrator": {
+                k: v
+                for k, v in load_scenario("paper-experiment-ideal").controllers["gekf"].items()
+                if k in _SI_KEYS
+            }
+        },
+    )[1]
+    si_light = _scenario_runs(
+        "paper-light-ideal",
+        out,
+        None,
+        ["single-integrator"],
+        **{
+            "single-integrator": {
+                k: v
+                for k, v in load_scenario("paper-light-ideal").controllers["gekf"].items()
+                if k in _SI_KEYS
+            }
+        },
+    )[1]
+    per_sample = _scenario_runs(
+        "paper-light-tb3", out, None, ["gekf"], gekf={"adaptation_units": "per_sample"}
+    )[1]["gekf"]
     e, l_ = results["paper-experiment-tb3"], results["paper-light-tb3"]
     rows += [
         f"| known objective: proposed reaches (1, 1) | about 350 s | "
@@ -240,22 +332,46 @@ def experiments(out: Path, all_runs: dict) -> list[str]:
         f"reconstruction with the experiment's numbers, ideal point robot |",
         f"| single integrator, light | about 3,000 s | "
         f"{_fmt(si_light['single-integrator'].metrics.time_to_source_s, unit=' s')} (final "
-        f"distance {_dist(si_light['single-integrator'])}) | `paper-light-ideal`, as above |"]
+        f"distance {_dist(si_light['single-integrator'])}) | `paper-light-ideal`, as above |",
+    ]
     sc, by = _scenario_runs("paper-moving-light", out, all_runs)
-    rows.append(f"| moving light: the robot follows the light over three moves | yes (figure) | "
-                f"{_moves(by['gekf'])} | `paper-moving-light`, `stop_mode = rearm` |")
+    rows.append(
+        f"| moving light: the robot follows the light over three moves | yes (figure) | "
+        f"{_moves(by['gekf'])} | `paper-moving-light`, `stop_mode = rearm` |"
+    )
     lines += rows + ["", "Every run of these scenarios:", ""] + per + [""]
-    for name in ("paper-experiment-ideal", "paper-experiment-tb3", "paper-light-ideal",
-                 "paper-light-tb3", "paper-moving-light"):
-        lines += [f"### `{name}`", "", f"![{name}]({name}.png)", "",
-                  f"![{name} signals]({name}-signals.png)", ""]
+    for name in (
+        "paper-experiment-ideal",
+        "paper-experiment-tb3",
+        "paper-light-ideal",
+        "paper-light-tb3",
+        "paper-moving-light",
+    ):
+        lines += [
+            f"### `{name}`",
+            "",
+            f"![{name}]({name}.png)",
+            "",
+            f"![{name} signals]({name}-signals.png)",
+            "",
+        ]
     lines += tb3_statistics(out, all_runs)
     return lines
 
 
-_SI_KEYS = {"dither_frequency", "objective_gain", "hpf_gain", "initial_amplitude",
-            "adaptation_rate", "stop_threshold", "sample_time", "substeps", "process_noise",
-            "measurement_noise", "initial_covariance"}
+_SI_KEYS = {
+    "dither_frequency",
+    "objective_gain",
+    "hpf_gain",
+    "initial_amplitude",
+    "adaptation_rate",
+    "stop_threshold",
+    "sample_time",
+    "substeps",
+    "process_noise",
+    "measurement_noise",
+    "initial_covariance",
+}
 
 
 def _dist(run: RunResult) -> str:
@@ -269,34 +385,49 @@ TB3_RUNS = 100
 def tb3_statistics(out: Path, all_runs: dict) -> list[str]:
     """``tb3-light`` and ``tb3-moving-light`` over 100 noisy runs each."""
     from .batch import make_specs, run_batch
+
     lines = ["## TurtleBot3 parameter sets (ours), 100 noisy runs each", ""]
     sc = load_scenario("tb3-light")
     runs = run_batch(sc, make_specs(["gekf", "durr"], range(TB3_RUNS)))
     start = np.asarray(sc.robot.start)
     gap = float(np.linalg.norm(start - sc.built_field().source_position()))
     bound = gap / 0.22
-    lines += ["| scenario | controller | reached within 0.1 m by 120 s | median time (s) | "
-              "median / straight-line bound | median final distance (m) |",
-              "|---|---|---|---|---|---|"]
+    lines += [
+        "| scenario | controller | reached within 0.1 m by 120 s | median time (s) | "
+        "median / straight-line bound | median final distance (m) |",
+        "|---|---|---|---|---|---|",
+    ]
     for c in ("gekf", "durr"):
         rs = [r for r in runs if r.controller == c]
         tts = [r.metrics.time_to_source_s for r in rs if r.metrics.reached]
         med = float(np.median(tts)) if tts else None
-        lines.append(f"| `tb3-light` | {c} | {len(tts)} % | {_fmt(med)} | "
-                     f"{'-' if med is None else f'{med / bound:.1f}'} | "
-                     f"{np.median([r.metrics.final_distance_m for r in rs]):.3g} |")
+        lines.append(
+            f"| `tb3-light` | {c} | {len(tts)} % | {_fmt(med)} | "
+            f"{'-' if med is None else f'{med / bound:.1f}'} | "
+            f"{np.median([r.metrics.final_distance_m for r in rs]):.3g} |"
+        )
     msc = load_scenario("tb3-moving-light")
     all_hit = 0
     for seed in range(TB3_RUNS):
-        run = msc.simulate(msc.make_controller("gekf"), seed=seed, log_every=5,
-                           controller_signals=False)
+        run = msc.simulate(
+            msc.make_controller("gekf"), seed=seed, log_every=5, controller_signals=False
+        )
         all_hit += all(moves_reached(run.time, run.position, run.source, msc.metric_radius))
     _scenario_runs("tb3-moving-light", out, all_runs)
     _scenario_runs("tb3-light", out, all_runs)
-    lines += [f"| `tb3-moving-light` | gekf | {all_hit} % of runs reach all four positions of "
-              f"the light | | | |", "",
-              f"Straight-line bound: {gap:.2f} m at 0.22 m/s = {bound:.1f} s.", "",
-              "![tb3-light](tb3-light.png)", "", "![tb3-light signals](tb3-light-signals.png)",
-              "", "![tb3-moving-light](tb3-moving-light.png)", "",
-              "![tb3-moving-light signals](tb3-moving-light-signals.png)", ""]
+    lines += [
+        f"| `tb3-moving-light` | gekf | {all_hit} % of runs reach all four positions of "
+        f"the light | | | |",
+        "",
+        f"Straight-line bound: {gap:.2f} m at 0.22 m/s = {bound:.1f} s.",
+        "",
+        "![tb3-light](tb3-light.png)",
+        "",
+        "![tb3-light signals](tb3-light-signals.png)",
+        "",
+        "![tb3-moving-light](tb3-moving-light.png)",
+        "",
+        "![tb3-moving-light signals](tb3-moving-light-signals.png)",
+        "",
+    ]
     return lines

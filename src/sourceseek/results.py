@@ -51,15 +51,19 @@ class RunResult:
     @property
     def metrics(self) -> Metrics:
         if self._metrics is None:
-            self._metrics = compute_metrics(self.time, self.position, self.signals["v"],
-                                            float(self.signals["path_length"][-1]), self.source,
-                                            self.metric_radius)
+            self._metrics = compute_metrics(
+                self.time,
+                self.position,
+                self.signals["v"],
+                float(self.signals["path_length"][-1]),
+                self.source,
+                self.metric_radius,
+            )
         return self._metrics
 
     def to_json_dict(self) -> dict[str, Any]:
         """The run in the ``--json`` schema: controller, seed and metrics."""
-        return {"controller": self.controller, "seed": self.seed,
-                "metrics": self.metrics.as_dict()}
+        return {"controller": self.controller, "seed": self.seed, "metrics": self.metrics.as_dict()}
 
     def to_csv(self, path: str | Path) -> Path:
         """Write every signal as a CSV column (header = signal names)."""

@@ -26,8 +26,9 @@ def unicycle_rhs(theta: float, v: float, omega: float) -> tuple[float, float, fl
 
 
 @inline_kernel
-def unicycle_rk4(x: float, y: float, theta: float, path: float, v: float, omega: float,
-                 h: float) -> tuple[float, float, float, float]:
+def unicycle_rk4(
+    x: float, y: float, theta: float, path: float, v: float, omega: float, h: float
+) -> tuple[float, float, float, float]:
     """One RK4 step of length ``h`` with ``v, omega`` held; returns the new ``(x, y, θ, path)``.
 
     Scalars in, scalars out, so the compiled loops keep the state in registers.
@@ -37,13 +38,24 @@ def unicycle_rk4(x: float, y: float, theta: float, path: float, v: float, omega:
     a3, b3, c3, d3 = unicycle_rhs(theta + 0.5 * h * c2, v, omega)
     a4, b4, c4, d4 = unicycle_rhs(theta + h * c3, v, omega)
     k = h / 6.0
-    return (x + k * (a1 + 2.0 * a2 + 2.0 * a3 + a4), y + k * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
-            theta + k * (c1 + 2.0 * c2 + 2.0 * c3 + c4), path + k * (d1 + 2.0 * d2 + 2.0 * d3 + d4))
+    return (
+        x + k * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+        y + k * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+        theta + k * (c1 + 2.0 * c2 + 2.0 * c3 + c4),
+        path + k * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
+    )
 
 
 @kernel
-def drive_command(v: float, omega: float, radius: float, separation: float, v_max: float,
-                  omega_max: float, quant: float):
+def drive_command(
+    v: float,
+    omega: float,
+    radius: float,
+    separation: float,
+    v_max: float,
+    omega_max: float,
+    quant: float,
+):
     """What a differential-drive robot's driver does to a ``(v, omega)`` command.
 
     1. Clip ``|v| <= v_max`` and ``|omega| <= omega_max`` (the robot's rated limits).
@@ -80,8 +92,20 @@ def drive_command(v: float, omega: float, radius: float, separation: float, v_ma
 
 
 @inline_kernel
-def advance_held(x: float, y: float, th: float, path: float, v_act: float, w_act: float,
-                 v: float, w: float, h: float, n: int, lag: float, lagged: bool):
+def advance_held(
+    x: float,
+    y: float,
+    th: float,
+    path: float,
+    v_act: float,
+    w_act: float,
+    v: float,
+    w: float,
+    h: float,
+    n: int,
+    lag: float,
+    lagged: bool,
+):
     """One controller sample of a robot whose command ``(v, w)`` is held: ``n`` RK4 steps of
     ``h``. With ``lagged`` the wheels' actual body speeds ``(v_act, w_act)`` follow the command
     through an exact first-order lag (factor ``lag = exp(-h / tau)`` per step) and the pose sees
@@ -92,8 +116,7 @@ def advance_held(x: float, y: float, th: float, path: float, v_act: float, w_act
             v0, w0 = v_act, w_act
             v_act = v + (v_act - v) * lag
             w_act = w + (w_act - w) * lag
-            x, y, th, path = unicycle_rk4(x, y, th, path, 0.5 * (v0 + v_act),
-                                          0.5 * (w0 + w_act), h)
+            x, y, th, path = unicycle_rk4(x, y, th, path, 0.5 * (v0 + v_act), 0.5 * (w0 + w_act), h)
     else:
         for _ in range(n):
             x, y, th, path = unicycle_rk4(x, y, th, path, v, w, h)
@@ -126,19 +149,26 @@ class Unicycle:
         limits; not enforced (None: no top speed).
     """
 
-    def __init__(self, start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
-                 sensor_offset: float = 0.0, rated_speed: float | None = None) -> None:
+    def __init__(
+        self,
+        start: tuple[float, float] = (0.0, 0.0),
+        heading: float = 0.0,
+        sensor_offset: float = 0.0,
+        rated_speed: float | None = None,
+    ) -> None:
         s = np.asarray(start, dtype=float)
         if s.shape != (2,) or not np.all(np.isfinite(s)):
             raise ParameterError("Unicycle", "start", start, "two finite numbers (m)")
         if not math.isfinite(heading):
             raise ParameterError("Unicycle", "heading", heading, "a finite angle (rad)")
         if not math.isfinite(sensor_offset):
-            raise ParameterError("Unicycle", "sensor_offset", sensor_offset,
-                                 "a finite distance (m)")
+            raise ParameterError(
+                "Unicycle", "sensor_offset", sensor_offset, "a finite distance (m)"
+            )
         if rated_speed is not None and not (math.isfinite(rated_speed) and rated_speed > 0):
-            raise ParameterError("Unicycle", "rated_speed", rated_speed,
-                                 "a finite speed > 0 (m/s) or None")
+            raise ParameterError(
+                "Unicycle", "rated_speed", rated_speed, "a finite speed > 0 (m/s) or None"
+            )
         self.start = s
         self.heading = float(heading)
         self.sensor_offset = float(sensor_offset)
@@ -176,8 +206,12 @@ class Unicycle:
         return self.rated_speed
 
     def to_config(self) -> dict:
-        out = {"type": "unicycle", "start": self.start.tolist(), "heading": self.heading,
-               "sensor_offset": self.sensor_offset}
+        out = {
+            "type": "unicycle",
+            "start": self.start.tolist(),
+            "heading": self.heading,
+            "sensor_offset": self.sensor_offset,
+        }
         if self.rated_speed is not None:
             out["rated_speed"] = self.rated_speed
         return out
@@ -185,10 +219,18 @@ class Unicycle:
 
 # TurtleBot3 facts (ROBOTIS e-manual and turtlebot3_node parameters).
 PRESETS: dict[str, dict[str, float]] = {
-    "burger": {"wheel_radius": 0.033, "wheel_separation": 0.160, "max_linear": 0.22,
-               "max_angular": 2.84},
-    "waffle_pi": {"wheel_radius": 0.033, "wheel_separation": 0.287, "max_linear": 0.26,
-                  "max_angular": 1.82},
+    "burger": {
+        "wheel_radius": 0.033,
+        "wheel_separation": 0.160,
+        "max_linear": 0.22,
+        "max_angular": 2.84,
+    },
+    "waffle_pi": {
+        "wheel_radius": 0.033,
+        "wheel_separation": 0.287,
+        "max_linear": 0.26,
+        "max_angular": 1.82,
+    },
 }
 
 
@@ -217,33 +259,52 @@ class DifferentialDrive(Unicycle):
         deviation (rad) and a drift growing at this rate (rad/s).
     """
 
-    def __init__(self, start: tuple[float, float] = (0.0, 0.0), heading: float = 0.0,
-                 sensor_offset: float = 0.0, preset: str | None = "burger",
-                 wheel_radius: float | None = None, wheel_separation: float | None = None,
-                 max_linear: float | None = None, max_angular: float | None = None,
-                 quantisation: float = 0.01, actuator_lag: float = 0.0,
-                 heading_noise: float = 0.0, odometry_drift: float = 0.0) -> None:
+    def __init__(
+        self,
+        start: tuple[float, float] = (0.0, 0.0),
+        heading: float = 0.0,
+        sensor_offset: float = 0.0,
+        preset: str | None = "burger",
+        wheel_radius: float | None = None,
+        wheel_separation: float | None = None,
+        max_linear: float | None = None,
+        max_angular: float | None = None,
+        quantisation: float = 0.01,
+        actuator_lag: float = 0.0,
+        heading_noise: float = 0.0,
+        odometry_drift: float = 0.0,
+    ) -> None:
         super().__init__(start, heading, sensor_offset)
         if preset is not None and preset not in PRESETS:
-            raise ParameterError("DifferentialDrive", "preset", preset,
-                                 f"one of {', '.join(PRESETS)} or None")
+            raise ParameterError(
+                "DifferentialDrive", "preset", preset, f"one of {', '.join(PRESETS)} or None"
+            )
         base = PRESETS.get(preset or "", {})
-        given = {"wheel_radius": wheel_radius, "wheel_separation": wheel_separation,
-                 "max_linear": max_linear, "max_angular": max_angular}
+        given = {
+            "wheel_radius": wheel_radius,
+            "wheel_separation": wheel_separation,
+            "max_linear": max_linear,
+            "max_angular": max_angular,
+        }
         for name, value in given.items():
             value = base.get(name) if value is None else value
             if value is None or not (math.isfinite(value) and value > 0):
-                raise ParameterError("DifferentialDrive", name, value,
-                                     "a finite number > 0 (or a preset)")
+                raise ParameterError(
+                    "DifferentialDrive", name, value, "a finite number > 0 (or a preset)"
+                )
             setattr(self, name, float(value))
-        for name, value in (("quantisation", quantisation), ("actuator_lag", actuator_lag),
-                            ("heading_noise", heading_noise)):
+        for name, value in (
+            ("quantisation", quantisation),
+            ("actuator_lag", actuator_lag),
+            ("heading_noise", heading_noise),
+        ):
             if not (math.isfinite(value) and value >= 0):
                 raise ParameterError("DifferentialDrive", name, value, "a finite number >= 0")
             setattr(self, name, float(value))
         if not math.isfinite(odometry_drift):
-            raise ParameterError("DifferentialDrive", "odometry_drift", odometry_drift,
-                                 "a finite rate (rad/s)")
+            raise ParameterError(
+                "DifferentialDrive", "odometry_drift", odometry_drift, "a finite rate (rad/s)"
+            )
         self.preset = preset
         self.odometry_drift = float(odometry_drift)
 
@@ -267,19 +328,46 @@ class DifferentialDrive(Unicycle):
 
     def drive(self, v: float, omega: float) -> tuple[float, float]:
         """The command the wheels actually get (see :func:`drive_command`)."""
-        out = drive_command(float(v), float(omega), self.wheel_radius, self.wheel_separation,
-                            self.max_linear, self.max_angular, self.quantisation)
+        out = drive_command(
+            float(v),
+            float(omega),
+            self.wheel_radius,
+            self.wheel_separation,
+            self.max_linear,
+            self.max_angular,
+            self.quantisation,
+        )
         return out[0], out[1]
 
     def kernel_config(self) -> NDArray[np.float64]:
-        return np.array([self.sensor_offset, 1.0, self.wheel_radius, self.wheel_separation,
-                         self.max_linear, self.max_angular, self.quantisation,
-                         self.actuator_lag, self.heading_noise, self.odometry_drift])
+        return np.array(
+            [
+                self.sensor_offset,
+                1.0,
+                self.wheel_radius,
+                self.wheel_separation,
+                self.max_linear,
+                self.max_angular,
+                self.quantisation,
+                self.actuator_lag,
+                self.heading_noise,
+                self.odometry_drift,
+            ]
+        )
 
     def to_config(self) -> dict:
-        return {"type": "differential", "start": self.start.tolist(), "heading": self.heading,
-                "sensor_offset": self.sensor_offset, "preset": self.preset,
-                "wheel_radius": self.wheel_radius, "wheel_separation": self.wheel_separation,
-                "max_linear": self.max_linear, "max_angular": self.max_angular,
-                "quantisation": self.quantisation, "actuator_lag": self.actuator_lag,
-                "heading_noise": self.heading_noise, "odometry_drift": self.odometry_drift}
+        return {
+            "type": "differential",
+            "start": self.start.tolist(),
+            "heading": self.heading,
+            "sensor_offset": self.sensor_offset,
+            "preset": self.preset,
+            "wheel_radius": self.wheel_radius,
+            "wheel_separation": self.wheel_separation,
+            "max_linear": self.max_linear,
+            "max_angular": self.max_angular,
+            "quantisation": self.quantisation,
+            "actuator_lag": self.actuator_lag,
+            "heading_noise": self.heading_noise,
+            "odometry_drift": self.odometry_drift,
+        }

@@ -38,45 +38,127 @@ s_sample, s_command = Scheinker.kernels.sample, Scheinker.kernels.command
 
 @kernel
 def _run_gekf(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(g_init, g_sample, g_command, g_deriv, g_log, n_state, n_log, cp, spec,
-                       start, cfg, noise, out)
+    return closed_loop(
+        g_init,
+        g_sample,
+        g_command,
+        g_deriv,
+        g_log,
+        n_state,
+        n_log,
+        cp,
+        spec,
+        start,
+        cfg,
+        noise,
+        out,
+    )
 
 
 @kernel
 def _run_single_integrator(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(si_init, si_sample, si_command, si_deriv, si_log, n_state, n_log, cp,
-                       spec, start, cfg, noise, out)
+    return closed_loop(
+        si_init,
+        si_sample,
+        si_command,
+        si_deriv,
+        si_log,
+        n_state,
+        n_log,
+        cp,
+        spec,
+        start,
+        cfg,
+        noise,
+        out,
+    )
 
 
 @kernel
 def _run_robust(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(r_init, r_sample, r_command, r_deriv, r_log, n_state, n_log, cp, spec,
-                       start, cfg, noise, out)
+    return closed_loop(
+        r_init,
+        r_sample,
+        r_command,
+        r_deriv,
+        r_log,
+        n_state,
+        n_log,
+        cp,
+        spec,
+        start,
+        cfg,
+        noise,
+        out,
+    )
 
 
 @kernel
 def _run_durr(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(init_hpf, d_sample, d_command, deriv_hpf, log_hpf, n_state, n_log, cp,
-                       spec, start, cfg, noise, out)
+    return closed_loop(
+        init_hpf,
+        d_sample,
+        d_command,
+        deriv_hpf,
+        log_hpf,
+        n_state,
+        n_log,
+        cp,
+        spec,
+        start,
+        cfg,
+        noise,
+        out,
+    )
 
 
 @kernel
 def _run_cochran(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(init_hpf, c_sample, c_command, deriv_hpf, log_hpf, n_state, n_log, cp,
-                       spec, start, cfg, noise, out)
+    return closed_loop(
+        init_hpf,
+        c_sample,
+        c_command,
+        deriv_hpf,
+        log_hpf,
+        n_state,
+        n_log,
+        cp,
+        spec,
+        start,
+        cfg,
+        noise,
+        out,
+    )
 
 
 @kernel
 def _run_scheinker(n_state, n_log, cp, spec, start, cfg, noise, out):
-    return closed_loop(init_hpf, s_sample, s_command, deriv_hpf, log_hpf, n_state, n_log, cp,
-                       spec, start, cfg, noise, out)
+    return closed_loop(
+        init_hpf,
+        s_sample,
+        s_command,
+        deriv_hpf,
+        log_hpf,
+        n_state,
+        n_log,
+        cp,
+        spec,
+        start,
+        cfg,
+        noise,
+        out,
+    )
 
 
 # a design is run by the wrapper of the kernels it uses (Zhang et al. runs on Durr's)
 _BY_KERNELS: dict[int, Any] = {
-    id(GekfEsc.kernels): _run_gekf, id(SingleIntegrator.kernels): _run_single_integrator,
-    id(Robust.kernels): _run_robust, id(Durr.kernels): _run_durr,
-    id(Cochran.kernels): _run_cochran, id(Scheinker.kernels): _run_scheinker}
+    id(GekfEsc.kernels): _run_gekf,
+    id(SingleIntegrator.kernels): _run_single_integrator,
+    id(Robust.kernels): _run_robust,
+    id(Durr.kernels): _run_durr,
+    id(Cochran.kernels): _run_cochran,
+    id(Scheinker.kernels): _run_scheinker,
+}
 _BUILT: dict[int, Any] = {}
 
 
@@ -92,8 +174,9 @@ def runner_for(cls: type[Controller]) -> Any:
 
         @nb.njit(error_model="numpy", nogil=True)
         def run(n_state, n_log, cp, spec, start, cfg, noise, out):  # pragma: no cover - numba
-            return closed_loop(init, sample, command, deriv, log, n_state, n_log, cp, spec,
-                               start, cfg, noise, out)
+            return closed_loop(
+                init, sample, command, deriv, log, n_state, n_log, cp, spec, start, cfg, noise, out
+            )
 
         _BUILT[key] = run
     return _BUILT[key]

@@ -137,8 +137,10 @@ class SumFieldConfig(_FieldConfig):
         return SumField([c.build() for c in self.components])
 
 
-FieldConfig = Annotated[QuadraticFieldConfig | GaussianFieldConfig | LightFieldConfig
-                        | MapFieldConfig | SumFieldConfig, Field(discriminator="type")]
+FieldConfig = Annotated[
+    QuadraticFieldConfig | GaussianFieldConfig | LightFieldConfig | MapFieldConfig | SumFieldConfig,
+    Field(discriminator="type"),
+]
 SumFieldConfig.model_rebuild()
 
 
@@ -149,9 +151,13 @@ class UnicycleConfig(_Strict):
     start: tuple[float, float] = (0.0, 0.0)
     heading: float = 0.0
     sensor_offset: float = Field(0.0, description="sensor ahead of the axle centre, m")
-    rated_speed: float | None = Field(None, gt=0, description="top speed for the straight-line "
-                                      "bound and for designs that take the robot's limits, m/s "
-                                      "(not enforced: the unicycle is ideal)")
+    rated_speed: float | None = Field(
+        None,
+        gt=0,
+        description="top speed for the straight-line "
+        "bound and for designs that take the robot's limits, m/s "
+        "(not enforced: the unicycle is ideal)",
+    )
 
     def build(self) -> Unicycle:
         return Unicycle(self.start, self.heading, self.sensor_offset, self.rated_speed)
@@ -202,8 +208,9 @@ class SensorConfig(_Strict):
 
     def build(self) -> SensorModel:
         lo, hi = self.range if self.range is not None else (-math.inf, math.inf)
-        return SensorModel(self.quantisation, (lo, hi), self.delay, self.sample_time,
-                           self.position_noise)
+        return SensorModel(
+            self.quantisation, (lo, hi), self.delay, self.sample_time, self.position_noise
+        )
 
 
 # names become file names under --out: letters, digits, '.', '_', '-', no path, no '..'
@@ -213,8 +220,10 @@ SAFE_NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$"
 class Scenario(_Strict):
     """A complete, runnable scenario."""
 
-    name: str = Field(description="also the stem of every file written for "
-                      "it: letters, digits, '.', '_', '-' (no path separators, no '..')")
+    name: str = Field(
+        description="also the stem of every file written for "
+        "it: letters, digits, '.', '_', '-' (no path separators, no '..')"
+    )
     description: str = ""
     duration: float = Field(gt=0, description="run length, s")
     clock: Literal["continuous", "sampled"] = "continuous"
@@ -226,9 +235,10 @@ class Scenario(_Strict):
     noise: NoiseConfig = NoiseConfig()
     sensor: SensorConfig = SensorConfig()
     controllers: dict[str, dict[str, Any]] = Field(min_length=1)
-    vary: dict[str, Any] = Field(default_factory=dict, description="what a family draws per "
-                                 "seed (see sourceseek.variation)")
-    _built: dict[str, Any] = PrivateAttr(default_factory=dict)   # the field, built once
+    vary: dict[str, Any] = Field(
+        default_factory=dict, description="what a family draws per seed (see sourceseek.variation)"
+    )
+    _built: dict[str, Any] = PrivateAttr(default_factory=dict)  # the field, built once
 
     def built_field(self) -> ScalarField:
         """The field, built once per scenario (a map is read from its file once, not per run)."""
@@ -246,9 +256,11 @@ class Scenario(_Strict):
     @classmethod
     def _safe_name(cls, v: str) -> str:
         if not re.fullmatch(SAFE_NAME, v) or ".." in v:
-            raise ValueError("must be 1-100 letters, digits, '.', '_' or '-', starting with a "
-                             "letter or digit, without '..' (it names the files written under "
-                             "--out)")
+            raise ValueError(
+                "must be 1-100 letters, digits, '.', '_' or '-', starting with a "
+                "letter or digit, without '..' (it names the files written under "
+                "--out)"
+            )
         return v
 
     @field_validator("controllers")
@@ -297,8 +309,10 @@ class Scenario(_Strict):
                     raise ValueError(f"vary.{key}: no such setting ({exc.args[0]})") from None
                 except ValidationError as exc:
                     err = exc.errors()[0]
-                    raise ValueError(f"vary.{key} = {value!r} gives an invalid scenario: "
-                                     f"{_key(err['loc'])}: {err['msg']}") from None
+                    raise ValueError(
+                        f"vary.{key} = {value!r} gives an invalid scenario: "
+                        f"{_key(err['loc'])}: {err['msg']}"
+                    ) from None
                 if key == "start_distance" and not value > 0:
                     raise ValueError(f"vary.start_distance: {value} must be > 0 m")
 
@@ -337,31 +351,55 @@ class Scenario(_Strict):
         top = self.robot.build().top_speed
         return None if top is None else self.start_distance() / top
 
-    def simulate(self, controller: Controller, *, seed: int | None = None,
-                 duration: float | None = None, noise: MeasurementNoise | None = None,
-                 log_every: int = 1, controller_signals: bool = True) -> RunResult:
+    def simulate(
+        self,
+        controller: Controller,
+        *,
+        seed: int | None = None,
+        duration: float | None = None,
+        noise: MeasurementNoise | None = None,
+        log_every: int = 1,
+        controller_signals: bool = True,
+    ) -> RunResult:
         """One run of ``controller`` in this scenario (its field, robot, sensor, noise, clock,
         plant step and metric radius); the one place scenario settings reach the simulator. A
         family runs in the world drawn for the seed (make the controller with
         ``world(seed).make_controller`` so that it gets that world's robot)."""
         if self.vary:
             seed = self.seed if seed is None else seed
-            return self.world(seed).simulate(controller, seed=seed, duration=duration,
-                                             noise=noise, log_every=log_every,
-                                             controller_signals=controller_signals)
-        return simulate(controller, self.built_field(), self.robot.build(),
-                        duration or self.duration, clock=self.clock, plant_step=self.plant_step,
-                        noise=noise or self.noise.build(), sensor=self.sensor.build(),
-                        seed=self.seed if seed is None else seed, log_every=log_every,
-                        metric_radius=self.metric_radius, scenario=self.name,
-                        controller_signals=controller_signals)
+            return self.world(seed).simulate(
+                controller,
+                seed=seed,
+                duration=duration,
+                noise=noise,
+                log_every=log_every,
+                controller_signals=controller_signals,
+            )
+        return simulate(
+            controller,
+            self.built_field(),
+            self.robot.build(),
+            duration or self.duration,
+            clock=self.clock,
+            plant_step=self.plant_step,
+            noise=noise or self.noise.build(),
+            sensor=self.sensor.build(),
+            seed=self.seed if seed is None else seed,
+            log_every=log_every,
+            metric_radius=self.metric_radius,
+            scenario=self.name,
+            controller_signals=controller_signals,
+        )
 
     def controller_params(self, name: str, **overrides: Any) -> dict[str, Any]:
         """The parameters of controller ``name`` here: what the robot supplies (its limits, for
         a design that takes them), then this scenario's section, then ``overrides``."""
         cls = controller_class(name)
-        return {**cls.robot_defaults(self.robot.build()), **self.controllers.get(name, {}),
-                **overrides}
+        return {
+            **cls.robot_defaults(self.robot.build()),
+            **self.controllers.get(name, {}),
+            **overrides,
+        }
 
     def make_controller(self, name: str, **overrides: Any) -> Controller:
         """The controller ``name`` with this scenario's parameters (or its defaults)."""
@@ -387,10 +425,15 @@ _UNION_TAGS = {"unicycle", "differential", "quadratic", "gaussian", "light", "ma
 def _key(loc: tuple) -> str:
     """A validation error's location as the key a user wrote: without the union tags pydantic
     inserts (``robot.unicycle.start`` is ``robot.start`` in the file)."""
-    parts = [str(x) for i, x in enumerate(loc)
-             if not (x in _UNION_TAGS and i > 0
-                     and (loc[i - 1] in ("robot", "field", "objective")
-                          or isinstance(loc[i - 1], int)))]
+    parts = [
+        str(x)
+        for i, x in enumerate(loc)
+        if not (
+            x in _UNION_TAGS
+            and i > 0
+            and (loc[i - 1] in ("robot", "field", "objective") or isinstance(loc[i - 1], int))
+        )
+    ]
     return ".".join(parts)
 
 
@@ -406,7 +449,7 @@ def format_validation(exc: ValidationError, title: str, spelling_hint: str) -> s
             lines.append(f"  missing key {key!r}")
         else:
             msg = err["msg"].removeprefix("Value error, ")
-            if not key or isinstance(err.get("input"), dict):   # a table's own check
+            if not key or isinstance(err.get("input"), dict):  # a table's own check
                 lines.append(f"  {key + ': ' if key else ''}{msg}")
                 continue
             got = repr(err.get("input"))
@@ -420,13 +463,18 @@ def parse_scenario(data: dict[str, Any], source: str = "<data>") -> Scenario:
     try:
         return Scenario(**data)
     except ValidationError as exc:
-        raise ScenarioError(format_validation(
-            exc, f"scenario {source} is invalid:",
-            "check its spelling against `sourceseek show paper-sim`")) from None
+        raise ScenarioError(
+            format_validation(
+                exc,
+                f"scenario {source} is invalid:",
+                "check its spelling against `sourceseek show paper-sim`",
+            )
+        ) from None
 
 
-def read_toml(name_or_path: str | Path, what: str, folder: str,
-              builtin: list[str]) -> tuple[dict[str, Any], str, Path]:
+def read_toml(
+    name_or_path: str | Path, what: str, folder: str, builtin: list[str]
+) -> tuple[dict[str, Any], str, Path]:
     """A built-in ``what`` (a TOML file in the package's ``folder``) by name, or a file by
     path: ``(data, source name for messages, path)``."""
     path = Path(name_or_path)
@@ -434,15 +482,17 @@ def read_toml(name_or_path: str | Path, what: str, folder: str,
     builtin_name = str(name_or_path) in builtin and not path.is_file()
     if not builtin_name and (path.suffix == ".toml" or path.exists()):
         if not path.is_file():
-            raise ScenarioError(f"{what} file {str(path)!r} does not exist; built-in "
-                                f"{what}s: {', '.join(builtin)}")
+            raise ScenarioError(
+                f"{what} file {str(path)!r} does not exist; built-in {what}s: {', '.join(builtin)}"
+            )
         try:
             text, source = path.read_bytes().decode("utf-8"), str(path)
         except UnicodeDecodeError:
             raise ScenarioError(f"{what} file {str(path)!r} is not UTF-8 text") from None
         except OSError as exc:
-            raise ScenarioError(f"{what} file {str(path)!r} cannot be read: "
-                                f"{exc.strerror}") from None
+            raise ScenarioError(
+                f"{what} file {str(path)!r} cannot be read: {exc.strerror}"
+            ) from None
     else:
         name = str(name_or_path)
         if name not in builtin:
@@ -477,14 +527,18 @@ def _resolve_map_paths(table: Any, base: Path) -> None:
         _resolve_map_paths(comp, base)
 
 
-def run_scenario(scenario: Scenario, controllers: list[str] | None = None, *,
-                 seed: int | None = None, duration: float | None = None,
-                 log_every: int = 1) -> list[RunResult]:
+def run_scenario(
+    scenario: Scenario,
+    controllers: list[str] | None = None,
+    *,
+    seed: int | None = None,
+    duration: float | None = None,
+    log_every: int = 1,
+) -> list[RunResult]:
     """Run the named controllers (default: all the scenario configures) once each (in a
     family, in the world drawn for the seed)."""
     names = controllers or list(scenario.controllers)
     seed = scenario.seed if seed is None else seed
     world = scenario.world(seed)
     ctrls = [world.make_controller(n) for n in names]  # fail on a bad name before running
-    return [world.simulate(c, seed=seed, duration=duration, log_every=log_every)
-            for c in ctrls]
+    return [world.simulate(c, seed=seed, duration=duration, log_every=log_every) for c in ctrls]

@@ -38,11 +38,16 @@ class MeasurementNoise:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.std) and self.std >= 0):
-            raise ParameterError("MeasurementNoise", "std", self.std,
-                                 "a finite number >= 0 (field units)")
+            raise ParameterError(
+                "MeasurementNoise", "std", self.std, "a finite number >= 0 (field units)"
+            )
         if not (0.0 <= self.dropout_probability < 1.0):
-            raise ParameterError("MeasurementNoise", "dropout_probability",
-                                 self.dropout_probability, "a probability in [0, 1)")
+            raise ParameterError(
+                "MeasurementNoise",
+                "dropout_probability",
+                self.dropout_probability,
+                "a probability in [0, 1)",
+            )
 
     def draw(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
         """``n`` additive noise samples, NaN where the sample is dropped."""
@@ -68,9 +73,23 @@ def sensor_reading(raw: float, quant: float, lo: float, hi: float) -> float:
 
 
 @inline_kernel
-def sense(spec: NDArray, x: float, y: float, th: float, t: float, offset: float, pos_std: float,
-          noise_x: float, noise_y: float, noise_value: float, quant: float, lo: float, hi: float,
-          ring: NDArray, n_read: int) -> float:
+def sense(
+    spec: NDArray,
+    x: float,
+    y: float,
+    th: float,
+    t: float,
+    offset: float,
+    pos_std: float,
+    noise_x: float,
+    noise_y: float,
+    noise_value: float,
+    quant: float,
+    lo: float,
+    hi: float,
+    ring: NDArray,
+    n_read: int,
+) -> float:
     """One sensor sample: the field at the sensor (``offset`` m ahead of the axle, read at a
     position off by ``pos_std`` times the unit draws ``noise_x, noise_y``) plus ``noise_value``
     (NaN: dropped), saturated and quantised, then queued in ``ring`` (length ``delay + 1``).
@@ -112,26 +131,34 @@ class SensorModel:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.quantisation) and self.quantisation >= 0):
-            raise ParameterError("SensorModel", "quantisation", self.quantisation,
-                                 "a finite number >= 0")
+            raise ParameterError(
+                "SensorModel", "quantisation", self.quantisation, "a finite number >= 0"
+            )
         lo, hi = self.range
         if math.isnan(lo) or math.isnan(hi) or not lo < hi:
-            raise ParameterError("SensorModel", "range", self.range,
-                                 "(min, max) with min < max")
+            raise ParameterError("SensorModel", "range", self.range, "(min, max) with min < max")
         if not isinstance(self.delay, int) or self.delay < 0:
             raise ParameterError("SensorModel", "delay", self.delay, "an integer >= 0 (samples)")
-        if self.sample_time is not None and not (math.isfinite(self.sample_time)
-                                                 and self.sample_time > 0):
-            raise ParameterError("SensorModel", "sample_time", self.sample_time,
-                                 "a number > 0 (s) or None")
+        if self.sample_time is not None and not (
+            math.isfinite(self.sample_time) and self.sample_time > 0
+        ):
+            raise ParameterError(
+                "SensorModel", "sample_time", self.sample_time, "a number > 0 (s) or None"
+            )
         if not (math.isfinite(self.position_noise) and self.position_noise >= 0):
-            raise ParameterError("SensorModel", "position_noise", self.position_noise,
-                                 "a finite number >= 0 (m)")
+            raise ParameterError(
+                "SensorModel", "position_noise", self.position_noise, "a finite number >= 0 (m)"
+            )
 
     @property
     def ideal(self) -> bool:
-        return (self.quantisation == 0 and self.range == (-math.inf, math.inf)
-                and self.delay == 0 and self.sample_time is None and self.position_noise == 0)
+        return (
+            self.quantisation == 0
+            and self.range == (-math.inf, math.inf)
+            and self.delay == 0
+            and self.sample_time is None
+            and self.position_noise == 0
+        )
 
     def period(self, controller_sample_time: float) -> int:
         """The sensor's period in controller samples."""
@@ -139,12 +166,23 @@ class SensorModel:
             return 1
         n = self.sample_time / controller_sample_time
         if abs(n - round(n)) > 1e-6 or round(n) < 1:
-            raise ParameterError("SensorModel", "sample_time", self.sample_time,
-                                 f"a multiple of the controller's sample time "
-                                 f"{controller_sample_time:g} s")
+            raise ParameterError(
+                "SensorModel",
+                "sample_time",
+                self.sample_time,
+                f"a multiple of the controller's sample time {controller_sample_time:g} s",
+            )
         return int(round(n))
 
     def kernel_config(self, controller_sample_time: float) -> NDArray[np.float64]:
         """``[quant, min, max, delay, period, position_noise]`` for the compiled loop."""
-        return np.array([self.quantisation, self.range[0], self.range[1], float(self.delay),
-                         float(self.period(controller_sample_time)), self.position_noise])
+        return np.array(
+            [
+                self.quantisation,
+                self.range[0],
+                self.range[1],
+                float(self.delay),
+                float(self.period(controller_sample_time)),
+                self.position_noise,
+            ]
+        )

@@ -34,8 +34,8 @@ from .runners import runner_for
 from .sensors import MeasurementNoise, SensorModel
 
 Clock = Literal["continuous", "sampled"]
-MAX_MEMORY = 2 * 2**30     # bytes a run may hold (its noise draws and its log)
-MAX_STEPS = 2e10           # plant steps a run may take (minutes of compiled loop)
+MAX_MEMORY = 2 * 2**30  # bytes a run may hold (its noise draws and its log)
+MAX_STEPS = 2e10  # plant steps a run may take (minutes of compiled loop)
 CLOCKS = ("continuous", "sampled")
 
 
@@ -44,8 +44,9 @@ def fine_substeps(sample_time: float, plant_step: float) -> int:
     return max(1, math.ceil(sample_time / plant_step - 1e-9))
 
 
-def draw_noise(noise: MeasurementNoise, sensor: SensorModel, robot: Unicycle, n: int,
-               seed: int) -> NDArray[np.float64]:
+def draw_noise(
+    noise: MeasurementNoise, sensor: SensorModel, robot: Unicycle, n: int, seed: int
+) -> NDArray[np.float64]:
     """Every random draw of a run, up front, one row per controller sample: column 0 the
     measurement noise (NaN = dropout; drawn first, so the stream of a run without position or
     heading noise does not depend on them), 1-2 the sensor position's unit draws, 3 the
@@ -60,11 +61,22 @@ def draw_noise(noise: MeasurementNoise, sensor: SensorModel, robot: Unicycle, n:
     return out
 
 
-def simulate(controller: Controller, field: Field, robot: Unicycle, duration: float, *,
-             clock: Clock = "continuous", plant_step: float = 1e-3,
-             noise: MeasurementNoise | None = None, sensor: SensorModel | None = None,
-             seed: int = 0, log_every: int = 1, metric_radius: float = 0.05, scenario: str = "",
-             controller_signals: bool = True) -> RunResult:
+def simulate(
+    controller: Controller,
+    field: Field,
+    robot: Unicycle,
+    duration: float,
+    *,
+    clock: Clock = "continuous",
+    plant_step: float = 1e-3,
+    noise: MeasurementNoise | None = None,
+    sensor: SensorModel | None = None,
+    seed: int = 0,
+    log_every: int = 1,
+    metric_radius: float = 0.05,
+    scenario: str = "",
+    controller_signals: bool = True,
+) -> RunResult:
     """Simulate one closed-loop run and return every signal.
 
     Parameters
@@ -106,48 +118,90 @@ def simulate(controller: Controller, field: Field, robot: Unicycle, duration: fl
     sensor = sensor or SensorModel()
     holonomic = controller.robot_kind == "holonomic"
     if continuous and not (robot.ideal and sensor.ideal):
-        raise ParameterError("simulate", "clock", clock, "'sampled' with a robot that has "
-                             "limits or a sensor that is not ideal (they act on held commands "
-                             "and samples)")
+        raise ParameterError(
+            "simulate",
+            "clock",
+            clock,
+            "'sampled' with a robot that has "
+            "limits or a sensor that is not ideal (they act on held commands "
+            "and samples)",
+        )
     if holonomic and not robot.ideal:
-        raise ParameterError("simulate", "robot", type(robot).__name__,
-                             f"an ideal robot for {controller.name}, a holonomic design")
+        raise ParameterError(
+            "simulate",
+            "robot",
+            type(robot).__name__,
+            f"an ideal robot for {controller.name}, a holonomic design",
+        )
     k = controller.kernels
     n_rows = n_samples // int(log_every) + 2
     n_log = k.n_log if controller_signals else 0
     need = 8 * (4 * (n_samples + 1) + n_rows * (N_BASE + n_log))
     if need > MAX_MEMORY:
-        raise ParameterError("simulate", "duration", duration,
-                             f"a run needing at most {MAX_MEMORY / 2**30:.0f} GiB; this one "
-                             f"needs {need / 2**30:.1f} GiB for {n_samples} samples (shorten "
-                             "it, or keep every n-th sample with log_every)")
+        raise ParameterError(
+            "simulate",
+            "duration",
+            duration,
+            f"a run needing at most {MAX_MEMORY / 2**30:.0f} GiB; this one "
+            f"needs {need / 2**30:.1f} GiB for {n_samples} samples (shorten "
+            "it, or keep every n-th sample with log_every)",
+        )
     if n_samples * n_sub > MAX_STEPS:
-        raise ParameterError("simulate", "plant_step", plant_step,
-                             f"at most {MAX_STEPS:.0e} plant steps per run; this one needs "
-                             f"{n_samples * n_sub:.2e} (a larger plant_step or a shorter run)")
+        raise ParameterError(
+            "simulate",
+            "plant_step",
+            plant_step,
+            f"at most {MAX_STEPS:.0e} plant steps per run; this one needs "
+            f"{n_samples * n_sub:.2e} (a larger plant_step or a shorter run)",
+        )
     if sensor.delay > n_samples:
-        raise ParameterError("simulate", "sensor.delay", sensor.delay,
-                             f"at most the run's {n_samples} samples")
+        raise ParameterError(
+            "simulate", "sensor.delay", sensor.delay, f"at most the run's {n_samples} samples"
+        )
     noise_arr = draw_noise(noise, sensor, robot, n_samples + 1, seed)
     out = np.empty((n_rows, N_BASE + n_log))
     start = np.array([robot.start[0], robot.start[1], robot.heading, 0.0])
     robot_cfg = robot.kernel_config()
     if holonomic:
-        robot_cfg[0] = 0.0   # a point has no "ahead"
-    cfg = loop_config(0.0, n_samples, dt, n_sub, continuous, int(log_every), robot_cfg,
-                      sensor.kernel_config(dt), holonomic, controller_signals)
+        robot_cfg[0] = 0.0  # a point has no "ahead"
+    cfg = loop_config(
+        0.0,
+        n_samples,
+        dt,
+        n_sub,
+        continuous,
+        int(log_every),
+        robot_cfg,
+        sensor.kernel_config(dt),
+        holonomic,
+        controller_signals,
+    )
     run = runner_for(type(controller))
     r = run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
     data: NDArray = out[:r]
     signals = {name: data[:, i] for i, name in enumerate(BASE_SIGNALS)}
-    if holonomic:   # the command is a velocity; "v" is then the speed, as the metrics expect
+    if holonomic:  # the command is a velocity; "v" is then the speed, as the metrics expect
         signals["vx"], signals["vy"] = signals.pop("v"), signals.pop("omega")
         signals["v"] = np.hypot(signals["vx"], signals["vy"])
-        for name in ("v_cmd", "omega_cmd", "limit_speed", "limit_turn", "limit_wheel",
-                     "truncated", "heading_measured"):
+        for name in (
+            "v_cmd",
+            "omega_cmd",
+            "limit_speed",
+            "limit_turn",
+            "limit_wheel",
+            "truncated",
+            "heading_measured",
+        ):
             signals.pop(name)
     for i, name in enumerate(controller.signal_names[:n_log]):
         signals.setdefault(name, data[:, N_BASE + i])
-    return RunResult(controller=controller.name, params=controller.params.model_dump(),
-                     scenario=scenario, seed=seed, clock=clock, signals=signals,
-                     source=field.source_track(signals["t"]), metric_radius=metric_radius)
+    return RunResult(
+        controller=controller.name,
+        params=controller.params.model_dump(),
+        scenario=scenario,
+        seed=seed,
+        clock=clock,
+        signals=signals,
+        source=field.source_track(signals["t"]),
+        metric_radius=metric_radius,
+    )

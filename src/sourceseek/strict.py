@@ -52,6 +52,7 @@ class StrictModel(BaseModel):
             for name, field in cls.model_fields.items():
                 value = data.get(name)
                 if value is not None and numeric(field.annotation) and _has_text_or_bool(value):
-                    raise ValueError(f"{name}: must be a number, not "
-                                     f"{type(value).__name__} {value!r}")
+                    raise ValueError(
+                        f"{name}: must be a number, not {type(value).__name__} {value!r}"
+                    )
         return data

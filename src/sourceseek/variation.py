@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 START_KEYS = ("start_distance", "start_bearing", "heading")
-DRAW_STREAM = 0x5EED   # the draw's generator is default_rng((DRAW_STREAM, seed))
+DRAW_STREAM = 0x5EED  # the draw's generator is default_rng((DRAW_STREAM, seed))
 
 
 def describe(key: str, spec: Any) -> tuple[str, Any, Any, bool] | tuple[str, list]:
@@ -75,9 +75,12 @@ def draw_values(vary: dict[str, Any], seed: int) -> dict[str, Any]:
         else:
             _, low, high, log = d
             u = rng.random()
-            out[key] = float(math.exp(math.log(low) + u * (math.log(high) - math.log(low)))
-                             if log else low + u * (high - low))
-    if "start_distance" in vary and "start_bearing" not in vary:   # any bearing
+            out[key] = float(
+                math.exp(math.log(low) + u * (math.log(high) - math.log(low)))
+                if log
+                else low + u * (high - low)
+            )
+    if "start_distance" in vary and "start_bearing" not in vary:  # any bearing
         out["start_bearing"] = float(rng.uniform(-math.pi, math.pi))
     return out
 
@@ -101,7 +104,7 @@ def set_path(data: dict[str, Any], key: str, value: Any) -> None:
     parts = key.split(".")
     node: Any = data
     for i, part in enumerate(parts[:-1]):
-        node = _child(node, part, ".".join(parts[:i + 1]), create=True)
+        node = _child(node, part, ".".join(parts[: i + 1]), create=True)
     last = parts[-1]
     if isinstance(node, list):
         idx = _index(node, last, key)

@@ -14,8 +14,8 @@ from .single_integrator import SingleIntegrator, SingleIntegratorParams
 from .zhang import Zhang, ZhangParams
 
 REGISTRY: dict[str, type[Controller]] = {
-    cls.name: cls for cls in (GekfEsc, Durr, SingleIntegrator, Zhang, Cochran, Scheinker,
-                                  Robust)}
+    cls.name: cls for cls in (GekfEsc, Durr, SingleIntegrator, Zhang, Cochran, Scheinker, Robust)
+}
 
 
 def controller_class(name: str) -> type[Controller]:
@@ -26,7 +26,26 @@ def controller_class(name: str) -> type[Controller]:
         raise UnknownNameError("controller", name, list(REGISTRY)) from None
 
 
-__all__ = ["REGISTRY", "Cochran", "CochranParams", "Command", "Controller", "ControllerKernels",
-           "Durr", "DurrParams", "GekfEsc", "GekfEscParams", "ParamsModel", "PointCommand",
-           "Robust", "RobustParams", "Scheinker", "ScheinkerParams", "SingleIntegrator",
-           "SingleIntegratorParams", "Zhang", "ZhangParams", "controller_class"]
+__all__ = [
+    "REGISTRY",
+    "Cochran",
+    "CochranParams",
+    "Command",
+    "Controller",
+    "ControllerKernels",
+    "Durr",
+    "DurrParams",
+    "GekfEsc",
+    "GekfEscParams",
+    "ParamsModel",
+    "PointCommand",
+    "Robust",
+    "RobustParams",
+    "Scheinker",
+    "ScheinkerParams",
+    "SingleIntegrator",
+    "SingleIntegratorParams",
+    "Zhang",
+    "ZhangParams",
+    "controller_class",
+]

@@ -43,8 +43,9 @@ class PointCommand:
 class ParamsModel(StrictModel):
     """Base for parameter sets: keyword names that read as words, validated at construction."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True,
-                              allow_inf_nan=False)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
+    )
 
     @classmethod
     def build(cls, owner: str, **values: Any) -> ParamsModel:
@@ -53,15 +54,17 @@ class ParamsModel(StrictModel):
             return cls(**values)
         except ValidationError as exc:
             err = exc.errors()[0]
-            if not err["loc"]:   # the model's own check names the parameter in its message
+            if not err["loc"]:  # the model's own check names the parameter in its message
                 name = err["msg"].removeprefix("Value error, ").split(":")[0]
-                raise ParameterError(owner, name, values.get(name),
-                                     "a number (not a string or a boolean)") from None
+                raise ParameterError(
+                    owner, name, values.get(name), "a number (not a string or a boolean)"
+                ) from None
             name = ".".join(str(x) for x in err["loc"])
             if err["type"] == "extra_forbidden":
                 known = ", ".join(cls.model_fields)
-                raise ParameterError(owner, name, err.get("input"),
-                                     f"no such parameter; known parameters: {known}") from None
+                raise ParameterError(
+                    owner, name, err.get("input"), f"no such parameter; known parameters: {known}"
+                ) from None
             field = cls.model_fields.get(str(err["loc"][0])) if err["loc"] else None
             allowed = _describe_allowed(field) if field is not None else err["msg"]
             raise ParameterError(owner, name, err.get("input"), allowed) from None
@@ -79,8 +82,9 @@ def _describe_allowed(field: Any) -> str:
         return "one of " + ", ".join(repr(c) for c in choices)
     desc = (field.description or "").strip()
     rng = " and ".join(parts)
-    what = (f"a finite number {rng}" if rng
-            else "a finite number" if numeric(ann) else "a valid value")
+    what = (
+        f"a finite number {rng}" if rng else "a finite number" if numeric(ann) else "a valid value"
+    )
     return what + (f" ({desc})" if desc else "")
 
 
@@ -99,7 +103,7 @@ class Controller:
 
     name: ClassVar[str]
     summary: ClassVar[str]
-    robot_kind: ClassVar[str] = "unicycle"   # or "holonomic": commands are (vx, vy)
+    robot_kind: ClassVar[str] = "unicycle"  # or "holonomic": commands are (vx, vy)
     Params: ClassVar[type[ParamsModel]]
     kernels: ClassVar[ControllerKernels]
     signal_names: ClassVar[tuple[str, ...]]
@@ -108,14 +112,17 @@ class Controller:
         super().__init_subclass__(**kwargs)
         k, names = getattr(cls, "kernels", None), getattr(cls, "signal_names", None)
         if k is not None and names is not None and k.n_log != len(names):
-            raise TypeError(f"{cls.__name__}: its kernels log {k.n_log} signals but "
-                            f"signal_names has {len(names)}")
+            raise TypeError(
+                f"{cls.__name__}: its kernels log {k.n_log} signals but "
+                f"signal_names has {len(names)}"
+            )
 
     def __init__(self, params: ParamsModel | None = None, **values: Any) -> None:
         if params is not None and values:
             raise TypeError("pass either a Params object or keyword parameters, not both")
-        self.params = params if params is not None else self.Params.build(type(self).__name__,
-                                                                           **values)
+        self.params = (
+            params if params is not None else self.Params.build(type(self).__name__, **values)
+        )
         self.check(self.params)
         self.p = self.pack(self.params)
         k = self.kernels
@@ -144,7 +151,9 @@ class Controller:
             warnings.warn(
                 f"{cls.__name__}: dither_frequency * sample_time = {w * dt:.3g} rad >= pi: the "
                 "dither is above the Nyquist rate of the sample clock and will alias on a robot "
-                "that holds commands between samples", stacklevel=4)
+                "that holds commands between samples",
+                stacklevel=4,
+            )
 
     # -- real-time interface --------------------------------------------------------------------
     def reset(self, t0: float = 0.0, heading: float = 0.0) -> None:
@@ -161,7 +170,7 @@ class Controller:
         stop that zeroes the turn rate is followed correctly).
         """
         y = math.nan if measurement is None else float(measurement)
-        th = math.nan if heading is None else float(heading)   # NaN: the design integrates
+        th = math.nan if heading is None else float(heading)  # NaN: the design integrates
         self.kernels.sample(self.p, self.s, self.xc, float(t), y, th, True)
         return Command(float(self.s[S_V]), float(self.s[S_OMEGA]))
 
@@ -177,11 +186,23 @@ class Controller:
         for fname, field in type(self.params).model_fields.items():
             extra = field.json_schema_extra or {}
             sym = extra.get("symbol", "") if isinstance(extra, dict) else ""
-            lines.append(f"  {fname:<24} {sym:<6} = {getattr(self.params, fname)!r:<12} "
-                         f"{field.description or ''}")
+            lines.append(
+                f"  {fname:<24} {sym:<6} = {getattr(self.params, fname)!r:<12} "
+                f"{field.description or ''}"
+            )
         return "\n".join(lines)
 
 
 # the kernel contract's names, re-exported for the design modules
-__all__ = ["S_OMEGA", "S_V", "XC_SIZE", "Command", "Controller", "ControllerKernels",
-           "ParamsModel", "PointCommand", "accept_measurement", "option_code"]
+__all__ = [
+    "S_OMEGA",
+    "S_V",
+    "XC_SIZE",
+    "Command",
+    "Controller",
+    "ControllerKernels",
+    "ParamsModel",
+    "PointCommand",
+    "accept_measurement",
+    "option_code",
+]

@@ -41,14 +41,24 @@ from .hpf_design import (
 class CochranParams(HpfParams):
     """Parameters of the angular-velocity seeker (SI units)."""
 
-    forward_speed: float = Field(0.05, gt=0, description="[V_c] constant forward speed, m/s",
-                                 json_schema_extra={"symbol": "Vc"})
-    dither_frequency: float = Field(40.0, gt=0, description="[w] dither frequency, rad/s",
-                                    json_schema_extra={"symbol": "w"})
-    dither_amplitude: float = Field(0.5, gt=0, description="[a] heading dither amplitude, rad",
-                                    json_schema_extra={"symbol": "a"})
-    objective_gain: float = Field(200.0, gt=0, description="[c] demodulation gain",
-                                  json_schema_extra={"symbol": "c"})
+    forward_speed: float = Field(
+        0.05,
+        gt=0,
+        description="[V_c] constant forward speed, m/s",
+        json_schema_extra={"symbol": "Vc"},
+    )
+    dither_frequency: float = Field(
+        40.0, gt=0, description="[w] dither frequency, rad/s", json_schema_extra={"symbol": "w"}
+    )
+    dither_amplitude: float = Field(
+        0.5,
+        gt=0,
+        description="[a] heading dither amplitude, rad",
+        json_schema_extra={"symbol": "a"},
+    )
+    objective_gain: float = Field(
+        200.0, gt=0, description="[c] demodulation gain", json_schema_extra={"symbol": "c"}
+    )
 
 
 P_V, P_W, P_A, P_C = range(P_LAW, P_LAW + 4)
@@ -76,11 +86,19 @@ class Cochran(Controller):
     name = "cochran"
     summary = "angular-velocity tuning at constant speed (Cochran & Krstic 2009); never stops"
     Params = CochranParams
-    kernels = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE,
-                                N_CONT, len(SIGNALS))
+    kernels = ControllerKernels(
+        init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE, N_CONT, len(SIGNALS)
+    )
     signal_names = SIGNALS
 
     @classmethod
     def pack(cls, params: CochranParams) -> np.ndarray:
-        return pack_hpf(params, [params.forward_speed, params.dither_frequency,
-                                 params.dither_amplitude, params.objective_gain])
+        return pack_hpf(
+            params,
+            [
+                params.forward_speed,
+                params.dither_frequency,
+                params.dither_amplitude,
+                params.objective_gain,
+            ],
+        )

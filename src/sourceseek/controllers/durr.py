@@ -38,14 +38,21 @@ from .unicycle_law import esc_forward_speed
 class DurrParams(HpfParams):
     """Parameters of the Dürr et al. baseline (paper symbols in brackets; SI units)."""
 
-    dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
-                                    json_schema_extra={"symbol": "w"})
-    objective_gain: float = Field(0.3, gt=0, description="[c] gain on the filtered objective",
-                                  json_schema_extra={"symbol": "c"})
-    turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
-                             json_schema_extra={"symbol": "Omega"})
-    amplitude: float = Field(1.0, gt=0, description="[a] constant dither amplitude",
-                             json_schema_extra={"symbol": "a"})
+    dither_frequency: float = Field(
+        120.0, gt=0, description="[w] dither frequency, rad/s", json_schema_extra={"symbol": "w"}
+    )
+    objective_gain: float = Field(
+        0.3,
+        gt=0,
+        description="[c] gain on the filtered objective",
+        json_schema_extra={"symbol": "c"},
+    )
+    turn_rate: float = Field(
+        3.0, description="[Omega] fixed turn rate, rad/s", json_schema_extra={"symbol": "Omega"}
+    )
+    amplitude: float = Field(
+        1.0, gt=0, description="[a] constant dither amplitude", json_schema_extra={"symbol": "a"}
+    )
 
 
 P_W, P_C, P_A, P_OMEGA = range(P_LAW, P_LAW + 4)
@@ -66,8 +73,9 @@ def _command(p, s, xc, t, y):
     return command_hpf(_law, p, s, xc, t, y)
 
 
-KERNELS = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE,
-                            N_CONT, len(SIGNALS))
+KERNELS = ControllerKernels(
+    init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE, N_CONT, len(SIGNALS)
+)
 
 
 def pack_forward_speed_law(params, c: float, a: float) -> np.ndarray:

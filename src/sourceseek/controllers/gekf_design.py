@@ -39,34 +39,92 @@ GEKF_BLOCK = B_WORK + 2 * N_GEKF
 
 # Every GEKF design's state starts with these slots and the filter's block; its own follow
 # from S_OWN. Its packed parameters start with these; its own follow from P_OWN.
-COMMON_STATE = ("v", "omega", "stopped", "stop_time", "dropouts", "y_last", "ready", "have_prev",
-                "prev_t", "y_out", "updates", "gate", "rate", "outliers", "filter_resets")
-(_, _, S_STOPPED, S_STOP_TIME, S_DROPOUTS, S_YLAST, S_READY, S_HAVE_PREV, S_PREV_T, S_YOUT,
- S_UPDATES, S_GATE, S_RATE, S_OUTLIERS, S_RESETS) = range(len(COMMON_STATE))
+COMMON_STATE = (
+    "v",
+    "omega",
+    "stopped",
+    "stop_time",
+    "dropouts",
+    "y_last",
+    "ready",
+    "have_prev",
+    "prev_t",
+    "y_out",
+    "updates",
+    "gate",
+    "rate",
+    "outliers",
+    "filter_resets",
+)
+(
+    _,
+    _,
+    S_STOPPED,
+    S_STOP_TIME,
+    S_DROPOUTS,
+    S_YLAST,
+    S_READY,
+    S_HAVE_PREV,
+    S_PREV_T,
+    S_YOUT,
+    S_UPDATES,
+    S_GATE,
+    S_RATE,
+    S_OUTLIERS,
+    S_RESETS,
+) = range(len(COMMON_STATE))
 S_GEKF = len(COMMON_STATE)
 S_OWN = S_GEKF + GEKF_BLOCK
-COMMON_PARAMS = ("dt", "h", "hpf_init", "N", "R", "a0", "c", "lambda", "eps", "kappa",
-                 "stop_mode", "innovation_gate", "a_max")
-(P_DT, P_H, P_HPFINIT, P_N, P_R, P_A0, P_C, P_LAM, P_EPS, P_KAPPA, P_STOPMODE, P_GATE,
- P_AMAX) = range(len(COMMON_PARAMS))
-P_Q = len(COMMON_PARAMS)        # 5 entries
-P_P0 = P_Q + N_GEKF             # 5 entries
+COMMON_PARAMS = (
+    "dt",
+    "h",
+    "hpf_init",
+    "N",
+    "R",
+    "a0",
+    "c",
+    "lambda",
+    "eps",
+    "kappa",
+    "stop_mode",
+    "innovation_gate",
+    "a_max",
+)
+(P_DT, P_H, P_HPFINIT, P_N, P_R, P_A0, P_C, P_LAM, P_EPS, P_KAPPA, P_STOPMODE, P_GATE, P_AMAX) = (
+    range(len(COMMON_PARAMS))
+)
+P_Q = len(COMMON_PARAMS)  # 5 entries
+P_P0 = P_Q + N_GEKF  # 5 entries
 P_OWN = P_P0 + N_GEKF
-X_E = 0                         # the HPF state is every design's first continuous state
+X_E = 0  # the HPF state is every design's first continuous state
 
 
 class GekfParams(ParamsModel):
     """The GEKF's parameters, shared by every design that estimates its gradient with one."""
 
-    substeps: int = Field(10, ge=1, le=10000, description="[N] Euler substeps of the prediction",
-                          json_schema_extra={"symbol": "N"})
-    process_noise: Positive5 = Field(0.0005, description="[Q] process noise: q (Q = q I) or the "
-                                     "5 diagonal entries", json_schema_extra={"symbol": "Q"})
-    measurement_noise: float = Field(0.00999, gt=0, description="[R] measurement noise variance",
-                                     json_schema_extra={"symbol": "R"})
-    initial_covariance: Positive5 = Field(4.0, description="[P0] initial covariance: p (P0 = p I)"
-                                          " or the 5 diagonal entries",
-                                          json_schema_extra={"symbol": "P0"})
+    substeps: int = Field(
+        10,
+        ge=1,
+        le=10000,
+        description="[N] Euler substeps of the prediction",
+        json_schema_extra={"symbol": "N"},
+    )
+    process_noise: Positive5 = Field(
+        0.0005,
+        description="[Q] process noise: q (Q = q I) or the 5 diagonal entries",
+        json_schema_extra={"symbol": "Q"},
+    )
+    measurement_noise: float = Field(
+        0.00999,
+        gt=0,
+        description="[R] measurement noise variance",
+        json_schema_extra={"symbol": "R"},
+    )
+    initial_covariance: Positive5 = Field(
+        4.0,
+        description="[P0] initial covariance: p (P0 = p I) or the 5 diagonal entries",
+        json_schema_extra={"symbol": "P0"},
+    )
 
     @field_validator("process_noise", "initial_covariance")
     @classmethod
@@ -81,37 +139,78 @@ class GekfDesignParams(GekfParams):
     """The parameters of the ESC class with amplitude adaptation and a GEKF (paper symbols in
     brackets; SI units)."""
 
-    dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency (the single "
-                                    "integrator's x axis), rad/s",
-                                    json_schema_extra={"symbol": "w"})
-    objective_gain: float = Field(0.3, gt=0, description="[c] gain on the filtered objective",
-                                  json_schema_extra={"symbol": "c"})
-    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s (0 = no HPF)",
-                            json_schema_extra={"symbol": "h"})
-    initial_amplitude: float = Field(1.0, gt=0, description="[a(0)] initial dither amplitude "
-                                     "(each axis')", json_schema_extra={"symbol": "a0"})
-    adaptation_rate: float = Field(0.0105, gt=0, description="[lambda] amplitude adaptation rate",
-                                   json_schema_extra={"symbol": "lambda"})
-    stop_threshold: float = Field(0.01, ge=0, description="[eps] stop when the amplitude (every "
-                                  "axis') is <= eps", json_schema_extra={"symbol": "eps"})
-    sample_time: float = Field(0.01, gt=0, description="[dt] GEKF/controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
+    dither_frequency: float = Field(
+        120.0,
+        gt=0,
+        description="[w] dither frequency (the single integrator's x axis), rad/s",
+        json_schema_extra={"symbol": "w"},
+    )
+    objective_gain: float = Field(
+        0.3,
+        gt=0,
+        description="[c] gain on the filtered objective",
+        json_schema_extra={"symbol": "c"},
+    )
+    hpf_gain: float = Field(
+        1.0,
+        ge=0,
+        description="[h] high-pass filter gain, 1/s (0 = no HPF)",
+        json_schema_extra={"symbol": "h"},
+    )
+    initial_amplitude: float = Field(
+        1.0,
+        gt=0,
+        description="[a(0)] initial dither amplitude (each axis')",
+        json_schema_extra={"symbol": "a0"},
+    )
+    adaptation_rate: float = Field(
+        0.0105,
+        gt=0,
+        description="[lambda] amplitude adaptation rate",
+        json_schema_extra={"symbol": "lambda"},
+    )
+    stop_threshold: float = Field(
+        0.01,
+        ge=0,
+        description="[eps] stop when the amplitude (every axis') is <= eps",
+        json_schema_extra={"symbol": "eps"},
+    )
+    sample_time: float = Field(
+        0.01,
+        gt=0,
+        description="[dt] GEKF/controller sample time, s",
+        json_schema_extra={"symbol": "dt"},
+    )
     hpf_init: Literal["rest", "zero"] = Field(
-        "rest", description="[#10] e(0) = y(0)/h (filter at rest) or e(0) = 0")
+        "rest", description="[#10] e(0) = y(0)/h (filter at rest) or e(0) = 0"
+    )
     objective_gain_exponent: float = Field(
-        0.5, ge=0, le=1, description="[A18] kappa: the objective gain is c (a / a0)^kappa. 0 is "
+        0.5,
+        ge=0,
+        le=1,
+        description="[A18] kappa: the objective gain is c (a / a0)^kappa. 0 is "
         "eq. extended_system (a scales the dither only), 1 the class of Section 2 (a scales both "
         "terms); 0.5, measured, keeps sensor noise from driving the robot about as a decays",
-        json_schema_extra={"symbol": "kappa"})
+        json_schema_extra={"symbol": "kappa"},
+    )
     # -- bounds that keep the state finite whatever arrives (not in the paper) ---------------
-    innovation_gate: float = Field(0.0, ge=0, le=1e6, description="a measurement whose "
-                                   "innovation lies more than this many of its standard "
-                                   "deviations out is an outlier: counted, not fed to the GEKF "
-                                   "(0, the default: no gate; the paper has none, and at 10 it "
-                                   "changes the moving-light runs, whose innovations after a "
-                                   "re-arm are large)")
-    amplitude_limit: float = Field(10.0, ge=1, le=1e6, description="the amplitude (and J) are "
-                                   "held within [0, amplitude_limit * a(0)]")
+    innovation_gate: float = Field(
+        0.0,
+        ge=0,
+        le=1e6,
+        description="a measurement whose "
+        "innovation lies more than this many of its standard "
+        "deviations out is an outlier: counted, not fed to the GEKF "
+        "(0, the default: no gate; the paper has none, and at 10 it "
+        "changes the moving-light runs, whose innovations after a "
+        "re-arm are large)",
+    )
+    amplitude_limit: float = Field(
+        10.0,
+        ge=1,
+        le=1e6,
+        description="the amplitude (and J) are held within [0, amplitude_limit * a(0)]",
+    )
 
 
 def five(v: Positive5) -> list[float]:
@@ -135,8 +234,8 @@ def pack_common(params: GekfDesignParams, n_params: int, stop_mode: str) -> np.n
     p[P_STOPMODE] = STOP_MODES.index(stop_mode)
     p[P_GATE] = params.innovation_gate
     p[P_AMAX] = params.amplitude_limit * params.initial_amplitude
-    p[P_Q:P_Q + N_GEKF] = five(params.process_noise)
-    p[P_P0:P_P0 + N_GEKF] = five(params.initial_covariance)
+    p[P_Q : P_Q + N_GEKF] = five(params.process_noise)
+    p[P_P0 : P_P0 + N_GEKF] = five(params.initial_covariance)
     return p
 
 
@@ -144,9 +243,12 @@ def pack_common(params: GekfDesignParams, n_params: int, stop_mode: str) -> np.n
 def views(s, o):
     """The filter's state ``X``, covariance ``P`` (5x5), Jacobian ``C`` and scratch, as views
     into the design state ``s`` from offset ``o``."""
-    return (s[o + B_XI:o + B_XI + N_GEKF],
-            s[o + B_P:o + B_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF)),
-            s[o + B_C:o + B_C + N_GEKF], s[o + B_WORK:o + B_WORK + 2 * N_GEKF])
+    return (
+        s[o + B_XI : o + B_XI + N_GEKF],
+        s[o + B_P : o + B_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF)),
+        s[o + B_C : o + B_C + N_GEKF],
+        s[o + B_WORK : o + B_WORK + 2 * N_GEKF],
+    )
 
 
 @kernel
@@ -188,7 +290,7 @@ def open_sample(p, s, xc, y):
     stopped = s[S_STOPPED] > 0.0
     predicted = s[S_HAVE_PREV] > 0.0 and not stopped and ready
     if predicted:
-        gekf_predict(xi, P, p[P_DT], int(p[P_N]), p[P_Q:P_Q + N_GEKF])
+        gekf_predict(xi, P, p[P_DT], int(p[P_N]), p[P_Q : P_Q + N_GEKF])
     return valid, y, xi, P, C, work, ready, e, yout, stopped, predicted
 
 

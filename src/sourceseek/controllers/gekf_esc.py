@@ -82,72 +82,174 @@ from .unicycle_law import esc_forward_speed, hpf_rate
 class GekfEscParams(GekfDesignParams):
     """Parameters of the paper's design (paper symbols in brackets; SI units)."""
 
-    turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
-                             json_schema_extra={"symbol": "Omega"})
+    turn_rate: float = Field(
+        3.0, description="[Omega] fixed turn rate, rad/s", json_schema_extra={"symbol": "Omega"}
+    )
     # -- readings of the paper's ambiguities (docs/paper.md; "paper" = literal) ---------------
     j_mode: Literal["norm", "abs_sum", "signed_sum"] = Field(
-        "norm", description="[#1] J from the two LBS entries; signed_sum is literal (a >= 0 kept)")
+        "norm", description="[#1] J from the two LBS entries; signed_sum is literal (a >= 0 kept)"
+    )
     pairing: Literal["fixed", "paper"] = Field(
-        "fixed", description="[#2] f-term with K sin, a-term with K cos (paper: swapped)")
+        "fixed", description="[#2] f-term with K sin, a-term with K cos (paper: swapped)"
+    )
     parametrisation: Literal["gradient", "paper"] = Field(
-        "gradient", description="[#3] GEKF states: gradient (singularity-free) or the LBS entries "
-        "divided by cos, sin and a (guarded)")
+        "gradient",
+        description="[#3] GEKF states: gradient (singularity-free) or the LBS entries "
+        "divided by cos, sin and a (guarded)",
+    )
     innovation: Literal["standard", "paper"] = Field(
-        "standard", description="[#4] update with y - h(X) (paper: y - C X)")
+        "standard", description="[#4] update with y - h(X) (paper: y - C X)"
+    )
     hpf_drift: Literal["modelled", "paper"] = Field(
-        "modelled", description="[#6] include the HPF drift -h dt y_out in the model (paper: no)")
+        "modelled", description="[#6] include the HPF drift -h dt y_out in the model (paper: no)"
+    )
     adaptation_units: Literal["per_second", "per_sample"] = Field(
-        "per_second", description="[#7] lambda per second or per sample")
+        "per_second", description="[#7] lambda per second or per sample"
+    )
     output_state: Literal["reset", "paper"] = Field(
-        "reset", description="GEKF x5 reset to the latest output after each update, or filtered")
+        "reset", description="GEKF x5 reset to the latest output after each update, or filtered"
+    )
     dither_integral: Literal["auto", "paper"] = Field(
-        "auto", description="one-sample displacement: commanded v dt when commands are held, K "
-        "otherwise (paper: always K)")
+        "auto",
+        description="one-sample displacement: commanded v dt when commands are held, K "
+        "otherwise (paper: always K)",
+    )
     stop_mode: Literal["rearm", "latch", "never"] = Field(
-        "rearm", description="[#8] stop once a <= eps, then rearm: restart the dither when the "
+        "rearm",
+        description="[#8] stop once a <= eps, then rearm: restart the dither when the "
         "smoothed measurement leaves its value at the stop by more than rearm_threshold (or, "
         "about to stop, a <= 4 eps, falls that far below its best since the last arming); "
         "latch: stay "
-        "stopped for good (the paper's Algorithm 1); never: no stop rule")
-    rearm_threshold: float = Field(0.05, gt=0, description="[#8] departure of the smoothed "
-                                   "measurement from its value at the stop that restarts, in "
-                                   "measurement units (set it well above the sensor noise)")
-    rearm_time_constant: float = Field(1.0, gt=0, description="[#8] smoothing of the "
-                                       "measurement watched while stopped, s")
-    rearm_amplitude: float | None = Field(None, gt=0, description="[#8] amplitude a restarts "
-                                          "with (default: initial_amplitude)")
+        "stopped for good (the paper's Algorithm 1); never: no stop rule",
+    )
+    rearm_threshold: float = Field(
+        0.05,
+        gt=0,
+        description="[#8] departure of the smoothed "
+        "measurement from its value at the stop that restarts, in "
+        "measurement units (set it well above the sensor noise)",
+    )
+    rearm_time_constant: float = Field(
+        1.0, gt=0, description="[#8] smoothing of the measurement watched while stopped, s"
+    )
+    rearm_amplitude: float | None = Field(
+        None, gt=0, description="[#8] amplitude a restarts with (default: initial_amplitude)"
+    )
     stop_turning: Literal["halt", "paper"] = Field(
-        "halt", description="after the stop also zero the turn rate (paper: keep turning)")
-    singularity_guard: float = Field(0.2, gt=0, lt=1, description="[#3] |cos|, |sin| clamp for "
-                                     "the paper parametrisation (0.05 diverges on paper-sim)")
-    amplitude_floor: float = Field(1e-3, gt=0, description="[#3] a clamp for the paper "
-                                   "parametrisation's division by a")
-
+        "halt", description="after the stop also zero the turn rate (paper: keep turning)"
+    )
+    singularity_guard: float = Field(
+        0.2,
+        gt=0,
+        lt=1,
+        description="[#3] |cos|, |sin| clamp for "
+        "the paper parametrisation (0.05 diverges on paper-sim)",
+    )
+    amplitude_floor: float = Field(
+        1e-3, gt=0, description="[#3] a clamp for the paper parametrisation's division by a"
+    )
 
 
 # -- packed parameters: the common ones (gekf_design.COMMON_PARAMS), then these ----------------
-PARAMS = ("w", "Omega", "j_mode", "pairing", "parametrisation", "innovation", "hpf_drift",
-          "adaptation_units", "output_state", "dither_integral", "stop_turning",
-          "singularity_guard", "amplitude_floor", "rearm_threshold", "rearm_time_constant",
-          "rearm_amplitude")
-(P_W, P_OMEGA, P_JMODE, P_PAIRING, P_PARAM, P_INNOV, P_DRIFT, P_LAMUNITS, P_OUTSTATE, P_DITHER,
- P_STOPTURN, P_GUARD, P_AMIN, P_REARM_TH, P_REARM_TAU,
- P_REARM_A) = range(P_OWN, P_OWN + len(PARAMS))
+PARAMS = (
+    "w",
+    "Omega",
+    "j_mode",
+    "pairing",
+    "parametrisation",
+    "innovation",
+    "hpf_drift",
+    "adaptation_units",
+    "output_state",
+    "dither_integral",
+    "stop_turning",
+    "singularity_guard",
+    "amplitude_floor",
+    "rearm_threshold",
+    "rearm_time_constant",
+    "rearm_amplitude",
+)
+(
+    P_W,
+    P_OMEGA,
+    P_JMODE,
+    P_PAIRING,
+    P_PARAM,
+    P_INNOV,
+    P_DRIFT,
+    P_LAMUNITS,
+    P_OUTSTATE,
+    P_DITHER,
+    P_STOPTURN,
+    P_GUARD,
+    P_AMIN,
+    P_REARM_TH,
+    P_REARM_TAU,
+    P_REARM_A,
+) = range(P_OWN, P_OWN + len(PARAMS))
 N_PARAMS = P_OWN + len(PARAMS)
 
 # -- state: the common slots and the filter's block (gekf_design.COMMON_STATE), then these -----
-STATE = ("J", "prev_theta", "prev_a", "prev_v", "heading", "innovation", "innovation_var",
-         "c_eff", "ema", "y_stop", "rearms", "y_max")
-(S_J, S_PREV_THETA, S_PREV_A, S_PREV_V, S_HEADING, S_INNOV, S_INNOV_VAR, S_CEFF, S_EMA, S_YSTOP,
- S_REARMS, S_YMAX) = range(S_OWN, S_OWN + len(STATE))
+STATE = (
+    "J",
+    "prev_theta",
+    "prev_a",
+    "prev_v",
+    "heading",
+    "innovation",
+    "innovation_var",
+    "c_eff",
+    "ema",
+    "y_stop",
+    "rearms",
+    "y_max",
+)
+(
+    S_J,
+    S_PREV_THETA,
+    S_PREV_A,
+    S_PREV_V,
+    S_HEADING,
+    S_INNOV,
+    S_INNOV_VAR,
+    S_CEFF,
+    S_EMA,
+    S_YSTOP,
+    S_REARMS,
+    S_YMAX,
+) = range(S_OWN, S_OWN + len(STATE))
 N_STATE = S_OWN + len(STATE)
 
-X_A = 1   # after the HPF state X_E
+X_A = 1  # after the HPF state X_E
 N_CONT = 2
 
-SIGNALS = ("measurement", "y_out", "e", "a", "J", "stopped", "stop_time", "dropouts", "updates",
-           "rearms", "innovation", "x1", "x2", "x3", "x4", "x5", "P11", "P22", "P33", "P44", "P55",
-           "grad_x", "grad_y", "outliers", "filter_resets")
+SIGNALS = (
+    "measurement",
+    "y_out",
+    "e",
+    "a",
+    "J",
+    "stopped",
+    "stop_time",
+    "dropouts",
+    "updates",
+    "rearms",
+    "innovation",
+    "x1",
+    "x2",
+    "x3",
+    "x4",
+    "x5",
+    "P11",
+    "P22",
+    "P33",
+    "P44",
+    "P55",
+    "grad_x",
+    "grad_y",
+    "outliers",
+    "filter_resets",
+)
 
 
 @kernel
@@ -214,13 +316,13 @@ def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
     y1 = xi[4]
     drift = 1.0 - h * dt if int(p[P_DRIFT]) == 0 else 1.0
     if held and int(p[P_DITHER]) == 0:
-        phi = v1 * dt          # the displacement actually commanded (a known number)
+        phi = v1 * dt  # the displacement actually commanded (a known number)
         dphi = 0.0
     else:
         K = 2.0 / math.sqrt(w) * math.sin(0.5 * w * dt)
         tm = t1 + 0.5 * dt
         sf, sa = math.sin(w * tm), math.cos(w * tm)
-        if int(p[P_PAIRING]) == 1:   # the paper's printed pairing
+        if int(p[P_PAIRING]) == 1:  # the paper's printed pairing
             sf, sa = sa, sf
         phi = c * y1 * K * sf + a1 * K * sa
         dphi = c * K * sf
@@ -251,7 +353,8 @@ def _stop_or_rearm(p, s, xc, xi, P, t, a, y_out, stopped):
     mode = int(p[P_STOPMODE])
     moved = mode == STOP_REARM and (
         (stopped and abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM_TH])
-        or (not stopped and a <= 4.0 * p[P_EPS] and s[S_YMAX] - s[S_EMA] > p[P_REARM_TH]))
+        or (not stopped and a <= 4.0 * p[P_EPS] and s[S_YMAX] - s[S_EMA] > p[P_REARM_TH])
+    )
     if mode != STOP_NEVER and not stopped and a <= p[P_EPS] and not moved:
         stopped = True
         s[S_STOPPED] = 1.0
@@ -274,8 +377,9 @@ def _stop_or_rearm(p, s, xc, xi, P, t, a, y_out, stopped):
 @kernel
 def _sample(p, s, xc, t, y, heading, held):
     if heading != heading:  # no heading measured: integrate our own turn-rate command
-        heading = s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0 \
-            else s[S_HEADING]
+        heading = (
+            s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0 else s[S_HEADING]
+        )
     s[S_HEADING] = heading
     # dropouts, the filters' start, y_out and the GEKF's prediction over the interval just ended
     valid, y, xi, P, C, work, ready, e, yout, stopped, predicted = open_sample(p, s, xc, y)
@@ -283,13 +387,14 @@ def _sample(p, s, xc, t, y, heading, held):
     # a within [0, its limit] whatever arrived (J's signed_sum reading needs the 0 too)
     a = bounded_amplitude(p, xc[X_A])
     xc[X_A] = a
-    if predicted:   # then the update with this sample
+    if predicted:  # then the update with this sample
         if valid:
-            hx = _measurement_model(p, xi, dt, s[S_PREV_T], s[S_PREV_THETA], s[S_PREV_A],
-                                    s[S_PREV_V], held, C)
+            hx = _measurement_model(
+                p, xi, dt, s[S_PREV_T], s[S_PREV_THETA], s[S_PREV_A], s[S_PREV_V], held, C
+            )
             if int(p[P_INNOV]) == 0:
                 innov = yout - hx
-            else:                      # the paper's y - C X
+            else:  # the paper's y - C X
                 cx = 0.0
                 for i in range(N_GEKF):
                     cx += C[i] * xi[i]
@@ -318,8 +423,11 @@ def _sample(p, s, xc, t, y, heading, held):
     # than lambda dt, relatively, in one sample)
     s[S_CEFF] = _objective_gain(p, a)
     if held:
-        s[S_V] = 0.0 if (stopped or not ready) else \
-            esc_forward_speed(t, yout, a, p[P_W], _objective_gain(p, a))
+        s[S_V] = (
+            0.0
+            if (stopped or not ready)
+            else esc_forward_speed(t, yout, a, p[P_W], _objective_gain(p, a))
+        )
         if ready:
             xc[X_E] = e + dt * hpf_rate(e, y, h)
         xc[X_A] = a - dt * s[S_RATE] * (a - J)
@@ -345,7 +453,7 @@ def _deriv(p, s, xc, t, y):
 
 @kernel
 def _log(p, s, xc, row):
-    xi = s[S_GEKF:S_GEKF + N_GEKF]
+    xi = s[S_GEKF : S_GEKF + N_GEKF]
     row[0] = s[S_YLAST]
     row[1] = s[S_YOUT]
     row[2] = xc[X_E]
@@ -372,8 +480,7 @@ def _log(p, s, xc, row):
     row[24] = s[S_RESETS]
 
 
-KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT,
-                            len(SIGNALS))
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT, len(SIGNALS))
 
 
 class GekfEsc(Controller):
@@ -400,11 +507,17 @@ class GekfEsc(Controller):
         p = pack_common(params, N_PARAMS, params.stop_mode)
         p[P_W] = params.dither_frequency
         p[P_OMEGA] = params.turn_rate
-        for idx, name in ((P_JMODE, "j_mode"), (P_PAIRING, "pairing"),
-                          (P_PARAM, "parametrisation"), (P_INNOV, "innovation"),
-                          (P_DRIFT, "hpf_drift"), (P_LAMUNITS, "adaptation_units"),
-                          (P_OUTSTATE, "output_state"), (P_DITHER, "dither_integral"),
-                          (P_STOPTURN, "stop_turning")):
+        for idx, name in (
+            (P_JMODE, "j_mode"),
+            (P_PAIRING, "pairing"),
+            (P_PARAM, "parametrisation"),
+            (P_INNOV, "innovation"),
+            (P_DRIFT, "hpf_drift"),
+            (P_LAMUNITS, "adaptation_units"),
+            (P_OUTSTATE, "output_state"),
+            (P_DITHER, "dither_integral"),
+            (P_STOPTURN, "stop_turning"),
+        ):
             p[idx] = option_code(params, name)
         p[P_REARM_TH] = params.rearm_threshold
         p[P_REARM_TAU] = params.rearm_time_constant
@@ -416,13 +529,13 @@ class GekfEsc(Controller):
     @property
     def gekf_state(self) -> np.ndarray:
         """GEKF state ``X`` (5,), in the chosen parametrisation."""
-        return self.s[S_GEKF:S_GEKF + N_GEKF].copy()
+        return self.s[S_GEKF : S_GEKF + N_GEKF].copy()
 
     @property
     def covariance(self) -> np.ndarray:
         """GEKF covariance ``P`` (5, 5)."""
         o = S_GEKF + B_P
-        return self.s[o:o + N_GEKF * N_GEKF].reshape(N_GEKF, N_GEKF).copy()
+        return self.s[o : o + N_GEKF * N_GEKF].reshape(N_GEKF, N_GEKF).copy()
 
     @property
     def amplitude(self) -> float:

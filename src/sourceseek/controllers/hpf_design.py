@@ -28,12 +28,18 @@ from .unicycle_law import hpf_rate, start_hpf
 class HpfParams(ParamsModel):
     """The parameters every fixed-amplitude HPF design has (its own follow in its subclass)."""
 
-    hpf_gain: float = Field(1.0, ge=0, description="[h] high-pass filter gain, 1/s (0 = no HPF)",
-                            json_schema_extra={"symbol": "h"})
-    sample_time: float = Field(0.01, gt=0, description="[dt] controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
+    hpf_gain: float = Field(
+        1.0,
+        ge=0,
+        description="[h] high-pass filter gain, 1/s (0 = no HPF)",
+        json_schema_extra={"symbol": "h"},
+    )
+    sample_time: float = Field(
+        0.01, gt=0, description="[dt] controller sample time, s", json_schema_extra={"symbol": "dt"}
+    )
     hpf_init: Literal["rest", "zero"] = Field(
-        "rest", description="e(0) = y(0)/h (filter at rest) or e(0) = 0")
+        "rest", description="e(0) = y(0)/h (filter at rest) or e(0) = 0"
+    )
 
 
 P_H, P_DT, P_HPFINIT = 0, 1, 2
@@ -57,7 +63,7 @@ def sample_hpf(law, p, s, xc, t, y, heading, held):
     valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     h = p[P_H]
     ready = start_hpf(s, xc, y, valid, h, int(p[P_HPFINIT]) == 0, S_READY, X_E)
-    s[S_GATE] = 1.0 if ready else 0.0   # no motion before the first valid measurement
+    s[S_GATE] = 1.0 if ready else 0.0  # no motion before the first valid measurement
     e = xc[X_E]
     yout = y - h * e if ready else 0.0
     s[S_YOUT] = yout
@@ -91,5 +97,7 @@ def log_hpf(p, s, xc, row):
 
 def pack_hpf(params: HpfParams, law_values: list[float]) -> np.ndarray:
     """``[h, sample_time, hpf_init code, *law_values]``."""
-    return np.array([params.hpf_gain, params.sample_time, option_code(params, "hpf_init"),
-                     *law_values], dtype=float)
+    return np.array(
+        [params.hpf_gain, params.sample_time, option_code(params, "hpf_init"), *law_values],
+        dtype=float,
+    )

@@ -64,98 +64,281 @@ class RobustParams(ParamsModel):
     """Parameters of ``robust``. Only ``sample_time`` and the robot's limits matter to a user;
     every other default serves every benchmark suite."""
 
-    sample_time: float = Field(0.1, gt=0, le=1.0, description="[dt] controller sample time, s",
-                               json_schema_extra={"symbol": "dt"})
+    sample_time: float = Field(
+        0.1,
+        gt=0,
+        le=1.0,
+        description="[dt] controller sample time, s",
+        json_schema_extra={"symbol": "dt"},
+    )
     # -- the robot (filled in from the scenario's robot or the ROS node's preset) -------------
-    max_speed: float | None = Field(None, gt=0, le=10.0, description="largest forward speed, "
-                                    "m/s (default: the robot's, else 0.22)")
-    max_turn_rate: float | None = Field(None, gt=0, le=50.0, description="largest turn rate, "
-                                        "rad/s (default: the robot's, else max_speed / 0.08 m)")
-    wheel_separation: float | None = Field(None, ge=0, le=5.0, description="m; each wheel is "
-                                           "held to max_speed (default: the robot's, else 0: "
-                                           "no wheel limit)")
-    command_quantisation: float | None = Field(None, ge=0, le=0.1, description="the driver "
-                                               "truncates commands to multiples of this "
-                                               "(default: the robot's, else 0)")
-    sensor_offset: float | None = Field(None, ge=-1.0, le=1.0, description="sensor ahead of "
-                                        "the axle, m (default: the robot's, else 0)")
+    max_speed: float | None = Field(
+        None,
+        gt=0,
+        le=10.0,
+        description="largest forward speed, m/s (default: the robot's, else 0.22)",
+    )
+    max_turn_rate: float | None = Field(
+        None,
+        gt=0,
+        le=50.0,
+        description="largest turn rate, rad/s (default: the robot's, else max_speed / 0.08 m)",
+    )
+    wheel_separation: float | None = Field(
+        None,
+        ge=0,
+        le=5.0,
+        description="m; each wheel is "
+        "held to max_speed (default: the robot's, else 0: "
+        "no wheel limit)",
+    )
+    command_quantisation: float | None = Field(
+        None,
+        ge=0,
+        le=0.1,
+        description="the driver "
+        "truncates commands to multiples of this "
+        "(default: the robot's, else 0)",
+    )
+    sensor_offset: float | None = Field(
+        None,
+        ge=-1.0,
+        le=1.0,
+        description="sensor ahead of the axle, m (default: the robot's, else 0)",
+    )
     # -- the design ---------------------------------------------------------------------------
     cruise_fraction: float = Field(0.9, gt=0, le=1, description="cruise speed / max_speed")
-    explore_radius: float = Field(0.15, gt=0, le=2.0, description="radius of the exploration "
-                                  "loops while no gradient is significant, m")
+    explore_radius: float = Field(
+        0.15,
+        gt=0,
+        le=2.0,
+        description="radius of the exploration loops while no gradient is significant, m",
+    )
     memory_time: float = Field(20.0, gt=0, le=1e4, description="[tau] readings fade with age, s")
-    memory_length: float = Field(1.0, gt=0, le=100.0, description="[ell] readings fade with "
-                                 "the distance travelled since, m")
-    confidence: float = Field(2.5, gt=0, le=20, description="gradient t-value above which the "
-                              "robot follows the gradient")
-    weave_amplitude: float = Field(0.6, ge=0, le=1.5, description="[beta] heading weave about "
-                                   "the gradient direction, rad")
-    weave_frequency: float | None = Field(None, gt=0, le=100.0, description="heading weave, "
-                                          "rad/s (default min(1, pi / (4 dt)): far under "
-                                          "Nyquist)")
+    memory_length: float = Field(
+        1.0, gt=0, le=100.0, description="[ell] readings fade with the distance travelled since, m"
+    )
+    confidence: float = Field(
+        2.5, gt=0, le=20, description="gradient t-value above which the robot follows the gradient"
+    )
+    weave_amplitude: float = Field(
+        0.6, ge=0, le=1.5, description="[beta] heading weave about the gradient direction, rad"
+    )
+    weave_frequency: float | None = Field(
+        None,
+        gt=0,
+        le=100.0,
+        description="heading weave, rad/s (default min(1, pi / (4 dt)): far under Nyquist)",
+    )
     heading_gain: float = Field(1.5, gt=0, le=20, description="heading error -> turn rate, 1/s")
-    approach_time: float = Field(2.0, gt=0, le=100, description="speed near the peak = Newton "
-                                 "distance / approach_time, s")
-    trust_radius: float = Field(0.5, gt=0, le=10, description="Newton steps longer than this "
-                                "are not trusted (gradient steering instead), m")
-    stop_radius: float = Field(0.04, gt=0, le=1.0, description="the 95 % confidence radius of "
-                               "the estimated peak that ends the search (the robot then moves "
-                               "onto the estimate and stops; it circles the peak at twice this "
-                               "radius to get there), m")
-    confirm_samples: int = Field(5, ge=1, le=1000, description="samples in a row the stop "
-                                 "evidence must hold")
-    rearm_sigmas: float = Field(6.0, gt=0, le=100, description="departure of the smoothed "
-                                "reading from its level at the stop that restarts seeking, in "
-                                "its standard errors")
-    outlier_sigmas: float = Field(6.0, gt=1, le=1000, description="a reading this many "
-                                  "standard deviations off the fit is skipped (three in a row "
-                                  "are taken: the field changed)")
+    approach_time: float = Field(
+        2.0, gt=0, le=100, description="speed near the peak = Newton distance / approach_time, s"
+    )
+    trust_radius: float = Field(
+        0.5,
+        gt=0,
+        le=10,
+        description="Newton steps longer than this are not trusted (gradient steering instead), m",
+    )
+    stop_radius: float = Field(
+        0.04,
+        gt=0,
+        le=1.0,
+        description="the 95 % confidence radius of "
+        "the estimated peak that ends the search (the robot then moves "
+        "onto the estimate and stops; it circles the peak at twice this "
+        "radius to get there), m",
+    )
+    confirm_samples: int = Field(
+        5, ge=1, le=1000, description="samples in a row the stop evidence must hold"
+    )
+    rearm_sigmas: float = Field(
+        6.0,
+        gt=0,
+        le=100,
+        description="departure of the smoothed "
+        "reading from its level at the stop that restarts seeking, in "
+        "its standard errors",
+    )
+    outlier_sigmas: float = Field(
+        6.0,
+        gt=1,
+        le=1000,
+        description="a reading this many "
+        "standard deviations off the fit is skipped (three in a row "
+        "are taken: the field changed)",
+    )
     stop_mode: Literal["rearm", "latch", "never"] = Field(
-        "rearm", description="stop on evidence and re-arm when the reading changes, stay "
-        "stopped, or never stop")
+        "rearm",
+        description="stop on evidence and re-arm when the reading changes, stay "
+        "stopped, or never stop",
+    )
 
     def resolved(self) -> dict[str, float]:
         """The robot-dependent values with their fallbacks applied."""
         v = self.max_speed if self.max_speed is not None else 0.22
-        return {"max_speed": v,
-                "max_turn_rate": self.max_turn_rate if self.max_turn_rate is not None
-                else v / TURN_RADIUS,
-                "wheel_separation": self.wheel_separation or 0.0,
-                "command_quantisation": self.command_quantisation or 0.0,
-                "sensor_offset": self.sensor_offset or 0.0,
-                "weave_frequency": self.weave_frequency if self.weave_frequency is not None
-                else min(1.0, math.pi / (4.0 * self.sample_time))}
+        return {
+            "max_speed": v,
+            "max_turn_rate": self.max_turn_rate
+            if self.max_turn_rate is not None
+            else v / TURN_RADIUS,
+            "wheel_separation": self.wheel_separation or 0.0,
+            "command_quantisation": self.command_quantisation or 0.0,
+            "sensor_offset": self.sensor_offset or 0.0,
+            "weave_frequency": self.weave_frequency
+            if self.weave_frequency is not None
+            else min(1.0, math.pi / (4.0 * self.sample_time)),
+        }
 
 
-(P_DT, P_VMAX, P_WMAX, P_SEP, P_QUANT, P_OFFSET, P_CRUISE, P_REXP, P_TAU, P_ELL, P_CONF,
- P_BETA, P_WWEAVE, P_KH, P_TAPP, P_TRUST, P_RSTOP, P_CONFIRM, P_REARM, P_OUTLIER,
- P_STOPMODE) = range(21)
+(
+    P_DT,
+    P_VMAX,
+    P_WMAX,
+    P_SEP,
+    P_QUANT,
+    P_OFFSET,
+    P_CRUISE,
+    P_REXP,
+    P_TAU,
+    P_ELL,
+    P_CONF,
+    P_BETA,
+    P_WWEAVE,
+    P_KH,
+    P_TAPP,
+    P_TRUST,
+    P_RSTOP,
+    P_CONFIRM,
+    P_REARM,
+    P_OUTLIER,
+    P_STOPMODE,
+) = range(21)
 N_PARAMS = 21
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
-FINAL_TOLERANCE = 0.005   # m: the last move ends this close to the estimated peak
-EXPLORE_SPEED = 0.66       # explore loops at this fraction of cruise (x 1.5 at their fastest)
-CIRCLING_MEMORY = 5.0      # memory_time is this many times longer while circling a peak
-ORBIT = 2.0               # the peak is circled at this many stop radii
-FINAL_ALIGN = 0.05        # rad: it turns on the spot until the peak is this close to ahead
-STATE = ("v", "omega", "dropouts", "y_last", "ready", "y_ref", "y_min", "y_max", "pos_x",
-         "pos_y", "heading", "prev_t", "have_prev", "mode", "stopped", "stop_time", "sigma",
-         "t_value", "newton_distance", "newton_sigma", "hess_max", "level", "best_level",
-         "stop_level", "ema", "stop_sigma", "rearms", "outliers", "outlier_run", "confirm",
-         "grad_x", "grad_y", "explore_phase", "y_prev", "y_prev2", "d2_mean", "noise",
-         "stop_level_sd", "fit_ok", "target_x", "target_y", "target_distance", "newton_path",
-         "curvature_t")
-(_, _, S_DROPOUTS, S_YLAST, S_READY, S_YREF, S_YMIN, S_YMAX, S_PX, S_PY, S_HEADING, S_PREV_T,
- S_HAVE_PREV, S_MODE, S_STOPPED, S_STOP_TIME, S_SIGMA, S_TVAL, S_NDIST, S_NSIG, S_HMAX,
- S_LEVEL, S_BEST, S_YSTOP, S_EMA, S_STOP_SIGMA, S_REARMS, S_OUTLIERS, S_ORUN, S_CONFIRM, S_GX,
- S_GY, S_EPHASE, S_Y1, S_Y2, S_D2, S_NOISE,
- S_YSTOP_SD, S_FIT, S_TX, S_TY, S_TDIST, S_NPATH, S_HT) = range(len(STATE))
+FINAL_TOLERANCE = 0.005  # m: the last move ends this close to the estimated peak
+EXPLORE_SPEED = 0.66  # explore loops at this fraction of cruise (x 1.5 at their fastest)
+CIRCLING_MEMORY = 5.0  # memory_time is this many times longer while circling a peak
+ORBIT = 2.0  # the peak is circled at this many stop radii
+FINAL_ALIGN = 0.05  # rad: it turns on the spot until the peak is this close to ahead
+STATE = (
+    "v",
+    "omega",
+    "dropouts",
+    "y_last",
+    "ready",
+    "y_ref",
+    "y_min",
+    "y_max",
+    "pos_x",
+    "pos_y",
+    "heading",
+    "prev_t",
+    "have_prev",
+    "mode",
+    "stopped",
+    "stop_time",
+    "sigma",
+    "t_value",
+    "newton_distance",
+    "newton_sigma",
+    "hess_max",
+    "level",
+    "best_level",
+    "stop_level",
+    "ema",
+    "stop_sigma",
+    "rearms",
+    "outliers",
+    "outlier_run",
+    "confirm",
+    "grad_x",
+    "grad_y",
+    "explore_phase",
+    "y_prev",
+    "y_prev2",
+    "d2_mean",
+    "noise",
+    "stop_level_sd",
+    "fit_ok",
+    "target_x",
+    "target_y",
+    "target_distance",
+    "newton_path",
+    "curvature_t",
+)
+(
+    _,
+    _,
+    S_DROPOUTS,
+    S_YLAST,
+    S_READY,
+    S_YREF,
+    S_YMIN,
+    S_YMAX,
+    S_PX,
+    S_PY,
+    S_HEADING,
+    S_PREV_T,
+    S_HAVE_PREV,
+    S_MODE,
+    S_STOPPED,
+    S_STOP_TIME,
+    S_SIGMA,
+    S_TVAL,
+    S_NDIST,
+    S_NSIG,
+    S_HMAX,
+    S_LEVEL,
+    S_BEST,
+    S_YSTOP,
+    S_EMA,
+    S_STOP_SIGMA,
+    S_REARMS,
+    S_OUTLIERS,
+    S_ORUN,
+    S_CONFIRM,
+    S_GX,
+    S_GY,
+    S_EPHASE,
+    S_Y1,
+    S_Y2,
+    S_D2,
+    S_NOISE,
+    S_YSTOP_SD,
+    S_FIT,
+    S_TX,
+    S_TY,
+    S_TDIST,
+    S_NPATH,
+    S_HT,
+) = range(len(STATE))
 S_LQ = len(STATE)
 S_WORK = S_LQ + LQ_SIZE
 N_STATE = S_WORK + 72
-SIGNALS = ("measurement", "level", "sigma", "t_value", "grad_x", "grad_y", "hess_max",
-           "newton_distance", "newton_sigma", "mode", "stopped", "stop_time", "dropouts",
-           "outliers", "rearms", "pos_x", "pos_y", "best_level", "noise", "curvature_t")
+SIGNALS = (
+    "measurement",
+    "level",
+    "sigma",
+    "t_value",
+    "grad_x",
+    "grad_y",
+    "hess_max",
+    "newton_distance",
+    "newton_sigma",
+    "mode",
+    "stopped",
+    "stop_time",
+    "dropouts",
+    "outliers",
+    "rearms",
+    "pos_x",
+    "pos_y",
+    "best_level",
+    "noise",
+    "curvature_t",
+)
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
 # the fit's prior, relative to the data in each direction: "no gradient, no curvature" (enough
@@ -164,9 +347,9 @@ PRIOR_LOADING = 1e-6
 # stopped on a noise-free field, changes below this fraction of the readings' range seen while
 # seeking are rounding, not a moved source
 REARM_RESOLUTION = 1e-4
-NOISE_TIME = 20.0       # s, the window of the model-free noise estimate
-MISFIT_RATIO = 2.0      # fit residual / sensor noise above which readings fade faster
-MISFIT_MEMORY = 3.0     # s of readings (and at least 30) kept, at least, while they do
+NOISE_TIME = 20.0  # s, the window of the model-free noise estimate
+MISFIT_RATIO = 2.0  # fit residual / sensor noise above which readings fade faster
+MISFIT_MEMORY = 3.0  # s of readings (and at least 30) kept, at least, while they do
 
 
 @kernel
@@ -248,20 +431,20 @@ def _evidence(p, s):
     """Fit the model; set sigma, the gradient's t-value, the largest curvature and the Newton
     step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``."""
     o = S_LQ
-    work = s[S_WORK:S_WORK + 72]
+    work = s[S_WORK : S_WORK + 72]
     s[S_FIT] = 0.0
     if s[o + LQ_N] < 2.0 * N_LQ or not solve(s, o, PRIOR_LOADING, work):
         return False, 0.0, 0.0, False, 0.0, 0.0
     var = residual_variance(s, o)
-    floor = 1e-9 * max(s[S_YMAX] - s[S_YMIN], 1e-300)   # a noise-free field
+    floor = 1e-9 * max(s[S_YMAX] - s[S_YMIN], 1e-300)  # a noise-free field
     if not var == var:
         return False, 0.0, 0.0, False, 0.0, 0.0
     s[S_FIT] = 1.0
     var = max(var, floor * floor)
     sig = math.sqrt(var)
     s[S_SIGMA] = sig
-    th = s[o + LQ_THETA:o + LQ_THETA + N_LQ]
-    cov = s[o + LQ_COV:o + LQ_COV + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
+    th = s[o + LQ_THETA : o + LQ_THETA + N_LQ]
+    cov = s[o + LQ_COV : o + LQ_COV + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
     s[S_LEVEL] = th[0] + s[S_YREF]
     gx, gy = th[1], th[2]
     s[S_GX], s[S_GY] = gx, gy
@@ -275,14 +458,15 @@ def _evidence(p, s):
     m = 0.5 * (hxx + hyy)
     r = math.sqrt(0.25 * (hxx - hyy) ** 2 + hxy * hxy)
     lmax = m + r
-    ux, uy = (hxy, lmax - hxx) if abs(hxy) > 1e-300 else ((1.0, 0.0) if hxx >= hyy
-                                                           else (0.0, 1.0))
+    ux, uy = (hxy, lmax - hxx) if abs(hxy) > 1e-300 else ((1.0, 0.0) if hxx >= hyy else (0.0, 1.0))
     nu = math.hypot(ux, uy)
     ux, uy = ux / nu, uy / nu
     j0, j1, j2 = ux * ux, 2.0 * ux * uy, uy * uy
-    vl = var * (j0 * (j0 * cov[3, 3] + j1 * cov[3, 4] + j2 * cov[3, 5])
-                + j1 * (j0 * cov[4, 3] + j1 * cov[4, 4] + j2 * cov[4, 5])
-                + j2 * (j0 * cov[5, 3] + j1 * cov[5, 4] + j2 * cov[5, 5]))
+    vl = var * (
+        j0 * (j0 * cov[3, 3] + j1 * cov[3, 4] + j2 * cov[3, 5])
+        + j1 * (j0 * cov[4, 3] + j1 * cov[4, 4] + j2 * cov[4, 5])
+        + j2 * (j0 * cov[5, 3] + j1 * cov[5, 4] + j2 * cov[5, 5])
+    )
     s[S_HMAX] = lmax
     s[S_NDIST] = np.nan
     s[S_NSIG] = np.nan
@@ -350,9 +534,10 @@ def _sample(p, s, xc, t, y, heading, held):
     if valid and abs(y) > HUGE:
         valid = False
         s[S_DROPOUTS] += 1.0
-    if heading != heading:   # no heading measured: integrate our own turn-rate command
-        heading = s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0.0 \
-            else s[S_HEADING]
+    if heading != heading:  # no heading measured: integrate our own turn-rate command
+        heading = (
+            s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0.0 else s[S_HEADING]
+        )
     if s[S_HAVE_PREV] > 0.0 and s[S_READY] > 0.0:
         dx, dy = _dead_reckon(p, s, t, heading)
         # readings fade with age, and with the distance travelled unless the robot is circling
@@ -368,10 +553,10 @@ def _sample(p, s, xc, t, y, heading, held):
         keep = max(30.0, MISFIT_MEMORY / p[P_DT])
         if s[S_SIGMA] > MISFIT_RATIO * s[S_NOISE] and s[S_LQ + LQ_N] > keep:
             forget *= 1.0 - 1.0 / keep
-        lq_move(s, S_LQ, dx, dy, forget, s[S_WORK:S_WORK + 72])
+        lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + 72])
         s[S_PX] += dx
         s[S_PY] += dy
-        if s[S_MODE] == MODE_NEWTON:   # the path travelled while approaching and circling
+        if s[S_MODE] == MODE_NEWTON:  # the path travelled while approaching and circling
             s[S_NPATH] += math.hypot(dx, dy)
     s[S_HEADING] = heading
     if valid:
@@ -380,7 +565,7 @@ def _sample(p, s, xc, t, y, heading, held):
             s[S_YREF] = y
         _take_reading(p, s, y - s[S_YREF])
         _track_noise(p, s, y)
-        alpha = min(1.0, p[P_DT] / 1.0)   # the smoothed reading watched while stopped
+        alpha = min(1.0, p[P_DT] / 1.0)  # the smoothed reading watched while stopped
         if s[S_EMA] != s[S_EMA]:
             s[S_EMA] = y
         else:
@@ -389,13 +574,13 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_Y1], s[S_Y2] = np.nan, np.nan
     usable, gx, gy, newton, nx, ny = _evidence(p, s)
     stopped = s[S_STOPPED] > 0.0
-    mode = int(p[P_STOPMODE])   # 0 rearm, 1 latch, 2 never
+    mode = int(p[P_STOPMODE])  # 0 rearm, 1 latch, 2 never
     if stopped and mode == 0 and valid:
         # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
         # fitted level's at the stop
         alpha = min(1.0, p[P_DT] / 1.0)
         se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
-        se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))   # a noise-free field
+        se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
         if abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM] * se:
             stopped = False
             s[S_STOPPED] = 0.0
@@ -411,15 +596,14 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_MODE] = MODE_STOPPED
     elif s[S_READY] > 0.0:
         cruise = p[P_CRUISE] * p[P_VMAX]
-        if valid:   # the best smoothed reading seen (readings, not fits: a misfit is no peak)
+        if valid:  # the best smoothed reading seen (readings, not fits: a misfit is no peak)
             s[S_BEST] = max(s[S_BEST], s[S_EMA])
         if s[S_MODE] == MODE_FINAL:
             # the last move: turn on the spot towards the estimated peak, drive the robot's
             # centre (the sensor is sensor_offset ahead of it) onto it, stop. On the way the
             # estimate keeps improving (its error from the curvature's shrinks with the
             # distance): the target follows it, within the certified radius
-            if newton and math.hypot(s[S_PX] + nx - s[S_TX], s[S_PY] + ny - s[S_TY]) \
-                    < p[P_RSTOP]:
+            if newton and math.hypot(s[S_PX] + nx - s[S_TX], s[S_PY] + ny - s[S_TY]) < p[P_RSTOP]:
                 s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
             off = p[P_OFFSET]
             tx = s[S_TX] - (s[S_PX] - off * math.cos(heading))
@@ -438,7 +622,7 @@ def _sample(p, s, xc, t, y, heading, held):
             s[S_MODE] = MODE_NEWTON
             d = s[S_NDIST]
             orbit = ORBIT * p[P_RSTOP]
-            if d > orbit:   # approach the estimated peak, slowing as it nears
+            if d > orbit:  # approach the estimated peak, slowing as it nears
                 speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
                 v, w = _steer(p, s, t, heading, nx, ny, speed, p[P_BETA])
             else:
@@ -456,9 +640,12 @@ def _sample(p, s, xc, t, y, heading, held):
             peak = s[S_LEVEL] + 0.5 * (gx * nx + gy * ny)
             # (and the readings go all round it: at least one orbit's length travelled, so that
             # no fit of a short arc, however exact, can stop the robot)
-            here = d < orbit * 1.5 and 2.0 * s[S_NSIG] < p[P_RSTOP] and \
-                s[S_NPATH] >= 2.0 * math.pi * orbit and \
-                peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
+            here = (
+                d < orbit * 1.5
+                and 2.0 * s[S_NSIG] < p[P_RSTOP]
+                and s[S_NPATH] >= 2.0 * math.pi * orbit
+                and peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
+            )
             s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
             if mode != 2 and s[S_CONFIRM] >= p[P_CONFIRM]:
                 s[S_MODE] = MODE_FINAL
@@ -472,7 +659,7 @@ def _sample(p, s, xc, t, y, heading, held):
             speed = cruise * min(1.0, s[S_TVAL] / (2.0 * p[P_CONF]))
             # the curvature along the gradient, if negative, says where the reading peaks on
             # this line (|g| / |k|): slow down before it rather than overshoot at cruise speed
-            th = s[S_LQ + LQ_THETA:S_LQ + LQ_THETA + N_LQ]
+            th = s[S_LQ + LQ_THETA : S_LQ + LQ_THETA + N_LQ]
             gn = math.hypot(gx, gy)
             ux, uy = gx / gn, gy / gn
             k = th[3] * ux * ux + 2.0 * th[4] * ux * uy + th[5] * uy * uy
@@ -495,7 +682,7 @@ def _sample(p, s, xc, t, y, heading, held):
             # at the orbit radius, keep it there while the evidence builds up
             w = ve / (ORBIT * p[P_RSTOP] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
     v, w, _, _, _, _ = drive_command(v, w, 1.0, p[P_SEP], p[P_VMAX], p[P_WMAX], p[P_QUANT])
-    if not (abs(v) < math.inf and abs(w) < math.inf):   # never a non-finite command
+    if not (abs(v) < math.inf and abs(w) < math.inf):  # never a non-finite command
         v, w = 0.0, 0.0
     s[S_V], s[S_OMEGA] = v, w
     s[S_HAVE_PREV] = 1.0
@@ -537,8 +724,7 @@ def _log(p, s, xc, row):
     row[19] = s[S_HT]
 
 
-KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0,
-                            len(SIGNALS))
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0, len(SIGNALS))
 
 
 class Robust(Controller):
@@ -553,8 +739,10 @@ class Robust(Controller):
     """
 
     name = "robust"
-    summary = ("ours: local quadratic fit, gradient/Newton steering within the robot's limits, "
-               "stop on evidence, re-arm")
+    summary = (
+        "ours: local quadratic fit, gradient/Newton steering within the robot's limits, "
+        "stop on evidence, re-arm"
+    )
     Params = RobustParams
     kernels = KERNELS
     signal_names = SIGNALS
@@ -564,10 +752,12 @@ class Robust(Controller):
         """The parameters a robot supplies when a setting leaves them out."""
         out = {"sensor_offset": float(getattr(robot, "sensor_offset", 0.0))}
         if hasattr(robot, "max_linear"):
-            out.update(max_speed=float(robot.max_linear),
-                       max_turn_rate=float(robot.max_angular),
-                       wheel_separation=float(robot.wheel_separation),
-                       command_quantisation=float(robot.quantisation))
+            out.update(
+                max_speed=float(robot.max_linear),
+                max_turn_rate=float(robot.max_angular),
+                wheel_separation=float(robot.wheel_separation),
+                command_quantisation=float(robot.quantisation),
+            )
         elif getattr(robot, "rated_speed", None):
             out["max_speed"] = float(robot.rated_speed)
         return out
@@ -578,8 +768,11 @@ class Robust(Controller):
         p = np.zeros(N_PARAMS)
         p[P_DT] = params.sample_time
         p[P_VMAX], p[P_WMAX] = r["max_speed"], r["max_turn_rate"]
-        p[P_SEP], p[P_QUANT], p[P_OFFSET] = (r["wheel_separation"], r["command_quantisation"],
-                                             r["sensor_offset"])
+        p[P_SEP], p[P_QUANT], p[P_OFFSET] = (
+            r["wheel_separation"],
+            r["command_quantisation"],
+            r["sensor_offset"],
+        )
         p[P_CRUISE] = params.cruise_fraction
         p[P_REXP] = params.explore_radius
         p[P_TAU], p[P_ELL] = params.memory_time, params.memory_length

@@ -43,14 +43,24 @@ from .hpf_design import (
 class ScheinkerParams(HpfParams):
     """Parameters of the bounded-update forward-velocity seeker (SI units)."""
 
-    dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
-                                    json_schema_extra={"symbol": "w"})
-    amplitude: float = Field(0.05, gt=0, description="[alpha] speed bound is sqrt(alpha w), "
-                             "m^2/s", json_schema_extra={"symbol": "alpha"})
-    gain: float = Field(6.0, gt=0, description="[k] phase gain on the filtered objective",
-                        json_schema_extra={"symbol": "k"})
-    turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
-                             json_schema_extra={"symbol": "Omega"})
+    dither_frequency: float = Field(
+        120.0, gt=0, description="[w] dither frequency, rad/s", json_schema_extra={"symbol": "w"}
+    )
+    amplitude: float = Field(
+        0.05,
+        gt=0,
+        description="[alpha] speed bound is sqrt(alpha w), m^2/s",
+        json_schema_extra={"symbol": "alpha"},
+    )
+    gain: float = Field(
+        6.0,
+        gt=0,
+        description="[k] phase gain on the filtered objective",
+        json_schema_extra={"symbol": "k"},
+    )
+    turn_rate: float = Field(
+        3.0, description="[Omega] fixed turn rate, rad/s", json_schema_extra={"symbol": "Omega"}
+    )
 
 
 P_W, P_VMAX, P_K, P_OMEGA = range(P_LAW, P_LAW + 4)
@@ -77,8 +87,9 @@ class Scheinker(Controller):
     name = "scheinker"
     summary = "bounded-update ESC, forward-velocity form (Scheinker & Krstic 2014)"
     Params = ScheinkerParams
-    kernels = ControllerKernels(init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE,
-                                N_CONT, len(SIGNALS))
+    kernels = ControllerKernels(
+        init_hpf, _sample, _command, deriv_hpf, log_hpf, N_STATE, N_CONT, len(SIGNALS)
+    )
     signal_names = SIGNALS
 
     @classmethod

@@ -71,9 +71,12 @@ class SingleIntegratorParams(GekfDesignParams):
     """Parameters of the reconstructed single-integrator design (SI units); ``dither_frequency``
     is the x axis', ``frequency_ratio`` sets the y axis'."""
 
-    frequency_ratio: float = Field(1.3, gt=0, description="[r] y-axis dither frequency / w "
-                                   "(not 1: the axes must not share a frequency)",
-                                   json_schema_extra={"symbol": "r"})
+    frequency_ratio: float = Field(
+        1.3,
+        gt=0,
+        description="[r] y-axis dither frequency / w (not 1: the axes must not share a frequency)",
+        json_schema_extra={"symbol": "r"},
+    )
     stop_mode: Literal["latch", "never"] = Field("latch", description="stop rule on or off")
 
     @field_validator("frequency_ratio")
@@ -86,8 +89,9 @@ class SingleIntegratorParams(GekfDesignParams):
 
 # after the common slots and the filter's block (gekf_design.COMMON_STATE, S_OWN)
 STATE = ("J_x", "J_y", "prev_a_x", "prev_a_y", "prev_u_x", "prev_u_y", "c_x", "c_y")
-(S_JX, S_JY, S_PREV_AX, S_PREV_AY, S_PREV_UX, S_PREV_UY, S_CX,
- S_CY) = range(S_OWN, S_OWN + len(STATE))
+(S_JX, S_JY, S_PREV_AX, S_PREV_AY, S_PREV_UX, S_PREV_UY, S_CX, S_CY) = range(
+    S_OWN, S_OWN + len(STATE)
+)
 N_STATE = S_OWN + len(STATE)
 
 # after the common parameters (gekf_design.COMMON_PARAMS, P_OWN)
@@ -95,10 +99,26 @@ PARAMS = ("w_x", "w_y")
 P_WX, P_WY = range(P_OWN, P_OWN + len(PARAMS))
 N_PARAMS = P_OWN + len(PARAMS)
 
-X_AX, X_AY = 1, 2   # after the HPF state X_E
+X_AX, X_AY = 1, 2  # after the HPF state X_E
 N_CONT = 3
-SIGNALS = ("measurement", "y_out", "e", "a", "a_x", "a_y", "J_x", "J_y", "stopped", "stop_time",
-           "dropouts", "updates", "grad_x", "grad_y", "outliers", "filter_resets")
+SIGNALS = (
+    "measurement",
+    "y_out",
+    "e",
+    "a",
+    "a_x",
+    "a_y",
+    "J_x",
+    "J_y",
+    "stopped",
+    "stop_time",
+    "dropouts",
+    "updates",
+    "grad_x",
+    "grad_y",
+    "outliers",
+    "filter_resets",
+)
 
 
 @kernel
@@ -165,15 +185,16 @@ def _sample(p, s, xc, t, y, heading, held):
 def _command(p, s, xc, t, y):
     yh = y - p[P_H] * xc[X_E]
     g = s[S_GATE]
-    return (g * esc_forward_speed(t, yh, max(xc[X_AX], 0.0), p[P_WX], s[S_CX]),
-            g * esc_forward_speed(t, yh, max(xc[X_AY], 0.0), p[P_WY], s[S_CY]))
+    return (
+        g * esc_forward_speed(t, yh, max(xc[X_AX], 0.0), p[P_WX], s[S_CX]),
+        g * esc_forward_speed(t, yh, max(xc[X_AY], 0.0), p[P_WY], s[S_CY]),
+    )
 
 
 @kernel
 def _deriv(p, s, xc, t, y):
     r = s[S_RATE]
-    return (hpf_rate(xc[X_E], y, p[P_H]), -r * (xc[X_AX] - s[S_JX]), -r * (xc[X_AY] - s[S_JY]),
-            0.0)
+    return (hpf_rate(xc[X_E], y, p[P_H]), -r * (xc[X_AX] - s[S_JX]), -r * (xc[X_AY] - s[S_JY]), 0.0)
 
 
 @kernel
@@ -190,7 +211,7 @@ def _log(p, s, xc, row):
     row[9] = s[S_STOP_TIME]
     row[10] = s[S_DROPOUTS]
     row[11] = s[S_UPDATES]
-    row[12] = s[S_GEKF]        # X's first two entries: the gradient
+    row[12] = s[S_GEKF]  # X's first two entries: the gradient
     row[13] = s[S_GEKF + 1]
     row[14] = s[S_OUTLIERS]
     row[15] = s[S_RESETS]
@@ -200,12 +221,15 @@ class SingleIntegrator(Controller):
     """The reconstructed single-integrator design (ECC 2024) on a holonomic point robot."""
 
     name = "single-integrator"
-    summary = ("single-integrator design (ECC 2024, reconstructed): per-axis law, adaptation "
-               "and GEKF on a holonomic point robot")
+    summary = (
+        "single-integrator design (ECC 2024, reconstructed): per-axis law, adaptation "
+        "and GEKF on a holonomic point robot"
+    )
     robot_kind: ClassVar[str] = "holonomic"
     Params = SingleIntegratorParams
-    kernels = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT,
-                                len(SIGNALS))
+    kernels = ControllerKernels(
+        _init, _sample, _command, _deriv, _log, N_STATE, N_CONT, len(SIGNALS)
+    )
     signal_names = SIGNALS
 
     @classmethod
@@ -215,8 +239,9 @@ class SingleIntegrator(Controller):
         p[P_WY] = params.dither_frequency * params.frequency_ratio
         return p
 
-    def step(self, t: float, measurement: float | None,
-             heading: float | None = None) -> PointCommand:   # type: ignore[override]
+    def step(
+        self, t: float, measurement: float | None, heading: float | None = None
+    ) -> PointCommand:  # type: ignore[override]
         """One sample; returns the velocity ``(vx, vy)`` of the point robot (m/s)."""
         super().step(t, measurement, 0.0 if heading is None else heading)
         return PointCommand(float(self.s[S_V]), float(self.s[S_OMEGA]))

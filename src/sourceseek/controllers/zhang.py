@@ -29,14 +29,21 @@ from .hpf_design import SIGNALS, HpfParams
 class ZhangParams(HpfParams):
     """Parameters of Zhang et al.'s forward-velocity seeker (SI units)."""
 
-    dither_frequency: float = Field(120.0, gt=0, description="[w] dither frequency, rad/s",
-                                    json_schema_extra={"symbol": "w"})
-    dither_amplitude: float = Field(0.05, gt=0, description="[a] position dither amplitude, m",
-                                    json_schema_extra={"symbol": "a"})
-    objective_gain: float = Field(6.0, gt=0, description="[c] demodulation gain",
-                                  json_schema_extra={"symbol": "c"})
-    turn_rate: float = Field(3.0, description="[Omega] fixed turn rate, rad/s",
-                             json_schema_extra={"symbol": "Omega"})
+    dither_frequency: float = Field(
+        120.0, gt=0, description="[w] dither frequency, rad/s", json_schema_extra={"symbol": "w"}
+    )
+    dither_amplitude: float = Field(
+        0.05,
+        gt=0,
+        description="[a] position dither amplitude, m",
+        json_schema_extra={"symbol": "a"},
+    )
+    objective_gain: float = Field(
+        6.0, gt=0, description="[c] demodulation gain", json_schema_extra={"symbol": "c"}
+    )
+    turn_rate: float = Field(
+        3.0, description="[Omega] fixed turn rate, rad/s", json_schema_extra={"symbol": "Omega"}
+    )
 
 
 class Zhang(Controller):
@@ -51,5 +58,6 @@ class Zhang(Controller):
     @classmethod
     def pack(cls, params: ZhangParams) -> np.ndarray:
         sw = math.sqrt(params.dither_frequency)
-        return pack_forward_speed_law(params, params.objective_gain / sw,
-                                      params.dither_amplitude * sw)
+        return pack_forward_speed_law(
+            params, params.objective_gain / sw, params.dither_amplitude * sw
+        )

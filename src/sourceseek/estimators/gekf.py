@@ -47,8 +47,15 @@ def gekf_predict(xi: NDArray, P: NDArray, dt: float, substeps: int, q: NDArray) 
 
 
 @kernel
-def gekf_update(xi: NDArray, P: NDArray, innovation: float, C: NDArray, R: float,
-                work: NDArray, gate: float = 0.0) -> float:
+def gekf_update(
+    xi: NDArray,
+    P: NDArray,
+    innovation: float,
+    C: NDArray,
+    R: float,
+    work: NDArray,
+    gate: float = 0.0,
+) -> float:
     """Scalar EKF update ``L = P C^T / (C P C^T + R)``, ``X += L e``, ``P = (I - L C) P``.
 
     Returns the innovation variance ``C P C^T + R``. ``work`` is length-10 scratch. The update is
@@ -57,7 +64,7 @@ def gekf_update(xi: NDArray, P: NDArray, innovation: float, C: NDArray, R: float
     standard deviations out (an outlier; ``gate <= 0``: no gate).
     """
     pc = work[0:N_GEKF]
-    L = work[N_GEKF:2 * N_GEKF]
+    L = work[N_GEKF : 2 * N_GEKF]
     s = R
     for i in range(N_GEKF):
         acc = 0.0
@@ -65,8 +72,12 @@ def gekf_update(xi: NDArray, P: NDArray, innovation: float, C: NDArray, R: float
             acc += P[i, j] * C[j]
         pc[i] = acc
         s += C[i] * acc
-    if not (s > 0.0) or s == float("inf") or innovation != innovation or \
-            abs(innovation) == float("inf"):
+    if (
+        not (s > 0.0)
+        or s == float("inf")
+        or innovation != innovation
+        or abs(innovation) == float("inf")
+    ):
         return 0.0
     if gate > 0.0 and innovation * innovation > gate * gate * s:
         return -1.0

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from .._jit import kernel
 
-N_LQ = 6                      # parameters
+N_LQ = 6  # parameters
 # the layout of the estimator's slice of the design state: A (36), z (6), sum w y^2, sum w,
 # then the solution (6) and its unscaled covariance (A + prior)^-1 (36)
 LQ_A = 0
@@ -72,8 +72,8 @@ def lq_move(s: NDArray, o: int, dx: float, dy: float, forget: float, work: NDArr
     M = work[0:36].reshape((N_LQ, N_LQ))
     T = work[36:72].reshape((N_LQ, N_LQ))
     shift_matrix(-dx, -dy, M)
-    A = s[o + LQ_A:o + LQ_A + 36].reshape((N_LQ, N_LQ))
-    z = s[o + LQ_Z:o + LQ_Z + N_LQ]
+    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    z = s[o + LQ_Z : o + LQ_Z + N_LQ]
     # T = A M, then A = M^T T; M is unit upper triangular, so most products vanish (kept plain)
     for i in range(N_LQ):
         for j in range(N_LQ):
@@ -97,7 +97,7 @@ def lq_move(s: NDArray, o: int, dx: float, dy: float, forget: float, work: NDArr
         z[j] = forget * T[0, j]
     # the last solution, re-expanded about the new position too (a prediction of the reading)
     shift_matrix(dx, dy, M)
-    th = s[o + LQ_THETA:o + LQ_THETA + N_LQ]
+    th = s[o + LQ_THETA : o + LQ_THETA + N_LQ]
     for i in range(N_LQ):
         acc = 0.0
         for k in range(N_LQ):
@@ -127,7 +127,7 @@ def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
     path has left unexcited without biasing the others, at any scale of the path. Returns False
     (and leaves the last solution) if the system is not positive definite."""
     L = work[0:36].reshape((N_LQ, N_LQ))
-    A = s[o + LQ_A:o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
     for i in range(N_LQ):
         for j in range(N_LQ):
             L[i, j] = 0.0
@@ -144,7 +144,7 @@ def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
                 acc -= L[i, k] * L[j, k]
             L[i, j] = acc / L[j, j]
     # the inverse, column by column: L L^T x = e_c
-    cov = s[o + LQ_COV:o + LQ_COV + 36].reshape((N_LQ, N_LQ))
+    cov = s[o + LQ_COV : o + LQ_COV + 36].reshape((N_LQ, N_LQ))
     col = work[36:42]
     for c in range(N_LQ):
         for i in range(N_LQ):
@@ -159,7 +159,7 @@ def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
             col[i] = acc / L[i, i]
         for i in range(N_LQ):
             cov[i, c] = col[i]
-    z = s[o + LQ_Z:o + LQ_Z + N_LQ]
+    z = s[o + LQ_Z : o + LQ_Z + N_LQ]
     for i in range(N_LQ):
         acc = 0.0
         for k in range(N_LQ):
@@ -175,9 +175,9 @@ def residual_variance(s: NDArray, o: int) -> float:
     n = s[o + LQ_N]
     if n <= N_LQ + 1.0:
         return math.nan
-    A = s[o + LQ_A:o + LQ_A + 36].reshape((N_LQ, N_LQ))
-    th = s[o + LQ_THETA:o + LQ_THETA + N_LQ]
-    z = s[o + LQ_Z:o + LQ_Z + N_LQ]
+    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    th = s[o + LQ_THETA : o + LQ_THETA + N_LQ]
+    z = s[o + LQ_Z : o + LQ_Z + N_LQ]
     rss = s[o + LQ_YY]
     for i in range(N_LQ):
         rss -= 2.0 * th[i] * z[i]

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from ..errors import SourceseekError
 
-INSTALL_HINT = ("ROS 2's Python packages (rclpy, std_msgs, geometry_msgs, sensor_msgs, nav_msgs, "
-                "std_srvs, rosgraph_msgs) are not importable: on a robot, source the ROS 2 "
-                "install (e.g. `source /opt/ros/jazzy/setup.bash`); elsewhere "
-                "`pip install \"sourceseek[ros]\"`")
+INSTALL_HINT = (
+    "ROS 2's Python packages (rclpy, std_msgs, geometry_msgs, sensor_msgs, nav_msgs, "
+    "std_srvs, rosgraph_msgs) are not importable: on a robot, source the ROS 2 "
+    "install (e.g. `source /opt/ros/jazzy/setup.bash`); elsewhere "
+    '`pip install "sourceseek[ros]"`'
+)
 
 
 def available() -> bool:

@@ -31,8 +31,12 @@ from ..scenario import FieldConfig, format_validation, load_scenario
 from ..strict import StrictModel
 
 # The message types each input and output takes; short forms (std_msgs/Float32) are accepted.
-MEASUREMENT_TYPES = ("sensor_msgs/msg/Illuminance", "std_msgs/msg/Float32", "std_msgs/msg/Float64",
-                     "std_msgs/msg/Int32")
+MEASUREMENT_TYPES = (
+    "sensor_msgs/msg/Illuminance",
+    "std_msgs/msg/Float32",
+    "std_msgs/msg/Float64",
+    "std_msgs/msg/Int32",
+)
 POSE_TYPES = ("nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped")
 COMMAND_TYPES = ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped")
 
@@ -48,8 +52,9 @@ def full_message_type(value: Any, allowed: tuple[str, ...], what: str) -> str:
         raise ValueError(f"a message type name, one of {', '.join(allowed)}")
     full = value if "/msg/" in value else value.replace("/", "/msg/", 1)
     if full not in allowed:
-        raise ValueError(f"unsupported {what} message type {value!r}; supported: "
-                         f"{', '.join(allowed)}")
+        raise ValueError(
+            f"unsupported {what} message type {value!r}; supported: {', '.join(allowed)}"
+        )
     return full
 
 
@@ -95,18 +100,27 @@ class RobotSection(_Strict):
     max_angular: float | None = Field(None, gt=0, description="rad/s")
     wheel_radius: float | None = Field(None, gt=0, description="m")
     wheel_separation: float | None = Field(None, gt=0, description="m")
-    sensor_offset: float = Field(0.0, description="sensor ahead of the axle centre, m "
-                                 "(for a known objective evaluated at the pose)")
+    sensor_offset: float = Field(
+        0.0,
+        description="sensor ahead of the axle centre, m "
+        "(for a known objective evaluated at the pose)",
+    )
 
     def limits(self) -> tuple[float, float, float, float]:
         """``(wheel_radius, wheel_separation, max_linear, max_angular)``; without a preset the
         unset ones are unbounded."""
         base = PRESETS.get(self.preset or "", {})
+
         def pick(name: str, default: float) -> float:
             v = getattr(self, name)
             return float(v if v is not None else base.get(name, default))
-        return (pick("wheel_radius", 1.0), pick("wheel_separation", 0.0),
-                pick("max_linear", math.inf), pick("max_angular", math.inf))
+
+        return (
+            pick("wheel_radius", 1.0),
+            pick("wheel_separation", 0.0),
+            pick("max_linear", math.inf),
+            pick("max_angular", math.inf),
+        )
 
     def as_robot(self) -> SimpleNamespace:
         """The robot as a design's ``robot_defaults`` reads it: the finite limits, the sensor
@@ -169,11 +183,17 @@ class SeekConfig(_Strict):
     pose: PoseSection = PoseSection()
     command: CommandSection = CommandSection()
     state_topic: str = "~/state"
-    measurement_timeout: float = Field(0.5, gt=0, description="s without a valid reading "
-                                       "before the robot is stopped")
-    wait_fraction: float = Field(0.5, ge=0, lt=1, description="how long after a tick, as a "
-                                 "fraction of the sample time, the step waits for that tick's "
-                                 "reading")
+    measurement_timeout: float = Field(
+        0.5, gt=0, description="s without a valid reading before the robot is stopped"
+    )
+    wait_fraction: float = Field(
+        0.5,
+        ge=0,
+        lt=1,
+        description="how long after a tick, as a "
+        "fraction of the sample time, the step waits for that tick's "
+        "reading",
+    )
     use_sim_time: bool = False
     start_enabled: bool = True
     qos_depth: int = Field(10, ge=1)
@@ -182,7 +202,7 @@ class SeekConfig(_Strict):
     def _consistent(self) -> SeekConfig:
         if self.measurement.objective is not None and self.pose.topic is None:
             raise ValueError("measurement.objective needs a pose topic (pose.topic)")
-        self.make_controller()   # the design's own validation, naming the parameter
+        self.make_controller()  # the design's own validation, naming the parameter
         return self
 
     def _scenario_values(self) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -197,8 +217,9 @@ class SeekConfig(_Strict):
         base, _ = self._scenario_values()
         cls = controller_class(self.controller.design)
         try:
-            return cls(**{**cls.robot_defaults(self.robot.as_robot()), **base,
-                          **self.controller.params})
+            return cls(
+                **{**cls.robot_defaults(self.robot.as_robot()), **base, **self.controller.params}
+            )
         except ParameterError as exc:
             raise ValueError(f"controller.params: {exc}") from None
 
@@ -213,7 +234,7 @@ class SeekConfig(_Strict):
 def _unwrap_ros_parameters(data: Any) -> Any:
     """``{node: {ros__parameters: {...}}}`` (the ``ros2 --params-file`` layout) -> ``{...}``."""
     if isinstance(data, dict) and len(data) == 1:
-        (name, inner), = data.items()
+        ((name, inner),) = data.items()
         if isinstance(inner, dict) and set(inner) == {"ros__parameters"}:
             out = dict(inner["ros__parameters"])
             if name != "/**":
@@ -226,15 +247,20 @@ def parse_seek_config(data: Any, source: str = "<data>") -> SeekConfig:
     """Validate a parameter set given as a dict (e.g. parsed YAML)."""
     data = _unwrap_ros_parameters(data)
     if not isinstance(data, dict):
-        raise ConfigError(f"parameter file {source}: expected a mapping of keys, got "
-                          f"{type(data).__name__}")
+        raise ConfigError(
+            f"parameter file {source}: expected a mapping of keys, got {type(data).__name__}"
+        )
     try:
         return SeekConfig(**data)
     except ValidationError as exc:
-        raise ConfigError(format_validation(
-            exc, f"parameter file {source} is invalid:",
-            "see docs/turtlebot3.md or examples/ros/tb3-light.yaml for the keys")) from None
-    except SourceseekError as exc:   # a named scenario that does not exist
+        raise ConfigError(
+            format_validation(
+                exc,
+                f"parameter file {source} is invalid:",
+                "see docs/turtlebot3.md or examples/ros/tb3-light.yaml for the keys",
+            )
+        ) from None
+    except SourceseekError as exc:  # a named scenario that does not exist
         raise ConfigError(f"parameter file {source}: {exc}") from None
 
 
@@ -251,7 +277,8 @@ def load_seek_config(path: str | Path) -> SeekConfig:
             key = loader.construct_object(key_node)
             if key in seen:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} is given twice", key_node.start_mark)
+                    None, None, f"key {key!r} is given twice", key_node.start_mark
+                )
             seen.add(key)
         return loader.construct_mapping(node)
 
@@ -264,7 +291,8 @@ def load_seek_config(path: str | Path) -> SeekConfig:
     except UnicodeDecodeError:
         raise ConfigError(f"parameter file {path} is not UTF-8 text") from None
     except (yaml.YAMLError, RecursionError) as exc:
-        raise ConfigError(f"parameter file {path} is not valid YAML: "
-                          f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
-                          ) from None
+        raise ConfigError(
+            f"parameter file {path} is not valid YAML: "
+            f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+        ) from None
     return parse_seek_config(data, str(path))

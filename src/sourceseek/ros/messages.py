@@ -56,8 +56,7 @@ def set_pose(pose: Any, x: float, y: float, theta: float) -> None:
     pose.orientation.z, pose.orientation.w = math.sin(theta / 2.0), math.cos(theta / 2.0)
 
 
-def make_twist(cls: type, v: float, omega: float, stamp: Any = None,
-               frame_id: str = "base_link"):
+def make_twist(cls: type, v: float, omega: float, stamp: Any = None, frame_id: str = "base_link"):
     """A ``Twist`` (or ``TwistStamped``) with forward speed ``v`` and turn rate ``omega``."""
     msg = cls()
     twist = msg.twist if hasattr(msg, "header") else msg

@@ -13,7 +13,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-FLUSH = 0.2   # s to let the last messages leave before the node goes
+FLUSH = 0.2  # s to let the last messages leave before the node goes
 
 
 class Stop:
@@ -40,8 +40,9 @@ def init() -> Stop:
     return stop
 
 
-def spin_until(node: Any, stop: Stop, step: Callable[[Any], bool] | None = None,
-               period: float = 0.05) -> None:
+def spin_until(
+    node: Any, stop: Stop, step: Callable[[Any], bool] | None = None, period: float = 0.05
+) -> None:
     """Spin ``node`` until ``stop`` is set (or ``step(executor)``, called instead of a plain spin,
     returns False), then call its
     ``on_stop`` (if any), let the last messages leave, destroy it and shut rclpy down."""

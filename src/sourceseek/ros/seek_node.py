@@ -40,9 +40,18 @@ from .messages import make_twist, message_class, pose_of, reading_of, unwrap
 
 # latency: wall s from the receipt of the reading a step used to its Twist's publication;
 # step_time: wall s of the step itself (the design, the clamp, the publication)
-NODE_SIGNALS = ("t", "measurement_used", "v", "omega", "enabled", "safety_stop", "dropout_step",
-                "latency", "step_time")
-WARN_EVERY = 5.0   # s between repeats of the same safety warning
+NODE_SIGNALS = (
+    "t",
+    "measurement_used",
+    "v",
+    "omega",
+    "enabled",
+    "safety_stop",
+    "dropout_step",
+    "latency",
+    "step_time",
+)
+WARN_EVERY = 5.0  # s between repeats of the same safety warning
 
 
 class SeekNode(Node):
@@ -58,14 +67,20 @@ class SeekNode(Node):
         restarted simulator) the next run goes to a new bag, ``<bag>-2``, ``<bag>-3``, ...
     """
 
-    def __init__(self, config: SeekConfig, *, bag: str | Path | None = None,
-                 context: Any = None) -> None:
+    def __init__(
+        self, config: SeekConfig, *, bag: str | Path | None = None, context: Any = None
+    ) -> None:
         # the bag first: a folder that already exists must fail before a half-built node does
         self._bag_base = Path(bag) if bag is not None else None
         self._runs = 1
         self._bag = BagWriter(bag) if bag is not None else None
-        super().__init__(config.node_name, context=context, parameter_overrides=[
-            Parameter("use_sim_time", Parameter.Type.BOOL, config.use_sim_time)])
+        super().__init__(
+            config.node_name,
+            context=context,
+            parameter_overrides=[
+                Parameter("use_sim_time", Parameter.Type.BOOL, config.use_sim_time)
+            ],
+        )
         self.config = config
         self.controller = config.make_controller()
         self.dt = float(self.controller.params.sample_time)
@@ -73,11 +88,11 @@ class SeekNode(Node):
         self.objective = config.objective_field()
         self.offset = config.robot.sensor_offset
         self.signal_names = NODE_SIGNALS + tuple(self.controller.signal_names)
-        self.warnings: deque[str] = deque(maxlen=100)   # the latest, for tests and tools
+        self.warnings: deque[str] = deque(maxlen=100)  # the latest, for tests and tools
         self.late_ticks = 0
         self._last_late_warn = -math.inf
         self.enabled = config.start_enabled
-        self._reading_wall = math.nan          # perf_counter at the latest reading's receipt
+        self._reading_wall = math.nan  # perf_counter at the latest reading's receipt
         self._safety: str | None = None
         self._last_warn = -math.inf
         self._new_run()
@@ -87,31 +102,45 @@ class SeekNode(Node):
         self._timer = self.create_timer(self.dt, self._on_tick)
         # a clock that jumps back (a restarted simulator, a bag played again) starts a new run
         self._jump_handler = self.get_clock().create_jump_callback(
-            JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
-                          on_clock_change=False), post_callback=self._on_clock_jump)
+            JumpThreshold(
+                min_forward=None, min_backward=Duration(nanoseconds=-1), on_clock_change=False
+            ),
+            post_callback=self._on_clock_jump,
+        )
         qos = QoSProfile(depth=config.qos_depth)
         self._cmd_pub = self.create_publisher(self._cmd_type, config.command.topic, qos)
         self._state_pub = self.create_publisher(Float64MultiArray, config.state_topic, qos)
         self.state_topic = self._state_pub.topic_name
         m = config.measurement
         if self.objective is None:
-            self.create_subscription(message_class(m.type), m.topic, self._on_measurement,
-                                     self._input_qos(m.reliability))
+            self.create_subscription(
+                message_class(m.type), m.topic, self._on_measurement, self._input_qos(m.reliability)
+            )
         if config.pose.topic is not None:
-            self.create_subscription(message_class(config.pose.type), config.pose.topic,
-                                     self._on_pose, self._input_qos(config.pose.reliability))
+            self.create_subscription(
+                message_class(config.pose.type),
+                config.pose.topic,
+                self._on_pose,
+                self._input_qos(config.pose.reliability),
+            )
         self.create_service(Trigger, "~/enable", self._srv_enable)
         self.create_service(Trigger, "~/disable", self._srv_disable)
         self.create_service(Trigger, "~/reset", self._srv_reset)
         source = m.topic if self.objective is None else f"objective at {config.pose.topic}"
         self.get_logger().info(
             f"{self.controller.name} at {1 / self.dt:g} Hz: {source} -> {config.command.topic}; "
-            f"limits |v| <= {self.limits[2]:g} m/s, |omega| <= {self.limits[3]:g} rad/s")
+            f"limits |v| <= {self.limits[2]:g} m/s, |omega| <= {self.limits[3]:g} rad/s"
+        )
 
     def _input_qos(self, reliability: str) -> QoSProfile:
-        return QoSProfile(depth=self.config.qos_depth, reliability=(
-            ReliabilityPolicy.BEST_EFFORT if reliability == "best_effort"
-            else ReliabilityPolicy.RELIABLE))
+        return QoSProfile(
+            depth=self.config.qos_depth,
+            reliability=(
+                ReliabilityPolicy.BEST_EFFORT
+                if reliability == "best_effort"
+                else ReliabilityPolicy.RELIABLE
+            ),
+        )
 
     # -- time ----------
     def _now(self) -> float:
@@ -119,8 +148,9 @@ class SeekNode(Node):
 
     def _record(self, topic: str, msgtype: str, msg: Any) -> None:
         if self._bag is not None:
-            self._bag.write_raw(topic, msgtype, self.get_clock().now().nanoseconds,
-                                serialize_message(msg))
+            self._bag.write_raw(
+                topic, msgtype, self.get_clock().now().nanoseconds, serialize_message(msg)
+            )
 
     # -- inputs ----------
     def _duplicate(self, key: str, msg: Any) -> bool:
@@ -154,11 +184,11 @@ class SeekNode(Node):
         self._record(self.config.pose.topic, self.config.pose.type, msg)
         x, y, yaw = pose_of(msg)
         if not all(math.isfinite(v) for v in (x, y, yaw)):
-            return                                  # a bad pose is no pose
+            return  # a bad pose is no pose
         self._heading = unwrap(self._heading, yaw)
         self._fresh_pose = True
         self._last_pose = self._now()
-        if self.objective is not None:              # the pose is the measurement
+        if self.objective is not None:  # the pose is the measurement
             th = self._heading
             px, py = x + self.offset * math.cos(th), y + self.offset * math.sin(th)
             self._take_reading(float(self.objective.value((px, py))), wall)
@@ -170,9 +200,11 @@ class SeekNode(Node):
         if not math.isfinite(value):
             self._fresh_reading = False
             self._pending = None
-            self._safe_stop(f"non-finite measurement ({value!r}) on "
-                            f"{self.config.measurement.topic}: robot stopped until valid "
-                            "readings return")
+            self._safe_stop(
+                f"non-finite measurement ({value!r}) on "
+                f"{self.config.measurement.topic}: robot stopped until valid "
+                "readings return"
+            )
             return
         self._fresh_reading = True
         self._last_valid = self._now()
@@ -197,9 +229,11 @@ class SeekNode(Node):
             self.late_ticks += 1
             if now - self._last_late_warn >= WARN_EVERY:
                 self._last_late_warn = now
-                self._note(f"tick {now - self._last_tick:.3f} s after the last one (sample "
-                           f"time {self.dt:g} s): the node is falling behind; "
-                           f"{self.late_ticks} late ticks so far")
+                self._note(
+                    f"tick {now - self._last_tick:.3f} s after the last one (sample "
+                    f"time {self.dt:g} s): the node is falling behind; "
+                    f"{self.late_ticks} late ticks so far"
+                )
         self._last_tick = now
         if self._pending is not None:
             # Last tick's reading did not come within the wait: that step is a dropout, and a
@@ -231,11 +265,13 @@ class SeekNode(Node):
     def _on_clock_jump(self, jump: Any) -> None:
         if jump.delta.nanoseconds >= 0:
             return
-        self._note(f"clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s (a "
-                      "restarted simulator or bag): the design starts afresh")
+        self._note(
+            f"clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s (a "
+            "restarted simulator or bag): the design starts afresh"
+        )
         self._new_run()
         self._runs += 1
-        if self._bag is not None:   # a bag's stamps must not go back: a new bag per run
+        if self._bag is not None:  # a bag's stamps must not go back: a new bag per run
             self._bag.close()
             path = self._bag_base.with_name(f"{self._bag_base.name}-{self._runs}")
             try:
@@ -248,10 +284,10 @@ class SeekNode(Node):
     def _new_run(self) -> None:
         """No run yet (or forget the last one): the next reading (and pose) start the design
         afresh."""
-        self._t_start: float | None = None     # node time of the run's first step
-        self._pending: float | None = None     # a tick waiting for its reading
+        self._t_start: float | None = None  # node time of the run's first step
+        self._pending: float | None = None  # a tick waiting for its reading
         self._last_tick: float | None = None
-        self._reading = math.nan               # latest reading (scaled), NaN if non-finite
+        self._reading = math.nan  # latest reading (scaled), NaN if non-finite
         self._fresh_reading = self._fresh_pose = False
         self._last_valid: float | None = None  # node time of the last finite reading
         self._last_pose: float | None = None
@@ -266,11 +302,14 @@ class SeekNode(Node):
         if self._last_valid is None:
             return "waiting for the first measurement: robot stopped"
         if now - self._last_valid > timeout:
-            return (f"no valid measurement for {now - self._last_valid:.2f} s (timeout "
-                    f"{timeout:g} s): robot stopped until readings return")
+            return (
+                f"no valid measurement for {now - self._last_valid:.2f} s (timeout "
+                f"{timeout:g} s): robot stopped until readings return"
+            )
         if self.config.pose.topic is not None and (
-                self._last_pose is None or now - self._last_pose > timeout):
-            return (f"no pose on {self.config.pose.topic} within {timeout:g} s: robot stopped")
+            self._last_pose is None or now - self._last_pose > timeout
+        ):
+            return f"no pose on {self.config.pose.topic} within {timeout:g} s: robot stopped"
         return None
 
     def _step(self, t: float) -> None:
@@ -279,7 +318,7 @@ class SeekNode(Node):
         latency_from = self._reading_wall if self._fresh_reading else math.nan
         if self._t_start is None:
             if value is None:
-                return                          # a run starts on its first reading
+                return  # a run starts on its first reading
             self._t_start = t
             self.controller.reset(0.0, self._heading if self._heading is not None else 0.0)
         self._fresh_reading = self._fresh_pose = False
@@ -288,8 +327,15 @@ class SeekNode(Node):
         v, w = self.clamp(cmd.v, cmd.omega)
         self._publish(v, w)
         end = time.perf_counter()
-        self._publish_state(t - self._t_start, value, v, w, dropout=value is None,
-                            latency=end - latency_from, step_time=end - begin)
+        self._publish_state(
+            t - self._t_start,
+            value,
+            v,
+            w,
+            dropout=value is None,
+            latency=end - latency_from,
+            step_time=end - begin,
+        )
 
     def clamp(self, v: float, omega: float) -> tuple[float, float]:
         """The command within the robot's limits (speed, turn rate, wheel speed keeping the
@@ -305,8 +351,9 @@ class SeekNode(Node):
 
     # -- outputs ----------
     def _publish(self, v: float, omega: float) -> None:
-        msg = make_twist(self._cmd_type, v, omega, self.get_clock().now().to_msg(),
-                         self.config.command.frame_id)
+        msg = make_twist(
+            self._cmd_type, v, omega, self.get_clock().now().to_msg(), self.config.command.frame_id
+        )
         self._cmd_pub.publish(msg)
         self._record(self.config.command.topic, self.config.command.type, msg)
 
@@ -314,21 +361,40 @@ class SeekNode(Node):
         """Stop the robot now."""
         self._publish(0.0, 0.0)
 
-    def _publish_state(self, t: float, value: float | None, v: float, w: float, *,
-                       dropout: bool, latency: float, step_time: float = math.nan) -> None:
-        node = (t, math.nan if value is None else value, v, w, float(self.enabled),
-                float(self._safety is not None), float(dropout), latency, step_time)
+    def _publish_state(
+        self,
+        t: float,
+        value: float | None,
+        v: float,
+        w: float,
+        *,
+        dropout: bool,
+        latency: float,
+        step_time: float = math.nan,
+    ) -> None:
+        node = (
+            t,
+            math.nan if value is None else value,
+            v,
+            w,
+            float(self.enabled),
+            float(self._safety is not None),
+            float(dropout),
+            latency,
+            step_time,
+        )
         sig = self.controller.signals
         data = np.array(node + tuple(sig[n] for n in self.controller.signal_names))
         msg = Float64MultiArray()
-        msg.layout.dim = [MultiArrayDimension(label=",".join(self.signal_names),
-                                              size=data.size, stride=data.size)]
+        msg.layout.dim = [
+            MultiArrayDimension(label=",".join(self.signal_names), size=data.size, stride=data.size)
+        ]
         msg.data = data.tolist()
         self._state_pub.publish(msg)
         self._record(self.state_topic, "std_msgs/msg/Float64MultiArray", msg)
 
     def _note(self, text: str, warn: bool = True) -> None:
-        if warn:   # (rclpy wants one severity per call site)
+        if warn:  # (rclpy wants one severity per call site)
             self.warnings.append(text)
             self.get_logger().warning(text)
         else:
@@ -358,7 +424,7 @@ class SeekNode(Node):
         return response
 
     def _srv_reset(self, request: Any, response: Any) -> Any:
-        self._new_run()               # the next reading starts the design afresh, as a new run
+        self._new_run()  # the next reading starts the design afresh, as a new run
         response.success, response.message = True, f"{self.controller.name} reset"
         return response
 

@@ -80,23 +80,36 @@ class SimNode(Node):
         starts anyway).
     """
 
-    PREROLL = 0.5   # sample times between the clock's start and the first sample, minus one
-    RESEND = 0.25   # wall s before a lock-step sample without an answer is sent again
-    FIRST_WAIT = 10.0   # wall s the first sample waits (discovery may still be completing)
+    PREROLL = 0.5  # sample times between the clock's start and the first sample, minus one
+    RESEND = 0.25  # wall s before a lock-step sample without an answer is sent again
+    FIRST_WAIT = 10.0  # wall s the first sample waits (discovery may still be completing)
 
-    def __init__(self, scenario: Scenario, *, design: str | None = None, seed: int | None = None,
-                 duration: float | None = None, lockstep: bool = True, rate: float = 1.0,
-                 lockstep_timeout: float = 1.0, stop_within: float | None = None,
-                 measurement_topic: str = MEASUREMENT_TOPIC,
-                 measurement_type: str = "sensor_msgs/msg/Illuminance",
-                 command_type: str = "geometry_msgs/msg/Twist",
-                 bag: str | Path | None = None, summary: str | Path | None = None,
-                 wait_for_controller: float = 30.0, node_name: str = "sourceseek_sim",
-                 context: Any = None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        design: str | None = None,
+        seed: int | None = None,
+        duration: float | None = None,
+        lockstep: bool = True,
+        rate: float = 1.0,
+        lockstep_timeout: float = 1.0,
+        stop_within: float | None = None,
+        measurement_topic: str = MEASUREMENT_TOPIC,
+        measurement_type: str = "sensor_msgs/msg/Illuminance",
+        command_type: str = "geometry_msgs/msg/Twist",
+        bag: str | Path | None = None,
+        summary: str | Path | None = None,
+        wait_for_controller: float = 30.0,
+        node_name: str = "sourceseek_sim",
+        context: Any = None,
+    ) -> None:
         if scenario.clock != "sampled":
-            raise SourceseekError(f"scenario {scenario.name} uses the continuous clock; a "
-                                  "robot behind ROS 2 topics runs the sampled clock (try "
-                                  "tb3-light)")
+            raise SourceseekError(
+                f"scenario {scenario.name} uses the continuous clock; a "
+                "robot behind ROS 2 topics runs the sampled clock (try "
+                "tb3-light)"
+            )
         design = design or next(iter(scenario.controllers))
         ctrl = scenario.make_controller(design)
         if ctrl.robot_kind != "unicycle":
@@ -104,8 +117,9 @@ class SimNode(Node):
         if not (math.isfinite(rate) and rate > 0):
             raise SourceseekError(f"rate must be > 0 (times real time); got {rate}")
         try:
-            self.measurement_type = full_message_type(measurement_type, MEASUREMENT_TYPES,
-                                                      "measurement")
+            self.measurement_type = full_message_type(
+                measurement_type, MEASUREMENT_TYPES, "measurement"
+            )
             self.command_type = full_message_type(command_type, COMMAND_TYPES, "command")
         except ValueError as exc:
             raise SourceseekError(str(exc)) from None
@@ -116,10 +130,16 @@ class SimNode(Node):
         self.robot = scenario.robot.build()
         self.field = scenario.field.build()
         self.dt = float(ctrl.params.sample_time)
-        self.plant = SteppedPlant(self.field, self.robot, self.dt, duration or scenario.duration,
-                                  plant_step=scenario.plant_step, noise=scenario.noise.build(),
-                                  sensor=scenario.sensor.build(),
-                                  seed=scenario.seed if seed is None else seed)
+        self.plant = SteppedPlant(
+            self.field,
+            self.robot,
+            self.dt,
+            duration or scenario.duration,
+            plant_step=scenario.plant_step,
+            noise=scenario.noise.build(),
+            sensor=scenario.sensor.build(),
+            seed=scenario.seed if seed is None else seed,
+        )
         self.seed = scenario.seed if seed is None else seed
         self.lockstep, self.rate, self.lockstep_timeout = lockstep, rate, lockstep_timeout
         self.stop_within = stop_within
@@ -127,14 +147,14 @@ class SimNode(Node):
         self.summary_path = Path(summary) if summary is not None else None
         self.command = (0.0, 0.0)
         self.n_commands = 0
-        self.missed = 0               # lockstep samples the controller did not answer in time
-        self.resent = 0               # samples sent again while waiting for an answer
+        self.missed = 0  # lockstep samples the controller did not answer in time
+        self.resent = 0  # samples sent again while waiting for an answer
         self._outbox: list[tuple[Any, str, str, Any]] = []
-        self._log: list[tuple[float, float, float, float]] = []   # t, x, y, v applied
+        self._log: list[tuple[float, float, float, float]] = []  # t, x, y, v applied
         # the source at every sample, once (a source position is a numerical optimisation)
         times = np.arange(self.plant.n_samples + 1) * self.dt
         self._source = np.broadcast_to(self.field.source_track(times), (times.size, 2))
-        self._inside_since: float | None = None   # start of the current stay within stop_within
+        self._inside_since: float | None = None  # start of the current stay within stop_within
         self._wall0: float | None = None
         self.wait_for_controller = wait_for_controller
         self._created = time.monotonic()
@@ -145,8 +165,9 @@ class SimNode(Node):
         self._meas_pub = self.create_publisher(self._meas_cls, measurement_topic, qos)
         self._odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, qos)
         self._pose_pub = self.create_publisher(PoseStamped, POSE_TOPIC, qos)
-        self._cmd_sub = self.create_subscription(message_class(self.command_type), CMD_TOPIC,
-                                                 self._on_cmd, qos)
+        self._cmd_sub = self.create_subscription(
+            message_class(self.command_type), CMD_TOPIC, self._on_cmd, qos
+        )
 
     # -- topics ----------
     def _record(self, topic: str, msgtype: str, stamp_ns: int, msg: Any) -> None:
@@ -166,11 +187,14 @@ class SimNode(Node):
         """A controller has matched our sensor, odometry and clock topics and our command
         subscription (messages sent before that would be lost)."""
         # (Humble's Subscription has no get_publisher_count: count the graph's publishers)
-        cmd_count = getattr(self._cmd_sub, "get_publisher_count",
-                            lambda: self.count_publishers(CMD_TOPIC))
-        return (self._meas_pub.get_subscription_count() > 0
-                and self._clock_pub.get_subscription_count() > 0
-                and cmd_count() > 0)
+        cmd_count = getattr(
+            self._cmd_sub, "get_publisher_count", lambda: self.count_publishers(CMD_TOPIC)
+        )
+        return (
+            self._meas_pub.get_subscription_count() > 0
+            and self._clock_pub.get_subscription_count() > 0
+            and cmd_count() > 0
+        )
 
     def publish_sample(self) -> None:
         """Read the instruments at the current sample and publish them, then the clock."""
@@ -186,11 +210,19 @@ class SimNode(Node):
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = stamp, "map"
         set_pose(pose.pose, x, y, th)
-        self._outbox = [(self._odom_pub, ODOM_TOPIC, "nav_msgs/msg/Odometry", odom),
-                        (self._pose_pub, POSE_TOPIC, "geometry_msgs/msg/PoseStamped", pose)]
-        if math.isfinite(r.value):      # a dropped sample is a message that never comes
-            self._outbox.append((self._meas_pub, self.measurement_topic, self.measurement_type,
-                                 make_reading(self._meas_cls, r.value, stamp)))
+        self._outbox = [
+            (self._odom_pub, ODOM_TOPIC, "nav_msgs/msg/Odometry", odom),
+            (self._pose_pub, POSE_TOPIC, "geometry_msgs/msg/PoseStamped", pose),
+        ]
+        if math.isfinite(r.value):  # a dropped sample is a message that never comes
+            self._outbox.append(
+                (
+                    self._meas_pub,
+                    self.measurement_topic,
+                    self.measurement_type,
+                    make_reading(self._meas_cls, r.value, stamp),
+                )
+            )
         for _, topic, msgtype, msg in self._outbox:
             self._record(topic, msgtype, ns, msg)
         self._outbox.append((self._clock_pub, "/clock", "", Clock(clock=stamp)))
@@ -268,14 +300,18 @@ class SimNode(Node):
         self.publish_sample()
         if self.lockstep or self.plant.k == 0:
             # (free-running starts once the controller has answered the first sample)
-            wait = self.lockstep_timeout if self.plant.k > 0 else max(self.lockstep_timeout,
-                                                                       self.FIRST_WAIT)
+            wait = (
+                self.lockstep_timeout
+                if self.plant.k > 0
+                else max(self.lockstep_timeout, self.FIRST_WAIT)
+            )
             if not self._await_command(executor, n_before, wait):
                 self.missed += 1
                 if self.missed == 1:
                     self.get_logger().warning(
                         f"no command within {wait:g} s of sample {self.plant.k}: holding the "
-                        "last one (counted in the summary)")
+                        "last one (counted in the summary)"
+                    )
             if self.plant.k == 0:
                 self._wall0 = time.monotonic() - self.dt / self.rate
         else:
@@ -292,25 +328,31 @@ class SimNode(Node):
         """The run's metrics (as the plain simulator computes them), logged and written."""
         t, pos = self._trajectory()
         v = np.array(self._log)[:, 3]
-        m = compute_metrics(t, pos, v, self.plant.path_length, self._source[:t.size],
-                            self.scenario.metric_radius)
-        self.summary = {"scenario": self.scenario.name, "seed": self.seed,
-                        "samples": len(t), "sim_time": float(t[-1]),
-                        "wall_time": time.monotonic() - (self._wall0 or time.monotonic()),
-                        "commands": self.n_commands, "missed_commands": self.missed,
-                        "resent_samples": self.resent,
-                        "metrics": m.as_dict()}
+        m = compute_metrics(
+            t, pos, v, self.plant.path_length, self._source[: t.size], self.scenario.metric_radius
+        )
+        self.summary = {
+            "scenario": self.scenario.name,
+            "seed": self.seed,
+            "samples": len(t),
+            "sim_time": float(t[-1]),
+            "wall_time": time.monotonic() - (self._wall0 or time.monotonic()),
+            "commands": self.n_commands,
+            "missed_commands": self.missed,
+            "resent_samples": self.resent,
+            "metrics": m.as_dict(),
+        }
         if self.summary_path is not None:
             self.summary_path.parent.mkdir(parents=True, exist_ok=True)
             self.summary_path.write_text(json.dumps(self.summary, indent=2))
         self.get_logger().info(
             f"{self.scenario.name}: {len(t)} samples, {t[-1]:.1f} s sim in "
             f"{self.summary['wall_time']:.1f} s wall; time to source "
-            f"{m.time_to_source_s}, final distance {m.final_distance_m:.4f} m")
+            f"{m.time_to_source_s}, final distance {m.final_distance_m:.4f} m"
+        )
         return self.summary
 
     def destroy_node(self) -> None:
         if self._bag is not None:
             self._bag.close()
         super().destroy_node()
-
