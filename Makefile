@@ -37,6 +37,7 @@ lint: install
 	$(BIN)/ruff format --check src tests benchmarks tools
 	$(BIN)/ruff check src tests benchmarks tools
 	$(BIN)/codespell src tests benchmarks docs examples README.md
+	$(BIN)/mypy src/sourceseek
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache site docs/reference docs/results

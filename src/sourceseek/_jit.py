@@ -41,7 +41,7 @@ def _use_versioned_cache() -> None:
                 shutil.rmtree(old, ignore_errors=True)
     except OSError:  # read-only home: fall back to numba's default (next to the sources)
         return
-    nb.config.CACHE_DIR = str(here)
+    nb.config.CACHE_DIR = str(here)  # type: ignore[attr-defined]  # set at run time
 
 
 _use_versioned_cache()

@@ -52,6 +52,7 @@ class BagWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.typestore = _typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._open = True
         self._writer.open()
         self._connections: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
@@ -75,9 +76,9 @@ class BagWriter:
         self.write_raw(topic, msgtype, stamp_ns, self.typestore.serialize_cdr(msg, msgtype))
 
     def close(self) -> None:
-        if self._writer is not None:
+        if self._open:
             self._writer.close()
-            self._writer = None
+            self._open = False
 
     def __enter__(self) -> BagWriter:
         return self

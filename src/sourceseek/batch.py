@@ -125,7 +125,7 @@ def run_batch(
         scenario.make_controller(spec.controller, **spec.params)
     for name in dict.fromkeys(s.controller for s in specs):
         warm = scenario.make_controller(name)
-        scenario.simulate(warm, duration=warm.params.sample_time, noise=noise)
+        scenario.simulate(warm, duration=warm.sample_time, noise=noise)
 
     def one(spec: RunSpec) -> RunSummary:
         world = scenario.world(spec.seed)
@@ -139,7 +139,7 @@ def run_batch(
         )
         kept = None
         if keep:
-            step = max(1, int(round(keep_every / ctrl.params.sample_time)))
+            step = max(1, int(round(keep_every / ctrl.sample_time)))
             idx = np.r_[np.arange(0, run.time.size - 1, step), run.time.size - 1]
             kept = {"t": run.time[idx].copy()}
             for name in keep:

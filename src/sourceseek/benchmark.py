@@ -120,7 +120,7 @@ def family_stats(
         for r in reached
         if r.bound_s and r.metrics.time_to_source_s is not None
     ]
-    tts = [r.metrics.time_to_source_s for r in reached]
+    tts = [r.metrics.time_to_source_s for r in reached if r.metrics.time_to_source_s is not None]
 
     def med(v: list[float]) -> float | None:
         return float(np.median(v)) if v else None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from functools import partial
 from pathlib import Path
 from typing import Annotated
 
@@ -320,7 +321,7 @@ def benchmark(
                     f"{su.name}: {len(su.families)} families x {len(names)} designs x {n} runs",
                     total=len(su.families) * len(names) * max(n, 0),
                 )
-                res = run_suite(su, names, n, progress=lambda k, task=task: bar.advance(task, k))
+                res = run_suite(su, names, n, progress=partial(bar.advance, task))
             console.print(benchmark_table(res.stats, f"{su.name}: {su.description}"))
             results.append(res)
     except SourceseekError as exc:

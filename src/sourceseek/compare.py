@@ -73,7 +73,7 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
     groups: dict[str, list[dict]] = {}
     tts: dict[str, list[float]] = {}
     for r in cmp.runs:
-        groups.setdefault(r.name, []).append(r.signals)
+        groups.setdefault(r.name, []).append(r.signals or {})
         tts.setdefault(r.name, [])
         if r.metrics.time_to_source_s is not None:
             tts[r.name].append(r.metrics.time_to_source_s)

@@ -63,8 +63,8 @@ def paper_figure(runs: Sequence[RunResult], field: Field | None = None, title: s
                 ax.axvline(stop, color=colour, ls=":", lw=1)
     track = np.broadcast_to(src, (runs[0].time.size, 2)) if src.ndim == 1 else src
     k0 = _stride(runs[0].time.size)
-    for ax, k, name in ((ax_x, 0, "x"), (ax_y, 1, "y")):
-        ax.plot(runs[0].time[k0], track[k0, k], color="k", ls="--", lw=0.8)  # the source
+    for ax, col, name in ((ax_x, 0, "x"), (ax_y, 1, "y")):
+        ax.plot(runs[0].time[k0], track[k0, col], color="k", ls="--", lw=0.8)  # the source
         ax.set_xlabel("t (s)")
         ax.set_ylabel(f"{name} (m)")
         ax.grid(alpha=0.3)

@@ -21,6 +21,7 @@ from .fields import Field
 from .metrics import Metrics, moves_reached
 from .output import write_text
 from .results import RunResult
+from .robots import DifferentialDrive
 from .scenario import Scenario, load_scenario, run_scenario
 
 # Alternative readings of the paper's ambiguities (the ambiguity table of docs/paper.md), as
@@ -241,7 +242,7 @@ def _scenario_runs(
     field = sc.built_field()
     plotting.save(plotting.paper_figure(runs, field, name), out / f"{name}.png")
     robot = sc.robot.build()
-    limits = (robot.max_linear, robot.max_angular) if hasattr(robot, "max_linear") else None
+    limits = (robot.max_linear, robot.max_angular) if isinstance(robot, DifferentialDrive) else None
     plotting.save(plotting.signals_figure(runs, limits), out / f"{name}-signals.png")
     return sc, {r.controller: r for r in runs}
 
@@ -399,7 +400,7 @@ def tb3_statistics(out: Path, all_runs: dict) -> list[str]:
     ]
     for c in ("gekf", "durr"):
         rs = [r for r in runs if r.controller == c]
-        tts = [r.metrics.time_to_source_s for r in rs if r.metrics.reached]
+        tts = [r.metrics.time_to_source_s for r in rs if r.metrics.time_to_source_s is not None]
         med = float(np.median(tts)) if tts else None
         lines.append(
             f"| `tb3-light` | {c} | {len(tts)} % | {_fmt(med)} | "

@@ -205,17 +205,6 @@ class Unicycle:
         """The robot's top speed (m/s), if it has one: the straight-line bound's speed."""
         return self.rated_speed
 
-    def to_config(self) -> dict:
-        out = {
-            "type": "unicycle",
-            "start": self.start.tolist(),
-            "heading": self.heading,
-            "sensor_offset": self.sensor_offset,
-        }
-        if self.rated_speed is not None:
-            out["rated_speed"] = self.rated_speed
-        return out
-
 
 # TurtleBot3 facts (ROBOTIS e-manual and turtlebot3_node parameters).
 PRESETS: dict[str, dict[str, float]] = {
@@ -258,6 +247,14 @@ class DifferentialDrive(Unicycle):
         The heading the controller is given is the true one plus white noise of this standard
         deviation (rad) and a drift growing at this rate (rad/s).
     """
+
+    wheel_radius: float
+    wheel_separation: float
+    max_linear: float
+    max_angular: float
+    quantisation: float
+    actuator_lag: float
+    heading_noise: float
 
     def __init__(
         self,
@@ -354,20 +351,3 @@ class DifferentialDrive(Unicycle):
                 self.odometry_drift,
             ]
         )
-
-    def to_config(self) -> dict:
-        return {
-            "type": "differential",
-            "start": self.start.tolist(),
-            "heading": self.heading,
-            "sensor_offset": self.sensor_offset,
-            "preset": self.preset,
-            "wheel_radius": self.wheel_radius,
-            "wheel_separation": self.wheel_separation,
-            "max_linear": self.max_linear,
-            "max_angular": self.max_angular,
-            "quantisation": self.quantisation,
-            "actuator_lag": self.actuator_lag,
-            "heading_noise": self.heading_noise,
-            "odometry_drift": self.odometry_drift,
-        }

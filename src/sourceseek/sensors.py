@@ -56,9 +56,6 @@ class MeasurementNoise:
             out[rng.random(n) < self.dropout_probability] = np.nan
         return out
 
-    def to_config(self) -> dict:
-        return {"std": self.std, "dropout_probability": self.dropout_probability}
-
 
 @kernel
 def sensor_reading(raw: float, quant: float, lo: float, hi: float) -> float:

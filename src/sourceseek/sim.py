@@ -110,7 +110,7 @@ def simulate(
         raise ParameterError("simulate", "plant_step", plant_step, "a number in [1e-6, 0.01] s")
     if int(log_every) < 1:
         raise ParameterError("simulate", "log_every", log_every, "an integer >= 1")
-    dt = float(controller.params.sample_time)
+    dt = controller.sample_time
     n_samples = int(round(duration / dt))
     n_sub = fine_substeps(dt, plant_step)
     continuous = clock == "continuous"

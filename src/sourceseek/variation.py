@@ -30,7 +30,7 @@ START_KEYS = ("start_distance", "start_bearing", "heading")
 DRAW_STREAM = 0x5EED  # the draw's generator is default_rng((DRAW_STREAM, seed))
 
 
-def describe(key: str, spec: Any) -> tuple[str, Any, Any, bool] | tuple[str, list]:
+def describe(key: str, spec: Any) -> tuple[Any, ...]:
     """``("range", low, high, log)`` or ``("choices", values)`` for a ``[vary]`` entry; raise
     ValueError with the reason if it is not one."""
     if isinstance(spec, list) and len(spec) == 2 and all(_number(v) for v in spec):

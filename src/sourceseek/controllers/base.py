@@ -11,6 +11,7 @@ The kernel contract (and the cache rule that shapes it) is in :mod:`sourceseek.k
 from __future__ import annotations
 
 import math
+import typing
 import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -90,7 +91,7 @@ def _describe_allowed(field: Any) -> str:
 
 def option_code(params: BaseModel, name: str) -> float:
     """Index of an option's value among its allowed values, for packing into a kernel array."""
-    choices = type(params).model_fields[name].annotation.__args__
+    choices = typing.get_args(type(params).model_fields[name].annotation)
     return float(choices.index(getattr(params, name)))
 
 
@@ -139,7 +140,7 @@ class Controller:
         return {}
 
     @classmethod
-    def pack(cls, params: ParamsModel) -> NDArray[np.float64]:  # pragma: no cover - abstract
+    def pack(cls, params: Any) -> NDArray[np.float64]:  # pragma: no cover - abstract
         raise NotImplementedError
 
     @classmethod
@@ -173,6 +174,11 @@ class Controller:
         th = math.nan if heading is None else float(heading)  # NaN: the design integrates
         self.kernels.sample(self.p, self.s, self.xc, float(t), y, th, True)
         return Command(float(self.s[S_V]), float(self.s[S_OMEGA]))
+
+    @property
+    def sample_time(self) -> float:
+        """The design's sample time (s): every design has one."""
+        return float(getattr(self.params, "sample_time"))  # noqa: B009
 
     @property
     def signals(self) -> dict[str, float]:

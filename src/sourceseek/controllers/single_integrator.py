@@ -239,9 +239,9 @@ class SingleIntegrator(Controller):
         p[P_WY] = params.dither_frequency * params.frequency_ratio
         return p
 
-    def step(
+    def step(  # type: ignore[override]
         self, t: float, measurement: float | None, heading: float | None = None
-    ) -> PointCommand:  # type: ignore[override]
+    ) -> PointCommand:
         """One sample; returns the velocity ``(vx, vy)`` of the point robot (m/s)."""
         super().step(t, measurement, 0.0 if heading is None else heading)
         return PointCommand(float(self.s[S_V]), float(self.s[S_OMEGA]))

@@ -142,7 +142,7 @@ class MeasurementSection(_Strict):
     """
 
     topic: str = "/light"
-    type: MeasurementType = "sensor_msgs/msg/Illuminance"
+    type: MeasurementType = "sensor_msgs/msg/Illuminance"  # type: ignore[valid-type]
     reliability: Reliability = "best_effort"
     scale: float = 1.0
     offset: float = 0.0
@@ -161,7 +161,7 @@ class PoseSection(_Strict):
     objective). ``topic: null`` runs without one (the design integrates its own turn rate)."""
 
     topic: str | None = "/odom"
-    type: PoseType = "nav_msgs/msg/Odometry"
+    type: PoseType = "nav_msgs/msg/Odometry"  # type: ignore[valid-type]
     reliability: Reliability = "best_effort"
 
 
@@ -169,7 +169,7 @@ class CommandSection(_Strict):
     """``command``: the velocity output."""
 
     topic: str = "/cmd_vel"
-    type: CommandType = "geometry_msgs/msg/Twist"
+    type: CommandType = "geometry_msgs/msg/Twist"  # type: ignore[valid-type]
     frame_id: str = "base_link"
 
 
@@ -225,7 +225,7 @@ class SeekConfig(_Strict):
 
     @property
     def sample_time(self) -> float:
-        return float(self.make_controller().params.sample_time)
+        return self.make_controller().sample_time
 
     def objective_field(self):
         return None if self.measurement.objective is None else self.measurement.objective.build()

@@ -67,6 +67,19 @@ class SeekNode(Node):
         restarted simulator) the next run goes to a new bag, ``<bag>-2``, ``<bag>-3``, ...
     """
 
+    # a run's state, set by _new_run
+    _t_start: float | None
+    _pending: float | None
+    _last_tick: float | None
+    _reading: float
+    _fresh_reading: bool
+    _fresh_pose: bool
+    _last_valid: float | None
+    _last_pose: float | None
+    _heading: float | None
+    _first_wait: bool
+    _last_stamp: dict[str, int]
+
     def __init__(
         self, config: SeekConfig, *, bag: str | Path | None = None, context: Any = None
     ) -> None:
@@ -83,7 +96,7 @@ class SeekNode(Node):
         )
         self.config = config
         self.controller = config.make_controller()
-        self.dt = float(self.controller.params.sample_time)
+        self.dt = self.controller.sample_time
         self.limits = config.robot.limits()
         self.objective = config.objective_field()
         self.offset = config.robot.sensor_offset
@@ -108,7 +121,7 @@ class SeekNode(Node):
             post_callback=self._on_clock_jump,
         )
         qos = QoSProfile(depth=config.qos_depth)
-        self._cmd_pub = self.create_publisher(self._cmd_type, config.command.topic, qos)
+        self._cmd_pub: Any = self.create_publisher(self._cmd_type, config.command.topic, qos)
         self._state_pub = self.create_publisher(Float64MultiArray, config.state_topic, qos)
         self.state_topic = self._state_pub.topic_name
         m = config.measurement
@@ -146,8 +159,8 @@ class SeekNode(Node):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _record(self, topic: str, msgtype: str, msg: Any) -> None:
-        if self._bag is not None:
+    def _record(self, topic: str | None, msgtype: str, msg: Any) -> None:
+        if self._bag is not None and topic is not None:
             self._bag.write_raw(
                 topic, msgtype, self.get_clock().now().nanoseconds, serialize_message(msg)
             )
@@ -271,7 +284,8 @@ class SeekNode(Node):
         )
         self._new_run()
         self._runs += 1
-        if self._bag is not None:  # a bag's stamps must not go back: a new bag per run
+        if self._bag is not None and self._bag_base is not None:  # a new bag per run: a bag's
+            # stamps must not go back
             self._bag.close()
             path = self._bag_base.with_name(f"{self._bag_base.name}-{self._runs}")
             try:
@@ -284,16 +298,16 @@ class SeekNode(Node):
     def _new_run(self) -> None:
         """No run yet (or forget the last one): the next reading (and pose) start the design
         afresh."""
-        self._t_start: float | None = None  # node time of the run's first step
-        self._pending: float | None = None  # a tick waiting for its reading
-        self._last_tick: float | None = None
+        self._t_start = None  # node time of the run's first step
+        self._pending = None  # a tick waiting for its reading
+        self._last_tick = None
         self._reading = math.nan  # latest reading (scaled), NaN if non-finite
         self._fresh_reading = self._fresh_pose = False
-        self._last_valid: float | None = None  # node time of the last finite reading
-        self._last_pose: float | None = None
-        self._heading: float | None = None
+        self._last_valid = None  # node time of the last finite reading
+        self._last_pose = None
+        self._heading = None
         self._first_wait = True
-        self._last_stamp: dict[str, int] = {}
+        self._last_stamp = {}
 
     def _unsafe(self, now: float) -> str | None:
         timeout = self.config.measurement_timeout

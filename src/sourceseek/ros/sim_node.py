@@ -129,7 +129,7 @@ class SimNode(Node):
         self.scenario = scenario
         self.robot = scenario.robot.build()
         self.field = scenario.field.build()
-        self.dt = float(ctrl.params.sample_time)
+        self.dt = ctrl.sample_time
         self.plant = SteppedPlant(
             self.field,
             self.robot,
@@ -162,7 +162,7 @@ class SimNode(Node):
         qos = QoSProfile(depth=10)
         self._clock_pub = self.create_publisher(Clock, "/clock", qos)
         self._meas_cls = message_class(self.measurement_type)
-        self._meas_pub = self.create_publisher(self._meas_cls, measurement_topic, qos)
+        self._meas_pub: Any = self.create_publisher(self._meas_cls, measurement_topic, qos)
         self._odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, qos)
         self._pose_pub = self.create_publisher(PoseStamped, POSE_TOPIC, qos)
         self._cmd_sub = self.create_subscription(
