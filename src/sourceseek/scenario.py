@@ -229,7 +229,7 @@ class Scenario(_Strict):
     clock: Literal["continuous", "sampled"] = "continuous"
     plant_step: float = Field(1e-3, ge=1e-6, le=1e-2, description="largest plant step, s")
     metric_radius: float = Field(DEFAULT_RADIUS, gt=0, description="radius of 'at the source', m")
-    seed: int = 0
+    seed: int = Field(0, ge=0, lt=2**63, description="the noise seed (and a family's draw)")
     field: FieldConfig
     robot: RobotConfig
     noise: NoiseConfig = NoiseConfig()

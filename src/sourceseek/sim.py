@@ -108,6 +108,8 @@ def simulate(
         raise ParameterError("simulate", "duration", duration, "a number > 0 (s)")
     if not (math.isfinite(plant_step) and 1e-6 <= plant_step <= 1e-2):
         raise ParameterError("simulate", "plant_step", plant_step, "a number in [1e-6, 0.01] s")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**63:
+        raise ParameterError("simulate", "seed", seed, "an integer in [0, 2**63)")
     if int(log_every) < 1:
         raise ParameterError("simulate", "log_every", log_every, "an integer >= 1")
     dt = controller.sample_time

@@ -178,6 +178,7 @@ class GekfDesignParams(GekfParams):
     sample_time: float = Field(
         0.01,
         gt=0,
+        le=10.0,
         description="[dt] GEKF/controller sample time, s",
         json_schema_extra={"symbol": "dt"},
     )

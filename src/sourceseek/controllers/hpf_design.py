@@ -35,7 +35,11 @@ class HpfParams(ParamsModel):
         json_schema_extra={"symbol": "h"},
     )
     sample_time: float = Field(
-        0.01, gt=0, description="[dt] controller sample time, s", json_schema_extra={"symbol": "dt"}
+        0.01,
+        gt=0,
+        le=10.0,
+        description="[dt] controller sample time, s",
+        json_schema_extra={"symbol": "dt"},
     )
     hpf_init: Literal["rest", "zero"] = Field(
         "rest", description="e(0) = y(0)/h (filter at rest) or e(0) = 0"
