@@ -116,13 +116,20 @@ def test_each_step_uses_its_own_tick_reading_or_is_a_dropout(ros_context):
         s = new_states(2)
         assert s[0][0] == 0.7 and s[-1][3] == 1.0
         assert any("no valid measurement for 0.56 s" in w for w in node.warnings)
+        # still quiet: the same stop is not warned about again at every tick (its seconds
+        # change, its kind does not)
+        n_warned = len(node.warnings)
+        for t in (1.25, 1.35, 1.45, 1.55):
+            clock(t)
+        assert len(node.warnings) == n_warned
+        assert all(x[3] == 1.0 for x in new_states(4))  # and every tick is a stop
         # the clock jumps back (a restarted simulator): the design starts afresh, and the
         # first tick uses the reading that came after the jump
         clock(0.05)
         reading(0.40)
         clock(0.15)
         assert new_states(1) == [(0.0, pytest_approx(0.40), 0.0, 0.0)]
-        assert any("clock jumped back by 1.100 s" in w for w in node.warnings)
+        assert any("clock jumped back by 1.500 s" in w for w in node.warnings)
     finally:
         ex.shutdown()
         node.destroy_node()

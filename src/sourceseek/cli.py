@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from functools import partial
 from pathlib import Path
@@ -435,7 +436,21 @@ def ros_sim(
     from .ros import require
 
     try:
+        for name, value, ok in (
+            ("--wait", wait, wait >= 0),
+            ("--stop-within", stop_within, stop_within is None or stop_within > 0),
+            ("--rate", rate, rate is None or rate > 0),
+            ("--duration", duration, duration is None or duration > 0),
+        ):
+            if not (ok and (value is None or math.isfinite(value))):
+                raise SourceseekError(
+                    f"{name} must be a finite number > 0 (>= 0 for --wait); got {value}"
+                )
         sc = load_scenario(scenario)
+        if summary is not None:
+            check_file(summary, "--summary")
+        if bag is not None:
+            check_new_folder(bag, "--bag")
         require()
     except SourceseekError as exc:
         _fail(exc)

@@ -17,6 +17,7 @@ zero Twist goes out on disable, SIGINT, SIGTERM and node destruction.
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections import deque
 from pathlib import Path
@@ -107,6 +108,7 @@ class SeekNode(Node):
         self.enabled = config.start_enabled
         self._reading_wall = math.nan  # perf_counter at the latest reading's receipt
         self._safety: str | None = None
+        self._safety_kind: str | None = None
         self._last_warn = -math.inf
         self._new_run()
         self._cmd_type = message_class(config.command.type)
@@ -269,7 +271,7 @@ class SeekNode(Node):
             return
         if self._safety is not None:
             self._note(f"valid data again: {self.controller.name} resumes", warn=False)
-            self._safety = None
+            self._safety = self._safety_kind = None
         if self._ready() or self.config.wait_fraction == 0.0:
             self._step(now)
         else:
@@ -417,10 +419,14 @@ class SeekNode(Node):
     def _safe_stop(self, reason: str) -> None:
         self.publish_zero()
         now = self._now()
-        if reason != self._safety or now - self._last_warn >= WARN_EVERY:
+        # once per kind of stop (its numbers aside: "no valid measurement for 0.51 s" and
+        # "... 0.62 s" are one state), then a reminder every WARN_EVERY s
+        kind = re.sub(r"[0-9.]+", "#", reason)
+        if kind != self._safety_kind or now - self._last_warn >= WARN_EVERY:
             self._note(reason)
             self._last_warn = now
         self._safety = reason
+        self._safety_kind = kind
         t = math.nan if self._t_start is None else now - self._t_start
         self._publish_state(t, None, 0.0, 0.0, dropout=True, latency=math.nan)
 
