@@ -128,11 +128,14 @@ def test_bags_hold_the_expected_topics_and_counts(ros_run):
         # the simulator closes); the last run's bag ends with the shutdown's two zeros
         steps = len(seek["/sourceseek_seek/state"])
         assert n - 1 <= steps <= n
+        # and, where the simulator stopped for more than the watchdog's second of wall time
+        # before the next one started (or the shutdown came), the watchdog's one zero
         zeros = 2 if k == "2" else 0
-        assert len(seek["/cmd_vel"]) == steps + zeros
+        extra = len(seek["/cmd_vel"]) - steps
+        assert extra in (zeros, zeros + 1)
         assert all(
             (m.linear.x, m.angular.z) == (0.0, 0.0)
-            for _, m in seek["/cmd_vel"][len(seek["/cmd_vel"]) - zeros :]
+            for _, m in seek["/cmd_vel"][len(seek["/cmd_vel"]) - extra :]
         )
         counts = {t: len(v) for t, v in sim.items()}
         assert n - 1 <= counts.pop("/cmd_vel") <= steps

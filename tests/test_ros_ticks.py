@@ -143,3 +143,52 @@ class pytest_approx(float):
         return isinstance(other, float) and abs(other - float(self)) < 1e-6
 
     __hash__ = float.__hash__
+
+
+def test_a_frozen_clock_stops_the_robot_on_wall_time(ros_context):
+    import time
+
+    from geometry_msgs.msg import Twist
+
+    cfg = parse_seek_config(
+        {
+            "node_name": "watchdog_under_test",
+            "use_sim_time": True,
+            "watchdog_timeout": 0.3,
+            "controller": {"scenario": "tb3-light"},
+            "measurement": {
+                "topic": "/wd_light",
+                "type": "std_msgs/msg/Float32",
+                "reliability": "reliable",
+            },
+            "pose": {"topic": None},
+            "command": {"topic": "/wd_cmd"},
+        }
+    )
+    node = SeekNode(cfg, context=ros_context)
+    driver = rclpy.create_node("wd_driver", context=ros_context)
+    clock_pub = driver.create_publisher(Clock, "/clock", 10)
+    light = driver.create_publisher(Float32, "/wd_light", 10)
+    cmds: list[tuple[float, float]] = []
+    driver.create_subscription(
+        Twist, "/wd_cmd", lambda m: cmds.append((m.linear.x, m.angular.z)), 10
+    )
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    ex.add_node(driver)
+    try:
+        assert spin_for(ex, 10.0, lambda: clock_pub.get_subscription_count() > 0)
+        for k in range(1, 30):  # a simulator that runs, then dies (the clock stops at 2.95 s)
+            light.publish(Float32(data=0.3 + 0.01 * k))
+            clock_pub.publish(Clock(clock=ros_time(0.05 + 0.1 * k)))
+            spin_for(ex, 0.02)
+        assert spin_for(ex, 5.0, lambda: any(v != 0.0 for v, _ in cmds))
+        t0 = time.monotonic()
+        assert spin_for(ex, 5.0, lambda: any("no clock progress" in w for w in node.warnings))
+        assert time.monotonic() - t0 < 2.0
+        # the last command standing is a stop
+        assert spin_for(ex, 2.0, lambda: cmds[-1] == (0.0, 0.0)), cmds[-3:]
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        driver.destroy_node()

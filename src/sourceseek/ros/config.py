@@ -184,7 +184,14 @@ class SeekConfig(_Strict):
     command: CommandSection = CommandSection()
     state_topic: str = "~/state"
     measurement_timeout: float = Field(
-        0.5, gt=0, description="s without a valid reading before the robot is stopped"
+        0.5, gt=0, le=60, description="s without a valid reading before the robot is stopped"
+    )
+    watchdog_timeout: float = Field(
+        1.0,
+        gt=0,
+        le=60,
+        description="s of wall time without a tick (the node's clock stood still: under sim "
+        "time, a simulator that died) before the robot is stopped",
     )
     wait_fraction: float = Field(
         0.5,

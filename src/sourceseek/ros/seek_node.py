@@ -24,7 +24,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rclpy.clock import JumpThreshold
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -115,6 +116,15 @@ class SeekNode(Node):
 
         # the timer first: under sim time it is then aligned with the clock's first ticks
         self._timer = self.create_timer(self.dt, self._on_tick)
+        # the watchdog runs on the wall clock: under sim time a simulator that dies freezes the
+        # node's clock, so no tick and no data timeout would ever stop the robot
+        self._tick_wall: float | None = None  # armed by the first tick
+        self._watchdog_tripped = False
+        self._watchdog = self.create_timer(
+            min(0.1, config.watchdog_timeout / 2),
+            self._on_watchdog,
+            clock=RosClock(clock_type=ClockType.STEADY_TIME),
+        )
         # a clock that jumps back (a restarted simulator, a bag played again) starts a new run
         self._jump_handler = self.get_clock().create_jump_callback(
             JumpThreshold(
@@ -237,7 +247,25 @@ class SeekNode(Node):
             self._step(t)
 
     # -- the control step ----------
+    def _on_watchdog(self) -> None:
+        """No tick (the node's clock stood still) for ``watchdog_timeout`` s of wall time: a
+        zero Twist, once, with a warning; the ticks lift it when the clock moves again."""
+        if self._tick_wall is None:
+            return
+        idle = time.monotonic() - self._tick_wall
+        if self.enabled and idle > self.config.watchdog_timeout and not self._watchdog_tripped:
+            self._watchdog_tripped = True
+            self.publish_zero()
+            self._note(
+                f"no clock progress for {idle:.2f} s of wall time (the simulator or the clock "
+                "source is gone?): robot stopped until the clock moves again"
+            )
+
     def _on_tick(self) -> None:
+        self._tick_wall = time.monotonic()
+        if self._watchdog_tripped:
+            self._watchdog_tripped = False
+            self._note("the clock moves again", warn=False)
         now = self._now()
         if self._last_tick is not None and now - self._last_tick > 1.5 * self.dt:
             # the executor fell behind (an overloaded computer): samples were skipped
@@ -451,6 +479,7 @@ class SeekNode(Node):
     def on_stop(self) -> None:
         """The process is ending (SIGINT, SIGTERM): no more steps, and stop the robot."""
         self._timer.cancel()
+        self._watchdog.cancel()
         self.enabled = False
         self._pending = None
         self.publish_zero()
