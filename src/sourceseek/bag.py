@@ -9,6 +9,8 @@ in Foxglove, PlotJuggler or ``ros2 bag``.
 from __future__ import annotations
 
 import math
+import os
+import time
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -23,6 +25,9 @@ MEASUREMENT_TOPIC = "/light"
 ODOM_TOPIC = "/odom"
 POSE_TOPIC = "/sim/pose"
 STATE_TOPIC = "/sourceseek_seek/state"
+# The file on disk is brought up to date at least this often (s of wall time): after a crash
+# (kill -9, power) at most this much of a bag is lost, and `sourceseek bag reindex` recovers it.
+FLUSH_EVERY = 1.0
 
 
 def _typestore():
@@ -56,6 +61,7 @@ class BagWriter:
         self._writer.open()
         self._connections: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
+        self._flushed = time.monotonic()
 
     def _connection(self, topic: str, msgtype: str):
         conn = self._connections.get(topic)
@@ -70,6 +76,21 @@ class BagWriter:
         gives)."""
         self._writer.write(self._connection(topic, msgtype), int(stamp_ns), data)
         self.counts[topic] += 1
+        if time.monotonic() - self._flushed >= FLUSH_EVERY:
+            self.flush()
+
+    def flush(self) -> None:
+        """Close the pending MCAP chunk and push the file to disk, so that a crash loses only
+        what came after (the chunk is the unit an MCAP reader recovers)."""
+        self._flushed = time.monotonic()
+        storage = getattr(self._writer, "storage", None)
+        chunk = getattr(storage, "chunk", None)
+        if storage is None or chunk is None or not hasattr(storage, "close_chunk"):
+            return  # another storage than rosbags' MCAP writer: its own buffering applies
+        if chunk.bio.tell():
+            storage.close_chunk()
+        storage.bio.flush()
+        os.fsync(storage.bio.fileno())
 
     def write(self, topic: str, msgtype: str, stamp_ns: int, msg: Any) -> None:
         """Append one ``rosbags`` message object."""
@@ -90,6 +111,36 @@ class BagWriter:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+def reindex_bag(path: str | Path, out: str | Path) -> dict[str, int]:
+    """Recover a bag whose writer was killed (no MCAP summary, no ``metadata.yaml``): every
+    message in its complete chunks is written to a new, complete bag at ``out`` (the original
+    is left as it is). Returns the message count per topic."""
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    path = Path(path)
+    files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
+    if not files or not files[0].is_file():
+        raise SourceseekError(f"no .mcap file in {str(path)!r}")
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, str]] = {}
+    with BagWriter(out) as bag, files[0].open("rb") as fh:
+        try:
+            for rec in StreamReader(fh).records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec.name
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = (rec.topic, schemas.get(rec.schema_id, ""))
+                elif isinstance(rec, Message) and rec.channel_id in channels:
+                    topic, msgtype = channels[rec.channel_id]
+                    bag.write_raw(topic, msgtype, rec.log_time, bytes(rec.data))
+        except (McapError, EOFError, ValueError, OSError):
+            pass  # the crash cut the file here: everything before is recovered
+        counts = dict(bag.counts)
+    return counts
 
 
 def read_bag(path: str | Path) -> dict[str, list[tuple[int, Any]]]:

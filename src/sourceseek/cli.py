@@ -349,6 +349,34 @@ def reproduce(out: Annotated[Path, typer.Option(help="output folder")] = Path("o
     console.print(f"report: {path}")
 
 
+bag_app = typer.Typer(no_args_is_help=True, help="rosbag2 (MCAP) logs.")
+app.add_typer(bag_app, name="bag")
+
+
+@bag_app.command("reindex")
+def bag_reindex(
+    bag: Annotated[Path, typer.Argument(help="the bag folder (or its .mcap file)")],
+    out: Annotated[
+        Path | None, typer.Option(help="the recovered bag's folder (default: BAG-reindexed)")
+    ] = None,
+) -> None:
+    """Recover a bag whose writer was killed: every message on disk into a new, complete bag
+    (the original is left as it is)."""
+    from .bag import reindex_bag
+
+    target = out or bag.with_name(f"{bag.name}-reindexed")
+    try:
+        check_new_folder(target, "--out")
+        counts = reindex_bag(bag, target)
+    except SourceseekError as exc:
+        _fail(exc)
+    console.print(
+        f"bag: {target} ({sum(counts.values())} messages: "
+        + ", ".join(f"{t} {n}" for t, n in sorted(counts.items()))
+        + ")"
+    )
+
+
 ros_app = typer.Typer(
     no_args_is_help=True,
     help="ROS 2 nodes: the controller for a real robot, "
