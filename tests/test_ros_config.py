@@ -186,3 +186,20 @@ def test_binary_and_deeply_nested_scenario_files_are_exit_2(tmp_path):
     for path, needle in ((binary, "not UTF-8 text"), (deep, "nested too deeply")):
         res = CliRunner().invoke(app, ["run", str(path), "--no-plot"])
         assert res.exit_code == 2 and needle in " ".join(res.output.split())
+
+
+@pytest.mark.parametrize(
+    ("data", "needle"),
+    [
+        ({"qos_depth": 2**70}, "qos_depth"),
+        ({1: 2}, "key 1 is not text"),
+        ({"node_name": "bad name!"}, "not a valid ROS 2 node name"),
+        ({"command": {"topic": "no spaces"}}, "not a valid ROS 2 topic name"),
+        ({"measurement": {"topic": "//x"}}, "not a valid ROS 2 topic name"),
+        ({"measurement_timeout": float("inf")}, "measurement_timeout"),
+        ({"measurement": {"offset": float("nan")}}, "measurement.offset"),
+    ],
+)
+def test_bad_node_settings_fail_naming_them(data, needle):
+    with pytest.raises(ConfigError, match=needle):
+        parse_seek_config(data, "t.yaml")

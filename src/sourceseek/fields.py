@@ -228,12 +228,16 @@ class Field(ABC):
         return False
 
     def kernel_spec(self) -> NDArray[np.float64]:
-        """Flat spec array for :func:`field_value_kernel`."""
-        comps = self.components()
-        out = [float(len(comps))]
-        for c in comps:
-            out.extend(c.flat())
-        return np.array(out)
+        """Flat spec array for :func:`field_value_kernel` (built once: a field does not change,
+        and a large map's spec is millions of numbers)."""
+        spec = self.__dict__.get("_spec")
+        if spec is None:
+            comps = self.components()
+            out = [float(len(comps))]
+            for c in comps:
+                out.extend(c.flat())
+            spec = self.__dict__["_spec"] = np.array(out)
+        return spec
 
     @abstractmethod
     def components(self) -> list[Component]:

@@ -12,11 +12,13 @@ parameters and robot as the starting point, which ``controller.params`` and ``ro
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Annotated, Any, Literal
 
 from pydantic import (
+    AfterValidator,
     BeforeValidator,
     Field,
     ValidationError,
@@ -69,6 +71,26 @@ Reliability = Literal["best_effort", "reliable"]
 MeasurementType = _message_type(MEASUREMENT_TYPES, "measurement")
 PoseType = _message_type(POSE_TYPES, "pose")
 CommandType = _message_type(COMMAND_TYPES, "command")
+
+
+# ROS 2 names (rcl's rules, simplified): a node name is one token; a topic is tokens joined by
+# "/", optionally absolute ("/x") or private ("~/x")
+_TOKEN = r"[A-Za-z_][A-Za-z0-9_]*"
+_NODE_RE = re.compile(rf"{_TOKEN}")
+_TOPIC_RE = re.compile(rf"(~/|/)?{_TOKEN}(/{_TOKEN})*")
+
+
+def _ros_name(value: str, pattern: re.Pattern, what: str) -> str:
+    if not pattern.fullmatch(value):
+        raise ValueError(
+            f"{value!r} is not a valid ROS 2 {what} (letters, digits and '_', not starting "
+            "with a digit" + (", joined by '/'" if what == "topic name" else "") + ")"
+        )
+    return value
+
+
+TopicName = Annotated[str, AfterValidator(lambda v: _ros_name(v, _TOPIC_RE, "topic name"))]
+NodeName = Annotated[str, AfterValidator(lambda v: _ros_name(v, _NODE_RE, "node name"))]
 
 
 class _Strict(StrictModel):
@@ -141,7 +163,7 @@ class MeasurementSection(_Strict):
     sensor's position from the pose topic, as in the paper's motion-capture experiment.
     """
 
-    topic: str = "/light"
+    topic: TopicName = "/light"
     type: MeasurementType = "sensor_msgs/msg/Illuminance"  # type: ignore[valid-type]
     reliability: Reliability = "best_effort"
     scale: float = 1.0
@@ -160,7 +182,7 @@ class PoseSection(_Strict):
     """``pose``: the robot's pose (the heading for the design; the position for a known
     objective). ``topic: null`` runs without one (the design integrates its own turn rate)."""
 
-    topic: str | None = "/odom"
+    topic: TopicName | None = "/odom"
     type: PoseType = "nav_msgs/msg/Odometry"  # type: ignore[valid-type]
     reliability: Reliability = "best_effort"
 
@@ -168,7 +190,7 @@ class PoseSection(_Strict):
 class CommandSection(_Strict):
     """``command``: the velocity output."""
 
-    topic: str = "/cmd_vel"
+    topic: TopicName = "/cmd_vel"
     type: CommandType = "geometry_msgs/msg/Twist"  # type: ignore[valid-type]
     frame_id: str = "base_link"
 
@@ -176,13 +198,13 @@ class CommandSection(_Strict):
 class SeekConfig(_Strict):
     """Everything the controller node needs (see ``examples/ros/*.yaml``)."""
 
-    node_name: str = "sourceseek_seek"
+    node_name: NodeName = "sourceseek_seek"
     controller: ControllerSection = ControllerSection()
     robot: RobotSection = RobotSection()
     measurement: MeasurementSection = MeasurementSection()
     pose: PoseSection = PoseSection()
     command: CommandSection = CommandSection()
-    state_topic: str = "~/state"
+    state_topic: TopicName = "~/state"
     measurement_timeout: float = Field(
         0.5, gt=0, le=60, description="s without a valid reading before the robot is stopped"
     )
@@ -203,7 +225,7 @@ class SeekConfig(_Strict):
     )
     use_sim_time: bool = False
     start_enabled: bool = True
-    qos_depth: int = Field(10, ge=1)
+    qos_depth: int = Field(10, ge=1, le=10000)
 
     @model_validator(mode="after")
     def _consistent(self) -> SeekConfig:
@@ -250,6 +272,18 @@ def _unwrap_ros_parameters(data: Any) -> Any:
     return data
 
 
+def _non_text_key(data: Any) -> Any:
+    """The first key, at any depth, that is not a string (YAML allows ``1: 2``)."""
+    if isinstance(data, dict):
+        for k, v in data.items():
+            if not isinstance(k, str):
+                return k
+            bad = _non_text_key(v)
+            if bad is not None:
+                return bad
+    return None
+
+
 def parse_seek_config(data: Any, source: str = "<data>") -> SeekConfig:
     """Validate a parameter set given as a dict (e.g. parsed YAML)."""
     data = _unwrap_ros_parameters(data)
@@ -257,6 +291,9 @@ def parse_seek_config(data: Any, source: str = "<data>") -> SeekConfig:
         raise ConfigError(
             f"parameter file {source}: expected a mapping of keys, got {type(data).__name__}"
         )
+    bad = _non_text_key(data)
+    if bad is not None:
+        raise ConfigError(f"parameter file {source}: key {bad!r} is not text (keys are names)")
     try:
         return SeekConfig(**data)
     except ValidationError as exc:
