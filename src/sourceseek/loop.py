@@ -15,8 +15,27 @@ import numpy as np
 from ._jit import inline_kernel, kernel, loop_kernel
 from .fields import field_value_kernel
 from .kernels import S_OMEGA, S_V, XC_SIZE
-from .robots import PATH, THETA, X, Y, advance_held, drive_command, unicycle_rhs
-from .sensors import sense
+from .robots import (
+    PATH,
+    R_DIFF,
+    R_DRIFT,
+    R_HEAD_STD,
+    R_LAG,
+    R_OFFSET,
+    R_QUANT,
+    R_RADIUS,
+    R_SEP,
+    R_VMAX,
+    R_WMAX,
+    ROBOT_CONFIG,
+    THETA,
+    X,
+    Y,
+    advance_held,
+    drive_command,
+    unicycle_rhs,
+)
+from .sensors import S_DELAY, S_MAX, S_MIN, S_PERIOD, S_POS_STD, S_QUANT, SENSOR_CONFIG, sense
 
 # Logged by the loop for every design: time, plant state, applied command (after the robot's
 # limits), true field value, the controller's command, how many samples each limit of the
@@ -82,9 +101,9 @@ def _axpy(a, x, y):
 
 # Indices into the loop's settings array (see loop_config).
 (C_T0, C_N, C_DT, C_NSUB, C_CONT, C_LOGEVERY, C_HOLO, C_LOGCTRL) = range(8)
-C_ROBOT = 8  # Robot.kernel_config(): 10 entries
-C_SENSOR = 18  # SensorModel.kernel_config(): 6 entries
-N_CFG = 24
+C_ROBOT = 8  # Robot.kernel_config(): robots.ROBOT_CONFIG
+C_SENSOR = C_ROBOT + len(ROBOT_CONFIG)  # SensorModel.kernel_config(): sensors.SENSOR_CONFIG
+N_CFG = C_SENSOR + len(SENSOR_CONFIG)
 
 
 @loop_kernel
@@ -103,12 +122,11 @@ def closed_loop(
     t0, n_samples, dt, n_sub = cfg[C_T0], int(cfg[C_N]), cfg[C_DT], int(cfg[C_NSUB])
     continuous, log_every, holo = cfg[C_CONT] > 0.0, int(cfg[C_LOGEVERY]), cfg[C_HOLO] > 0.0
     n_log = n_log if cfg[C_LOGCTRL] > 0.0 else 0  # batches keeping only metrics skip the log
-    rb = C_ROBOT
-    offset, diff = cfg[rb + 0], cfg[rb + 1] > 0.0
-    tau, head_std, drift = cfg[rb + 7], cfg[rb + 8], cfg[rb + 9]
-    sb = C_SENSOR
-    s_quant, s_min, s_max = cfg[sb + 0], cfg[sb + 1], cfg[sb + 2]
-    delay, period, pos_std = int(cfg[sb + 3]), int(cfg[sb + 4]), cfg[sb + 5]
+    rb, sb = C_ROBOT, C_SENSOR
+    offset, diff = cfg[rb + R_OFFSET], cfg[rb + R_DIFF] > 0.0
+    tau, head_std, drift = cfg[rb + R_LAG], cfg[rb + R_HEAD_STD], cfg[rb + R_DRIFT]
+    s_quant, s_min, s_max = cfg[sb + S_QUANT], cfg[sb + S_MIN], cfg[sb + S_MAX]
+    delay, period, pos_std = int(cfg[sb + S_DELAY]), int(cfg[sb + S_PERIOD]), cfg[sb + S_POS_STD]
     ring = np.full(delay + 1, np.nan)  # readings waiting out the sensor's delay
     n_read = 0
     s = np.zeros(n_state)
@@ -161,7 +179,13 @@ def closed_loop(
         v, w = v_cmd, w_cmd
         if diff:
             v, w, lv, lw, lwh, tr = drive_command(
-                v_cmd, w_cmd, cfg[rb + 2], cfg[rb + 3], cfg[rb + 4], cfg[rb + 5], cfg[rb + 6]
+                v_cmd,
+                w_cmd,
+                cfg[rb + R_RADIUS],
+                cfg[rb + R_SEP],
+                cfg[rb + R_VMAX],
+                cfg[rb + R_WMAX],
+                cfg[rb + R_QUANT],
             )
             n_lim_v += lv
             n_lim_w += lw

@@ -17,8 +17,23 @@ import numpy as np
 
 from .errors import ParameterError
 from .fields import Field
-from .robots import PATH, THETA, DifferentialDrive, Unicycle, X, Y, advance_held, drive_command
-from .sensors import MeasurementNoise, SensorModel, sense
+from .robots import (
+    PATH,
+    R_DRIFT,
+    R_HEAD_STD,
+    R_LAG,
+    R_OFFSET,
+    R_QUANT,
+    R_RADIUS,
+    THETA,
+    DifferentialDrive,
+    Unicycle,
+    X,
+    Y,
+    advance_held,
+    drive_command,
+)
+from .sensors import S_DELAY, MeasurementNoise, SensorModel, sense
 from .sim import draw_noise, fine_substeps
 
 
@@ -81,7 +96,7 @@ class SteppedPlant:
         self._noise = draw_noise(
             noise or MeasurementNoise(), self.sensor, robot, self.n_samples + 1, seed
         )
-        tau = self._cfg[7]
+        tau = self._cfg[R_LAG]
         self._lag = math.exp(-self.dt / self.n_sub / tau) if tau > 0 else 0.0
         self.reset()
 
@@ -91,7 +106,7 @@ class SteppedPlant:
         self.state = np.array([self.robot.start[0], self.robot.start[1], self.robot.heading, 0.0])
         self.wheels = (0.0, 0.0)  # actual body speeds behind the actuator lag
         self.applied = (0.0, 0.0)  # the command the driver let through, last sample
-        self._ring = np.full(int(self._sensor_cfg[3]) + 1, np.nan)
+        self._ring = np.full(int(self._sensor_cfg[S_DELAY]) + 1, np.nan)
         self._n_read = 0
 
     @property
@@ -125,7 +140,7 @@ class SteppedPlant:
                     y,
                     th,
                     t,
-                    self._cfg[0],
+                    self._cfg[R_OFFSET],
                     pos_std,
                     nz[1],
                     nz[2],
@@ -138,7 +153,7 @@ class SteppedPlant:
                 )
             )
             self._n_read += 1
-        heading = th + self._cfg[8] * nz[3] + self._cfg[9] * t
+        heading = th + self._cfg[R_HEAD_STD] * nz[3] + self._cfg[R_DRIFT] * t
         return Reading(k, t, value, (x, y, th), float(heading))
 
     def apply(self, v: float, omega: float) -> None:
@@ -147,7 +162,7 @@ class SteppedPlant:
         v = float(v) if math.isfinite(v) else 0.0
         omega = float(omega) if math.isfinite(omega) else 0.0
         if isinstance(self.robot, DifferentialDrive):
-            r, sep, vmax, wmax, quant = self._cfg[2:7]
+            r, sep, vmax, wmax, quant = self._cfg[R_RADIUS : R_QUANT + 1]
             v, omega = drive_command(v, omega, r, sep, vmax, wmax, quant)[:2]
         self.applied = (v, omega)
         x, y, th, path = self.state
@@ -163,7 +178,7 @@ class SteppedPlant:
             self.dt / self.n_sub,
             self.n_sub,
             self._lag,
-            self._cfg[7] > 0.0,
+            self._cfg[R_LAG] > 0.0,
         )
         self.state[:] = (x, y, th, path)
         self.wheels = (va, wa)

@@ -17,6 +17,22 @@ from .errors import ParameterError
 
 N_PLANT = 4
 X, Y, THETA, PATH = range(N_PLANT)
+# A robot's settings as the compiled loop reads them (``kernel_config()``), by name.
+ROBOT_CONFIG = (
+    "sensor_offset",
+    "differential",
+    "wheel_radius",
+    "wheel_separation",
+    "max_linear",
+    "max_angular",
+    "quantisation",
+    "actuator_lag",
+    "heading_noise",
+    "odometry_drift",
+)
+(R_OFFSET, R_DIFF, R_RADIUS, R_SEP, R_VMAX, R_WMAX, R_QUANT, R_LAG, R_HEAD_STD, R_DRIFT) = range(
+    len(ROBOT_CONFIG)
+)
 
 
 @inline_kernel
@@ -196,8 +212,7 @@ class Unicycle:
         return True
 
     def kernel_config(self) -> NDArray[np.float64]:
-        """``[sensor_offset, differential, r, L, v_max, omega_max, quant, lag, heading_std,
-        drift]`` for the compiled loop."""
+        """The settings named by ``ROBOT_CONFIG``, in its order, for the compiled loop."""
         return np.array([self.sensor_offset, 0.0, 1.0, 1.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
 
     @property

@@ -20,6 +20,10 @@ from ._jit import inline_kernel, kernel
 from .errors import ParameterError
 from .fields import field_value_kernel
 
+# A sensor's settings as the compiled loop reads them (``kernel_config()``), by name.
+SENSOR_CONFIG = ("quantisation", "range_min", "range_max", "delay", "period", "position_noise")
+S_QUANT, S_MIN, S_MAX, S_DELAY, S_PERIOD, S_POS_STD = range(len(SENSOR_CONFIG))
+
 
 @dataclass(frozen=True)
 class MeasurementNoise:
@@ -172,7 +176,7 @@ class SensorModel:
         return int(round(n))
 
     def kernel_config(self, controller_sample_time: float) -> NDArray[np.float64]:
-        """``[quant, min, max, delay, period, position_noise]`` for the compiled loop."""
+        """The settings named by ``SENSOR_CONFIG``, in its order, for the compiled loop."""
         return np.array(
             [
                 self.quantisation,

@@ -29,7 +29,7 @@ from .errors import ParameterError
 from .fields import Field
 from .loop import BASE_SIGNALS, N_BASE, loop_config
 from .results import RunResult
-from .robots import Unicycle
+from .robots import R_HEAD_STD, R_OFFSET, Unicycle
 from .runners import runner_for
 from .sensors import MeasurementNoise, SensorModel
 
@@ -56,7 +56,7 @@ def draw_noise(
     out[:, 0] = noise.draw(rng, n)
     if sensor.position_noise > 0:
         out[:, 1:3] = rng.standard_normal((n, 2))
-    if robot.kernel_config()[8] > 0:
+    if robot.kernel_config()[R_HEAD_STD] > 0:
         out[:, 3] = rng.standard_normal(n)
     return out
 
@@ -165,7 +165,7 @@ def simulate(
     start = np.array([robot.start[0], robot.start[1], robot.heading, 0.0])
     robot_cfg = robot.kernel_config()
     if holonomic:
-        robot_cfg[0] = 0.0  # a point has no "ahead"
+        robot_cfg[R_OFFSET] = 0.0  # a point has no "ahead"
     cfg = loop_config(
         0.0,
         n_samples,
