@@ -17,8 +17,8 @@ from rich.table import Table
 from .controllers import REGISTRY
 from .errors import SourceseekError
 from .output import check_file, check_folder, check_new_folder, write_text
-from .results import RunResult
 from .scenario import builtin_names, load_scenario, run_scenario
+from .tables import benchmark_table, metrics_table, stats_table
 
 app = typer.Typer(
     add_completion=False,
@@ -60,38 +60,6 @@ def show(scenario: Annotated[str, typer.Argument(help="built-in name or TOML pat
     except SourceseekError as exc:
         _fail(exc)
     typer.echo(sc.to_toml(), nl=False)
-
-
-def metrics_table(runs: list[RunResult], title: str) -> Table:
-    t = Table(title=title, title_justify="left")
-    for col in (
-        "controller",
-        "time to source (s)",
-        "stop (s)",
-        "final dist (m)",
-        "residual (m)",
-        "path (m)",
-        "reached",
-        "stopped",
-    ):
-        t.add_column(col, justify="right" if col != "controller" else "left")
-
-    def f(x: float | None, d: int = 2) -> str:
-        return "-" if x is None else f"{x:.{d}f}"
-
-    for r in runs:
-        m = r.metrics
-        t.add_row(
-            r.controller,
-            f(m.time_to_source_s),
-            f(m.stop_time_s),
-            f"{m.final_distance_m:.4f}",
-            f"{m.residual_oscillation_m:.4f}",
-            f(m.path_length_m, 1),
-            "yes" if m.reached else "no",
-            "yes" if m.stopped else "no",
-        )
-    return t
 
 
 @app.command()
@@ -168,35 +136,6 @@ def run(
             console.print(f"animation: {gif}")
 
 
-def stats_table(cmp, title: str) -> Table:
-    from .batch import METRIC_FIELDS
-
-    t = Table(title=title, title_justify="left")
-    t.add_column("controller")
-    t.add_column("reach", justify="right")
-    t.add_column("stop", justify="right")
-    heads = {
-        "time_to_source_s": "time to source (s)",
-        "final_distance_m": "final dist (m)",
-        "stop_time_s": "stop (s)",
-        "residual_oscillation_m": "residual (m)",
-        "path_length_m": "path (m)",
-    }
-    for m in METRIC_FIELDS:
-        t.add_column(f"{heads.get(m, m)}\nmedian [IQR]", justify="right")
-    for name, row in cmp.stats.items():
-        cells = []
-        for m in METRIC_FIELDS:
-            st = row[m]
-            if st.median is None:
-                cells.append("-")
-            else:
-                d = 1 if m in ("time_to_source_s", "stop_time_s", "path_length_m") else 4
-                cells.append(f"{st.median:.{d}f} [{st.q1:.{d}f}, {st.q3:.{d}f}]")
-        t.add_row(name, f"{row['reach_rate']:.0%}", f"{row['stop_rate']:.0%}", *cells)
-    return t
-
-
 @app.command()
 def compare(
     scenario: Annotated[str, typer.Argument(help="built-in name or TOML path")],
@@ -249,40 +188,6 @@ def _check_outputs(out: Path, no_plot: bool, json_file: Path | None) -> None:
         check_folder(out, "--out")
     if json_file is not None:
         check_file(json_file, "--json")
-
-
-def benchmark_table(stats, title: str) -> Table:
-    """One row per family and design: the suite's figures."""
-    t = Table(title=title, title_justify="left")
-    for col in (
-        "family",
-        "design",
-        "runs",
-        "reach",
-        "stop",
-        "false stop",
-        "time / bound\n(median)",
-        "time to source\n(median, s)",
-        "final dist\n(median, m)",
-    ):
-        t.add_column(col, justify="left" if col in ("family", "design") else "right")
-
-    def f(x: float | None) -> str:
-        return "-" if x is None else f"{x:.1f}"
-
-    for st in stats:
-        t.add_row(
-            st.family,
-            st.design,
-            str(st.runs),
-            f"{st.reach_rate:.0%}",
-            f"{st.stop_rate:.0%}",
-            f"{st.false_stop_rate:.0%}",
-            f(st.median_time_ratio),
-            f(st.median_time_to_source_s),
-            f"{st.median_final_distance_m:.3f}",
-        )
-    return t
 
 
 @app.command()

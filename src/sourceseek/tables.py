@@ -1,0 +1,107 @@
+"""The tables the command line prints (rich): one run's metrics, a comparison's statistics,
+a benchmark's figures per family and design."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.table import Table
+
+from .results import RunResult
+
+
+def metrics_table(runs: list[RunResult], title: str) -> Table:
+    """One row per run: the metrics of ``run``."""
+    t = Table(title=title, title_justify="left")
+    for col in (
+        "controller",
+        "time to source (s)",
+        "stop (s)",
+        "final dist (m)",
+        "residual (m)",
+        "path (m)",
+        "reached",
+        "stopped",
+    ):
+        t.add_column(col, justify="right" if col != "controller" else "left")
+
+    def f(x: float | None, d: int = 2) -> str:
+        return "-" if x is None else f"{x:.{d}f}"
+
+    for r in runs:
+        m = r.metrics
+        t.add_row(
+            r.controller,
+            f(m.time_to_source_s),
+            f(m.stop_time_s),
+            f"{m.final_distance_m:.4f}",
+            f"{m.residual_oscillation_m:.4f}",
+            f(m.path_length_m, 1),
+            "yes" if m.reached else "no",
+            "yes" if m.stopped else "no",
+        )
+    return t
+
+
+def stats_table(cmp: Any, title: str) -> Table:
+    """One row per design of a comparison: reach and stop rates, median [IQR] of each metric."""
+    from .batch import METRIC_FIELDS
+
+    t = Table(title=title, title_justify="left")
+    t.add_column("controller")
+    t.add_column("reach", justify="right")
+    t.add_column("stop", justify="right")
+    heads = {
+        "time_to_source_s": "time to source (s)",
+        "final_distance_m": "final dist (m)",
+        "stop_time_s": "stop (s)",
+        "residual_oscillation_m": "residual (m)",
+        "path_length_m": "path (m)",
+    }
+    for m in METRIC_FIELDS:
+        t.add_column(f"{heads.get(m, m)}\nmedian [IQR]", justify="right")
+    for name, row in cmp.stats.items():
+        cells = []
+        for m in METRIC_FIELDS:
+            st = row[m]
+            if st.median is None:
+                cells.append("-")
+            else:
+                d = 1 if m in ("time_to_source_s", "stop_time_s", "path_length_m") else 4
+                cells.append(f"{st.median:.{d}f} [{st.q1:.{d}f}, {st.q3:.{d}f}]")
+        t.add_row(name, f"{row['reach_rate']:.0%}", f"{row['stop_rate']:.0%}", *cells)
+    return t
+
+
+def benchmark_table(stats: Any, title: str) -> Table:
+    """One row per family and design: the suite's figures."""
+    t = Table(title=title, title_justify="left")
+    for col in (
+        "family",
+        "design",
+        "runs",
+        "reach",
+        "stop",
+        "false stop",
+        "time / bound\n(median)",
+        "time to source\n(median, s)",
+        "final dist\n(median, m)",
+    ):
+        t.add_column(col, justify="left" if col in ("family", "design") else "right")
+
+    def f(x: float | None) -> str:
+        return "-" if x is None else f"{x:.1f}"
+
+    for st in stats:
+        t.add_row(
+            st.family,
+            st.design,
+            str(st.runs),
+            f"{st.reach_rate:.0%}",
+            f"{st.stop_rate:.0%}",
+            f"{st.false_stop_rate:.0%}",
+            f(st.median_time_ratio),
+            f(st.median_time_to_source_s),
+            f"{st.median_final_distance_m:.3f}",
+        )
+    return t
