@@ -656,7 +656,7 @@ def _sample(p, s, xc, t, y, heading, held):
             s[S_MODE] = MODE_GRADIENT
             s[S_CONFIRM] = 0.0
             s[S_NPATH] = 0.0
-            speed = cruise * min(1.0, s[S_TVAL] / (2.0 * p[P_CONF]))
+            speed = cruise * min(1.0, s[S_TVAL] / (1.2 * p[P_CONF]))
             # the curvature along the gradient, if negative, says where the reading peaks on
             # this line (|g| / |k|): slow down before it rather than overshoot at cruise speed
             th = s[S_LQ + LQ_THETA : S_LQ + LQ_THETA + N_LQ]
