@@ -245,3 +245,45 @@ def test_a_resent_stamped_reading_is_not_new_data(ros_context):
         assert spin_for(r.ex, 2.0, lambda: r.node._reading_wall != taken)
     finally:
         r.close()
+
+
+def test_a_huge_reading_through_the_node_does_not_disable_the_design(ros_context):
+    """1e200 and 1e308 on the node's input (a Float64 sensor): the design counts them as
+    dropouts and seeks again within a second of good data (it once went to NaN for good)."""
+    from std_msgs.msg import Float64
+
+    cfg = _config(measurement={"topic": "/huge_light", "type": "std_msgs/Float64"})
+    node = SeekNode(cfg, context=ros_context)
+    driver = rclpy.create_node("huge_driver", context=ros_context)
+    pub = driver.create_publisher(Float64, "/huge_light", 10)
+    cmds: list[tuple[float, float]] = []
+    driver.create_subscription(
+        Twist, "/test_cmd", lambda m: cmds.append((m.linear.x, m.angular.z)), 10
+    )
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    ex.add_node(driver)
+    try:
+        spin_for(ex, 5.0, lambda: pub.get_subscription_count() > 0)
+
+        def feed(values):
+            for v in values:
+                pub.publish(Float64(data=float(v)))
+                spin_for(ex, DT)
+
+        feed(0.3 + 0.01 * k for k in range(10))
+        feed([1e200, 1e308, 1e30])
+        cmds.clear()
+        feed(0.4 + 0.01 * k for k in range(int(round(1.0 / DT))))  # one second of good data
+        assert cmds and all(math.isfinite(v) and math.isfinite(w) for v, w in cmds)
+        assert any(v != 0.0 for v, _ in cmds[-5:]), cmds[-5:]  # seeking again
+        sig = node.controller.signals
+        assert sig["dropouts"] >= 2 and math.isfinite(sig["a"])
+        assert (
+            sig["a"]
+            <= node.controller.params.amplitude_limit * node.controller.params.initial_amplitude
+        )
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        driver.destroy_node()
