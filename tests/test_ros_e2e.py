@@ -25,6 +25,18 @@ from sourceseek.bag import read_bag
 from sourceseek.scenario import load_scenario
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
+
+
+def _patient(folder: Path) -> Path:
+    """The example's parameters with a watchdog that a loaded test machine cannot trip (these
+    tests compare runs sample for sample; the watchdog has its own test)."""
+    params = yaml.safe_load(EXAMPLE.read_text())
+    params["watchdog_timeout"] = 30.0
+    path = folder / "patient.yaml"
+    path.write_text(yaml.safe_dump(params))
+    return path
+
+
 CLI = [sys.executable, "-m", "sourceseek.cli"]
 
 
@@ -45,7 +57,7 @@ def ros_run(tmp_path_factory):
     processes, each writing a bag; the sim writes its metrics."""
     d = tmp_path_factory.mktemp("ros_e2e")
     seek = subprocess.Popen(
-        [*CLI, "ros", "seek", "--params", str(EXAMPLE), "--bag", str(d / "seek_bag")],
+        [*CLI, "ros", "seek", "--params", str(_patient(d)), "--bag", str(d / "seek_bag")],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
@@ -152,7 +164,7 @@ def test_bags_hold_the_expected_topics_and_counts(ros_run):
 def test_free_running_at_five_times_real_time_still_seeks(tmp_path):
     # The timeout is in sim seconds: at 5x real time 0.5 s would be 0.1 s of wall time, less
     # than a loaded machine's scheduling hiccups, so it is scaled with the rate.
-    params = yaml.safe_load(EXAMPLE.read_text())
+    params = yaml.safe_load(_patient(tmp_path).read_text())
     params["measurement_timeout"] = 2.5
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     seek = subprocess.Popen(

@@ -120,8 +120,10 @@ class SeekNode(Node):
         # node's clock, so no tick and no data timeout would ever stop the robot
         self._tick_wall: float | None = None  # armed by the first tick
         self._watchdog_tripped = False
+        self._watchdog_run: float | None = None
+        self._wd_period = min(0.1, config.watchdog_timeout / 2)
         self._watchdog = self.create_timer(
-            min(0.1, config.watchdog_timeout / 2),
+            self._wd_period,
             self._on_watchdog,
             clock=RosClock(clock_type=ClockType.STEADY_TIME),
         )
@@ -250,9 +252,17 @@ class SeekNode(Node):
     def _on_watchdog(self) -> None:
         """No tick (the node's clock stood still) for ``watchdog_timeout`` s of wall time: a
         zero Twist, once, with a warning; the ticks lift it when the clock moves again."""
+        wall = time.monotonic()
+        late = self._watchdog_run is not None and wall - self._watchdog_run > 3 * self._wd_period
+        self._watchdog_run = wall
         if self._tick_wall is None:
             return
-        idle = time.monotonic() - self._tick_wall
+        if late:
+            # the watchdog itself ran late: this process was starved (an overloaded computer),
+            # so the ticks were held up too; watch afresh rather than blame the clock
+            self._tick_wall = max(self._tick_wall, wall)
+            return
+        idle = wall - self._tick_wall
         if self.enabled and idle > self.config.watchdog_timeout and not self._watchdog_tripped:
             self._watchdog_tripped = True
             self.publish_zero()
