@@ -218,6 +218,7 @@ N_PARAMS = 21
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
 FINAL_TOLERANCE = 0.005  # m: the last move ends this close to the estimated peak
+WEAVE_COST = 0.2  # the largest share of forward speed the weave may cost a wheeled robot
 EXPLORE_SPEED = 0.66  # explore loops at this fraction of cruise (x 1.5 at their fastest)
 CIRCLING_MEMORY = 5.0  # memory_time is this many times longer while circling a peak
 ORBIT = 2.0  # the peak is circled at this many stop radii
@@ -777,7 +778,13 @@ class Robust(Controller):
         p[P_REXP] = params.explore_radius
         p[P_TAU], p[P_ELL] = params.memory_time, params.memory_length
         p[P_CONF] = params.confidence
-        p[P_BETA], p[P_WWEAVE] = params.weave_amplitude, r["weave_frequency"]
+        beta = params.weave_amplitude
+        if r["wheel_separation"] > 0.0:
+            # the weave turns at about beta * w_weave, which a wheeled robot pays for in forward
+            # speed (its wheels share max_speed): keep that cost under WEAVE_COST
+            turn_cost = r["weave_frequency"] * 0.5 * r["wheel_separation"] / r["max_speed"]
+            beta = min(beta, WEAVE_COST / turn_cost)
+        p[P_BETA], p[P_WWEAVE] = beta, r["weave_frequency"]
         p[P_KH], p[P_TAPP] = params.heading_gain, params.approach_time
         p[P_TRUST], p[P_RSTOP] = params.trust_radius, params.stop_radius
         p[P_CONFIRM] = params.confirm_samples
