@@ -101,6 +101,7 @@ def run_batch(
     keep_every: float = 1.0,
     workers: int | None = None,
     progress: Callable[[int], None] | None = None,
+    scheduler: str | None = None,
 ) -> list[RunSummary]:
     """Run every spec on ``scenario``; results in the order of ``specs``.
 
@@ -115,6 +116,10 @@ def run_batch(
         Threads (default: one per core).
     progress
         Called with 1 after each finished run (e.g. a progress bar's ``advance``).
+    scheduler
+        A ``dask.distributed`` scheduler's address (``tcp://HOST:PORT``): the runs go to its
+        workers (:mod:`sourceseek.cluster`) and come back as the same summaries, bit for bit.
+        Default: this machine's threads.
     """
     if not specs:
         raise ParameterError("run_batch", "specs", specs, "at least one run")
@@ -123,39 +128,18 @@ def run_batch(
     # validate every parameter set up front, and compile each design once before the threads
     for spec in specs:
         scenario.make_controller(spec.controller, **spec.params)
+    if scheduler is not None:
+        from .cluster import run_on_cluster
+
+        return run_on_cluster(
+            scheduler, scenario, specs, noise, duration, tuple(keep), keep_every, progress
+        )
     for name in dict.fromkeys(s.controller for s in specs):
         warm = scenario.make_controller(name)
         scenario.simulate(warm, duration=warm.sample_time, noise=noise)
 
     def one(spec: RunSpec) -> RunSummary:
-        world = scenario.world(spec.seed)
-        ctrl = world.make_controller(spec.controller, **spec.params)
-        run = world.simulate(
-            ctrl,
-            seed=spec.seed,
-            duration=duration,
-            noise=noise,
-            controller_signals=any(k in ctrl.signal_names for k in keep),
-        )
-        kept = None
-        if keep:
-            step = max(1, int(round(keep_every / ctrl.sample_time)))
-            idx = np.r_[np.arange(0, run.time.size - 1, step), run.time.size - 1]
-            kept = {"t": run.time[idx].copy()}
-            for name in keep:
-                if name == "distance":  # the envelope: the largest distance in each window, so
-                    # the dither's own oscillation is not aliased by the coarse sampling
-                    kept[name] = np.maximum.reduceat(run.distance, idx)
-                else:
-                    kept[name] = run[name][idx].copy()
-        summary = RunSummary(
-            spec,
-            run.metrics,
-            kept,
-            world.start_distance(),
-            world.straight_line_bound(),
-            scenario.name if scenario.family else None,
-        )
+        summary = run_one(scenario, spec, noise, duration, keep, keep_every)
         if progress is not None:
             progress(1)
         return summary
@@ -165,6 +149,46 @@ def run_batch(
         return [one(s) for s in specs]
     with ThreadPoolExecutor(max_workers=n) as pool:
         return list(pool.map(one, specs))
+
+
+def run_one(
+    scenario: Scenario,
+    spec: RunSpec,
+    noise: MeasurementNoise | None = None,
+    duration: float | None = None,
+    keep: Sequence[str] = (),
+    keep_every: float = 1.0,
+) -> RunSummary:
+    """One run of a batch (the same call wherever it runs: a thread here or a cluster's
+    worker)."""
+    world = scenario.world(spec.seed)
+    ctrl = world.make_controller(spec.controller, **spec.params)
+    run = world.simulate(
+        ctrl,
+        seed=spec.seed,
+        duration=duration,
+        noise=noise,
+        controller_signals=any(k in ctrl.signal_names for k in keep),
+    )
+    kept = None
+    if keep:
+        step = max(1, int(round(keep_every / ctrl.sample_time)))
+        idx = np.r_[np.arange(0, run.time.size - 1, step), run.time.size - 1]
+        kept = {"t": run.time[idx].copy()}
+        for name in keep:
+            if name == "distance":  # the envelope: the largest distance in each window, so
+                # the dither's own oscillation is not aliased by the coarse sampling
+                kept[name] = np.maximum.reduceat(run.distance, idx)
+            else:
+                kept[name] = run[name][idx].copy()
+    return RunSummary(
+        spec,
+        run.metrics,
+        kept,
+        world.start_distance(),
+        world.straight_line_bound(),
+        scenario.name if scenario.family else None,
+    )
 
 
 METRIC_FIELDS = (

@@ -162,8 +162,10 @@ def run_suite(
     families: Sequence[str] | None = None,
     workers: int | None = None,
     progress: Callable[[int], None] | None = None,
+    scheduler: str | None = None,
 ) -> BenchmarkResult:
-    """Every design over ``runs`` seeds (default: the suite's) of every family."""
+    """Every design over ``runs`` seeds (default: the suite's) of every family, on this
+    machine's threads or on the dask cluster at ``scheduler``."""
     runs = suite.runs if runs is None else runs
     if not isinstance(runs, int) or runs < 1:
         raise ParameterError("benchmark", "runs", runs, "an integer >= 1")
@@ -176,7 +178,13 @@ def run_suite(
     stats = []
     for f in fams:
         sc = suite.families[f]
-        res = run_batch(sc, make_specs(names, range(runs)), workers=workers, progress=progress)
+        res = run_batch(
+            sc,
+            make_specs(names, range(runs)),
+            workers=workers,
+            progress=progress,
+            scheduler=scheduler,
+        )
         for r in res:
             r.family = f
         out[f] = res

@@ -18,7 +18,7 @@ from .controllers import REGISTRY
 from .errors import SourceseekError
 from .output import check_file, check_folder, check_new_folder, write_text
 from .scenario import builtin_names, load_scenario, run_scenario
-from .tables import benchmark_table, metrics_table, stats_table
+from .tables import benchmark_table, metrics_table, stats_table, tune_table
 
 app = typer.Typer(
     add_completion=False,
@@ -28,6 +28,27 @@ app = typer.Typer(
 # Wide enough for the statistics tables when the output goes to a file or a pipe.
 console = Console(width=None if sys.stdout.isatty() else 160)
 err_console = Console(stderr=True)
+
+
+# Where batches run: this machine's threads, or a dask.distributed cluster.
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        envvar="SOURCESEEK_SCHEDULER",
+        help="run the batches on the dask.distributed scheduler at tcp://HOST:PORT "
+        "(default: this machine's cores)",
+    ),
+]
+
+
+def _connect(scheduler: str | None) -> str | None:
+    """Reach the scheduler before any work (an unreachable one fails within seconds)."""
+    if scheduler:
+        from .cluster import connect
+
+        connect(scheduler)
+    return scheduler or None
 
 
 def _fail(exc: Exception) -> None:
@@ -150,6 +171,7 @@ def compare(
     out: Annotated[Path, typer.Option(help="folder for figures")] = Path("out"),
     json_file: Annotated[Path | None, typer.Option("--json", help="write per-run metrics")] = None,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figures")] = False,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Run every controller over many seeds; print median and IQR of every metric, reach and
     stop rates; save distance, time-to-source and trajectory figures."""
@@ -162,12 +184,18 @@ def compare(
         sc = load_scenario(scenario)
         _check_outputs(out, no_plot, json_file)
         names = controller or list(sc.controllers)
+        scheduler = _connect(scheduler)
         with Progress(console=err_console, transient=True) as bar:
             task = bar.add_task(
                 f"{sc.name}: {len(names)} x {runs} runs", total=len(names) * max(runs, 0)
             )
             cmp = do_compare(
-                sc, names, runs, noise_std=noise, progress=lambda n: bar.advance(task, n)
+                sc,
+                names,
+                runs,
+                noise_std=noise,
+                progress=lambda n: bar.advance(task, n),
+                scheduler=scheduler,
             )
     except SourceseekError as exc:
         _fail(exc)
@@ -208,6 +236,7 @@ def benchmark(
     out: Annotated[Path, typer.Option(help="folder for figures")] = Path("out"),
     json_file: Annotated[Path | None, typer.Option("--json", help="write per-run metrics")] = None,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figures")] = False,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Measure designs on benchmark suites (families of worlds drawn per seed): reach, stop and
     false-stop rates, time to source over the straight-line bound, final distance."""
@@ -219,6 +248,7 @@ def benchmark(
     try:
         suites = [load_suite(name) for name in (suite or builtin_suites())]
         _check_outputs(out, no_plot, json_file)
+        scheduler = _connect(scheduler)
         for su in suites:
             names = controller or list(su.designs)
             n = su.runs if runs is None else runs
@@ -227,7 +257,9 @@ def benchmark(
                     f"{su.name}: {len(su.families)} families x {len(names)} designs x {n} runs",
                     total=len(su.families) * len(names) * max(n, 0),
                 )
-                res = run_suite(su, names, n, progress=partial(bar.advance, task))
+                res = run_suite(
+                    su, names, n, progress=partial(bar.advance, task), scheduler=scheduler
+                )
             console.print(benchmark_table(res.stats, f"{su.name}: {su.description}"))
             results.append(res)
     except SourceseekError as exc:
@@ -242,6 +274,127 @@ def benchmark(
         for r in results:
             path = plotting.save(reach_figure(r), out / f"benchmark-{r.suite.name}.png")
             console.print(f"figure: {path}")
+
+
+@app.command()
+def tune(
+    target: Annotated[
+        str, typer.Argument(help="built-in scenario or suite name, or a TOML path (either)")
+    ],
+    controller: Annotated[str, typer.Option("--controller", "-c", help="the design to tune")],
+    trials: Annotated[int, typer.Option(help="finished trials the study ends with")] = 100,
+    runs_per_trial: Annotated[
+        int, typer.Option(help="seeds per trial (of every family, for a suite)")
+    ] = 50,
+    params: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--params",
+            help="NAME=LOW:HIGH[:log] or NAME=A,B,... (repeatable); replaces the design's "
+            "declared ranges",
+        ),
+    ] = None,
+    objective: Annotated[
+        str, typer.Option(help="reach (reach rate, then time), time or distance")
+    ] = "reach",
+    sampler: Annotated[str, typer.Option(help="tpe, cmaes or random")] = "tpe",
+    storage: Annotated[
+        str | None,
+        typer.Option(help="optuna storage (sqlite:///FILE resumes and shares a study)"),
+    ] = None,
+    study: Annotated[str | None, typer.Option(help="study name (default: TARGET-DESIGN)")] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="sampler seed (give each process sharing a study its own)")
+    ] = 0,
+    validate: Annotated[
+        int, typer.Option(help="run the best parameters on this many fresh seeds")
+    ] = 0,
+    out: Annotated[Path, typer.Option(help="folder for the best parameters and figures")] = Path(
+        "out"
+    ),
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figures")] = False,
+    scheduler: SchedulerOption = None,
+) -> None:
+    """Find a design's parameters for a scenario, a family or a suite with optuna: reach rate
+    first, then time to source over the straight-line bound, false stops penalised. Writes the
+    best parameters as a scenario's TOML section and as the ROS node's YAML section."""
+    from rich.progress import Progress
+
+    from .tuning import load_target, parse_param, result_of, write_outputs
+    from .tuning import tune as do_tune
+
+    try:
+        tgt = load_target(target)
+        space = [parse_param(p, controller) for p in params or []]
+        check_folder(out, "--out")
+        scheduler = _connect(scheduler)
+    except SourceseekError as exc:
+        _fail(exc)
+    name = study or f"{tgt.name}-{controller}"
+    prefix = f"tune-{name}"
+    interrupted = False
+    with Progress(console=err_console, transient=True) as bar:
+        task = bar.add_task(f"{name}: {trials} trials x {runs_per_trial} runs", total=trials)
+        try:
+            result = do_tune(
+                tgt,
+                controller,
+                trials=trials,
+                runs_per_trial=runs_per_trial,
+                space=space,
+                objective=objective,
+                storage=storage,
+                study_name=name,
+                sampler=sampler,
+                seed=seed,
+                validate=validate,
+                scheduler=scheduler,
+                progress=partial(bar.advance, task),
+            )
+        except SourceseekError as exc:
+            _fail(exc)
+        except KeyboardInterrupt:
+            interrupted = True
+    if interrupted:
+        err_console.print(
+            "interrupted: the trial under way is dropped"
+            + (
+                f"; run the same command again to continue the study in {storage}"
+                if storage
+                else " (give --storage sqlite:///FILE to be able to continue a study)"
+            )
+        )
+        if storage is None:
+            raise typer.Exit(130)
+        from .tuning import open_study
+
+        try:
+            st = open_study(
+                tgt,
+                controller,
+                storage=storage,
+                study_name=name,
+                sampler=sampler,
+                seed=seed,
+                objective=objective,
+                runs_per_trial=runs_per_trial,
+                space=space or _declared(tgt, controller),
+            )
+            result = result_of(st, tgt, controller, space or _declared(tgt, controller))
+        except SourceseekError as exc:
+            _fail(exc)
+    console.print(tune_table(result))
+    for path in write_outputs(result, out, prefix, plots=not no_plot):
+        console.print(f"{path.suffix[1:]}: {path}")
+    if interrupted:
+        raise typer.Exit(130)
+
+
+def _declared(tgt, controller):
+    from .tuning import declared_space
+
+    first = next(iter(tgt.families.values()))
+    return declared_space(controller, first.make_controller(controller).sample_time)
 
 
 @app.command()

@@ -38,8 +38,10 @@ def compare(
     first_seed: int = 0,
     progress: Callable[[int], None] | None = None,
     workers: int | None = None,
+    scheduler: str | None = None,
 ) -> Comparison:
-    """``runs`` seeds of every controller (default: the scenario's) on ``scenario``."""
+    """``runs`` seeds of every controller (default: the scenario's) on ``scenario``, on this
+    machine's threads or on the dask cluster at ``scheduler``."""
     if not isinstance(runs, int) or runs < 1:
         raise ParameterError("compare", "runs", runs, "an integer >= 1")
     if noise_std is not None and not noise_std >= 0:
@@ -59,6 +61,7 @@ def compare(
         keep_every=1.0,
         progress=progress,
         workers=workers,
+        scheduler=scheduler,
     )
     return Comparison(scenario, noise, res, summarise(res), noise_std is not None)
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from rich.table import Table
+from rich.text import Text
 
 from .results import RunResult
 
@@ -103,5 +104,39 @@ def benchmark_table(stats: Any, title: str) -> Table:
             f(st.median_time_ratio),
             f(st.median_time_to_source_s),
             f"{st.median_final_distance_m:.3f}",
+        )
+    return t
+
+
+def tune_table(result: Any) -> Table:
+    """A study's best parameters, their search ranges and importances, and how they did on the
+    tuning seeds (and on fresh ones, if validated)."""
+    t = Table(
+        title=f"{result.study.study_name}: best of {result.trials_done} trials "
+        f"({result.design} on {result.target.name})",
+        title_justify="left",
+    )
+    for col in ("parameter", "best", "searched", "importance"):
+        t.add_column(col, justify="left" if col in ("parameter", "searched") else "right")
+    space = {p.name: p for p in result.space}
+    for name, value in result.best_params.items():
+        imp = result.importances.get(name)
+        t.add_row(
+            name,
+            f"{value:.4g}" if isinstance(value, float) else str(value),
+            Text(space[name].describe() if name in space else ""),  # no ":100:" emoji
+            "-" if imp is None else f"{imp:.2f}",
+        )
+    rows = [("tuning seeds", result.best_score)]
+    if result.validation is not None:
+        rows.append(("fresh seeds", result.validation))
+    for label, s in rows:
+        ratio = "-" if s.median_time_ratio is None else f"{s.median_time_ratio:.1f}"
+        t.add_section()
+        t.add_row(
+            f"{label} ({s.runs} runs)",
+            f"reach {s.reach_rate:.0%}",
+            f"false stops {s.false_stop_rate:.0%}, time / bound {ratio}",
+            f"loss {s.loss:.3f}",
         )
     return t

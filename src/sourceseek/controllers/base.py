@@ -89,6 +89,17 @@ def _describe_allowed(field: Any) -> str:
     return what + (f" ({desc})" if desc else "")
 
 
+def tune_range(
+    low: float, high: float, *, log: bool = False, per_sample: bool = False
+) -> dict[str, Any]:
+    """A parameter's default search range for ``sourceseek tune``, declared beside it (in its
+    ``json_schema_extra["tune"]``, so the docs show it too): uniform on ``[low, high]``, or
+    log-uniform; ``per_sample``: the bounds are per sample (rad per sample for a frequency)
+    and are divided by the design's sample time, so one range serves a 100 Hz simulation and a
+    10 Hz robot."""
+    return {"low": low, "high": high, "log": log, "per_sample": per_sample}
+
+
 def option_code(params: BaseModel, name: str) -> float:
     """Index of an option's value among its allowed values, for packing into a kernel array."""
     choices = typing.get_args(type(params).model_fields[name].annotation)

@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from .base import Controller, ControllerKernels
+from .base import Controller, ControllerKernels, tune_range
 from .hpf_design import (
     N_CONT,
     N_STATE,
@@ -45,19 +45,25 @@ class CochranParams(HpfParams):
         0.05,
         gt=0,
         description="[V_c] constant forward speed, m/s",
-        json_schema_extra={"symbol": "Vc"},
+        json_schema_extra={"symbol": "Vc", "tune": tune_range(0.01, 0.5, log=True)},
     )
     dither_frequency: float = Field(
-        40.0, gt=0, description="[w] dither frequency, rad/s", json_schema_extra={"symbol": "w"}
+        40.0,
+        gt=0,
+        description="[w] dither frequency, rad/s",
+        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
     )
     dither_amplitude: float = Field(
         0.5,
         gt=0,
         description="[a] heading dither amplitude, rad",
-        json_schema_extra={"symbol": "a"},
+        json_schema_extra={"symbol": "a", "tune": tune_range(0.05, 1.5)},
     )
     objective_gain: float = Field(
-        200.0, gt=0, description="[c] demodulation gain", json_schema_extra={"symbol": "c"}
+        200.0,
+        gt=0,
+        description="[c] demodulation gain",
+        json_schema_extra={"symbol": "c", "tune": tune_range(1.0, 1e4, log=True)},
     )
 
 

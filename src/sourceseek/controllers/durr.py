@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from .base import Controller, ControllerKernels
+from .base import Controller, ControllerKernels, tune_range
 from .hpf_design import (
     N_CONT,
     N_STATE,
@@ -39,19 +39,27 @@ class DurrParams(HpfParams):
     """Parameters of the Dürr et al. baseline (paper symbols in brackets; SI units)."""
 
     dither_frequency: float = Field(
-        120.0, gt=0, description="[w] dither frequency, rad/s", json_schema_extra={"symbol": "w"}
+        120.0,
+        gt=0,
+        description="[w] dither frequency, rad/s",
+        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
     )
     objective_gain: float = Field(
         0.3,
         gt=0,
         description="[c] gain on the filtered objective",
-        json_schema_extra={"symbol": "c"},
+        json_schema_extra={"symbol": "c", "tune": tune_range(0.01, 100.0, log=True)},
     )
     turn_rate: float = Field(
-        3.0, description="[Omega] fixed turn rate, rad/s", json_schema_extra={"symbol": "Omega"}
+        3.0,
+        description="[Omega] fixed turn rate, rad/s",
+        json_schema_extra={"symbol": "Omega", "tune": tune_range(0.1, 5.0)},
     )
     amplitude: float = Field(
-        1.0, gt=0, description="[a] constant dither amplitude", json_schema_extra={"symbol": "a"}
+        1.0,
+        gt=0,
+        description="[a] constant dither amplitude",
+        json_schema_extra={"symbol": "a", "tune": tune_range(0.01, 2.0, log=True)},
     )
 
 

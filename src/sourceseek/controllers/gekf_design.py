@@ -21,7 +21,7 @@ from pydantic import Field, field_validator
 
 from .._jit import inline_kernel, kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
-from .base import ParamsModel, accept_measurement
+from .base import ParamsModel, accept_measurement, tune_range
 from .unicycle_law import start_hpf
 
 Positive5 = float | list[float]
@@ -112,13 +112,13 @@ class GekfParams(ParamsModel):
     process_noise: Positive5 = Field(
         0.0005,
         description="[Q] process noise: q (Q = q I) or the 5 diagonal entries",
-        json_schema_extra={"symbol": "Q"},
+        json_schema_extra={"symbol": "Q", "tune": tune_range(1e-5, 0.1, log=True)},
     )
     measurement_noise: float = Field(
         0.00999,
         gt=0,
         description="[R] measurement noise variance",
-        json_schema_extra={"symbol": "R"},
+        json_schema_extra={"symbol": "R", "tune": tune_range(1e-5, 1.0, log=True)},
     )
     initial_covariance: Positive5 = Field(
         4.0,
@@ -143,37 +143,37 @@ class GekfDesignParams(GekfParams):
         120.0,
         gt=0,
         description="[w] dither frequency (the single integrator's x axis), rad/s",
-        json_schema_extra={"symbol": "w"},
+        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
     )
     objective_gain: float = Field(
         0.3,
         gt=0,
         description="[c] gain on the filtered objective",
-        json_schema_extra={"symbol": "c"},
+        json_schema_extra={"symbol": "c", "tune": tune_range(0.01, 100.0, log=True)},
     )
     hpf_gain: float = Field(
         1.0,
         ge=0,
         description="[h] high-pass filter gain, 1/s (0 = no HPF)",
-        json_schema_extra={"symbol": "h"},
+        json_schema_extra={"symbol": "h", "tune": tune_range(0.1, 10.0, log=True)},
     )
     initial_amplitude: float = Field(
         1.0,
         gt=0,
         description="[a(0)] initial dither amplitude (each axis')",
-        json_schema_extra={"symbol": "a0"},
+        json_schema_extra={"symbol": "a0", "tune": tune_range(0.01, 2.0, log=True)},
     )
     adaptation_rate: float = Field(
         0.0105,
         gt=0,
         description="[lambda] amplitude adaptation rate",
-        json_schema_extra={"symbol": "lambda"},
+        json_schema_extra={"symbol": "lambda", "tune": tune_range(0.001, 0.3, log=True)},
     )
     stop_threshold: float = Field(
         0.01,
         ge=0,
         description="[eps] stop when the amplitude (every axis') is <= eps",
-        json_schema_extra={"symbol": "eps"},
+        json_schema_extra={"symbol": "eps", "tune": tune_range(1e-4, 0.05, log=True)},
     )
     sample_time: float = Field(
         0.01,
@@ -192,7 +192,7 @@ class GekfDesignParams(GekfParams):
         description="[A18] kappa: the objective gain is c (a / a0)^kappa. 0 is "
         "eq. extended_system (a scales the dither only), 1 the class of Section 2 (a scales both "
         "terms); 0.5, measured, keeps sensor noise from driving the robot about as a decays",
-        json_schema_extra={"symbol": "kappa"},
+        json_schema_extra={"symbol": "kappa", "tune": tune_range(0.0, 1.0)},
     )
     # -- bounds that keep the state finite whatever arrives (not in the paper) ---------------
     innovation_gate: float = Field(

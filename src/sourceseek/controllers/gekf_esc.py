@@ -36,7 +36,7 @@ from pydantic import Field
 
 from .._jit import inline_kernel, kernel
 from ..estimators.gekf import N_GEKF, reset_output_state
-from .base import S_OMEGA, S_V, Controller, ControllerKernels, option_code
+from .base import S_OMEGA, S_V, Controller, ControllerKernels, option_code, tune_range
 from .gekf_design import (
     B_P,
     P_A0,
@@ -83,7 +83,9 @@ class GekfEscParams(GekfDesignParams):
     """Parameters of the paper's design (paper symbols in brackets; SI units)."""
 
     turn_rate: float = Field(
-        3.0, description="[Omega] fixed turn rate, rad/s", json_schema_extra={"symbol": "Omega"}
+        3.0,
+        description="[Omega] fixed turn rate, rad/s",
+        json_schema_extra={"symbol": "Omega", "tune": tune_range(0.1, 5.0)},
     )
     # -- readings of the paper's ambiguities (docs/paper.md; "paper" = literal) ---------------
     j_mode: Literal["norm", "abs_sum", "signed_sum"] = Field(
@@ -128,6 +130,7 @@ class GekfEscParams(GekfDesignParams):
         description="[#8] departure of the smoothed "
         "measurement from its value at the stop that restarts, in "
         "measurement units (set it well above the sensor noise)",
+        json_schema_extra={"tune": tune_range(0.005, 0.5, log=True)},
     )
     rearm_time_constant: float = Field(
         1.0, gt=0, description="[#8] smoothing of the measurement watched while stopped, s"

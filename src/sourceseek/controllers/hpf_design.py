@@ -21,7 +21,7 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import inline_kernel, kernel
-from .base import S_OMEGA, S_V, ParamsModel, accept_measurement, option_code
+from .base import S_OMEGA, S_V, ParamsModel, accept_measurement, option_code, tune_range
 from .unicycle_law import hpf_rate, start_hpf
 
 
@@ -32,7 +32,7 @@ class HpfParams(ParamsModel):
         1.0,
         ge=0,
         description="[h] high-pass filter gain, 1/s (0 = no HPF)",
-        json_schema_extra={"symbol": "h"},
+        json_schema_extra={"symbol": "h", "tune": tune_range(0.1, 10.0, log=True)},
     )
     sample_time: float = Field(
         0.01,

@@ -54,7 +54,15 @@ from ..estimators.local_quadratic import (
     solve,
 )
 from ..robots import drive_command
-from .base import S_OMEGA, S_V, Controller, ControllerKernels, ParamsModel, accept_measurement
+from .base import (
+    S_OMEGA,
+    S_V,
+    Controller,
+    ControllerKernels,
+    ParamsModel,
+    accept_measurement,
+    tune_range,
+)
 
 # the minimum turning radius a robot without a turn-rate limit is given (m)
 TURN_RADIUS = 0.08
@@ -107,22 +115,43 @@ class RobustParams(ParamsModel):
         description="sensor ahead of the axle, m (default: the robot's, else 0)",
     )
     # -- the design ---------------------------------------------------------------------------
-    cruise_fraction: float = Field(0.9, gt=0, le=1, description="cruise speed / max_speed")
+    cruise_fraction: float = Field(
+        0.9,
+        gt=0,
+        le=1,
+        description="cruise speed / max_speed",
+        json_schema_extra={"tune": tune_range(0.3, 1.0)},
+    )
     explore_radius: float = Field(
         0.15,
         gt=0,
         le=2.0,
         description="radius of the exploration loops while no gradient is significant, m",
+        json_schema_extra={"tune": tune_range(0.05, 0.5, log=True)},
     )
-    memory_time: float = Field(20.0, gt=0, le=1e4, description="[tau] readings fade with age, s")
+    memory_time: float = Field(
+        20.0,
+        gt=0,
+        le=1e4,
+        description="[tau] readings fade with age, s",
+        json_schema_extra={"tune": tune_range(5.0, 60.0, log=True)},
+    )
     memory_length: float = Field(
         1.0, gt=0, le=100.0, description="[ell] readings fade with the distance travelled since, m"
     )
     confidence: float = Field(
-        2.5, gt=0, le=20, description="gradient t-value above which the robot follows the gradient"
+        2.5,
+        gt=0,
+        le=20,
+        description="gradient t-value above which the robot follows the gradient",
+        json_schema_extra={"tune": tune_range(1.5, 4.0)},
     )
     weave_amplitude: float = Field(
-        0.6, ge=0, le=1.5, description="[beta] heading weave about the gradient direction, rad"
+        0.6,
+        ge=0,
+        le=1.5,
+        description="[beta] heading weave about the gradient direction, rad",
+        json_schema_extra={"tune": tune_range(0.2, 1.2)},
     )
     weave_frequency: float | None = Field(
         None,
@@ -130,15 +159,26 @@ class RobustParams(ParamsModel):
         le=100.0,
         description="heading weave, rad/s (default min(1, pi / (4 dt)): far under Nyquist)",
     )
-    heading_gain: float = Field(1.5, gt=0, le=20, description="heading error -> turn rate, 1/s")
+    heading_gain: float = Field(
+        1.5,
+        gt=0,
+        le=20,
+        description="heading error -> turn rate, 1/s",
+        json_schema_extra={"tune": tune_range(0.5, 4.0, log=True)},
+    )
     approach_time: float = Field(
-        2.0, gt=0, le=100, description="speed near the peak = Newton distance / approach_time, s"
+        2.0,
+        gt=0,
+        le=100,
+        description="speed near the peak = Newton distance / approach_time, s",
+        json_schema_extra={"tune": tune_range(0.5, 5.0, log=True)},
     )
     trust_radius: float = Field(
         0.5,
         gt=0,
         le=10,
         description="Newton steps longer than this are not trusted (gradient steering instead), m",
+        json_schema_extra={"tune": tune_range(0.1, 1.5, log=True)},
     )
     stop_radius: float = Field(
         0.04,
@@ -159,6 +199,7 @@ class RobustParams(ParamsModel):
         description="departure of the smoothed "
         "reading from its level at the stop that restarts seeking, in "
         "its standard errors",
+        json_schema_extra={"tune": tune_range(3.0, 12.0)},
     )
     outlier_sigmas: float = Field(
         6.0,

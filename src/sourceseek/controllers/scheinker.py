@@ -24,7 +24,7 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from .base import Controller, ControllerKernels
+from .base import Controller, ControllerKernels, tune_range
 from .hpf_design import (
     N_CONT,
     N_STATE,
@@ -44,22 +44,27 @@ class ScheinkerParams(HpfParams):
     """Parameters of the bounded-update forward-velocity seeker (SI units)."""
 
     dither_frequency: float = Field(
-        120.0, gt=0, description="[w] dither frequency, rad/s", json_schema_extra={"symbol": "w"}
+        120.0,
+        gt=0,
+        description="[w] dither frequency, rad/s",
+        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
     )
     amplitude: float = Field(
         0.05,
         gt=0,
         description="[alpha] speed bound is sqrt(alpha w), m^2/s",
-        json_schema_extra={"symbol": "alpha"},
+        json_schema_extra={"symbol": "alpha", "tune": tune_range(0.001, 1.0, log=True)},
     )
     gain: float = Field(
         6.0,
         gt=0,
         description="[k] phase gain on the filtered objective",
-        json_schema_extra={"symbol": "k"},
+        json_schema_extra={"symbol": "k", "tune": tune_range(0.1, 100.0, log=True)},
     )
     turn_rate: float = Field(
-        3.0, description="[Omega] fixed turn rate, rad/s", json_schema_extra={"symbol": "Omega"}
+        3.0,
+        description="[Omega] fixed turn rate, rad/s",
+        json_schema_extra={"symbol": "Omega", "tune": tune_range(0.1, 5.0)},
     )
 
 

@@ -31,7 +31,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from .._jit import kernel
-from .base import S_OMEGA, S_V, Controller, ControllerKernels, PointCommand
+from .base import S_OMEGA, S_V, Controller, ControllerKernels, PointCommand, tune_range
 from .gekf_design import (
     P_A0,
     P_AMAX,
@@ -75,7 +75,7 @@ class SingleIntegratorParams(GekfDesignParams):
         1.3,
         gt=0,
         description="[r] y-axis dither frequency / w (not 1: the axes must not share a frequency)",
-        json_schema_extra={"symbol": "r"},
+        json_schema_extra={"symbol": "r", "tune": tune_range(1.1, 2.0)},
     )
     stop_mode: Literal["latch", "never"] = Field("latch", description="stop rule on or off")
 
