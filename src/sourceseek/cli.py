@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+import time
 from functools import partial
 from pathlib import Path
 from typing import Annotated
@@ -333,6 +334,7 @@ def tune(
     name = study or f"{tgt.name}-{controller}"
     prefix = f"tune-{name}"
     interrupted = False
+    started = time.perf_counter()
     with Progress(console=err_console, transient=True) as bar:
         task = bar.add_task(f"{name}: {trials} trials x {runs_per_trial} runs", total=trials)
         try:
@@ -384,6 +386,7 @@ def tune(
         except SourceseekError as exc:
             _fail(exc)
     console.print(tune_table(result))
+    console.print(f"wall time: {time.perf_counter() - started:.0f} s")
     for path in write_outputs(result, out, prefix, plots=not no_plot):
         console.print(f"{path.suffix[1:]}: {path}")
     if interrupted:

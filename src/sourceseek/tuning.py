@@ -335,7 +335,10 @@ def open_study(
     import optuna
 
     if sampler == "tpe":
-        smp = optuna.samplers.TPESampler(seed=seed)
+        # multivariate: the gains of an ESC law act together (dither speed a sqrt(w), c a)
+        smp = optuna.samplers.TPESampler(
+            seed=seed, multivariate=True, warn_independent_sampling=False
+        )
     elif sampler == "cmaes":
         if any(p.choices is not None for p in space):
             raise SourceseekError("--sampler cmaes searches number ranges only, not choices")
