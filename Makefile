@@ -9,7 +9,7 @@ OUT    ?= out
 $(BIN)/sourceseek: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test,ros,docs]"
+	$(BIN)/pip install --quiet -e ".[test,ros,docs,tune,dask]"
 	@touch $@
 
 install: $(BIN)/sourceseek

@@ -98,7 +98,8 @@ def test_a_family_on_the_cluster_equals_local(cluster):
 
 
 def test_tune_on_the_cluster_equals_local(cluster):
-    from sourceseek.tuning import load_target, tune
+    from sourceseek.scoring import load_target
+    from sourceseek.tuning import tune
 
     target = load_target("tb3-light")
     kw = dict(trials=3, runs_per_trial=3, sampler="random", seed=5, chunks=1)

@@ -19,12 +19,11 @@ from sourceseek.cli import app
 from sourceseek.controllers import REGISTRY
 from sourceseek.errors import SourceseekError
 from sourceseek.metrics import Metrics
+from sourceseek.scoring import load_target, score
 from sourceseek.tuning import (
     SearchParam,
     declared_space,
-    load_target,
     parse_param,
-    score,
     tune,
 )
 

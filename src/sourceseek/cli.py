@@ -321,7 +321,8 @@ def tune(
     best parameters as a scenario's TOML section and as the ROS node's YAML section."""
     from rich.progress import Progress
 
-    from .tuning import load_target, parse_param, result_of, write_outputs
+    from .scoring import load_target
+    from .tuning import parse_param, result_of, write_outputs
     from .tuning import tune as do_tune
 
     try:

@@ -3,19 +3,7 @@ a family of worlds, or a whole benchmark suite.
 
 Each trial draws one parameter set and runs the design over the same ``runs_per_trial`` seeds
 of every family (the same seeds for every trial, so that trials are compared on the same
-worlds and noise). The loss, minimised, puts the reach rate first:
-
-``reach`` (default)
-    ``(1 - reach rate) + false-stop rate + t / (t + 10) / (runs + 1)``, with ``t`` the median
-    time to source over the straight-line bound (seconds, on a robot without a top speed) of the
-    runs that reached (``t`` = inf if none did). The last term is smaller than one run's worth
-    of reach, so time only breaks ties between equal reach; a false stop (stopped far from the
-    source) costs as much as a miss on top of it.
-``time``
-    the median over every run of time to source / bound, a run that never reached counting as
-    the whole run.
-``distance``
-    the median final distance (m).
+worlds and noise), scored by :mod:`sourceseek.scoring` (reach rate first by default).
 
 The runs go in ``chunks`` steps, the loss reported after each, so that optuna's median pruner
 drops a hopeless trial after its first partial batch. The search space defaults to the ranges
@@ -38,16 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from .batch import RunSummary, make_specs, run_batch
-from .benchmark import Suite, builtin_suites, false_stop, load_suite
+from .batch import RunSummary
 from .controllers import controller_class
 from .errors import ParameterError, SourceseekError
-from .scenario import Scenario, builtin_names, load_scenario, read_toml
+from .scoring import OBJECTIVES, Score, Target, run_params, scalar, score
 
-OBJECTIVES = ("reach", "time", "distance")
 SAMPLERS = ("tpe", "cmaes", "random")
 INVALID_LOSS = 10.0  # a parameter set the design refuses: worse than any that runs
-TIME_SCALE = 10.0  # the time ratio at which the tie-break term is half its largest value
 FRESH_SEEDS = 1_000_000  # validation seeds start here, far from the tuning seeds 0..M-1
 
 
@@ -76,52 +61,6 @@ class SearchParam:
         return f"{self.low:g}:{self.high:g}" + (":log" if self.log else "")
 
 
-@dataclass(frozen=True)
-class Target:
-    """What a study tunes on: one scenario, or every family of a suite."""
-
-    name: str
-    families: dict[str, Scenario]
-
-    @property
-    def radius(self) -> dict[str, float]:
-        """Each family's metric radius (m)."""
-        return {k: v.metric_radius for k, v in self.families.items()}
-
-    @property
-    def duration(self) -> dict[str, float]:
-        """Each family's run length (s)."""
-        return {k: v.duration for k, v in self.families.items()}
-
-
-def load_target(name: str) -> Target:
-    """A built-in scenario or suite by name, or a scenario or suite file (a file with
-    ``[families]`` tables is a suite)."""
-    suite: Suite | None = None
-    if name in builtin_suites() and name not in builtin_names():
-        suite = load_suite(name)
-    elif name not in builtin_names():
-        try:
-            data, _, _ = read_toml(name, "scenario or suite", "scenarios", builtin_names())
-        except SourceseekError:
-            if name in builtin_suites():
-                suite = load_suite(name)
-            else:
-                raise SourceseekError(
-                    f"no scenario or suite {name!r}: built-in scenarios are "
-                    f"{', '.join(builtin_names())}; suites {', '.join(builtin_suites())}; "
-                    "or give a TOML file's path"
-                ) from None
-        else:
-            if "families" in data:
-                suite = load_suite(name)
-    if suite is not None:
-        fams = {f"{suite.name}-{k}": v for k, v in suite.families.items()}
-        return Target(suite.name, fams)
-    sc = load_scenario(name)
-    return Target(sc.name, {sc.name: sc})
-
-
 def declared_space(design: str, sample_time: float) -> list[SearchParam]:
     """The ranges ``design`` declares beside its parameters, per-sample ones divided by
     ``sample_time``."""
@@ -129,7 +68,7 @@ def declared_space(design: str, sample_time: float) -> list[SearchParam]:
     out = []
     for name, f in cls.Params.model_fields.items():
         extra = f.json_schema_extra if isinstance(f.json_schema_extra, dict) else {}
-        t = extra.get("tune")
+        t: Any = extra.get("tune")
         if not isinstance(t, dict):
             continue
         scale = 1.0 / sample_time if t.get("per_sample") else 1.0
@@ -161,7 +100,7 @@ def parse_param(text: str, design: str) -> SearchParam:
         )
     integer = cls.Params.model_fields[name].annotation is int
     if ":" not in rng:
-        choices = tuple(_scalar(v.strip()) for v in rng.split(",") if v.strip())
+        choices = tuple(scalar(v.strip()) for v in rng.split(",") if v.strip())
         if len(choices) < 2:
             raise SourceseekError(
                 f"--params {text!r}: give a range LOW:HIGH or at least two choices A,B"
@@ -185,15 +124,6 @@ def parse_param(text: str, design: str) -> SearchParam:
     if log and low <= 0:
         raise SourceseekError(f"--params {text!r}: a log range needs LOW > 0")
     return SearchParam(name, low, high, log, integer)
-
-
-def _scalar(v: str) -> Any:
-    for conv in (int, float):
-        try:
-            return conv(v)
-        except ValueError:
-            pass
-    return v
 
 
 def check_space(space: Sequence[SearchParam], design: str, target: Target) -> None:
@@ -221,87 +151,6 @@ def check_space(space: Sequence[SearchParam], design: str, target: Target) -> No
                         f"the search range of {p.name} ({p.describe()}) includes {v!r}, which "
                         f"{design} refuses: {exc}"
                     ) from None
-
-
-@dataclass(frozen=True)
-class Score:
-    """One parameter set's figures over its runs, and the loss the study minimises."""
-
-    loss: float
-    runs: int
-    reach_rate: float
-    stop_rate: float
-    false_stop_rate: float
-    median_time_ratio: float | None
-    median_final_distance_m: float
-
-    def as_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
-
-
-def score(runs: Sequence[RunSummary], target: Target, objective: str) -> Score:
-    """The figures of ``runs`` (each run's ``family`` a family of ``target``) and the loss of
-    ``objective`` (see the module's docstring)."""
-    n = len(runs)
-    reached = [r for r in runs if r.metrics.reached]
-    radius, duration = target.radius, target.duration
-    fs = [false_stop(r, radius[r.family or ""]) for r in runs]
-
-    def ratio(r: RunSummary, t: float) -> float:
-        return t / r.bound_s if r.bound_s else t
-
-    ratios = [ratio(r, r.metrics.time_to_source_s) for r in reached]  # type: ignore[arg-type]
-    t_med = float(np.median(ratios)) if ratios else None
-    final = float(np.median([r.metrics.final_distance_m for r in runs]))
-    reach = len(reached) / n
-    false_rate = float(np.mean(fs))
-    if objective == "reach":
-        tie = 1.0 if t_med is None else t_med / (t_med + TIME_SCALE)
-        loss = (1.0 - reach) + false_rate + tie / (n + 1)
-    elif objective == "time":
-        # a run that never reached counts as the whole run (its duration over its bound)
-        every = [
-            ratio(r, r.metrics.time_to_source_s)
-            if r.metrics.time_to_source_s is not None
-            else ratio(r, duration[r.family or ""])
-            for r in runs
-        ]
-        loss = float(np.median(every))
-    elif objective == "distance":
-        loss = final
-    else:
-        raise ParameterError("tune", "objective", objective, "one of " + ", ".join(OBJECTIVES))
-    return Score(
-        float(loss),
-        n,
-        reach,
-        float(np.mean([r.metrics.stopped for r in runs])),
-        false_rate,
-        t_med,
-        final,
-    )
-
-
-def run_params(
-    target: Target,
-    design: str,
-    params: dict[str, Any],
-    seeds: Sequence[int],
-    *,
-    scheduler: str | None = None,
-) -> list[RunSummary]:
-    """``design`` with ``params`` over ``seeds`` of every family of the target."""
-    out: list[RunSummary] = []
-    for fam, sc in target.families.items():
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            res = run_batch(
-                sc, make_specs([design], seeds, {"": params}), scheduler=scheduler, workers=None
-            )
-        for r in res:
-            r.family = fam
-        out.extend(res)
-    return out
 
 
 @dataclass
@@ -334,6 +183,7 @@ def open_study(
     """Create the study, or load it from ``storage`` and check that it tunes the same thing."""
     import optuna
 
+    smp: Any
     if sampler == "tpe":
         # multivariate: the gains of an ESC law act together (dither speed a sqrt(w), c a)
         smp = optuna.samplers.TPESampler(
@@ -488,7 +338,7 @@ def tune(
 
     remaining = trials - finished_trials(study)
     if remaining > 0:
-        callbacks = [
+        callbacks: list[Any] = [
             optuna.study.MaxTrialsCallback(
                 trials,
                 states=(optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED),
@@ -638,9 +488,9 @@ def _figures(result: TuneResult, out: Path, prefix: str) -> list[Path]:
     paths = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # optuna marks its matplotlib plots experimental
-        ax = vis.plot_optimization_history(result.study)
-        paths.append(save(ax.figure, out / f"{prefix}-history.png"))
+        fig: Any = vis.plot_optimization_history(result.study).figure
+        paths.append(save(fig, out / f"{prefix}-history.png"))
         if result.importances:
-            ax = vis.plot_param_importances(result.study)
-            paths.append(save(ax.figure, out / f"{prefix}-importance.png"))
+            fig = vis.plot_param_importances(result.study).figure
+            paths.append(save(fig, out / f"{prefix}-importance.png"))
     return paths
