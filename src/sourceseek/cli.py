@@ -19,7 +19,7 @@ from .controllers import REGISTRY
 from .errors import SourceseekError
 from .output import check_file, check_folder, check_new_folder, write_text
 from .scenario import builtin_names, load_scenario, run_scenario
-from .tables import benchmark_table, metrics_table, stats_table, tune_table
+from .tables import benchmark_table, metrics_table, stats_table, sweep_table, tune_table
 
 app = typer.Typer(
     add_completion=False,
@@ -392,6 +392,69 @@ def tune(
         console.print(f"{path.suffix[1:]}: {path}")
     if interrupted:
         raise typer.Exit(130)
+
+
+@app.command()
+def sweep(
+    target: Annotated[
+        str, typer.Argument(help="built-in scenario or suite name, or a TOML path (either)")
+    ],
+    controller: Annotated[str, typer.Option("--controller", "-c", help="the design")],
+    grid: Annotated[
+        list[str], typer.Option("--grid", help="NAME=V1,V2,... (repeatable: the full grid)")
+    ],
+    runs: Annotated[int, typer.Option(help="seeds per grid point (of every family)")] = 20,
+    objective: Annotated[
+        str, typer.Option(help="the loss column: reach, time or distance")
+    ] = "reach",
+    out: Annotated[Path, typer.Option(help="folder for the figure")] = Path("out"),
+    json_file: Annotated[Path | None, typer.Option("--json", help="write every point")] = None,
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figure")] = False,
+    scheduler: SchedulerOption = None,
+) -> None:
+    """Run a full grid of a design's parameters: reach, stop and false-stop rates, time over
+    the straight-line bound per point; a heat map (two parameters) or a line plot (one)."""
+    from rich.progress import Progress
+
+    from .scoring import OBJECTIVES, load_target
+    from .sweep import parse_axis, sweep_figure
+    from .sweep import sweep as do_sweep
+
+    try:
+        if objective not in OBJECTIVES:
+            raise SourceseekError(f"--objective {objective!r}: one of {', '.join(OBJECTIVES)}")
+        tgt = load_target(target)
+        axes = [parse_axis(g, controller) for g in grid]
+        _check_outputs(out, no_plot, json_file)
+        scheduler = _connect(scheduler)
+        n_points = 1
+        for a in axes:
+            n_points *= len(a.values)
+        with Progress(console=err_console, transient=True) as bar:
+            task = bar.add_task(
+                f"{tgt.name}: {n_points} points x {runs} runs",
+                total=n_points * max(runs, 0) * len(tgt.families),
+            )
+            res = do_sweep(
+                tgt,
+                controller,
+                axes,
+                runs,
+                objective=objective,
+                scheduler=scheduler,
+                progress=partial(bar.advance, task),
+            )
+    except SourceseekError as exc:
+        _fail(exc)
+    console.print(sweep_table(res, f"{controller} on {tgt.name}: {runs} runs per point"))
+    if json_file is not None:
+        write_text(json_file, json.dumps(res.to_json_dict(), indent=2))
+        console.print(f"metrics: {json_file}")
+    if not no_plot:
+        from . import plotting
+
+        path = plotting.save(sweep_figure(res), out / f"sweep-{tgt.name}-{controller}.png")
+        console.print(f"figure: {path}")
 
 
 def _declared(tgt, controller):

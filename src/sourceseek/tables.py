@@ -140,3 +140,31 @@ def tune_table(result: Any) -> Table:
             f"loss {s.loss:.3f}",
         )
     return t
+
+
+def sweep_table(result: Any, title: str) -> Table:
+    """One row per grid point: its values and its score."""
+    t = Table(title=title, title_justify="left")
+    for a in result.axes:
+        t.add_column(a.name, justify="right")
+    for col in (
+        "reach",
+        "stop",
+        "false stop",
+        "time / bound\n(median)",
+        "final dist\n(median, m)",
+        "loss",
+    ):
+        t.add_column(col, justify="right")
+    for p, s in zip(result.points, result.scores, strict=True):
+        ratio = "-" if s.median_time_ratio is None else f"{s.median_time_ratio:.1f}"
+        t.add_row(
+            *(Text(f"{v:g}" if isinstance(v, float) else str(v)) for v in p.values()),
+            f"{s.reach_rate:.0%}",
+            f"{s.stop_rate:.0%}",
+            f"{s.false_stop_rate:.0%}",
+            ratio,
+            f"{s.median_final_distance_m:.3f}",
+            f"{s.loss:.3f}",
+        )
+    return t

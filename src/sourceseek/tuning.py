@@ -186,9 +186,7 @@ def open_study(
     smp: Any
     if sampler == "tpe":
         # multivariate: the gains of an ESC law act together (dither speed a sqrt(w), c a)
-        smp = optuna.samplers.TPESampler(
-            seed=seed, multivariate=True, warn_independent_sampling=False
-        )
+        smp = optuna.samplers.TPESampler(seed=seed, multivariate=True)
     elif sampler == "cmaes":
         if any(p.choices is not None for p in space):
             raise SourceseekError("--sampler cmaes searches number ranges only, not choices")
