@@ -168,3 +168,26 @@ def test_objective_gain_scales_with_the_amplitude():
     assert _objective_gain(GekfEsc(objective_gain_exponent=0.5).p, 0.25) == pytest.approx(0.15)
     assert _objective_gain(GekfEsc(objective_gain_exponent=0.0).p, 0.25) == pytest.approx(0.3)
     assert _objective_gain(GekfEsc(objective_gain_exponent=1.0).p, 0.25) == pytest.approx(0.075)
+
+
+def test_closed_form_prediction_equals_the_euler_substeps():
+    """The closed form sums Algorithm 1's N Euler steps of X' = A X, P' = A P + P A^T + Q."""
+    from sourceseek.estimators.gekf import gekf_predict
+
+    A = np.zeros((5, 5))
+    A[0, 2] = A[1, 3] = 1.0
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        m = rng.standard_normal((5, 5))
+        P = m @ m.T + np.eye(5)
+        xi, q = rng.standard_normal(5), rng.uniform(0.0, 1.0, 5)
+        n, dt = int(rng.integers(1, 40)), float(rng.uniform(0.001, 1.0))
+        x_ref, P_ref = xi.copy(), P.copy()
+        for _ in range(n):
+            h = dt / n
+            x_ref = x_ref + h * A @ x_ref
+            P_ref = P_ref + h * (A @ P_ref + P_ref @ A.T + np.diag(q))
+        gekf_predict(xi, P, dt, n, q)
+        np.testing.assert_allclose(P, P_ref, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(xi, x_ref, rtol=1e-12, atol=1e-12)
+        assert np.array_equal(P, P.T)

@@ -33,7 +33,7 @@ from .robots import (
     Y,
     advance_held,
     drive_command,
-    unicycle_rhs,
+    rotate,
 )
 from .sensors import S_DELAY, S_MAX, S_MIN, S_PERIOD, S_POS_STD, S_QUANT, SENSOR_CONFIG, sense
 
@@ -86,11 +86,12 @@ def _measure(spec, x, y, th, offset, t, noise, hold):
 
 
 @inline_kernel
-def _plant_rhs(holonomic, th, u1, u2):
-    """Unicycle ``(v, omega)``, or a holonomic point's ``(vx, vy)``."""
+def _plant_rhs(holonomic, c, s, u1, u2):
+    """Unicycle ``(v, omega)`` at heading ``(cos θ, sin θ) = (c, s)``, or a holonomic point's
+    ``(vx, vy)``."""
     if holonomic:
         return u1, u2, 0.0, math.sqrt(u1 * u1 + u2 * u2)
-    return unicycle_rhs(th, u1, u2)
+    return u1 * c, u1 * s, u2, abs(u1)
 
 
 @inline_kernel
@@ -222,6 +223,9 @@ def closed_loop(
                 x, y, th, path, v_act, w_act, v, w, h, n_sub, lag, tau > 0.0
             )
             continue
+        # the heading's cosine and sine once per sample, then rotated by each stage's and
+        # step's small turn (robots.rotate): no library sine or cosine in the fine steps
+        ct, st = math.cos(th), math.sin(th)
         for j in range(n_sub):
             tj = t + j * h
             tmid = t + (j + 0.5) * h
@@ -229,30 +233,35 @@ def closed_loop(
             # cache a loop that calls function arguments, not one that passes them on.
             y1 = _measure(spec, x, y, th, offset, tj, nz, hold)
             v1, w1 = command(cp, s, xc, tj, y1)
-            a1, b1, c1, d1 = _plant_rhs(holo, th, v1, w1)
+            a1, b1, c1, d1 = _plant_rhs(holo, ct, st, v1, w1)
             e1 = deriv(cp, s, xc, tj, y1)
             x2, y2, th_2 = x + 0.5 * h * a1, y + 0.5 * h * b1, th + 0.5 * h * c1
             xc2 = _axpy(0.5 * h, e1, xc)
             y2m = _measure(spec, x2, y2, th_2, offset, tmid, nz, hold)
             v2, w2 = command(cp, s, xc2, tmid, y2m)
-            a2, b2, c2, d2 = _plant_rhs(holo, th_2, v2, w2)
+            c2_, s2_ = rotate(ct, st, 0.5 * h * c1)
+            a2, b2, c2, d2 = _plant_rhs(holo, c2_, s2_, v2, w2)
             e2 = deriv(cp, s, xc2, tmid, y2m)
             x3, y3, th_3 = x + 0.5 * h * a2, y + 0.5 * h * b2, th + 0.5 * h * c2
             xc3 = _axpy(0.5 * h, e2, xc)
             y3m = _measure(spec, x3, y3, th_3, offset, tmid, nz, hold)
             v3, w3 = command(cp, s, xc3, tmid, y3m)
-            a3, b3, c3, d3 = _plant_rhs(holo, th_3, v3, w3)
+            c3_, s3_ = rotate(ct, st, 0.5 * h * c2)
+            a3, b3, c3, d3 = _plant_rhs(holo, c3_, s3_, v3, w3)
             e3 = deriv(cp, s, xc3, tmid, y3m)
             x4, y4, th_4 = x + h * a3, y + h * b3, th + h * c3
             xc4 = _axpy(h, e3, xc)
             y4m = _measure(spec, x4, y4, th_4, offset, tj + h, nz, hold)
             v4, w4 = command(cp, s, xc4, tj + h, y4m)
-            a4, b4, c4, d4 = _plant_rhs(holo, th_4, v4, w4)
+            c4_, s4_ = rotate(ct, st, h * c3)
+            a4, b4, c4, d4 = _plant_rhs(holo, c4_, s4_, v4, w4)
             e4 = deriv(cp, s, xc4, tj + h, y4m)
             k6 = h / 6.0
             x += k6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
             y += k6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-            th += k6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
+            turn = k6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
+            th += turn
+            ct, st = rotate(ct, st, turn)
             path += k6 * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
             xc = _axpy(k6, _axpy(2.0, e2, _axpy(2.0, e3, _axpy(1.0, e4, e1))), xc)
         for i in range(XC_SIZE):

@@ -41,24 +41,61 @@ def unicycle_rhs(theta: float, v: float, omega: float) -> tuple[float, float, fl
     return v * math.cos(theta), v * math.sin(theta), omega, abs(v)
 
 
-@inline_kernel
-def unicycle_rk4(
-    x: float, y: float, theta: float, path: float, v: float, omega: float, h: float
-) -> tuple[float, float, float, float]:
-    """One RK4 step of length ``h`` with ``v, omega`` held; returns the new ``(x, y, θ, path)``.
+SMALL_ANGLE = 0.1  # rad: below this the series of sin, cos and the arc factors are exact
 
-    Scalars in, scalars out, so the compiled loops keep the state in registers.
+
+@inline_kernel
+def small_angle(d: float) -> tuple[float, float, float, float]:
+    """``(sin d, cos d, sin d / d, (1 - cos d) / d)`` for a turn ``d`` of one plant step.
+
+    A step turns the robot by a few mrad, so truncated Taylor series give all four to the last
+    bit (the first omitted term is below 3e-18 of the value for |d| <= 0.1) with no library
+    call: a step then costs a few multiplications, not the four sines and cosines of an RK4
+    step, which were most of a run's time."""
+    if abs(d) <= SMALL_ANGLE:
+        z = d * d
+        f1 = 1.0 - z / 6.0 * (1.0 - z / 20.0 * (1.0 - z / 42.0 * (1.0 - z / 72.0)))
+        f2 = 0.5 * d * (1.0 - z / 12.0 * (1.0 - z / 30.0 * (1.0 - z / 56.0 * (1.0 - z / 90.0))))
+        return d * f1, 1.0 - d * f2, f1, f2
+    sd, half = math.sin(d), math.sin(0.5 * d)
+    return sd, math.cos(d), sd / d, 2.0 * half * half / d
+
+
+@inline_kernel
+def rotate(c: float, s: float, d: float) -> tuple[float, float]:
+    """``(cos(θ + d), sin(θ + d))`` from ``(cos θ, sin θ)`` for a small turn ``d``."""
+    sd, cd, _, _ = small_angle(d)
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@inline_kernel
+def unicycle_arc(
+    x: float,
+    y: float,
+    theta: float,
+    c: float,
+    s: float,
+    path: float,
+    v: float,
+    omega: float,
+    h: float,
+) -> tuple[float, float, float, float, float, float]:
+    """One step of length ``h`` with ``v, omega`` held, solved exactly: the robot drives an arc.
+
+    ``(c, s)`` is ``(cos θ, sin θ)``, carried from step to step by rotation; returns the new
+    ``(x, y, θ, c, s, path)``. Scalars in, scalars out, so the compiled loops keep the state in
+    registers.
     """
-    a1, b1, c1, d1 = unicycle_rhs(theta, v, omega)
-    a2, b2, c2, d2 = unicycle_rhs(theta + 0.5 * h * c1, v, omega)
-    a3, b3, c3, d3 = unicycle_rhs(theta + 0.5 * h * c2, v, omega)
-    a4, b4, c4, d4 = unicycle_rhs(theta + h * c3, v, omega)
-    k = h / 6.0
+    d = omega * h
+    sd, cd, f1, f2 = small_angle(d)
+    vh = v * h
     return (
-        x + k * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
-        y + k * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
-        theta + k * (c1 + 2.0 * c2 + 2.0 * c3 + c4),
-        path + k * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
+        x + vh * (c * f1 - s * f2),
+        y + vh * (s * f1 + c * f2),
+        theta + d,
+        c * cd - s * sd,
+        s * cd + c * sd,
+        path + abs(vh),
     )
 
 
@@ -122,29 +159,32 @@ def advance_held(
     lag: float,
     lagged: bool,
 ):
-    """One controller sample of a robot whose command ``(v, w)`` is held: ``n`` RK4 steps of
-    ``h``. With ``lagged`` the wheels' actual body speeds ``(v_act, w_act)`` follow the command
-    through an exact first-order lag (factor ``lag = exp(-h / tau)`` per step) and the pose sees
-    each step's mean speed. Returns ``(x, y, θ, path, v_act, w_act)``; the compiled loop and the
-    stepwise plant (``plant.py``) both advance the robot through this one function."""
+    """One controller sample of a robot whose command ``(v, w)`` is held: ``n`` exact arc steps
+    of ``h``. With ``lagged`` the wheels' actual body speeds ``(v_act, w_act)`` follow the
+    command through an exact first-order lag (factor ``lag = exp(-h / tau)`` per step) and the
+    pose sees each step's mean speed. Returns ``(x, y, θ, path, v_act, w_act)``; the compiled
+    loop and the stepwise plant (``plant.py``) both advance the robot through this one
+    function."""
+    c, s = math.cos(th), math.sin(th)  # once per sample; each step rotates them
     if lagged:
         for _ in range(n):
             v0, w0 = v_act, w_act
             v_act = v + (v_act - v) * lag
             w_act = w + (w_act - w) * lag
-            x, y, th, path = unicycle_rk4(x, y, th, path, 0.5 * (v0 + v_act), 0.5 * (w0 + w_act), h)
+            x, y, th, c, s, path = unicycle_arc(
+                x, y, th, c, s, path, 0.5 * (v0 + v_act), 0.5 * (w0 + w_act), h
+            )
     else:
         for _ in range(n):
-            x, y, th, path = unicycle_rk4(x, y, th, path, v, w, h)
+            x, y, th, c, s, path = unicycle_arc(x, y, th, c, s, path, v, w, h)
     return x, y, th, path, v_act, w_act
 
 
 @kernel
 def unicycle_hold(state: NDArray, v: float, omega: float, h: float, n: int) -> None:
-    """Advance ``state = [x, y, θ, path]`` in place: ``n`` RK4 steps of ``h``, command held."""
+    """Advance ``state = [x, y, θ, path]`` in place: ``n`` steps of ``h``, command held."""
     x, y, th, path = state[X], state[Y], state[THETA], state[PATH]
-    for _ in range(n):
-        x, y, th, path = unicycle_rk4(x, y, th, path, v, omega, h)
+    x, y, th, path, _, _ = advance_held(x, y, th, path, 0.0, 0.0, v, omega, h, n, 0.0, False)
     state[X], state[Y], state[THETA], state[PATH] = x, y, th, path
 
 

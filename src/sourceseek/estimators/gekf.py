@@ -22,28 +22,44 @@ N_GEKF = 5
 
 @kernel
 def gekf_predict(xi: NDArray, P: NDArray, dt: float, substeps: int, q: NDArray) -> None:
-    """Constant-velocity prediction over ``dt`` with ``substeps`` Euler steps (in place).
+    """Constant-velocity prediction over ``dt``: ``substeps`` Euler steps (in place), in closed
+    form.
 
-    ``q`` holds the diagonal of the process-noise covariance ``Q``.
+    ``q`` holds the diagonal of the process-noise covariance ``Q``. With ``h = dt / N`` one Euler
+    step is ``X += h A X`` and ``P += h (L(P) + Q)``, ``L(P) = A P + P A^T``. ``A`` is nilpotent
+    (``A^2 = 0``), so ``L^2(P) = 2 A P A^T`` and ``L^3 = 0``, and the ``N`` steps sum exactly to
+
+        X_N = X + dt A X,
+        P_N = P + dt Q + L(dt P + alpha Q) + L^2(alpha P + beta Q),
+
+    ``alpha = C(N, 2) h^2``, ``beta = C(N, 3) h^3``: the Euler substeps of Algorithm 1 at the cost
+    of one (the same numbers up to rounding).
     """
-    h = dt / substeps
-    for _ in range(substeps):
-        xi[0] += h * xi[2]
-        xi[1] += h * xi[3]
-        # A P has rows 0, 1 equal to rows 2, 3 of P and zeros elsewhere, so
-        # (A P + P A^T)[i, j] = [i < 2] P[i + 2, j] + [j < 2] P[i, j + 2].
-        for i in range(N_GEKF):
-            for j in range(i, N_GEKF):
-                d = 0.0
-                if i < 2:
-                    d += P[i + 2, j]
-                if j < 2:
-                    d += P[i, j + 2]
-                if i == j:
-                    d += q[i]
-                P[i, j] += h * d
-                if j != i:
-                    P[j, i] = P[i, j]
+    n = float(substeps)
+    h = dt / n
+    alpha = 0.5 * n * (n - 1.0) * h * h
+    beta = n * (n - 1.0) * (n - 2.0) / 6.0 * h * h * h
+    xi[0] += dt * xi[2]
+    xi[1] += dt * xi[3]
+    # (A M)[i, j] = M[i + 2, j] for i < 2 and (A M A^T)[i, j] = M[i + 2, j + 2] for i, j < 2.
+    # Each block reads only the blocks updated after it, so P is updated in place:
+    # first rows and columns 0-1, then their coupling to 2-4, then the block 2-4.
+    for i in range(2):
+        for j in range(i, 2):
+            d = dt * (P[i + 2, j] + P[i, j + 2]) + 2.0 * alpha * P[i + 2, j + 2]
+            if i == j:
+                d += dt * q[i] + 2.0 * beta * q[i + 2]
+            P[i, j] += d
+            P[j, i] = P[i, j]
+    for i in range(2):
+        for j in range(2, N_GEKF):
+            d = dt * P[i + 2, j]
+            if i + 2 == j:
+                d += alpha * q[j]
+            P[i, j] += d
+            P[j, i] = P[i, j]
+    for i in range(2, N_GEKF):
+        P[i, i] += dt * q[i]
 
 
 @kernel
