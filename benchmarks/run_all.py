@@ -3,6 +3,7 @@
 import bench_compare
 import bench_core
 import bench_ros
+import bench_scale
 import bench_suites
 import bench_tb3
 
@@ -16,3 +17,5 @@ if __name__ == "__main__":
     bench_ros.main()
     print()
     bench_suites.main()
+    print()
+    bench_scale.main()

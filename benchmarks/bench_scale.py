@@ -1,0 +1,166 @@
+"""Tuning and scaling out: the tuner on the tb3-light-anywhere family, batch throughput here and
+on a two-worker dask cluster on loopback, and the cold start of a design.
+
+Printed, never asserted (``make bench``, or ``python benchmarks/bench_scale.py``). The tuning
+runs are the issue's: 100 trials x 50 runs from each design's declared ranges, then the best
+parameters on 200 fresh seeds.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from sourceseek.batch import make_specs, run_batch
+from sourceseek.scenario import load_scenario
+from sourceseek.scoring import load_target, run_params, score
+
+BIN = Path(sys.executable).parent
+
+
+def tuned(design: str, trials: int = 100, runs: int = 50, fresh: int = 200) -> None:
+    from sourceseek.tuning import tune
+
+    target = load_target("tb3-light-anywhere")
+    sc = target.families["tb3-light-anywhere"]
+    before = score(
+        run_params(target, design, {}, list(range(1_000_000, 1_000_000 + fresh))),
+        target,
+        "reach",
+    )
+    t0 = time.perf_counter()
+    res = tune(target, design, trials=trials, runs_per_trial=runs, validate=fresh)
+    wall = time.perf_counter() - t0
+    v = res.validation
+    assert v is not None
+    print(
+        f"  {design:<6} {sc.name}'s own parameters: reach {before.reach_rate:4.0%} on {fresh} "
+        f"fresh seeds; tuned ({trials} trials x {runs} runs, {wall:.0f} s incl. validation): reach "
+        f"{v.reach_rate:4.0%}, false stops {v.false_stop_rate:.0%}, median time / bound "
+        f"{v.median_time_ratio or float('nan'):.1f}"
+    )
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def cluster_throughput(n_runs: int = 400) -> None:
+    try:
+        from distributed import Client
+    except ImportError:
+        print("  (dask.distributed not installed: pip install 'sourceseek[dask]')")
+        return
+    sc = load_scenario("tb3-light-anywhere")
+    specs = make_specs(["gekf", "robust"], range(n_runs // 2))
+    run_batch(sc, specs[:4])
+    t0 = time.perf_counter()
+    here = run_batch(sc, specs)
+    local = time.perf_counter() - t0
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs = [
+        subprocess.Popen(
+            [str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port)]
+            + ["--no-dashboard"],
+            **quiet,
+        )
+    ]
+    procs += [
+        subprocess.Popen(
+            [str(BIN / "dask"), "worker", address, "--nthreads", "1", "--no-dashboard"], **quiet
+        )
+        for _ in range(2)
+    ]
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                with Client(address, timeout=2) as c:
+                    if len(c.nthreads()) == 2:
+                        break
+            except OSError:
+                pass
+            time.sleep(0.5)
+        run_batch(sc, specs[:4], scheduler=address)  # each worker compiles (or loads) once
+        t0 = time.perf_counter()
+        there = run_batch(sc, specs, scheduler=address)
+        remote = time.perf_counter() - t0
+        same = [r.metrics for r in here] == [r.metrics for r in there]
+        print(
+            f"  {len(specs)} runs of {sc.name} (gekf, robust): this machine's threads "
+            f"{local:.2f} s ({len(specs) / local:.0f} runs/s), 2 loopback workers "
+            f"{remote:.2f} s ({len(specs) / remote:.0f} runs/s); identical metrics: {same}"
+        )
+    finally:
+        from sourceseek.cluster import close_all
+
+        close_all()
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+
+
+def cold_start() -> None:
+    """``sourceseek run paper-sim -c scheinker -c single-integrator`` with an empty numba
+    cache, as on a fresh clone."""
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        cmd = [str(BIN / "sourceseek"), "run", "paper-sim", "-c", "scheinker"]
+        cmd += ["-c", "single-integrator", "--no-plot", "--out", out]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        cold = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        warm = time.perf_counter() - t0
+    print(
+        f"  sourceseek run paper-sim -c scheinker -c single-integrator: cold cache {cold:.1f} s, "
+        f"warm {warm:.1f} s (compilation of the two designs: {cold - warm:.1f} s)"
+    )
+
+
+def tb3_throughput() -> None:
+    sc = load_scenario("tb3-light")
+    run_batch(sc, make_specs(["gekf"], range(2)))
+    t0 = time.perf_counter()
+    run_batch(sc, make_specs(["gekf"], range(100)))
+    print(f"  tb3-light, 100 runs of gekf (120 s each): {time.perf_counter() - t0:.2f} s")
+
+
+def paper_sim_run() -> None:
+    sc = load_scenario("paper-sim")
+    for name in ("gekf", "durr"):
+        run_batch(sc, make_specs([name], range(1)), workers=1, duration=1.0)
+        t0 = time.perf_counter()
+        for _ in range(5):
+            run_batch(sc, make_specs([name], range(1)), workers=1)
+        print(
+            f"  paper-sim, one 600 s run of {name}, metrics only: "
+            f"{(time.perf_counter() - t0) / 5 * 1e3:.0f} ms"
+        )
+
+
+def main() -> None:
+    print("batch engine")
+    paper_sim_run()
+    tb3_throughput()
+    cold_start()
+    print("dask: local threads vs a two-worker cluster on loopback")
+    cluster_throughput()
+    print("tune (optuna TPE, 2 cores): tb3-light-anywhere, Waffle Pi started 0.3-2.5 m away")
+    for design in ("gekf", "durr"):
+        tuned(design)
+
+
+if __name__ == "__main__":
+    main()
