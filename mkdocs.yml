@@ -17,6 +17,7 @@ nav:
   - Scenario keys: reference/scenario-keys.md
   - Fields, robots, sensors: simulator.md
   - Benchmark suites: suites.md
+  - Tuning, sweeps, clusters: tuning.md
   - Benchmarks: benchmarks.md
   - ROS 2: ros.md
   - TurtleBot3 guide: turtlebot3.md

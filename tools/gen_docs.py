@@ -45,12 +45,27 @@ def _range(field) -> str:
     return ", ".join(parts)
 
 
-def model_table(model: type[BaseModel]) -> list[str]:
-    out = ["| key | type | default | allowed | meaning |", "|---|---|---|---|---|"]
+def _search(field) -> str:
+    """The range ``sourceseek tune`` searches by default (declared beside the parameter)."""
+    extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
+    t = extra.get("tune")
+    if not isinstance(t, dict):
+        return ""
+    text = f"{t['low']:g} to {t['high']:g}" + (", log" if t.get("log") else "")
+    return text + (" (per sample: / dt)" if t.get("per_sample") else "")
+
+
+def model_table(model: type[BaseModel], search: bool = False) -> list[str]:
+    head = "| key | type | default | allowed | meaning |"
+    rule = "|---|---|---|---|---|"
+    if search:
+        head, rule = head + " tune searches |", rule + "---|"
+    out = [head, rule]
     for name, f in model.model_fields.items():
         default = "required" if f.is_required() else f"`{f.default!r}`"
         desc = (f.description or "").replace("|", "\\|")
-        out.append(f"| `{name}` | {_type(f.annotation)} | {default} | {_range(f)} | {desc} |")
+        row = f"| `{name}` | {_type(f.annotation)} | {default} | {_range(f)} | {desc} |"
+        out.append(row + (f" {_search(f)} |" if search else ""))
     return out
 
 
@@ -93,11 +108,20 @@ def design_parameters() -> str:
         "# Design parameters",
         "",
         "Generated from each design's parameter model "
-        "(`[controllers.NAME]` in a scenario, `controller.params` in the ROS node's file).",
+        "(`[controllers.NAME]` in a scenario, `controller.params` in the ROS node's file). "
+        "The last column is the range `sourceseek tune` searches by default; a range marked "
+        "per sample is divided by the design's sample time (rad per sample for a frequency).",
         "",
     ]
     for name, cls in REGISTRY.items():
-        lines += [f"## `{name}`", "", cls.summary + ".", "", *model_table(cls.Params), ""]
+        lines += [
+            f"## `{name}`",
+            "",
+            cls.summary + ".",
+            "",
+            *model_table(cls.Params, search=True),
+            "",
+        ]
     return "\n".join(lines)
 
 
