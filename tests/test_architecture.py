@@ -68,7 +68,7 @@ def test_loop_imports_before_the_controllers():
 
 
 def test_kernels_and_signal_names_must_agree():
-    with pytest.raises(TypeError, match="log 4 signals but signal_names has 3"):
+    with pytest.raises(TypeError, match="log 5 signals but signal_names has 3"):
         type("Bad", (Controller,), {"kernels": Durr.kernels, "signal_names": ("a", "b", "c")})
 
 

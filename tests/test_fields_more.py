@@ -98,6 +98,10 @@ def test_map_files(tmp_path):
         MapField.from_file(tmp_path / "flat.npy")
     with pytest.raises(ParameterError, match="existing"):
         MapField.from_file(tmp_path / "missing.csv")
+    for name, bad in (("complex", grid.astype(complex)), ("bool", grid > 0.5)):
+        np.save(tmp_path / f"{name}.npy", np.nan_to_num(bad))
+        with pytest.raises(ParameterError, match="real numbers"):
+            MapField.from_file(tmp_path / f"{name}.npy")
 
 
 def _scenario(field_toml: str, tmp_path, duration=20.0):

@@ -90,3 +90,43 @@ def test_the_innovation_gate_skips_and_counts_outliers():
     assert c.signals["outliers"] == 1 and c.signals["updates"] == updates  # not fed in
     c.step(3.1, 0.5, 0.0)
     assert c.signals["updates"] == updates + 1
+
+
+@pytest.mark.parametrize("name", ["durr", "gekf", "zhang", "scheinker", "single-integrator"])
+def test_a_finite_spike_is_gated_not_held_in_the_filter(name):
+    """A 1e30 reading would sit in the HPF state for many time constants (the robot driven at
+    full speed for minutes); the spike gate drops it, counts it, and the command stays what
+    good data asks for."""
+    from sourceseek.kernels import SPIKE_WARMUP
+
+    def run(gate):
+        c = REGISTRY[name](**{**SETTINGS.get(name, {}), "sample_time": 0.1}, spike_gate=gate)
+        c.reset(0.0, 0.0)
+        speeds = []
+        for k in range(120):
+            y = 1e30 if k == 50 else 0.5 + 0.002 * k + 0.001 * math.sin(k)
+            cmd = c.step(0.1 * k, y, 0.0)
+            speeds.append(math.hypot(*(getattr(cmd, f) for f in cmd.__dataclass_fields__)))
+        return c, max(speeds[:50]), max(speeds[51:])
+
+    assert SPIKE_WARMUP < 50
+    gated, before, after = run(50.0)
+    assert gated.signals["spikes"] == 1 and gated.signals["dropouts"] == 1
+    assert after <= 3 * before  # the same order as before the spike
+    literal, _, after_literal = run(0.0)
+    assert literal.signals["spikes"] == 0
+    if name != "scheinker":  # its speed is bounded by design; the spike scrambles its phase
+        assert after_literal > 1e20  # the law as published: the spike drives the robot
+
+
+def test_a_real_change_of_level_is_taken_after_three_readings():
+    from sourceseek.kernels import SPIKE_RUN
+
+    c = REGISTRY["durr"](**SETTINGS["durr"])
+    c.reset(0.0, 0.0)
+    for k in range(30):
+        c.step(0.1 * k, 0.5 + 0.001 * math.sin(k), 0.0)
+    for k in range(30, 40):  # the light moved: the reading is 100x higher from now on
+        c.step(0.1 * k, 50.0 + 0.001 * math.sin(k), 0.0)
+    assert c.signals["spikes"] == SPIKE_RUN
+    assert c.signals["measurement"] == pytest.approx(50.0, abs=0.01)

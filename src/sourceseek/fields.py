@@ -400,7 +400,15 @@ class MapField(Field):
         spacing: float | Sequence[float] = 0.1,
         source: str = "<array>",
     ) -> None:
-        v = np.asarray(values, dtype=float)
+        raw = np.asarray(values)
+        if raw.dtype.kind not in "fiu":  # complex parts would be dropped, booleans are no data
+            raise ParameterError(
+                "MapField",
+                "values",
+                f"{source} of dtype {raw.dtype}",
+                "real numbers (float or integer), not complex, boolean or text",
+            )
+        v = raw.astype(float)
         if v.ndim != 2 or v.shape[0] < 2 or v.shape[1] < 2:
             raise ParameterError(
                 "MapField",

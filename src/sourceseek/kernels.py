@@ -33,6 +33,7 @@ wrappers live on the simulator's side, in :mod:`sourceseek.runners`, so that a d
 
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
 from ._jit import inline_kernel
@@ -57,6 +58,40 @@ def accept_measurement(s, y, i_last, i_dropouts):
         return False, s[i_last]
     s[i_last] = y
     return True, y
+
+
+# The spike gate (gate_spike): its four state slots from a design's offset, in this order.
+SPIKE_SLOTS = ("spike_scale", "spike_run", "spike_count", "spikes")
+SPIKE_WARMUP = 10  # accepted readings that set the scale before the gate acts
+SPIKE_MEMORY = 20.0  # readings the scale averages over
+SPIKE_RUN = 3  # gated readings in a row are a real change of level: the next is accepted
+
+
+@inline_kernel
+def gate_spike(s, y, gate, i_last, i_slots):
+    """A reading that jumps from the last valid one, ``s[i_last]``, by more than ``gate`` times
+    the mean jump of recent readings is a spike: counted in ``s[i_slots + 3]`` and returned as
+    NaN (a dropout for ``accept_measurement``). A spike of 1e30 would otherwise sit in a
+    high-pass filter's state for many filter time constants, driving the robot at full
+    speed. ``SPIKE_RUN`` gated readings in a row are a real change of level (a light switched
+    on, a source that moved): the next one is taken. ``gate <= 0``: no gate."""
+    if gate <= 0.0 or y != y or abs(y) > MAX_READING:
+        return y
+    last = s[i_last]
+    if last != last:  # the first valid reading
+        return y
+    jump = abs(y - last)
+    scale, run, count = s[i_slots], s[i_slots + 1], s[i_slots + 2]
+    if count >= SPIKE_WARMUP and jump > gate * scale and run < SPIKE_RUN:
+        s[i_slots + 1] = run + 1.0
+        s[i_slots + 3] += 1.0
+        return math.nan
+    s[i_slots + 1] = 0.0
+    if jump > 0.0:  # a robot standing still with an ideal sensor must not shrink the scale
+        count += 1.0
+        s[i_slots + 2] = count
+        s[i_slots] = scale + (jump - scale) / min(count, SPIKE_MEMORY)
+    return y
 
 
 class ControllerKernels(NamedTuple):

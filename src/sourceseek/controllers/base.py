@@ -18,10 +18,17 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..errors import ParameterError
-from ..kernels import S_OMEGA, S_V, XC_SIZE, ControllerKernels, accept_measurement
+from ..kernels import (
+    S_OMEGA,
+    S_V,
+    XC_SIZE,
+    ControllerKernels,
+    accept_measurement,
+    gate_spike,
+)
 from ..strict import StrictModel, numeric
 
 
@@ -69,6 +76,20 @@ class ParamsModel(StrictModel):
             field = cls.model_fields.get(str(err["loc"][0])) if err["loc"] else None
             allowed = _describe_allowed(field) if field is not None else err["msg"]
             raise ParameterError(owner, name, err.get("input"), allowed) from None
+
+
+class SpikeGatedParams(ParamsModel):
+    """The spike gate every design with a high-pass filter has (``kernels.gate_spike``)."""
+
+    spike_gate: float = Field(
+        50.0,
+        ge=0,
+        le=1e6,
+        description="a reading that jumps from the last valid one by more than this many "
+        "times the mean recent jump is a spike: a counted dropout (three in a row are a real "
+        "change of level and the next is taken). Noise gives jumps of up to about 6 times the "
+        "mean, and the paper's scenarios never trigger it; 0: no gate, the law as published",
+    )
 
 
 def _describe_allowed(field: Any) -> str:
@@ -221,5 +242,6 @@ __all__ = [
     "ParamsModel",
     "PointCommand",
     "accept_measurement",
+    "gate_spike",
     "option_code",
 ]

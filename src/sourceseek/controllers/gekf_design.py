@@ -21,7 +21,8 @@ from pydantic import Field, field_validator
 
 from .._jit import inline_kernel, kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
-from .base import ParamsModel, accept_measurement, tune_range
+from ..kernels import SPIKE_SLOTS
+from .base import ParamsModel, SpikeGatedParams, accept_measurement, gate_spike, tune_range
 from .unicycle_law import start_hpf
 
 Positive5 = float | list[float]
@@ -55,6 +56,7 @@ COMMON_STATE = (
     "rate",
     "outliers",
     "filter_resets",
+    *SPIKE_SLOTS,
 )
 (
     _,
@@ -72,6 +74,10 @@ COMMON_STATE = (
     S_RATE,
     S_OUTLIERS,
     S_RESETS,
+    S_SPIKE,  # the first of the spike gate's slots (kernels.SPIKE_SLOTS)
+    _,
+    _,
+    _,
 ) = range(len(COMMON_STATE))
 S_GEKF = len(COMMON_STATE)
 S_OWN = S_GEKF + GEKF_BLOCK
@@ -89,10 +95,24 @@ COMMON_PARAMS = (
     "stop_mode",
     "innovation_gate",
     "a_max",
+    "spike_gate",
 )
-(P_DT, P_H, P_HPFINIT, P_N, P_R, P_A0, P_C, P_LAM, P_EPS, P_KAPPA, P_STOPMODE, P_GATE, P_AMAX) = (
-    range(len(COMMON_PARAMS))
-)
+(
+    P_DT,
+    P_H,
+    P_HPFINIT,
+    P_N,
+    P_R,
+    P_A0,
+    P_C,
+    P_LAM,
+    P_EPS,
+    P_KAPPA,
+    P_STOPMODE,
+    P_GATE,
+    P_AMAX,
+    P_SPIKE,
+) = range(len(COMMON_PARAMS))
 P_Q = len(COMMON_PARAMS)  # 5 entries
 P_P0 = P_Q + N_GEKF  # 5 entries
 P_OWN = P_P0 + N_GEKF
@@ -135,7 +155,7 @@ class GekfParams(ParamsModel):
         return v
 
 
-class GekfDesignParams(GekfParams):
+class GekfDesignParams(SpikeGatedParams, GekfParams):
     """The parameters of the ESC class with amplitude adaptation and a GEKF (paper symbols in
     brackets; SI units)."""
 
@@ -235,6 +255,7 @@ def pack_common(params: GekfDesignParams, n_params: int, stop_mode: str) -> np.n
     p[P_STOPMODE] = STOP_MODES.index(stop_mode)
     p[P_GATE] = params.innovation_gate
     p[P_AMAX] = params.amplitude_limit * params.initial_amplitude
+    p[P_SPIKE] = params.spike_gate
     p[P_Q : P_Q + N_GEKF] = five(params.process_noise)
     p[P_P0 : P_P0 + N_GEKF] = five(params.initial_covariance)
     return p
@@ -273,11 +294,13 @@ def init_common(p, s, xc, t0):
 
 @inline_kernel
 def open_sample(p, s, xc, y):
-    """The start of every GEKF design's sample: the dropout rule; on the first valid
+    """The start of every GEKF design's sample: the spike gate and the dropout rule; on the
+    first valid
     measurement the HPF (see ``start_hpf``) and the GEKF's output state ``x5 = y - h e``
     started; the filtered output ``y_out = y - h e``; and the GEKF's prediction over the
     interval just ended (unless stopped or not started). Returns ``(valid, y, xi, P, C, work,
     ready, e, y_out, stopped, predicted)``."""
+    y = gate_spike(s, y, p[P_SPIKE], S_YLAST, S_SPIKE)
     valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     h = p[P_H]
     xi, P, C, work = views(s, S_GEKF)

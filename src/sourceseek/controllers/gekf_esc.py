@@ -59,6 +59,7 @@ from .gekf_design import (
     S_PREV_T,
     S_RATE,
     S_RESETS,
+    S_SPIKE,
     S_STOP_TIME,
     S_STOPPED,
     S_UPDATES,
@@ -252,6 +253,7 @@ SIGNALS = (
     "grad_y",
     "outliers",
     "filter_resets",
+    "spikes",
 )
 
 
@@ -481,6 +483,7 @@ def _log(p, s, xc, row):
     row[22] = gy
     row[23] = s[S_OUTLIERS]
     row[24] = s[S_RESETS]
+    row[25] = s[S_SPIKE + 3]
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT, len(SIGNALS))

@@ -2,15 +2,16 @@
 
 Such a design (the Dürr et al. baseline, Zhang et al., Cochran & Krstić, Scheinker & Krstić) has
 one continuous state, the HPF state ``e`` with ``e' = -h e + y``, and a law
-``(v, omega) = law(p, t, y - e h)``. Everything else, dropouts, the filter started at rest on the
-first valid measurement, no motion before it, the sampled and continuous clocks, logging, is
-here once. A design module writes its ``_law`` and passes it to ``sample_hpf`` and
-``command_hpf`` from thin wrappers; those two are inlined into the wrappers (numba IR), so the
-law is bound at compile time and the wrappers cache like any kernel. ``init_hpf``,
-``deriv_hpf`` and ``log_hpf`` do not depend on the law and serve every such design as they are.
+``(v, omega) = law(p, t, y - e h)``. Everything else is here once: the spike gate and the
+dropouts, the filter started at rest on the first valid measurement, no motion before it, the
+sampled and continuous clocks, logging. A design module writes its ``_law`` and passes it to
+``sample_hpf`` and ``command_hpf`` from thin wrappers; those two are inlined into the wrappers
+(numba IR), so the law is bound at compile time and the wrappers cache like any kernel.
+``init_hpf``, ``deriv_hpf`` and ``log_hpf`` do not depend on the law and serve every such
+design as they are.
 
-Packed parameters start with ``[h, sample_time, hpf_init]``; the law's own follow from index
-``P_LAW``.
+Packed parameters start with ``[h, sample_time, hpf_init, spike_gate]``; the law's own follow
+from index ``P_LAW``.
 """
 
 from __future__ import annotations
@@ -21,11 +22,20 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import inline_kernel, kernel
-from .base import S_OMEGA, S_V, ParamsModel, accept_measurement, option_code, tune_range
+from ..kernels import SPIKE_SLOTS
+from .base import (
+    S_OMEGA,
+    S_V,
+    SpikeGatedParams,
+    accept_measurement,
+    gate_spike,
+    option_code,
+    tune_range,
+)
 from .unicycle_law import hpf_rate, start_hpf
 
 
-class HpfParams(ParamsModel):
+class HpfParams(SpikeGatedParams):
     """The parameters every fixed-amplitude HPF design has (its own follow in its subclass)."""
 
     hpf_gain: float = Field(
@@ -46,13 +56,14 @@ class HpfParams(ParamsModel):
     )
 
 
-P_H, P_DT, P_HPFINIT = 0, 1, 2
-P_LAW = 3
+P_H, P_DT, P_HPFINIT, P_SPIKE = 0, 1, 2, 3
+P_LAW = 4
 _, _, S_DROPOUTS, S_YLAST, S_READY, S_YOUT, S_GATE = range(7)
-N_STATE = 7
+S_SPIKE = 7  # the spike gate's slots (kernels.SPIKE_SLOTS)
+N_STATE = S_SPIKE + len(SPIKE_SLOTS)
 X_E = 0
 N_CONT = 1
-SIGNALS = ("measurement", "y_out", "e", "dropouts")
+SIGNALS = ("measurement", "y_out", "e", "dropouts", "spikes")
 
 
 @kernel
@@ -64,6 +75,7 @@ def init_hpf(p, s, xc, t0, heading0):
 
 @inline_kernel
 def sample_hpf(law, p, s, xc, t, y, heading, held):
+    y = gate_spike(s, y, p[P_SPIKE], S_YLAST, S_SPIKE)
     valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     h = p[P_H]
     ready = start_hpf(s, xc, y, valid, h, int(p[P_HPFINIT]) == 0, S_READY, X_E)
@@ -97,11 +109,18 @@ def log_hpf(p, s, xc, row):
     row[1] = s[S_YOUT]
     row[2] = xc[X_E]
     row[3] = s[S_DROPOUTS]
+    row[4] = s[S_SPIKE + 3]
 
 
 def pack_hpf(params: HpfParams, law_values: list[float]) -> np.ndarray:
-    """``[h, sample_time, hpf_init code, *law_values]``."""
+    """``[h, sample_time, hpf_init code, spike_gate, *law_values]``."""
     return np.array(
-        [params.hpf_gain, params.sample_time, option_code(params, "hpf_init"), *law_values],
+        [
+            params.hpf_gain,
+            params.sample_time,
+            option_code(params, "hpf_init"),
+            params.spike_gate,
+            *law_values,
+        ],
         dtype=float,
     )

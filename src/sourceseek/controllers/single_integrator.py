@@ -49,6 +49,7 @@ from .gekf_design import (
     S_PREV_T,
     S_RATE,
     S_RESETS,
+    S_SPIKE,
     S_STOP_TIME,
     S_STOPPED,
     S_UPDATES,
@@ -118,6 +119,7 @@ SIGNALS = (
     "grad_y",
     "outliers",
     "filter_resets",
+    "spikes",
 )
 
 
@@ -215,6 +217,7 @@ def _log(p, s, xc, row):
     row[13] = s[S_GEKF + 1]
     row[14] = s[S_OUTLIERS]
     row[15] = s[S_RESETS]
+    row[16] = s[S_SPIKE + 3]
 
 
 class SingleIntegrator(Controller):
