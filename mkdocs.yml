@@ -19,6 +19,7 @@ nav:
   - Benchmark suites: suites.md
   - Tuning, sweeps, clusters: tuning.md
   - Benchmarks: benchmarks.md
+  - Hardening (hostile input, re-run): hardening.md
   - ROS 2: ros.md
   - TurtleBot3 guide: turtlebot3.md
   - Architecture and contributing: architecture.md

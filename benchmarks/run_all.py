@@ -2,6 +2,7 @@
 
 import bench_compare
 import bench_core
+import bench_hardening
 import bench_ros
 import bench_scale
 import bench_suites
@@ -19,3 +20,5 @@ if __name__ == "__main__":
     bench_suites.main()
     print()
     bench_scale.main()
+    print()
+    bench_hardening.main()

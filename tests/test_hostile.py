@@ -130,3 +130,17 @@ def test_a_real_change_of_level_is_taken_after_three_readings():
         c.step(0.1 * k, 50.0 + 0.001 * math.sin(k), 0.0)
     assert c.signals["spikes"] == SPIKE_RUN
     assert c.signals["measurement"] == pytest.approx(50.0, abs=0.01)
+
+
+def test_garbage_that_disagrees_with_itself_is_never_taken_as_a_new_level():
+    c = REGISTRY["durr"](**SETTINGS["durr"])
+    c.reset(0.0, 0.0)
+    for k in range(30):
+        c.step(0.1 * k, 0.5 + 0.001 * math.sin(k), 0.0)
+    k = 30
+    for _ in range(10):
+        for y in (1e30, -1e30, 5e-324, math.nan):
+            cmd = c.step(0.1 * k, y, 0.0)
+            k += 1
+            assert abs(cmd.v) < 1.0
+    assert c.signals["spikes"] == 30 and c.signals["measurement"] == pytest.approx(0.5, abs=0.01)

@@ -195,3 +195,11 @@ def test_non_ideal_sensors_never_give_non_finite_commands(sensor):
     )
     assert np.all(np.isfinite(run["v"])) and np.all(np.isfinite(run["omega"]))
     assert run["dropouts"][-1] > 0
+
+
+def test_noise_so_large_that_every_reading_is_lost_is_refused():
+    from sourceseek import MeasurementNoise, ParameterError
+
+    with pytest.raises(ParameterError, match="every reading would be lost"):
+        MeasurementNoise(1e300)
+    assert MeasurementNoise(1e3).std == 1e3

@@ -97,6 +97,8 @@ def test_ros2_params_file_layout_is_unwrapped():
     assert cfg.measurement.type == "std_msgs/msg/Int32"  # short form accepted
     assert cfg.sample_time == 0.1  # tb3-light's gekf parameters
     assert parse_seek_config({"/**": {"ros__parameters": {}}}).node_name == "sourceseek_seek"
+    with pytest.raises(ConfigError, match="ros__parameters must be a mapping"):
+        parse_seek_config({"my_seeker": {"ros__parameters": 5}})
 
 
 def test_cli_rejects_a_bad_parameter_file_before_any_ros_call(tmp_path):

@@ -273,3 +273,62 @@ def test_an_existing_bag_folder_fails_at_start_naming_it(tmp_path, command):
     )
     assert res.returncode == 2, res.stdout + res.stderr
     assert "already exists" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_kill_9_of_both_nodes_loses_at_most_a_second_of_either_bag(tmp_path, ros_context):
+    """Both nodes killed mid-run with SIGKILL (no chance to close their bags): reindexed, each
+    bag reads back, and holds every reading a third node heard but the last second's."""
+    from sensor_msgs.msg import Illuminance
+
+    from sourceseek.bag import FLUSH_EVERY
+
+    seek = subprocess.Popen(
+        [*CLI, "ros", "seek", "--params", str(_patient(tmp_path)), "--bag", str(tmp_path / "seek")],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    sim = subprocess.Popen(  # free-running at real time: 10 readings per wall second
+        [*CLI, "ros", "sim", "tb3-light", "--rate", "1", "--bag", str(tmp_path / "sim")],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    node = rclpy.create_node("kill_9_watcher", context=ros_context)
+    heard: list[int] = []
+    node.create_subscription(
+        Illuminance,
+        "/light",
+        lambda m: heard.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
+        10,
+    )
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        assert spin_for(executor, 90.0, until=lambda: len(heard) >= 60), "the loop did not start"
+    finally:
+        for proc in (sim, seek):
+            proc.send_signal(signal.SIGKILL)
+        for proc in (sim, seek):
+            proc.wait(timeout=30)
+        spin_for(executor, 0.3)
+        node.destroy_node()
+    assert sim.returncode == seek.returncode == -signal.SIGKILL
+    per_second = 10  # readings per second of wall time at --rate 1
+    for name in ("sim", "seek"):
+        assert not (tmp_path / name / "metadata.yaml").exists()  # never closed
+        out = tmp_path / f"{name}-recovered"
+        res = subprocess.run(
+            [*CLI, "bag", "reindex", str(tmp_path / name), "--out", str(out)],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert res.returncode == 0, res.stdout + res.stderr
+        stamps = [
+            m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in read_bag(out)["/light"]
+        ]
+        assert stamps == sorted(stamps)
+        # what is there is what was sent, in order (the watcher may have joined a little late)
+        first = stamps.index(heard[0])
+        assert stamps[first:] == heard[: len(stamps) - first]
+        lost = sum(1 for t in heard if t > stamps[-1])
+        assert lost <= per_second * FLUSH_EVERY + 3, f"{name}: {lost} of {len(heard)} lost"

@@ -60,11 +60,11 @@ def accept_measurement(s, y, i_last, i_dropouts):
     return True, y
 
 
-# The spike gate (gate_spike): its four state slots from a design's offset, in this order.
-SPIKE_SLOTS = ("spike_scale", "spike_run", "spike_count", "spikes")
+# The spike gate (gate_spike): its state slots from a design's offset, in this order.
+SPIKE_SLOTS = ("spike_scale", "spike_run", "spike_count", "spikes", "spike_level")
 SPIKE_WARMUP = 10  # accepted readings that set the scale before the gate acts
 SPIKE_MEMORY = 20.0  # readings the scale averages over
-SPIKE_RUN = 3  # gated readings in a row are a real change of level: the next is accepted
+SPIKE_RUN = 3  # gated readings in a row at one new level are a real change: the next is taken
 
 
 @inline_kernel
@@ -73,8 +73,9 @@ def gate_spike(s, y, gate, i_last, i_slots):
     the mean jump of recent readings is a spike: counted in ``s[i_slots + 3]`` and returned as
     NaN (a dropout for ``accept_measurement``). A spike of 1e30 would otherwise sit in a
     high-pass filter's state for many filter time constants, driving the robot at full
-    speed. ``SPIKE_RUN`` gated readings in a row are a real change of level (a light switched
-    on, a source that moved): the next one is taken. ``gate <= 0``: no gate."""
+    speed. ``SPIKE_RUN`` gated readings in a row that agree with each other are a real change
+    of level (a light switched on, a source that moved): the next one at that level is taken;
+    garbage that does not agree with itself never is. ``gate <= 0``: no gate."""
     if gate <= 0.0 or y != y or abs(y) > MAX_READING:
         return y
     last = s[i_last]
@@ -82,10 +83,16 @@ def gate_spike(s, y, gate, i_last, i_slots):
         return y
     jump = abs(y - last)
     scale, run, count = s[i_slots], s[i_slots + 1], s[i_slots + 2]
-    if count >= SPIKE_WARMUP and jump > gate * scale and run < SPIKE_RUN:
-        s[i_slots + 1] = run + 1.0
-        s[i_slots + 3] += 1.0
-        return math.nan
+    if count >= SPIKE_WARMUP and jump > gate * scale:
+        if run > 0.0 and abs(y - s[i_slots + 4]) <= gate * scale:
+            run += 1.0  # at the level the gated readings before it were
+        else:
+            run = 1.0
+            s[i_slots + 4] = y
+        if run <= SPIKE_RUN:
+            s[i_slots + 1] = run
+            s[i_slots + 3] += 1.0
+            return math.nan
     s[i_slots + 1] = 0.0
     if jump > 0.0:  # a robot standing still with an ideal sensor must not shrink the scale
         count += 1.0

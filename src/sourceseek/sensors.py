@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from ._jit import inline_kernel, kernel
 from .errors import ParameterError
 from .fields import field_value_kernel
+from .kernels import MAX_READING
 
 # A sensor's settings as the compiled loop reads them (``kernel_config()``), by name.
 SENSOR_CONFIG = ("quantisation", "range_min", "range_max", "delay", "period", "position_noise")
@@ -41,9 +42,13 @@ class MeasurementNoise:
     dropout_probability: float = 0.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.std) and self.std >= 0):
+        if not (math.isfinite(self.std) and 0 <= self.std < MAX_READING):
             raise ParameterError(
-                "MeasurementNoise", "std", self.std, "a finite number >= 0 (field units)"
+                "MeasurementNoise",
+                "std",
+                self.std,
+                f"a number >= 0 and below {MAX_READING:g} (field units; a reading beyond that "
+                "is a dropout, so every reading would be lost)",
             )
         if not (0.0 <= self.dropout_probability < 1.0):
             raise ParameterError(

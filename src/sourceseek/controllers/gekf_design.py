@@ -74,11 +74,8 @@ COMMON_STATE = (
     S_RATE,
     S_OUTLIERS,
     S_RESETS,
-    S_SPIKE,  # the first of the spike gate's slots (kernels.SPIKE_SLOTS)
-    _,
-    _,
-    _,
-) = range(len(COMMON_STATE))
+) = range(len(COMMON_STATE) - len(SPIKE_SLOTS))
+S_SPIKE = COMMON_STATE.index(SPIKE_SLOTS[0])  # the first of the spike gate's slots
 S_GEKF = len(COMMON_STATE)
 S_OWN = S_GEKF + GEKF_BLOCK
 COMMON_PARAMS = (

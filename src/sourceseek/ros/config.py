@@ -265,7 +265,13 @@ def _unwrap_ros_parameters(data: Any) -> Any:
     if isinstance(data, dict) and len(data) == 1:
         ((name, inner),) = data.items()
         if isinstance(inner, dict) and set(inner) == {"ros__parameters"}:
-            out = dict(inner["ros__parameters"])
+            params = inner["ros__parameters"]
+            if not isinstance(params, dict):
+                raise ConfigError(
+                    f"{name}: ros__parameters must be a mapping of the node's parameters "
+                    f"(key: value lines under it); got {type(params).__name__} {params!r:.40}"
+                )
+            out = dict(params)
             if name != "/**":
                 out.setdefault("node_name", name.lstrip("/"))
             return out
