@@ -36,7 +36,8 @@ def compiled_run(scenario, duration):
 def solve_ivp_run(scenario, duration):
     """The paper's closed loop in the continuous clock with scipy doing the integration: the
     law, HPF and adaptation as an ODE solved by RK45 (max step = the plant step) between GEKF
-    samples, the GEKF sample through the design's own kernel."""
+    samples, the GEKF sample through the design's own kernel.
+    """
     ctrl: GekfEsc = scenario.make_controller("gekf")
     pr = ctrl.params
     field = scenario.field.build()

@@ -227,7 +227,8 @@ HOSTILE = [1e308, -1e308, 1e200, 1e30, -1e30, 5e-324, math.nan, math.inf, -math.
 
 def _burst(c, readings) -> tuple[int, int, list[list[float]]]:
     """Feed ``readings`` to controller ``c``; its non-finite commands, commands over 1e6, and
-    every command."""
+    every command.
+    """
     bad = over = 0
     cmds = []
     for k, y in enumerate(readings):
@@ -241,7 +242,8 @@ def _burst(c, readings) -> tuple[int, int, list[list[float]]]:
 
 def hostile_readings() -> list[tuple[str, int, int, int]]:
     """Per design: non-finite commands, commands over 1e6, and the samples of good data after
-    the burst until it moves again (within ten times its speed before the burst)."""
+    the burst until it moves again (within ten times its speed before the burst).
+    """
     rows = []
     rng = np.random.default_rng(0)
     good = [0.5 + 0.002 * j + 0.001 * rng.standard_normal() for j in range(230)]

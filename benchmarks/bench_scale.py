@@ -112,7 +112,8 @@ def cluster_throughput(n_runs: int = 400) -> None:
 
 def cold_start() -> None:
     """``sourceseek run paper-sim -c scheinker -c single-integrator`` with an empty numba
-    cache, as on a fresh clone."""
+    cache, as on a fresh clone.
+    """
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
         cmd = [str(BIN / "sourceseek"), "run", "paper-sim", "-c", "scheinker"]

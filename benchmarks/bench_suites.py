@@ -21,8 +21,9 @@ KAPPAS = (0.0, 0.5, 1.0)
 
 
 def kappa_section() -> list[str]:
-    """gekf's one departure from the printed equations, measured on the suites: the reach rate
-    of each objective_gain_exponent (0 = eq. extended_system as printed) per family."""
+    """Gekf's one departure from the printed equations, measured on the suites: the reach rate
+    of each objective_gain_exponent (0 = eq. extended_system as printed) per family.
+    """
     from sourceseek.batch import make_specs, run_batch
 
     out = [

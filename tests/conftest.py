@@ -28,7 +28,8 @@ def paper_sim_runs():
 @pytest.fixture()
 def ros_context():
     """An rclpy context of the test's own (ROS tests only: they import ``ros_helpers`` first,
-    which sets the loopback environment and skips without rclpy)."""
+    which sets the loopback environment and skips without rclpy).
+    """
     import rclpy
 
     ctx = rclpy.context.Context()
@@ -39,7 +40,8 @@ def ros_context():
 
 def pytest_collection_modifyitems(config, items):
     """Every test in a ``test_ros_*`` module is a ``ros`` test (``make test-fast`` skips them,
-    with the ``slow`` ones)."""
+    with the ``slow`` ones).
+    """
     for item in items:
         if item.module.__name__.split(".")[-1].startswith("test_ros_"):
             item.add_marker(pytest.mark.ros)

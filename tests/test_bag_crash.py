@@ -1,5 +1,6 @@
 """A bag survives its writer's kill -9: at most the last second of messages is lost, and
-``sourceseek bag reindex`` turns what is on disk into a complete bag that reads back."""
+``sourceseek bag reindex`` turns what is on disk into a complete bag that reads back.
+"""
 
 from __future__ import annotations
 

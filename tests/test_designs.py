@@ -1,5 +1,6 @@
 """The comparison designs: each climbs the paper's field from (2, 2) without noise, and where a
-published averaged system exists the trajectory follows it."""
+published averaged system exists the trajectory follows it.
+"""
 
 import math
 
@@ -38,7 +39,7 @@ def test_cochran_cannot_seek_with_the_sensor_on_the_axle(paper_field, paper_robo
 
 
 def test_zhang_follows_its_classic_average(paper_field, paper_robot):
-    """z' = (c a / 2) d d^T grad f; the deviation is the position dither, of amplitude a."""
+    """Z' = (c a / 2) d d^T grad f; the deviation is the position dither, of amplitude a."""
     ctrl = Zhang()
     c, a, om = ctrl.params.objective_gain, ctrl.params.dither_amplitude, ctrl.params.turn_rate
     run = simulate(ctrl, paper_field, paper_robot, 10.0, plant_step=1e-4)
@@ -54,7 +55,7 @@ def test_zhang_follows_its_classic_average(paper_field, paper_robot):
 
 
 def test_scheinker_follows_its_lie_bracket_average_and_is_bounded(paper_field, paper_robot):
-    """z' = (alpha k / 2) d d^T grad f; the speed never exceeds sqrt(alpha w)."""
+    """Z' = (alpha k / 2) d d^T grad f; the speed never exceeds sqrt(alpha w)."""
     ctrl = Scheinker()
     al, k, w = ctrl.params.amplitude, ctrl.params.gain, ctrl.params.dither_frequency
     om = ctrl.params.turn_rate

@@ -1,6 +1,7 @@
 """The docs hold true: every Python block in the README and docs/ runs; every `sourceseek ...`
 command in their shell blocks names a real command; no docstring cites a file the project
-lacks; the README stays a short front page."""
+lacks; the README stays a short front page.
+"""
 
 from __future__ import annotations
 

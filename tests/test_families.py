@@ -1,5 +1,6 @@
 """Scenario families ([vary]) and benchmark suites: deterministic draws, starts relative to the
-source, load-time checks of every range, the suite's figures and its JSON."""
+source, load-time checks of every range, the suite's figures and its JSON.
+"""
 
 from __future__ import annotations
 

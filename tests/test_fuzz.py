@@ -1,5 +1,6 @@
 """Hostile files: any scenario or node parameter file either fails with a clear error (a
-``SourceseekError``: exit code 2 on the command line) or loads and runs; never a traceback."""
+``SourceseekError``: exit code 2 on the command line) or loads and runs; never a traceback.
+"""
 
 from __future__ import annotations
 

@@ -99,7 +99,8 @@ T1S = np.linspace(0.1, 0.2, 7)
 
 def test_measurement_model_predicts_the_true_one_step_output(paper_field):
     """With the true gradient in the states, h(X) matches the exact output change to second
-    order: the neglected term is 1/2 d^T Hess d phi^2 <= 1/2 * 3 * ((c|y_out| + a) K)^2."""
+    order: the neglected term is 1/2 d^T Hess d phi^2 <= 1/2 * 3 * ((c|y_out| + a) K)^2.
+    """
     p1, th1, y_out1 = np.array([1.6, 1.4]), 0.7, 0.4
     bound = 0.5 * 3.0 * ((C_GAIN * y_out1 + A) * K(W, DT)) ** 2
     changes, errors = [], []
@@ -133,7 +134,8 @@ def test_drift_term_is_h_dt_y_out(paper_field):
 
 def test_paper_parametrisation_is_the_same_model_when_consistent(paper_field):
     """The literal LBS-entry states, built from the true gradient, predict what the gradient
-    states predict (away from the cos/sin singularities): the reparametrisation loses nothing."""
+    states predict (away from the cos/sin singularities): the reparametrisation loses nothing.
+    """
     p1, th1, y_out1, t1 = np.array([1.6, 1.4]), 0.7, 0.4, 0.13
     g = paper_field.gradient(p1)
     x1 = C_GAIN * A / 2 * g[0] * math.cos(th1) ** 2
@@ -162,7 +164,7 @@ def test_jacobian_matches_finite_differences(paper_field):
 
 
 def test_objective_gain_scales_with_the_amplitude():
-    """c (a / a0)^kappa: with c = 0.3, a0 = 1, a = 0.25, kappa = 1/2 the gain is 0.15."""
+    """C (a / a0)^kappa: with c = 0.3, a0 = 1, a = 0.25, kappa = 1/2 the gain is 0.15."""
     from sourceseek.controllers.gekf_esc import _objective_gain
 
     assert _objective_gain(GekfEsc(objective_gain_exponent=0.5).p, 0.25) == pytest.approx(0.15)

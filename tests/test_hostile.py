@@ -1,5 +1,6 @@
 """Hostile readings (1e308, 1e200, spikes, subnormals, NaN, inf) never break a design: every
-command stays finite, the state bounded, and seeking resumes on good data."""
+command stays finite, the state bounded, and seeking resumes on good data.
+"""
 
 from __future__ import annotations
 
@@ -96,11 +97,13 @@ def test_the_innovation_gate_skips_and_counts_outliers():
 def test_a_finite_spike_is_gated_not_held_in_the_filter(name):
     """A 1e30 reading would sit in the HPF state for many time constants (the robot driven at
     full speed for minutes); the spike gate drops it, counts it, and the command stays what
-    good data asks for."""
+    good data asks for.
+    """
     from sourceseek.kernels import SPIKE_WARMUP
 
     def run(gate):
-        c = REGISTRY[name](**{**SETTINGS.get(name, {}), "sample_time": 0.1}, spike_gate=gate)
+        params = {"dither_frequency": 4.0, **SETTINGS.get(name, {}), "sample_time": 0.1}
+        c = REGISTRY[name](**params, spike_gate=gate)
         c.reset(0.0, 0.0)
         speeds = []
         for k in range(120):

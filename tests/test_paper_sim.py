@@ -31,7 +31,8 @@ def test_proposed_beats_baseline_on_the_papers_counts(paper_sim_runs):
 
 def test_amplitude_decays_no_slower_than_lambda_allows(paper_sim_runs):
     """With c|grad f|/2 < 1 on this field a' = -lambda a (1 - c G / 2) only decays, and never
-    faster than lambda: a(t) >= a0 exp(-lambda t) while running."""
+    faster than lambda: a(t) >= a0 exp(-lambda t) while running.
+    """
     run = paper_sim_runs["gekf"]
     t, a = run.time, run["a"]
     running = t < run.metrics.stop_time_s

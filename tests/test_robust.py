@@ -1,5 +1,6 @@
 """The robust design and its estimator: exact fits, defaults from the robot, scale-free
-decisions, no stop without evidence, bounded commands on hostile readings, re-arming."""
+decisions, no stop without evidence, bounded commands on hostile readings, re-arming.
+"""
 
 from __future__ import annotations
 

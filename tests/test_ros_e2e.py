@@ -1,6 +1,7 @@
 # ruff: noqa: E402, I001 - ros_helpers first: it sets the ROS 2 environment and skips without rclpy
 """The whole ROS 2 loop as separate processes on loopback: the simulated robot and the controller
-node on sim time, and the controller node's shutdown under SIGINT and SIGTERM."""
+node on sim time, and the controller node's shutdown under SIGINT and SIGTERM.
+"""
 
 from __future__ import annotations
 
@@ -29,7 +30,8 @@ EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
 
 def _patient(folder: Path) -> Path:
     """The example's parameters with a watchdog that a loaded test machine cannot trip (these
-    tests compare runs sample for sample; the watchdog has its own test)."""
+    tests compare runs sample for sample; the watchdog has its own test).
+    """
     params = yaml.safe_load(EXAMPLE.read_text())
     params["watchdog_timeout"] = 30.0
     path = folder / "patient.yaml"
@@ -54,7 +56,8 @@ def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout=20.0) -> str:
 @pytest.fixture(scope="module")
 def ros_run(tmp_path_factory):
     """``sourceseek ros seek`` and ``sourceseek ros sim tb3-light`` (lock-step, sim time) as two
-    processes, each writing a bag; the sim writes its metrics."""
+    processes, each writing a bag; the sim writes its metrics.
+    """
     d = tmp_path_factory.mktemp("ros_e2e")
     seek = subprocess.Popen(
         [*CLI, "ros", "seek", "--params", str(_patient(d)), "--bag", str(d / "seek_bag")],
@@ -277,7 +280,8 @@ def test_an_existing_bag_folder_fails_at_start_naming_it(tmp_path, command):
 
 def test_kill_9_of_both_nodes_loses_at_most_a_second_of_either_bag(tmp_path, ros_context):
     """Both nodes killed mid-run with SIGKILL (no chance to close their bags): reindexed, each
-    bag reads back, and holds every reading a third node heard but the last second's."""
+    bag reads back, and holds every reading a third node heard but the last second's.
+    """
     from sensor_msgs.msg import Illuminance
 
     from sourceseek.bag import FLUSH_EVERY

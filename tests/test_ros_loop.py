@@ -1,7 +1,9 @@
 # ruff: noqa: E402, I001 - ros_helpers first: it sets the ROS 2 environment and skips without rclpy
-"""Both nodes in one process on one executor: lock-step until within 0.1 m (``stop_within``),
-and what the simulated robot node refuses. (Free-running is tested as two processes, in
-test_ros_e2e.py: one Python thread serving both nodes faster than real time falls behind.)"""
+"""Both nodes in one process on one executor: lock-step until within 0.1 m (``stop_within``).
+
+And what the simulated robot node refuses. Free-running is tested as two processes, in
+test_ros_e2e.py: one Python thread serving both nodes faster than real time falls behind.
+"""
 
 from __future__ import annotations
 

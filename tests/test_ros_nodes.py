@@ -249,7 +249,8 @@ def test_a_resent_stamped_reading_is_not_new_data(ros_context):
 
 def test_a_huge_reading_through_the_node_does_not_disable_the_design(ros_context):
     """1e200 and 1e308 on the node's input (a Float64 sensor): the design counts them as
-    dropouts and seeks again within a second of good data (it once went to NaN for good)."""
+    dropouts and seeks again within a second of good data (it once went to NaN for good).
+    """
     from std_msgs.msg import Float64
 
     cfg = _config(measurement={"topic": "/huge_light", "type": "std_msgs/Float64"})

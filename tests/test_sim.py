@@ -32,7 +32,8 @@ def test_same_seed_bit_identical_other_seed_differs(clock, paper_field, paper_ro
 @pytest.mark.parametrize("cls", [GekfEsc, Durr])
 def test_object_path_equals_compiled_path(cls, paper_field):
     """The controller object stepped from Python, driving the robot object, gives the very same
-    trajectory as the compiled simulator in the sampled clock."""
+    trajectory as the compiled simulator in the sampled clock.
+    """
     ctrl, robot = cls(), Unicycle((2.0, 2.0), 0.3)
     duration, seed, std = 5.0, 3, 0.02
     compiled = simulate(
@@ -68,7 +69,8 @@ class _LyingField(QuadraticField):
 
 def test_controllers_are_model_free(paper_field, paper_robot):
     """Only measured values reach the controller: a field that lies about its gradient and its
-    source produces exactly the same run."""
+    source produces exactly the same run.
+    """
     honest = simulate(GekfEsc(), paper_field, paper_robot, 10.0)
     lying = simulate(GekfEsc(), _LyingField(10.0, (1.0, 1.0), (1.0, 3.0)), paper_robot, 10.0)
     for name in honest.signals:
@@ -101,7 +103,8 @@ def test_trajectory_follows_the_lie_bracket_average(cls, paper_field, paper_robo
     """Durr et al.: the ESC stays within O(1/sqrt w) of its LBS. The leading deviation is the
     dither's own excursion, at most (a + c |y_out|) / sqrt(w) (the integral of v over half a
     dither period); the turn-averaged system (c a / 4) grad f adds the excursion of the 2 Omega
-    ripple of d d^T, at most (c a / 4) |grad f| / (2 Omega)."""
+    ripple of d d^T, at most (c a / 4) |grad f| / (2 Omega).
+    """
     w, c, om = 120.0, 0.3, 3.0
     run = simulate(cls(), paper_field, paper_robot, 10.0, plant_step=1e-4)
     dither = (1.0 + c * np.abs(run["y_out"]).max()) / math.sqrt(w)

@@ -35,7 +35,8 @@ def test_tb3_moving_light_follows_every_move():
 
 def test_paper_experiment_parameters_fail_under_burger_limits():
     """A finding, held so that it cannot silently change: the paper's raw experimental numbers
-    (dither speed a sqrt(w) = 25 m/s, w dt = 5 rad) do not seek on a simulated Burger."""
+    (dither speed a sqrt(w) = 25 m/s, w dt = 5 rad) do not seek on a simulated Burger.
+    """
     sc = load_scenario("paper-experiment-tb3")
     import warnings
 

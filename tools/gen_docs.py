@@ -1,6 +1,7 @@
 """Write the generated pages of the docs site: the CLI reference (from the typer app), every
 scenario key and every design parameter (from the pydantic models), and the Results page (a
-copy of ``make run``'s report). ``make docs`` runs this before ``mkdocs build --strict``."""
+copy of ``make run``'s report). ``make docs`` runs this before ``mkdocs build --strict``.
+"""
 
 import shutil
 import subprocess

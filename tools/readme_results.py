@@ -1,5 +1,6 @@
 """Put ``make run``'s results table into the README, between its markers (``make run`` calls
-this after ``sourceseek reproduce``; the command itself writes only under ``--out``)."""
+this after ``sourceseek reproduce``; the command itself writes only under ``--out``).
+"""
 
 import sys
 from pathlib import Path

@@ -73,7 +73,8 @@ class BagWriter:
 
     def write_raw(self, topic: str, msgtype: str, stamp_ns: int, data: bytes) -> None:
         """Append one message already serialised as CDR (what rclpy's ``serialize_message``
-        gives)."""
+        gives).
+        """
         self._writer.write(self._connection(topic, msgtype), int(stamp_ns), data)
         self.counts[topic] += 1
         if time.monotonic() - self._flushed >= FLUSH_EVERY:
@@ -81,7 +82,8 @@ class BagWriter:
 
     def flush(self) -> None:
         """Close the pending MCAP chunk and push the file to disk, so that a crash loses only
-        what came after (the chunk is the unit an MCAP reader recovers)."""
+        what came after (the chunk is the unit an MCAP reader recovers).
+        """
         self._flushed = time.monotonic()
         storage = getattr(self._writer, "storage", None)
         chunk = getattr(storage, "chunk", None)
@@ -116,7 +118,8 @@ class BagWriter:
 def reindex_bag(path: str | Path, out: str | Path) -> dict[str, int]:
     """Recover a bag whose writer was killed (no MCAP summary, no ``metadata.yaml``): every
     message in its complete chunks is written to a new, complete bag at ``out`` (the original
-    is left as it is). Returns the message count per topic."""
+    is left as it is). Returns the message count per topic.
+    """
     from mcap.exceptions import McapError
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
@@ -226,7 +229,8 @@ def write_run_bag(run: Any, path: str | Path, time_offset: float = 0.0) -> dict[
     """Write a simulated run (:class:`~sourceseek.results.RunResult`) as the topics the ROS 2
     nodes log: ``/cmd_vel`` (the controller's command), ``/light`` (the reading it got, where
     it got one), ``/odom`` (the pose and applied speeds), ``/sim/pose`` (the true pose) and the
-    state topic (every internal signal, names in the layout's label). Returns message counts."""
+    state topic (every internal signal, names in the layout's label). Returns message counts.
+    """
     s = run.signals
     if "omega" not in s:
         raise SourceseekError(

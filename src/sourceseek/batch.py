@@ -160,7 +160,8 @@ def run_one(
     keep_every: float = 1.0,
 ) -> RunSummary:
     """One run of a batch (the same call wherever it runs: a thread here or a cluster's
-    worker)."""
+    worker).
+    """
     world = scenario.world(spec.seed)
     ctrl = world.make_controller(spec.controller, **spec.params)
     run = world.simulate(

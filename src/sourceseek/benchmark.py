@@ -140,13 +140,16 @@ def family_stats(
 
 @dataclass
 class BenchmarkResult:
+    """Every run of a suite, per family, and the per-family figures of each design."""
+
     suite: Suite
     runs: dict[str, list[RunSummary]]  # per family, every design's runs
     stats: list[FamilyStats]
 
     def to_json_dict(self) -> dict[str, Any]:
         """The per-run schema of ``run --json``, each run with its family, start distance and
-        straight-line bound, and the per-family figures."""
+        straight-line bound, and the per-family figures.
+        """
         return {
             "suite": self.suite.name,
             "runs": [r.to_json_dict() for fam in self.runs.values() for r in fam],
@@ -165,7 +168,8 @@ def run_suite(
     scheduler: str | None = None,
 ) -> BenchmarkResult:
     """Every design over ``runs`` seeds (default: the suite's) of every family, on this
-    machine's threads or on the dask cluster at ``scheduler``."""
+    machine's threads or on the dask cluster at ``scheduler``.
+    """
     runs = suite.runs if runs is None else runs
     if not isinstance(runs, int) or runs < 1:
         raise ParameterError("benchmark", "runs", runs, "an integer >= 1")

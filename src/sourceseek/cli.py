@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import sys
 import time
 from functools import partial
@@ -104,7 +105,8 @@ def run(
     ] = None,
 ) -> None:
     """Run a scenario (default: the paper's design and the baseline); print metrics, save the
-    figure that matches the paper's simulation figure."""
+    figure that matches the paper's simulation figure.
+    """
     try:
         if duration is not None and not duration > 0:
             raise SourceseekError(f"--duration must be > 0 s; got {duration}")
@@ -175,7 +177,8 @@ def compare(
     scheduler: SchedulerOption = None,
 ) -> None:
     """Run every controller over many seeds; print median and IQR of every metric, reach and
-    stop rates; save distance, time-to-source and trajectory figures."""
+    stop rates; save distance, time-to-source and trajectory figures.
+    """
     from rich.progress import Progress
 
     from .compare import compare as do_compare
@@ -240,7 +243,8 @@ def benchmark(
     scheduler: SchedulerOption = None,
 ) -> None:
     """Measure designs on benchmark suites (families of worlds drawn per seed): reach, stop and
-    false-stop rates, time to source over the straight-line bound, final distance."""
+    false-stop rates, time to source over the straight-line bound, final distance.
+    """
     from rich.progress import Progress
 
     from .benchmark import builtin_suites, load_suite, run_suite
@@ -318,11 +322,12 @@ def tune(
 ) -> None:
     """Find a design's parameters for a scenario, a family or a suite with optuna: reach rate
     first, then time to source over the straight-line bound, false stops penalised. Writes the
-    best parameters as a scenario's TOML section and as the ROS node's YAML section."""
+    best parameters as a scenario's TOML section and as the ROS node's YAML section.
+    """
     from rich.progress import Progress
 
     from .scoring import load_target
-    from .tuning import parse_param, result_of, write_outputs
+    from .tuning import parse_param, write_outputs
     from .tuning import tune as do_tune
 
     try:
@@ -334,11 +339,21 @@ def tune(
         _fail(exc)
     name = study or f"{tgt.name}-{controller}"
     prefix = f"tune-{name}"
-    interrupted = False
+    # The first Ctrl-C ends the study after the trial under way (a study stopped between trials
+    # leaves its storage consistent); a second one drops that trial too.
+    stop = {"asked": False}
+
+    def on_sigint(signum, frame):
+        if stop["asked"]:
+            raise KeyboardInterrupt
+        stop["asked"] = True
+        err_console.print("stopping after the trial under way (Ctrl-C again to drop it)")
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
     started = time.perf_counter()
-    with Progress(console=err_console, transient=True) as bar:
-        task = bar.add_task(f"{name}: {trials} trials x {runs_per_trial} runs", total=trials)
-        try:
+    try:
+        with Progress(console=err_console, transient=True) as bar:
+            task = bar.add_task(f"{name}: {trials} trials x {runs_per_trial} runs", total=trials)
             result = do_tune(
                 tgt,
                 controller,
@@ -353,39 +368,32 @@ def tune(
                 validate=validate,
                 scheduler=scheduler,
                 progress=partial(bar.advance, task),
+                should_stop=lambda: stop["asked"],
             )
-        except SourceseekError as exc:
-            _fail(exc)
-        except KeyboardInterrupt:
-            interrupted = True
-    if interrupted:
+    except SourceseekError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
         err_console.print(
             "interrupted: the trial under way is dropped"
+            + (
+                f"; run the same command again to continue the study in {storage}"
+                if storage
+                else ""
+            )
+        )
+        raise typer.Exit(130) from None
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    interrupted = stop["asked"]
+    if interrupted:
+        err_console.print(
+            "stopped early"
             + (
                 f"; run the same command again to continue the study in {storage}"
                 if storage
                 else " (give --storage sqlite:///FILE to be able to continue a study)"
             )
         )
-        if storage is None:
-            raise typer.Exit(130)
-        from .tuning import open_study
-
-        try:
-            st = open_study(
-                tgt,
-                controller,
-                storage=storage,
-                study_name=name,
-                sampler=sampler,
-                seed=seed,
-                objective=objective,
-                runs_per_trial=runs_per_trial,
-                space=space or _declared(tgt, controller),
-            )
-            result = result_of(st, tgt, controller, space or _declared(tgt, controller))
-        except SourceseekError as exc:
-            _fail(exc)
     console.print(tune_table(result))
     console.print(f"wall time: {time.perf_counter() - started:.0f} s")
     for path in write_outputs(result, out, prefix, plots=not no_plot):
@@ -413,7 +421,8 @@ def sweep(
     scheduler: SchedulerOption = None,
 ) -> None:
     """Run a full grid of a design's parameters: reach, stop and false-stop rates, time over
-    the straight-line bound per point; a heat map (two parameters) or a line plot (one)."""
+    the straight-line bound per point; a heat map (two parameters) or a line plot (one).
+    """
     from rich.progress import Progress
 
     from .scoring import OBJECTIVES, load_target
@@ -457,17 +466,11 @@ def sweep(
         console.print(f"figure: {path}")
 
 
-def _declared(tgt, controller):
-    from .tuning import declared_space
-
-    first = next(iter(tgt.families.values()))
-    return declared_space(controller, first.make_controller(controller).sample_time)
-
-
 @app.command()
 def reproduce(out: Annotated[Path, typer.Option(help="output folder")] = Path("out")) -> None:
     """Reproduce the paper's results: figures and out/report.md with the paper's numbers beside
-    ours."""
+    ours.
+    """
     from .report import reproduce as do_reproduce
 
     path = do_reproduce(out)
@@ -486,7 +489,8 @@ def bag_reindex(
     ] = None,
 ) -> None:
     """Recover a bag whose writer was killed: every message on disk into a new, complete bag
-    (the original is left as it is)."""
+    (the original is left as it is).
+    """
     from .bag import reindex_bag
 
     target = out or bag.with_name(f"{bag.name}-reindexed")
@@ -513,7 +517,8 @@ app.add_typer(ros_app, name="ros")
 
 def _run_node(build, stepped: bool = False):
     """Start rclpy, build the node (a bad input ends here, exit code 2), spin it until it is
-    done or signalled; return it. ``stepped``: the node drives the loop (``run_step``)."""
+    done or signalled; return it. ``stepped``: the node drives the loop (``run_step``).
+    """
     from .ros import runtime
 
     stop = runtime.init()
@@ -538,7 +543,8 @@ def ros_seek(
     ] = None,
 ) -> None:
     """Run the controller node: measurement in, /cmd_vel out, until SIGINT or SIGTERM (which
-    publish a zero Twist first)."""
+    publish a zero Twist first).
+    """
     from .ros import require
     from .ros.config import load_seek_config
 

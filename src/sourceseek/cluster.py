@@ -40,7 +40,8 @@ _clients: dict[str, Any] = {}
 
 def scheduler_from_env(address: str | None) -> str | None:
     """The scheduler to use: ``address`` if given, else ``$SOURCESEEK_SCHEDULER`` (if set and
-    not empty), else None (this machine)."""
+    not empty), else None (this machine).
+    """
     if address:
         return address
     return os.environ.get(ENV_VAR) or None
@@ -108,7 +109,8 @@ def run_items(
     keep_every: float,
 ) -> list[dict[str, Any]]:
     """A worker's task: each item ``(design, params, seed, label)`` run on the scenario; plain
-    data back (see the module's docstring)."""
+    data back (see the module's docstring).
+    """
     from .batch import RunSpec, run_one
 
     sc = _scenario_from_text(scenario_toml)
@@ -139,7 +141,8 @@ def run_on_cluster(
     progress: Callable[[int], None] | None = None,
 ) -> list[RunSummary]:
     """:func:`sourceseek.batch.run_batch` on the cluster at ``address``; results in the order
-    of ``specs``."""
+    of ``specs``.
+    """
     from distributed import as_completed
 
     from .batch import RunSummary

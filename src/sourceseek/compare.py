@@ -15,6 +15,8 @@ from .sensors import MeasurementNoise
 
 @dataclass
 class Comparison:
+    """Many noisy runs of several designs on one scenario, and their statistics."""
+
     scenario: Scenario
     noise: MeasurementNoise
     runs: list[RunSummary]
@@ -41,7 +43,8 @@ def compare(
     scheduler: str | None = None,
 ) -> Comparison:
     """``runs`` seeds of every controller (default: the scenario's) on ``scenario``, on this
-    machine's threads or on the dask cluster at ``scheduler``."""
+    machine's threads or on the dask cluster at ``scheduler``.
+    """
     if not isinstance(runs, int) or runs < 1:
         raise ParameterError("compare", "runs", runs, "an integer >= 1")
     if noise_std is not None and not noise_std >= 0:

@@ -66,7 +66,8 @@ def _map_value(spec: NDArray, i: int, x: float, y: float) -> float:
 @kernel
 def _schedule_shift(spec: NDArray, j: int, n: int, mode: int, t: float) -> tuple[float, float]:
     """Shift of a moving component at time ``t``: jump to each waypoint at its time, or move
-    linearly between waypoints (clamped at both ends)."""
+    linearly between waypoints (clamped at both ends).
+    """
     if t <= spec[j]:
         return spec[j + 1], spec[j + 2]
     for k in range(1, n):
@@ -193,7 +194,8 @@ class Field(ABC):
 
     def gradient(self, points: ArrayLike, t: float = 0.0) -> NDArray[np.float64]:
         """Gradient ``∇f`` at ``(2,)`` or ``(n, 2)`` positions (for analysis only): central
-        differences of :meth:`value`, unless a field knows better."""
+        differences of :meth:`value`, unless a field knows better.
+        """
         p = _as_points(points)
         h = 1e-6
         g = np.column_stack(
@@ -207,7 +209,8 @@ class Field(ABC):
 
     def source_position(self, t: float = 0.0) -> NDArray[np.float64]:
         """Position of the maximum at time ``t`` (for metrics only): the best of the
-        components' own peaks, refined numerically."""
+        components' own peaks, refined numerically.
+        """
         cands = self.candidates(t)
         vals = np.asarray(self.value(cands, t))
         best = cands[int(np.argmax(vals))]
@@ -229,7 +232,8 @@ class Field(ABC):
 
     def kernel_spec(self) -> NDArray[np.float64]:
         """Flat spec array for :func:`field_value_kernel` (built once: a field does not change,
-        and a large map's spec is millions of numbers)."""
+        and a large map's spec is millions of numbers).
+        """
         spec = self.__dict__.get("_spec")
         if spec is None:
             comps = self.components()
@@ -348,8 +352,10 @@ class GaussianField(Field):
 
 
 class LightField(Field):
-    """Illuminance on the floor under a point light of intensity ``I`` at height ``H`` (m) above
-    ``center``: inverse-square falloff with the cosine of the incidence angle,
+    """Illuminance on the floor under a point light of intensity ``I`` at height ``H`` (m).
+
+    The light is above ``center``: inverse-square falloff with the cosine of the incidence
+    angle,
 
         E(p) = I cos(angle) / d^2 = I H / (|p - c|^2 + H^2)^(3/2),
 
@@ -495,7 +501,8 @@ class SumField(Field):
 
 class ScaledField(Field):
     """``scale * f + offset``: units, gains and normalised intensity (scale must be > 0, so the
-    source stays a maximum)."""
+    source stays a maximum).
+    """
 
     def __init__(self, field: Field, scale: float = 1.0, offset: float = 0.0) -> None:
         self.field = field

@@ -52,7 +52,8 @@ MAX_READING = 1e100
 def accept_measurement(s, y, i_last, i_dropouts):
     """The dropout rule every design follows: a non-finite measurement, or one beyond
     ``MAX_READING``, is counted in ``s[i_dropouts]`` and replaced by the last valid one,
-    ``s[i_last]`` (NaN before the first). Returns ``(valid, y to use)``."""
+    ``s[i_last]`` (NaN before the first). Returns ``(valid, y to use)``.
+    """
     if y != y or abs(y) > MAX_READING:
         s[i_dropouts] += 1.0
         return False, s[i_last]
@@ -75,7 +76,8 @@ def gate_spike(s, y, gate, i_last, i_slots):
     high-pass filter's state for many filter time constants, driving the robot at full
     speed. ``SPIKE_RUN`` gated readings in a row that agree with each other are a real change
     of level (a light switched on, a source that moved): the next one at that level is taken;
-    garbage that does not agree with itself never is. ``gate <= 0``: no gate."""
+    garbage that does not agree with itself never is. ``gate <= 0``: no gate.
+    """
     if gate <= 0.0 or y != y or abs(y) > MAX_READING:
         return y
     last = s[i_last]

@@ -79,7 +79,8 @@ def _measure(spec, x, y, th, offset, t, noise, hold):
     """What the continuous-time law sees: field plus noise, or the last valid reading when the
     sample is dropped (the sampled parts of the controller get the NaN itself). A called
     function, not inlined into the four RK4 stages: that halves compile time for ~10 % of run
-    time."""
+    time.
+    """
     if noise != noise:
         return hold
     return _sensor(spec, x, y, th, offset, t) + noise
@@ -88,7 +89,8 @@ def _measure(spec, x, y, th, offset, t, noise, hold):
 @inline_kernel
 def _plant_rhs(holonomic, c, s, u1, u2):
     """Unicycle ``(v, omega)`` at heading ``(cos θ, sin θ) = (c, s)``, or a holonomic point's
-    ``(vx, vy)``."""
+    ``(vx, vy)``.
+    """
     if holonomic:
         return u1, u2, 0.0, math.sqrt(u1 * u1 + u2 * u2)
     return u1 * c, u1 * s, u2, abs(u1)
@@ -283,7 +285,8 @@ def loop_config(
 ) -> np.ndarray:
     """The settings of :func:`closed_loop` in one array (indices ``C_*``), so that every design's
     wrapper keeps one short, stable signature. ``robot`` and ``sensor`` are the models'
-    ``kernel_config()``."""
+    ``kernel_config()``.
+    """
     head = [
         t0,
         n_samples,

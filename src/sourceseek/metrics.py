@@ -53,7 +53,8 @@ def time_to_stay_within(
     t: NDArray, distance: NDArray, radius: float, min_dwell: float = 0.0
 ) -> float | None:
     """First time after which ``distance <= radius`` holds to the end, if it then holds for at
-    least ``min_dwell`` seconds; else None."""
+    least ``min_dwell`` seconds; else None.
+    """
     outside = np.flatnonzero(distance > radius)
     if outside.size == 0:
         return float(t[0])
@@ -102,7 +103,8 @@ def compute_metrics(
 
 def moves_reached(t: NDArray, position: NDArray, source: NDArray, radius: float) -> list[bool]:
     """For a moving source ``(n, 2)``: whether the robot came within ``radius`` of each of the
-    source's positions while the source was there (one entry per stay, in order)."""
+    source's positions while the source was there (one entry per stay, in order).
+    """
     src = np.broadcast_to(source, position.shape)
     change = np.r_[0, np.flatnonzero(np.any(np.diff(src, axis=0) != 0, axis=1)) + 1, t.size]
     d = distance_to_source(position, src)

@@ -1,5 +1,6 @@
 """Writing results safely: every file appears whole or not at all, and a command checks all its
-output paths before it starts work, so that a refusal writes nothing."""
+output paths before it starts work, so that a refusal writes nothing.
+"""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ from .errors import SourceseekError
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """A temporary path beside ``path`` to write to; renamed onto ``path`` when the block ends
-    without an error (an interrupted write leaves no truncated file behind, only nothing)."""
+    without an error (an interrupted write leaves no truncated file behind, only nothing).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")

@@ -158,7 +158,8 @@ class SteppedPlant:
 
     def apply(self, v: float, omega: float) -> None:
         """Hold the command ``(v, omega)`` for one sample (through the robot's driver limits,
-        quantisation and lag) and advance to the next sample. A non-finite command is a zero."""
+        quantisation and lag) and advance to the next sample. A non-finite command is a zero.
+        """
         v = float(v) if math.isfinite(v) else 0.0
         omega = float(omega) if math.isfinite(omega) else 0.0
         if isinstance(self.robot, DifferentialDrive):

@@ -105,7 +105,8 @@ def _contour(ax, field: Field, pts: np.ndarray) -> None:
 
 def signals_figure(runs: Sequence[RunResult], limits: tuple[float, float] | None = None) -> Figure:
     """Distance to the source, dither amplitude a(t), forward speed v(t) and turn rate omega(t),
-    one line per run; ``limits = (v_max, omega_max)`` draws the robot's bands."""
+    one line per run; ``limits = (v_max, omega_max)`` draws the robot's bands.
+    """
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True, layout="constrained")
     for i, run in enumerate(runs):
         colour, label = style(run.controller, i)
@@ -139,7 +140,8 @@ def animate(
     run: RunResult, field: Field, path: str | Path, frames: int = 120, fps: int = 20
 ) -> Path:
     """An animated GIF of one run over the field's contour: the path so far, the robot, the
-    source (moving, if it moves)."""
+    source (moving, if it moves).
+    """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     path = Path(path)

@@ -77,6 +77,8 @@ ALL_PAPER = {
 
 @dataclass
 class ReadingResult:
+    """One reading of one of the paper's ambiguities, measured."""
+
     ref: str
     reading: str
     metrics: Metrics
@@ -95,7 +97,8 @@ def gradient_rms_error(run: RunResult, field: Field, t0: float = 5.0, t1: float 
 
 def readings(scenario: Scenario, controller: str = "gekf") -> list[ReadingResult]:
     """Run the scenario's design with the default reading, each literal reading alone, and all
-    literal readings together."""
+    literal readings together.
+    """
     field = scenario.built_field()
     variants = (
         [("", "default (corrected) readings", {})]
@@ -227,7 +230,8 @@ def _scenario_runs(
     name: str, out: Path, all_runs: dict | None, controllers=None, **overrides
 ) -> tuple[Scenario, dict[str, RunResult]]:
     """Run a scenario's controllers; unless ``all_runs`` is None (a variant run with other
-    controllers or parameters), save the scenario's figures and remember its runs."""
+    controllers or parameters), save the scenario's figures and remember its runs.
+    """
     sc = load_scenario(name)
     runs = []
     for c in controllers or list(sc.controllers):

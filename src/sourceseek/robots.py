@@ -51,7 +51,8 @@ def small_angle(d: float) -> tuple[float, float, float, float]:
     A step turns the robot by a few mrad, so truncated Taylor series give all four to the last
     bit (the first omitted term is below 3e-18 of the value for |d| <= 0.1) with no library
     call: a step then costs a few multiplications, not the four sines and cosines of an RK4
-    step, which were most of a run's time."""
+    step, which were most of a run's time.
+    """
     if abs(d) <= SMALL_ANGLE:
         z = d * d
         f1 = 1.0 - z / 6.0 * (1.0 - z / 20.0 * (1.0 - z / 42.0 * (1.0 - z / 72.0)))
@@ -164,7 +165,8 @@ def advance_held(
     command through an exact first-order lag (factor ``lag = exp(-h / tau)`` per step) and the
     pose sees each step's mean speed. Returns ``(x, y, θ, path, v_act, w_act)``; the compiled
     loop and the stepwise plant (``plant.py``) both advance the robot through this one
-    function."""
+    function.
+    """
     c, s = math.cos(th), math.sin(th)  # once per sample; each step rotates them
     if lagged:
         for _ in range(n):

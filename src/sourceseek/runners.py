@@ -164,7 +164,8 @@ _BUILT: dict[int, Any] = {}
 
 def runner_for(cls: type[Controller]) -> Any:
     """The compiled closed loop for a design: ``run(n_state, n_log, p, spec, start, cfg, noise,
-    out) -> rows``."""
+    out) -> rows``.
+    """
     key = id(cls.kernels)
     if key in _BY_KERNELS:
         return _BY_KERNELS[key]

@@ -59,7 +59,8 @@ class MovingConfig(_Strict):
 
 class _FieldConfig(_Strict):
     """Keys every ``[field]`` table may have besides its own: scale and offset (normalised
-    intensity) and a schedule that moves the source."""
+    intensity) and a schedule that moves the source.
+    """
 
     scale: float = 1.0
     offset: float = 0.0
@@ -116,7 +117,8 @@ class LightFieldConfig(_FieldConfig):
 
 class MapFieldConfig(_FieldConfig):
     """``type = "map"``: a measured grid in a ``.csv`` or ``.npy`` file (path relative to the
-    scenario file)."""
+    scenario file).
+    """
 
     type: Literal["map"]
     path: str
@@ -328,7 +330,8 @@ class Scenario(_Strict):
 
     def world(self, seed: int) -> Scenario:
         """The scenario for run ``seed``: itself, or for a family the world drawn for the seed
-        (its ``[vary]`` values set, the start placed relative to the drawn source)."""
+        (its ``[vary]`` values set, the start placed relative to the drawn source).
+        """
         if not self.vary:
             return self
         values = variation.draw_values(self.vary, seed)
@@ -347,7 +350,8 @@ class Scenario(_Strict):
 
     def straight_line_bound(self) -> float | None:
         """The start distance over the robot's top speed (s): no run can reach sooner; None
-        for a robot without a top speed."""
+        for a robot without a top speed.
+        """
         top = self.robot.build().top_speed
         return None if top is None else self.start_distance() / top
 
@@ -364,7 +368,8 @@ class Scenario(_Strict):
         """One run of ``controller`` in this scenario (its field, robot, sensor, noise, clock,
         plant step and metric radius); the one place scenario settings reach the simulator. A
         family runs in the world drawn for the seed (make the controller with
-        ``world(seed).make_controller`` so that it gets that world's robot)."""
+        ``world(seed).make_controller`` so that it gets that world's robot).
+        """
         if self.vary:
             seed = self.seed if seed is None else seed
             return self.world(seed).simulate(
@@ -393,7 +398,8 @@ class Scenario(_Strict):
 
     def controller_params(self, name: str, **overrides: Any) -> dict[str, Any]:
         """The parameters of controller ``name`` here: what the robot supplies (its limits, for
-        a design that takes them), then this scenario's section, then ``overrides``."""
+        a design that takes them), then this scenario's section, then ``overrides``.
+        """
         cls = controller_class(name)
         return {
             **cls.robot_defaults(self.robot.build()),
@@ -424,7 +430,8 @@ _UNION_TAGS = {"unicycle", "differential", "quadratic", "gaussian", "light", "ma
 
 def _key(loc: tuple) -> str:
     """A validation error's location as the key a user wrote: without the union tags pydantic
-    inserts (``robot.unicycle.start`` is ``robot.start`` in the file)."""
+    inserts (``robot.unicycle.start`` is ``robot.start`` in the file).
+    """
     parts = [
         str(x)
         for i, x in enumerate(loc)
@@ -439,7 +446,8 @@ def _key(loc: tuple) -> str:
 
 def format_validation(exc: ValidationError, title: str, spelling_hint: str) -> str:
     """A pydantic error as one line per problem, each naming the key as the user wrote it
-    (also used for the ROS 2 node's parameter file)."""
+    (also used for the ROS 2 node's parameter file).
+    """
     lines = [title]
     for err in exc.errors():
         key = _key(err["loc"])
@@ -476,7 +484,8 @@ def read_toml(
     name_or_path: str | Path, what: str, folder: str, builtin: list[str]
 ) -> tuple[dict[str, Any], str, Path]:
     """A built-in ``what`` (a TOML file in the package's ``folder``) by name, or a file by
-    path: ``(data, source name for messages, path)``."""
+    path: ``(data, source name for messages, path)``.
+    """
     path = Path(name_or_path)
     # a built-in name wins over a folder of the same name (``--out paper-sim``), not a file
     builtin_name = str(name_or_path) in builtin and not path.is_file()
@@ -536,7 +545,8 @@ def run_scenario(
     log_every: int = 1,
 ) -> list[RunResult]:
     """Run the named controllers (default: all the scenario configures) once each (in a
-    family, in the world drawn for the seed)."""
+    family, in the world drawn for the seed).
+    """
     names = controllers or list(scenario.controllers)
     seed = scenario.seed if seed is None else seed
     world = scenario.world(seed)

@@ -55,7 +55,8 @@ class Target:
 
 def load_target(name: str) -> Target:
     """A built-in scenario or suite by name, or a scenario or suite file (a file with
-    ``[families]`` tables is a suite)."""
+    ``[families]`` tables is a suite).
+    """
     suite: Suite | None = None
     if name in builtin_suites() and name not in builtin_names():
         suite = load_suite(name)
@@ -99,7 +100,8 @@ class Score:
 
 def score(runs: Sequence[RunSummary], target: Target, objective: str) -> Score:
     """The figures of ``runs`` (each run's ``family`` a family of ``target``) and the loss of
-    ``objective`` (see the module's docstring)."""
+    ``objective`` (see the module's docstring).
+    """
     n = len(runs)
     reached = [r for r in runs if r.metrics.reached]
     radius, duration = target.radius, target.duration
@@ -163,6 +165,7 @@ def run_params(
 
 
 def scalar(v: str) -> Any:
+    """A command-line value as an int, else a float, else the text itself."""
     for conv in (int, float):
         try:
             return conv(v)

@@ -69,7 +69,8 @@ class MeasurementNoise:
 @kernel
 def sensor_reading(raw: float, quant: float, lo: float, hi: float) -> float:
     """Saturate ``raw`` to ``[lo, hi]`` and round it to a multiple of ``quant`` (if > 0); a
-    NaN (dropout) passes through."""
+    NaN (dropout) passes through.
+    """
     if raw != raw:
         return raw
     v = min(max(raw, lo), hi)
@@ -100,7 +101,8 @@ def sense(
     position off by ``pos_std`` times the unit draws ``noise_x, noise_y``) plus ``noise_value``
     (NaN: dropped), saturated and quantised, then queued in ``ring`` (length ``delay + 1``).
     Returns the reading that reaches the controller now (NaN while the delay fills); the caller
-    counts ``n_read``. Shared by the compiled loop and the stepwise plant."""
+    counts ``n_read``. Shared by the compiled loop and the stepwise plant.
+    """
     px = x + offset * math.cos(th) + pos_std * noise_x
     py = y + offset * math.sin(th) + pos_std * noise_y
     raw = field_value_kernel(spec, px, py, t) + noise_value

@@ -50,7 +50,8 @@ def draw_noise(
     """Every random draw of a run, up front, one row per controller sample: column 0 the
     measurement noise (NaN = dropout; drawn first, so the stream of a run without position or
     heading noise does not depend on them), 1-2 the sensor position's unit draws, 3 the
-    heading's."""
+    heading's.
+    """
     rng = np.random.default_rng(seed)
     out = np.zeros((n, 4))
     out[:, 0] = noise.draw(rng, n)

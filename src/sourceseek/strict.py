@@ -1,6 +1,7 @@
 """One base for every validated settings model (scenarios, design parameters, the ROS node's
 file): unknown keys fail, numbers must be finite, and a number is never made out of a string
-or a boolean (``sample_time = "0.1"`` and ``duration = true`` fail, naming the key)."""
+or a boolean (``sample_time = "0.1"`` and ``duration = true`` fail, naming the key).
+"""
 
 from __future__ import annotations
 

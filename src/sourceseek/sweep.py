@@ -129,7 +129,8 @@ def _label(point: dict[str, Any]) -> str:
 
 def sweep_figure(result: SweepResult) -> Any:
     """Reach rate and median time / bound: a heat map over two parameters, lines over one
-    (for more, the first two axes with the rest at their first values)."""
+    (for more, the first two axes with the rest at their first values).
+    """
     from . import plotting
 
     plt = plotting.plt

@@ -1,5 +1,6 @@
 """The tables the command line prints (rich): one run's metrics, a comparison's statistics,
-a benchmark's figures per family and design."""
+a benchmark's figures per family and design.
+"""
 
 from __future__ import annotations
 
@@ -110,7 +111,8 @@ def benchmark_table(stats: Any, title: str) -> Table:
 
 def tune_table(result: Any) -> Table:
     """A study's best parameters, their search ranges and importances, and how they did on the
-    tuning seeds (and on fresh ones, if validated)."""
+    tuning seeds (and on fresh ones, if validated).
+    """
     t = Table(
         title=f"{result.study.study_name}: best of {result.trials_done} trials "
         f"({result.design} on {result.target.name})",

@@ -39,7 +39,8 @@ FRESH_SEEDS = 1_000_000  # validation seeds start here, far from the tuning seed
 @dataclass(frozen=True)
 class SearchParam:
     """One dimension of the search: a number range (uniform or log-uniform, integer for an
-    integer parameter) or a list of choices."""
+    integer parameter) or a list of choices.
+    """
 
     name: str
     low: float = 0.0
@@ -63,7 +64,8 @@ class SearchParam:
 
 def declared_space(design: str, sample_time: float) -> list[SearchParam]:
     """The ranges ``design`` declares beside its parameters, per-sample ones divided by
-    ``sample_time``."""
+    ``sample_time``.
+    """
     cls = controller_class(design)
     out = []
     for name, f in cls.Params.model_fields.items():
@@ -129,7 +131,8 @@ def parse_param(text: str, design: str) -> SearchParam:
 def check_space(space: Sequence[SearchParam], design: str, target: Target) -> None:
     """Every end of every range (and every choice) is a parameter value the design accepts on
     every family of the target: a range that runs off a parameter's limits fails here, not
-    as failed trials."""
+    as failed trials.
+    """
     if not space:
         raise SourceseekError(
             f"{design} declares no tunable parameters; give the ranges with --params"
@@ -254,6 +257,7 @@ def _starting_point(target: Target, design: str, space: Sequence[SearchParam]) -
 
 
 def finished_trials(study: Any) -> int:
+    """Trials that count towards ``--trials``: complete or pruned (not failed, not running)."""
     from optuna.trial import TrialState
 
     return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
@@ -275,12 +279,14 @@ def tune(
     validate: int = 0,
     scheduler: str | None = None,
     progress: Callable[[int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> TuneResult:
     """Run a study to ``trials`` finished trials (a study loaded from ``storage`` counts the
     ones it has) and return its best parameters, validated on ``validate`` fresh seeds.
 
-    A KeyboardInterrupt stops it after the trial under way (that one is marked failed and run
-    again on restart); the caller may then call :func:`result_of` for what is done.
+    ``should_stop`` is asked after every trial: true ends the study there (what is finished is
+    kept in the storage, and no validation is run). A KeyboardInterrupt drops the trial under
+    way (optuna marks it failed; a restart runs it again).
     """
     import optuna
 
@@ -344,8 +350,13 @@ def tune(
         ]
         if progress is not None:
             callbacks.append(lambda st, tr: progress(1))
+        if should_stop is not None:
+            callbacks.append(lambda st, tr: st.stop() if should_stop() else None)
         study.optimize(evaluate, n_trials=remaining, callbacks=callbacks, catch=())
-    return result_of(study, target, design, space, validate=validate, scheduler=scheduler)
+    stopped = should_stop is not None and should_stop()
+    return result_of(
+        study, target, design, space, validate=0 if stopped else validate, scheduler=scheduler
+    )
 
 
 def result_of(
@@ -358,7 +369,8 @@ def result_of(
     scheduler: str | None = None,
 ) -> TuneResult:
     """The study's best trial so far, its parameters' importances and (``validate`` > 0) the
-    best parameters run on that many fresh seeds."""
+    best parameters run on that many fresh seeds.
+    """
     import optuna
 
     try:
@@ -401,7 +413,8 @@ def result_of(
 
 def best_toml(result: TuneResult) -> str:
     """The best parameters as a scenario's ``[controllers.DESIGN]`` section: the target's own
-    section with the tuned values in it, ready to paste."""
+    section with the tuned values in it, ready to paste.
+    """
     import tomli_w
 
     first = next(iter(result.target.families.values()))
@@ -423,7 +436,8 @@ def best_toml(result: TuneResult) -> str:
 
 def best_yaml(result: TuneResult) -> str:
     """The best parameters as the ROS node's ``controller`` section (every parameter
-    explicit, as ``sourceseek ros seek --params`` reads it)."""
+    explicit, as ``sourceseek ros seek --params`` reads it).
+    """
     import yaml
 
     first = next(iter(result.target.families.values()))
@@ -439,7 +453,8 @@ def best_yaml(result: TuneResult) -> str:
 
 def write_outputs(result: TuneResult, out: Path, prefix: str, plots: bool = True) -> list[Path]:
     """The best parameters as TOML and YAML, the study as JSON and (``plots``) optuna's
-    optimisation history and parameter importances, each file whole or not at all."""
+    optimisation history and parameter importances, each file whole or not at all.
+    """
     import json
 
     from .output import write_text

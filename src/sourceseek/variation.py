@@ -32,7 +32,8 @@ DRAW_STREAM = 0x5EED  # the draw's generator is default_rng((DRAW_STREAM, seed))
 
 def describe(key: str, spec: Any) -> tuple[Any, ...]:
     """``("range", low, high, log)`` or ``("choices", values)`` for a ``[vary]`` entry; raise
-    ValueError with the reason if it is not one."""
+    ValueError with the reason if it is not one.
+    """
     if isinstance(spec, list) and len(spec) == 2 and all(_number(v) for v in spec):
         low, high, log = float(spec[0]), float(spec[1]), False
     elif isinstance(spec, dict) and set(spec) == {"choices"}:
@@ -63,7 +64,8 @@ def _number(v: Any) -> bool:
 
 def draw_values(vary: dict[str, Any], seed: int) -> dict[str, Any]:
     """One value per key for ``seed`` (keys in sorted order, so the draw does not depend on the
-    order they were written in)."""
+    order they were written in).
+    """
     if seed < 0:
         raise ValueError(f"seed must be >= 0 (got {seed})")
     rng = np.random.default_rng((DRAW_STREAM, seed))
@@ -87,7 +89,8 @@ def draw_values(vary: dict[str, Any], seed: int) -> dict[str, Any]:
 
 def ends(vary: dict[str, Any]) -> list[dict[str, Any]]:
     """Two assignments that put every range at its low and then its high end (every choice at
-    each value in turn): the draws a load-time check builds."""
+    each value in turn): the draws a load-time check builds.
+    """
     lows, highs = {}, {}
     for key, spec in vary.items():
         d = describe(key, spec)
@@ -100,7 +103,8 @@ def ends(vary: dict[str, Any]) -> list[dict[str, Any]]:
 
 def set_path(data: dict[str, Any], key: str, value: Any) -> None:
     """Set ``data[a][b][c] = value`` for ``key = "a.b.c"`` (integer parts index lists); raise
-    KeyError naming the part that does not exist."""
+    KeyError naming the part that does not exist.
+    """
     parts = key.split(".")
     node: Any = data
     for i, part in enumerate(parts[:-1]):
@@ -150,7 +154,8 @@ def apply(data: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
 
 def start_from_source(source: np.ndarray, values: dict[str, Any]) -> tuple[float, float] | None:
     """The start for the drawn ``start_distance`` and ``start_bearing``; None when the start
-    does not vary."""
+    does not vary.
+    """
     if "start_distance" not in values:
         return None
     d = float(values["start_distance"])

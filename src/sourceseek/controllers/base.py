@@ -117,7 +117,8 @@ def tune_range(
     ``json_schema_extra["tune"]``, so the docs show it too): uniform on ``[low, high]``, or
     log-uniform; ``per_sample``: the bounds are per sample (rad per sample for a frequency)
     and are divided by the design's sample time, so one range serves a 100 Hz simulation and a
-    10 Hz robot."""
+    10 Hz robot.
+    """
     return {"low": low, "high": high, "log": log, "per_sample": per_sample}
 
 
@@ -168,7 +169,8 @@ class Controller:
     @classmethod
     def robot_defaults(cls, robot: Any) -> dict[str, Any]:
         """Parameters the robot supplies when a setting leaves them out (its limits, for a
-        design that takes them); none by default."""
+        design that takes them); none by default.
+        """
         return {}
 
     @classmethod
@@ -191,7 +193,8 @@ class Controller:
     # -- real-time interface --------------------------------------------------------------------
     def reset(self, t0: float = 0.0, heading: float = 0.0) -> None:
         """Start afresh at time ``t0`` (s) with the robot's heading (rad). The first valid
-        measurement then starts the high-pass filter (and the estimator) at rest."""
+        measurement then starts the high-pass filter (and the estimator) at rest.
+        """
         self.kernels.init(self.p, self.s, self.xc, float(t0), float(heading))
 
     def step(self, t: float, measurement: float | None, heading: float | None = None) -> Command:

@@ -88,7 +88,8 @@ KERNELS = ControllerKernels(
 
 def pack_forward_speed_law(params, c: float, a: float) -> np.ndarray:
     """Packed parameters of the forward-speed law with objective gain ``c`` and amplitude ``a``
-    (in the paper's sqrt(w) scaling), for this design and the ones that are it in other units."""
+    (in the paper's sqrt(w) scaling), for this design and the ones that are it in other units.
+    """
     return pack_hpf(params, [params.dither_frequency, c, a, params.turn_rate])
 
 

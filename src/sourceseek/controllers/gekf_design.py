@@ -154,7 +154,8 @@ class GekfParams(ParamsModel):
 
 class GekfDesignParams(SpikeGatedParams, GekfParams):
     """The parameters of the ESC class with amplitude adaptation and a GEKF (paper symbols in
-    brackets; SI units)."""
+    brackets; SI units).
+    """
 
     dither_frequency: float = Field(
         120.0,
@@ -261,7 +262,8 @@ def pack_common(params: GekfDesignParams, n_params: int, stop_mode: str) -> np.n
 @inline_kernel
 def views(s, o):
     """The filter's state ``X``, covariance ``P`` (5x5), Jacobian ``C`` and scratch, as views
-    into the design state ``s`` from offset ``o``."""
+    into the design state ``s`` from offset ``o``.
+    """
     return (
         s[o + B_XI : o + B_XI + N_GEKF],
         s[o + B_P : o + B_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF)),
@@ -296,7 +298,8 @@ def open_sample(p, s, xc, y):
     measurement the HPF (see ``start_hpf``) and the GEKF's output state ``x5 = y - h e``
     started; the filtered output ``y_out = y - h e``; and the GEKF's prediction over the
     interval just ended (unless stopped or not started). Returns ``(valid, y, xi, P, C, work,
-    ready, e, y_out, stopped, predicted)``."""
+    ready, e, y_out, stopped, predicted)``.
+    """
     y = gate_spike(s, y, p[P_SPIKE], S_YLAST, S_SPIKE)
     valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     h = p[P_H]
@@ -321,7 +324,8 @@ def correct(p, s, xi, P, C, work, innovation, y_out, reset_output):
     outlier beyond the innovation gate is counted in ``outliers`` and skipped), then, with
     ``reset_output``, x5 made the latest output. A filter whose state is no longer finite
     starts afresh (counted in ``filter_resets``). Returns the innovation variance (<= 0: the
-    update was skipped)."""
+    update was skipped).
+    """
     R = p[P_R]
     var = gekf_update(xi, P, innovation, C, R, work, p[P_GATE])
     if var > 0.0:
@@ -350,7 +354,8 @@ def bounded_amplitude(p, a):
 @inline_kernel
 def latch_stop(s, p, a, t):
     """The stop rule of Algorithm 1: once the amplitude ``a`` is at most ``eps`` (and the mode
-    is not ``never``), the design is stopped from time ``t``. Returns whether it is stopped."""
+    is not ``never``), the design is stopped from time ``t``. Returns whether it is stopped.
+    """
     if s[S_STOPPED] == 0.0 and int(p[P_STOPMODE]) != STOP_NEVER and a <= p[P_EPS]:
         s[S_STOPPED] = 1.0
         s[S_STOP_TIME] = t

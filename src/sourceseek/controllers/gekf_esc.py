@@ -354,7 +354,8 @@ def _stop_or_rearm(p, s, xc, xi, P, t, a, y_out, stopped):
     """The stop rule (Algorithm 1) and, in ``rearm`` mode, the restart: watch the smoothed
     measurement; the source has moved if, stopped, it leaves its level at the stop, or, about
     to stop (a within 4 eps: the design believes it is there), it falls below the best level
-    seen since the last arming. Returns ``(stopped, a)``."""
+    seen since the last arming. Returns ``(stopped, a)``.
+    """
     mode = int(p[P_STOPMODE])
     moved = mode == STOP_REARM and (
         (stopped and abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM_TH])

@@ -68,6 +68,7 @@ SIGNALS = ("measurement", "y_out", "e", "dropouts", "spikes")
 
 @kernel
 def init_hpf(p, s, xc, t0, heading0):
+    """Every state at rest; the first valid measurement starts the filter."""
     s[:] = 0.0
     s[S_YLAST] = np.nan
     xc[:] = 0.0
@@ -75,6 +76,7 @@ def init_hpf(p, s, xc, t0, heading0):
 
 @inline_kernel
 def sample_hpf(law, p, s, xc, t, y, heading, held):
+    """One sample of a fixed-amplitude design with the law ``law`` (see ``kernels``)."""
     y = gate_spike(s, y, p[P_SPIKE], S_YLAST, S_SPIKE)
     valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     h = p[P_H]
@@ -93,6 +95,7 @@ def sample_hpf(law, p, s, xc, t, y, heading, held):
 
 @inline_kernel
 def command_hpf(law, p, s, xc, t, y):
+    """The continuous-time law on the high-passed output, gated off until the filter starts."""
     v, w = law(p, t, y - p[P_H] * xc[X_E])
     g = s[S_GATE]
     return g * v, g * w
@@ -100,11 +103,13 @@ def command_hpf(law, p, s, xc, t, y):
 
 @kernel
 def deriv_hpf(p, s, xc, t, y):
+    """The HPF state's rate; the other continuous states are unused."""
     return hpf_rate(xc[X_E], y, p[P_H]), 0.0, 0.0, 0.0
 
 
 @kernel
 def log_hpf(p, s, xc, row):
+    """The logged signals (``SIGNALS``) into ``row``."""
     row[0] = s[S_YLAST]
     row[1] = s[S_YOUT]
     row[2] = xc[X_E]

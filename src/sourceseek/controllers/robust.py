@@ -70,7 +70,8 @@ TURN_RADIUS = 0.08
 
 class RobustParams(ParamsModel):
     """Parameters of ``robust``. Only ``sample_time`` and the robot's limits matter to a user;
-    every other default serves every benchmark suite."""
+    every other default serves every benchmark suite.
+    """
 
     sample_time: float = Field(
         0.1,
@@ -423,7 +424,8 @@ def _init(p, s, xc, t0, heading0):
 @kernel
 def _dead_reckon(p, s, t, heading):
     """The sensor's displacement over the interval just ended, from the held command and the
-    headings at both ends (the chord of a constant-curvature arc)."""
+    headings at both ends (the chord of a constant-curvature arc).
+    """
     th0 = s[S_HEADING]
     dth = heading - th0
     half = 0.5 * dth
@@ -439,7 +441,8 @@ def _dead_reckon(p, s, t, heading):
 @kernel
 def _take_reading(p, s, yr):
     """Add a reading (relative to the first) unless it is an outlier against the fit; three
-    outliers in a row are taken (the field changed, not the sensor)."""
+    outliers in a row are taken (the field changed, not the sensor).
+    """
     sig = max(s[S_SIGMA], s[S_NOISE])
     if s[S_FIT] > 0.0 and sig == sig:
         pred = s[S_LQ + LQ_THETA]
@@ -458,7 +461,8 @@ def _take_reading(p, s, yr):
 def _track_noise(p, s, y):
     """The sensor's noise, model-free: the mean of ``|y_k - 2 y_(k-1) + y_(k-2)|`` over about
     NOISE_TIME s, which for white noise of std sigma is ``sigma sqrt(6) sqrt(2 / pi)`` (the
-    field's own second difference along a smooth path is far smaller)."""
+    field's own second difference along a smooth path is far smaller).
+    """
     y1, y2 = s[S_Y1], s[S_Y2]
     if y1 == y1 and y2 == y2:
         d2 = abs(y - 2.0 * y1 + y2)
@@ -471,7 +475,8 @@ def _track_noise(p, s, y):
 @kernel
 def _evidence(p, s):
     """Fit the model; set sigma, the gradient's t-value, the largest curvature and the Newton
-    step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``."""
+    step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``.
+    """
     o = S_LQ
     work = s[S_WORK : S_WORK + 72]
     s[S_FIT] = 0.0
@@ -559,7 +564,8 @@ def _steer(p, s, t, heading, dx, dy, speed, beta):
 @kernel
 def _stop(p, s, t):
     """Stop; from here the smoothed reading, watched for re-arming, starts at the fitted
-    level."""
+    level.
+    """
     s[S_STOPPED] = 1.0
     s[S_STOP_TIME] = t
     s[S_YSTOP] = s[S_LEVEL]

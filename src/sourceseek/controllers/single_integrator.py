@@ -70,7 +70,8 @@ from .unicycle_law import esc_forward_speed, hpf_rate
 
 class SingleIntegratorParams(GekfDesignParams):
     """Parameters of the reconstructed single-integrator design (SI units); ``dither_frequency``
-    is the x axis', ``frequency_ratio`` sets the y axis'."""
+    is the x axis', ``frequency_ratio`` sets the y axis'.
+    """
 
     frequency_ratio: float = Field(
         1.3,

@@ -45,7 +45,8 @@ def start_hpf(
     s, xc, y: float, valid: bool, h: float, at_rest: bool, i_ready: int, i_e: int
 ) -> bool:
     """On the first valid measurement, start the HPF state ``xc[i_e]`` (at rest, ``y / h``, or
-    at 0) and mark ``s[i_ready]``. Returns whether the filter has started."""
+    at 0) and mark ``s[i_ready]``. Returns whether the filter has started.
+    """
     if valid and s[i_ready] == 0.0:
         s[i_ready] = 1.0
         if at_rest:

@@ -112,7 +112,8 @@ def gekf_update(
 @kernel
 def reset_output_state(xi: NDArray, P: NDArray, y_out: float, R: float) -> None:
     """After an update, make x5 the latest output (the start of the next interval), known to
-    within the measurement variance and uncorrelated with the rest."""
+    within the measurement variance and uncorrelated with the rest.
+    """
     xi[4] = y_out
     for i in range(N_GEKF):
         P[4, i] = 0.0

@@ -53,7 +53,8 @@ def lq_reset(s: NDArray, o: int) -> None:
 @kernel
 def shift_matrix(dx: float, dy: float, M: NDArray) -> None:
     """``M`` (6x6) with ``theta(p + delta) = M theta(p)`` for a quadratic, ``delta = (dx, dy)``.
-    Its inverse is ``shift_matrix(-dx, -dy)``."""
+    Its inverse is ``shift_matrix(-dx, -dy)``.
+    """
     for i in range(N_LQ * N_LQ):
         M.flat[i] = 0.0
     for i in range(N_LQ):
@@ -68,7 +69,8 @@ def shift_matrix(dx: float, dy: float, M: NDArray) -> None:
 def lq_move(s: NDArray, o: int, dx: float, dy: float, forget: float, work: NDArray) -> None:
     """The sensor moved by ``(dx, dy)``: re-express the stored fit (and the last solution) about
     the new position and fade the fit by ``forget`` (in (0, 1]). ``work`` is 72-long
-    scratch."""
+    scratch.
+    """
     M = work[0:36].reshape((N_LQ, N_LQ))
     T = work[36:72].reshape((N_LQ, N_LQ))
     shift_matrix(-dx, -dy, M)
@@ -125,7 +127,8 @@ def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
     The prior, ``loading`` times the diagonal of ``A`` (plus 1e-300), says "no gradient and no
     curvature" with a weight relative to the data in each direction: it resolves directions the
     path has left unexcited without biasing the others, at any scale of the path. Returns False
-    (and leaves the last solution) if the system is not positive definite."""
+    (and leaves the last solution) if the system is not positive definite.
+    """
     L = work[0:36].reshape((N_LQ, N_LQ))
     A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
     for i in range(N_LQ):
@@ -171,7 +174,8 @@ def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
 @kernel
 def residual_variance(s: NDArray, o: int) -> float:
     """The fit's weighted residual variance ``sum w (y - phi^T theta)^2 / (sum w - 6)`` (NaN
-    while fewer than 7 readings' weight is stored)."""
+    while fewer than 7 readings' weight is stored).
+    """
     n = s[o + LQ_N]
     if n <= N_LQ + 1.0:
         return math.nan

@@ -18,7 +18,7 @@ INSTALL_HINT = (
 
 
 def available() -> bool:
-    """rclpy and the message packages import."""
+    """Rclpy and the message packages import."""
     try:
         require()
     except SourceseekError:

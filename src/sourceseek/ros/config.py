@@ -49,7 +49,8 @@ class ConfigError(SourceseekError, ValueError):
 
 def full_message_type(value: Any, allowed: tuple[str, ...], what: str) -> str:
     """``value`` as a full message type name (``std_msgs/Float32`` -> ``std_msgs/msg/Float32``)
-    if it is one of ``allowed``; else a ValueError that lists them."""
+    if it is one of ``allowed``; else a ValueError that lists them.
+    """
     if not isinstance(value, str):
         raise ValueError(f"a message type name, one of {', '.join(allowed)}")
     full = value if "/msg/" in value else value.replace("/", "/msg/", 1)
@@ -130,7 +131,8 @@ class RobotSection(_Strict):
 
     def limits(self) -> tuple[float, float, float, float]:
         """``(wheel_radius, wheel_separation, max_linear, max_angular)``; without a preset the
-        unset ones are unbounded."""
+        unset ones are unbounded.
+        """
         base = PRESETS.get(self.preset or "", {})
 
         def pick(name: str, default: float) -> float:
@@ -146,7 +148,8 @@ class RobotSection(_Strict):
 
     def as_robot(self) -> SimpleNamespace:
         """The robot as a design's ``robot_defaults`` reads it: the finite limits, the sensor
-        mount, and the TurtleBot3 driver's 0.01 truncation for a preset."""
+        mount, and the TurtleBot3 driver's 0.01 truncation for a preset.
+        """
         _, sep, v, w = self.limits()
         robot = SimpleNamespace(sensor_offset=self.sensor_offset)
         if math.isfinite(v) and math.isfinite(w):
@@ -180,7 +183,8 @@ class MeasurementSection(_Strict):
 
 class PoseSection(_Strict):
     """``pose``: the robot's pose (the heading for the design; the position for a known
-    objective). ``topic: null`` runs without one (the design integrates its own turn rate)."""
+    objective). ``topic: null`` runs without one (the design integrates its own turn rate).
+    """
 
     topic: TopicName | None = "/odom"
     type: PoseType = "nav_msgs/msg/Odometry"  # type: ignore[valid-type]
@@ -242,7 +246,8 @@ class SeekConfig(_Strict):
 
     def make_controller(self) -> Controller:
         """The design with the file's parameters, over the scenario's (if one is named), over
-        what the robot section supplies to a design that takes the robot's limits."""
+        what the robot section supplies to a design that takes the robot's limits.
+        """
         base, _ = self._scenario_values()
         cls = controller_class(self.controller.design)
         try:

@@ -1,5 +1,6 @@
 """Running a node as a process: rclpy set up without its own signal handlers, so that SIGINT and
-SIGTERM first let the node stop the robot (a zero Twist) and close its bag, then shut down."""
+SIGTERM first let the node stop the robot (a zero Twist) and close its bag, then shut down.
+"""
 
 from __future__ import annotations
 
@@ -45,7 +46,8 @@ def spin_until(
 ) -> None:
     """Spin ``node`` until ``stop`` is set (or ``step(executor)``, called instead of a plain spin,
     returns False), then call its
-    ``on_stop`` (if any), let the last messages leave, destroy it and shut rclpy down."""
+    ``on_stop`` (if any), let the last messages leave, destroy it and shut rclpy down.
+    """
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:

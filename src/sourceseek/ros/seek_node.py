@@ -182,7 +182,8 @@ class SeekNode(Node):
     # -- inputs ----------
     def _duplicate(self, key: str, msg: Any) -> bool:
         """A stamped message with the stamp of the last one on its topic (a re-send after a
-        suspected loss) carries nothing new; it must not pass for the next sample's data."""
+        suspected loss) carries nothing new; it must not pass for the next sample's data.
+        """
         header = getattr(msg, "header", None)
         if header is None:
             return False
@@ -251,7 +252,8 @@ class SeekNode(Node):
     # -- the control step ----------
     def _on_watchdog(self) -> None:
         """No tick (the node's clock stood still) for ``watchdog_timeout`` s of wall time: a
-        zero Twist, once, with a warning; the ticks lift it when the clock moves again."""
+        zero Twist, once, with a warning; the ticks lift it when the clock moves again.
+        """
         wall = time.monotonic()
         late = self._watchdog_run is not None and wall - self._watchdog_run > 3 * self._wd_period
         self._watchdog_run = wall
@@ -337,7 +339,8 @@ class SeekNode(Node):
 
     def _new_run(self) -> None:
         """No run yet (or forget the last one): the next reading (and pose) start the design
-        afresh."""
+        afresh.
+        """
         self._t_start = None  # node time of the run's first step
         self._pending = None  # a tick waiting for its reading
         self._last_tick = None
@@ -394,7 +397,8 @@ class SeekNode(Node):
     def clamp(self, v: float, omega: float) -> tuple[float, float]:
         """The command within the robot's limits (speed, turn rate, wheel speed keeping the
         turning radius: ``robots.drive_command`` without the driver's truncation); a non-finite
-        command is a zero."""
+        command is a zero.
+        """
         if not (math.isfinite(v) and math.isfinite(omega)):
             self._note(f"non-finite command ({v!r}, {omega!r}) replaced by zero")
             return 0.0, 0.0

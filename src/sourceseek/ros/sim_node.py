@@ -49,6 +49,7 @@ from .messages import make_reading, message_class, set_pose, twist_of
 
 
 def ros_time(t: float) -> Time:
+    """A time in seconds as a ROS ``Time`` message (rounded to the nanosecond)."""
     ns = int(round(t * 1e9))
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
@@ -185,7 +186,8 @@ class SimNode(Node):
 
     def peers_ready(self) -> bool:
         """A controller has matched our sensor, odometry and clock topics and our command
-        subscription (messages sent before that would be lost)."""
+        subscription (messages sent before that would be lost).
+        """
         # (Humble's Subscription has no get_publisher_count: count the graph's publishers)
         cmd_count = getattr(
             self._cmd_sub, "get_publisher_count", lambda: self.count_publishers(CMD_TOPIC)
@@ -243,7 +245,8 @@ class SimNode(Node):
     def _await_command(self, executor: Any, n_before: int, wait: float) -> bool:
         """Spin until a command newer than ``n_before`` arrives, re-sending the sample every
         ``RESEND`` s (a best-effort subscriber, or one whose side of discovery is not done,
-        may have lost it); False after ``wait`` s."""
+        may have lost it); False after ``wait`` s.
+        """
         now = time.monotonic()
         deadline, resend = now + wait, now + self.RESEND
         while self.n_commands == n_before and now < deadline:
@@ -261,7 +264,8 @@ class SimNode(Node):
 
     def within_for_dwell(self) -> bool:
         """Within ``stop_within`` of the source since a time at least a tenth of the run ago
-        (``metrics.time_to_stay_within`` with a dwell of 10 %, kept up sample by sample)."""
+        (``metrics.time_to_stay_within`` with a dwell of 10 %, kept up sample by sample).
+        """
         if self._inside_since is None or len(self._log) < 2:
             return False
         t_now = self._log[-1][0]
@@ -274,7 +278,8 @@ class SimNode(Node):
     # -- the run ----------
     def run_step(self, executor: Any) -> bool:
         """One sample of the run: publish, wait (lockstep) or pace (rate), advance. False when the
-        run is over."""
+        run is over.
+        """
         if self._wall0 is None:
             waited = time.monotonic() - self._created
             if not self.peers_ready() and waited < self.wait_for_controller:
