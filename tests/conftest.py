@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from sourceseek import QuadraticField, Unicycle
-from sourceseek.scenario import load_scenario, run_scenario
+from sourceseek.runs import run_scenario
+from sourceseek.scenario import load_scenario
 
 
 @pytest.fixture(scope="session")

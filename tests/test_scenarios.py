@@ -3,7 +3,8 @@ import tomllib
 import pytest
 
 from sourceseek import ScenarioError, UnknownNameError
-from sourceseek.scenario import builtin_names, load_scenario, parse_scenario, run_scenario
+from sourceseek.runs import run_scenario
+from sourceseek.scenario import builtin_names, load_scenario, parse_scenario
 
 
 def test_builtin_scenarios_load_and_round_trip():

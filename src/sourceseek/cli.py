@@ -19,7 +19,8 @@ from rich.table import Table
 from .controllers import REGISTRY
 from .errors import SourceseekError
 from .output import check_file, check_folder, check_new_folder, write_text
-from .scenario import builtin_names, load_scenario, run_scenario
+from .runs import run_scenario
+from .scenario import builtin_names, load_scenario
 from .tables import benchmark_table, metrics_table, stats_table, sweep_table, tune_table
 
 app = typer.Typer(

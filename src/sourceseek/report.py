@@ -22,7 +22,8 @@ from .metrics import Metrics, moves_reached
 from .output import write_text
 from .results import RunResult
 from .robots import DifferentialDrive
-from .scenario import Scenario, load_scenario, run_scenario
+from .runs import run_scenario
+from .scenario import Scenario, load_scenario
 
 # Alternative readings of the paper's ambiguities (the ambiguity table of docs/paper.md), as
 # GEKF-design overrides.

@@ -41,7 +41,6 @@ from .metrics import DEFAULT_RADIUS
 from .results import RunResult
 from .robots import DifferentialDrive, Unicycle
 from .sensors import MeasurementNoise, SensorModel
-from .sim import simulate
 from .strict import StrictModel
 
 
@@ -365,34 +364,18 @@ class Scenario(_Strict):
         log_every: int = 1,
         controller_signals: bool = True,
     ) -> RunResult:
-        """One run of ``controller`` in this scenario (its field, robot, sensor, noise, clock,
-        plant step and metric radius); the one place scenario settings reach the simulator. A
-        family runs in the world drawn for the seed (make the controller with
-        ``world(seed).make_controller`` so that it gets that world's robot).
+        """One run of ``controller`` in this scenario: :func:`sourceseek.runs.simulate_scenario`
+        (the running lives there; this module is the format).
         """
-        if self.vary:
-            seed = self.seed if seed is None else seed
-            return self.world(seed).simulate(
-                controller,
-                seed=seed,
-                duration=duration,
-                noise=noise,
-                log_every=log_every,
-                controller_signals=controller_signals,
-            )
-        return simulate(
+        from .runs import simulate_scenario
+
+        return simulate_scenario(
+            self,
             controller,
-            self.built_field(),
-            self.robot.build(),
-            duration or self.duration,
-            clock=self.clock,
-            plant_step=self.plant_step,
-            noise=noise or self.noise.build(),
-            sensor=self.sensor.build(),
-            seed=self.seed if seed is None else seed,
+            seed=seed,
+            duration=duration,
+            noise=noise,
             log_every=log_every,
-            metric_radius=self.metric_radius,
-            scenario=self.name,
             controller_signals=controller_signals,
         )
 
@@ -534,21 +517,3 @@ def _resolve_map_paths(table: Any, base: Path) -> None:
             table["path"] = str(base / p)
     for comp in table.get("components", []) if isinstance(table.get("components"), list) else []:
         _resolve_map_paths(comp, base)
-
-
-def run_scenario(
-    scenario: Scenario,
-    controllers: list[str] | None = None,
-    *,
-    seed: int | None = None,
-    duration: float | None = None,
-    log_every: int = 1,
-) -> list[RunResult]:
-    """Run the named controllers (default: all the scenario configures) once each (in a
-    family, in the world drawn for the seed).
-    """
-    names = controllers or list(scenario.controllers)
-    seed = scenario.seed if seed is None else seed
-    world = scenario.world(seed)
-    ctrls = [world.make_controller(n) for n in names]  # fail on a bad name before running
-    return [world.simulate(c, seed=seed, duration=duration, log_every=log_every) for c in ctrls]
