@@ -213,6 +213,7 @@ def reproduce(out: str | Path) -> Path:
             f"{rr.gradient_rms_error:.3g} |"
         )
     all_runs = {sc.name: runs}
+    lines += [""] + noisy_statistics(out)
     lines += [""] + experiments(out, all_runs)
     lines += ["", f"Wall time of this report: {time.perf_counter() - t0:.1f} s.", ""]
     write_text(
@@ -386,6 +387,52 @@ def _dist(run: RunResult) -> str:
 
 
 TB3_RUNS = 100
+NOISY_RUNS = 200
+
+
+def _stat(st, digits: int) -> str:
+    """A median with its interquartile range, or a dash where no run has the metric."""
+    if st.median is None:
+        return "-"
+    return f"{st.median:.{digits}f} [{st.q1:.{digits}f}, {st.q3:.{digits}f}]"
+
+
+def noisy_statistics(out: Path) -> list[str]:
+    """Every design of ``paper-sim-noisy`` over 200 seeds: the paper's three claims under
+    noise (``sourceseek compare paper-sim-noisy --runs 200``).
+    """
+    from .compare import compare, write_figures
+
+    sc = load_scenario("paper-sim-noisy")
+    cmp = compare(sc, None, NOISY_RUNS)
+    write_figures(cmp, out)
+    lines = [
+        f"## Many noisy runs (`paper-sim-noisy`, {NOISY_RUNS} seeds)",
+        "",
+        f"Noise std {cmp.noise.std:g} on every sample, {sc.duration:.0f} s per run; medians "
+        "with the interquartile range; a run has reached when it stays within "
+        f"{sc.metric_radius} m for at least the last 10 % of the run.",
+        "",
+        "| controller | reach | stop | time to source (s) | residual oscillation (m) | "
+        "final distance (m) | path (m) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, row in cmp.stats.items():
+        lines.append(
+            f"| `{name}` | {row['reach_rate']:.0%} | {row['stop_rate']:.0%} | "
+            f"{_stat(row['time_to_source_s'], 1)} | {_stat(row['residual_oscillation_m'], 4)} | "
+            f"{_stat(row['final_distance_m'], 4)} | {_stat(row['path_length_m'], 0)} |"
+        )
+    g, d = cmp.stats["gekf"], cmp.stats["durr"]
+    ratio = g["residual_oscillation_m"].median / d["residual_oscillation_m"].median
+    lines += [
+        "",
+        f"The proposed design's median residual is {ratio:.2f} times the baseline's.",
+        "",
+        f"![distance to the source, {NOISY_RUNS} noisy runs]({sc.name}-distance.png)",
+        "",
+    ]
+    return lines
 
 
 def tb3_statistics(out: Path, all_runs: dict) -> list[str]:
