@@ -9,7 +9,15 @@ nav:
   - Home: index.md
   - Using sourceseek: usage.md
   - Command line: reference/cli.md
-  - Designs: designs.md
+  - Designs:
+      - Overview: designs/index.md
+      - gekf (the paper's): designs/gekf.md
+      - durr (baseline): designs/durr.md
+      - single-integrator: designs/single-integrator.md
+      - zhang: designs/zhang.md
+      - cochran: designs/cochran.md
+      - scheinker: designs/scheinker.md
+      - robust (ours): designs/robust.md
   - Design parameters: reference/design-parameters.md
   - The paper beside ours: paper.md
   - Results (make run): results/report.md
@@ -19,6 +27,7 @@ nav:
   - Benchmark suites: suites.md
   - Tuning, sweeps, clusters: tuning.md
   - Benchmarks: benchmarks.md
+  - Benchmark output: bench-output.md
   - Hardening (hostile input, re-run): hardening.md
   - ROS 2: ros.md
   - TurtleBot3 guide: turtlebot3.md

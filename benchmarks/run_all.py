@@ -1,4 +1,15 @@
-"""Every benchmark, printed (``make bench``)."""
+"""Every benchmark, printed, and the printout kept as ``docs/bench-output.md`` (``make bench``).
+
+The docs quote no benchmark figure by hand: the benchmarks page describes what each measures,
+and this file is where the figures are, as the last ``make bench`` printed them.
+"""
+
+import contextlib
+import io
+import platform
+import sys
+import time
+from pathlib import Path
 
 import bench_compare
 import bench_core
@@ -8,17 +19,41 @@ import bench_scale
 import bench_suites
 import bench_tb3
 
+OUTPUT = Path(__file__).resolve().parent.parent / "docs" / "bench-output.md"
+
+
+class _Tee(io.TextIOBase):
+    """Print and keep."""
+
+    def __init__(self, *streams):
+        self.streams = streams
+
+    def write(self, s):
+        for st in self.streams:
+            st.write(s)
+            st.flush()
+        return len(s)
+
+
 if __name__ == "__main__":
-    bench_core.main()
-    print()
-    bench_tb3.main()
-    print()
-    bench_compare.main()
-    print()
-    bench_ros.main()
-    print()
-    bench_suites.main()
-    print()
-    bench_scale.main()
-    print()
-    bench_hardening.main()
+    kept = io.StringIO()
+    started = time.strftime("%Y-%m-%d")
+    with contextlib.redirect_stdout(_Tee(sys.stdout, kept)):
+        for bench in (
+            bench_core,
+            bench_tb3,
+            bench_compare,
+            bench_ros,
+            bench_suites,
+            bench_scale,
+            bench_hardening,
+        ):
+            bench.main()
+            print()
+    OUTPUT.write_text(
+        "# Benchmark output\n\n"
+        f"What `make bench` printed on {started} ({platform.machine()}, "
+        f"{platform.python_implementation()} {platform.python_version()}); the "
+        "[benchmarks page](benchmarks.md) says what each line measures.\n\n"
+        "```text\n" + kept.getvalue().rstrip() + "\n```\n"
+    )

@@ -3,6 +3,7 @@ scenario key and every design parameter (from the pydantic models), and the Resu
 copy of ``make run``'s report). ``make docs`` runs this before ``mkdocs build --strict``.
 """
 
+import re
 import shutil
 import subprocess
 import sys
@@ -97,7 +98,7 @@ def scenario_keys() -> str:
         "## [vary]",
         "",
         "A family's draws per seed: see "
-        "[the designs page](../designs.md#seek-from-anywhere-robust) and the module "
+        "[the `robust` design's page](../designs/robust.md) and the module "
         "`sourceseek.variation`.",
         "",
     ]
@@ -124,6 +125,48 @@ def design_parameters() -> str:
             "",
         ]
     return "\n".join(lines)
+
+
+# A page embeds a section of `make run`'s report between these markers; the section (from its
+# heading to the next heading) replaces whatever was there, so its numbers are never typed.
+REPORT_BLOCK = re.compile(r"(<!-- report: (.+?) -->\n)(.*?)(<!-- /report -->)", re.S)
+HEADING = re.compile(r"^(#+) (.+)$", re.M)
+
+
+def report_sections(report: str) -> dict[str, str]:
+    """Each section of the report by its heading's text: the lines under it, to the next
+    heading of any level.
+    """
+    marks = list(HEADING.finditer(report))
+    out = {}
+    for m, nxt in zip(marks, [*marks[1:], None], strict=True):
+        end = nxt.start() if nxt is not None else len(report)
+        out[m.group(2).strip()] = report[m.end() : end].strip() + "\n"
+    return out
+
+
+def embed_report(report_dir: Path) -> list[Path]:
+    """Fill every page's report blocks from ``report_dir/report.md``; the pages changed."""
+    sections = report_sections((report_dir / "report.md").read_text())
+    changed = []
+    for page in sorted(DOCS.rglob("*.md")):
+        if REF in page.parents or DOCS / "results" in page.parents:
+            continue
+        text = page.read_text()
+        rel = Path("results") if page.parent == DOCS else Path("..") / "results"
+
+        def fill(m: re.Match, rel: Path = rel, page: Path = page) -> str:
+            title = m.group(2).strip()
+            if title not in sections:
+                raise SystemExit(f"{page}: the report has no section {title!r}")
+            body = re.sub(r"\]\(([\w.-]+\.png)\)", rf"]({rel.as_posix()}/\1)", sections[title])
+            return m.group(1) + body + m.group(4)
+
+        new = REPORT_BLOCK.sub(fill, text)
+        if new != text:
+            page.write_text(new)
+            changed.append(page)
+    return changed
 
 
 def main() -> None:
@@ -154,6 +197,7 @@ def main() -> None:
         for f in report.iterdir():
             if f.suffix in (".md", ".png"):
                 shutil.copy(f, results / f.name)
+        embed_report(report)
 
 
 if __name__ == "__main__":

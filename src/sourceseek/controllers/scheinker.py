@@ -12,8 +12,8 @@ class with ``F1 = cos(k xi), F2 = sin(k xi)``; its Lie-bracket average is
 
     z' = (alpha k / 2) d d^T grad f,   (alpha k / 4) grad f over a turn,
 
-gradient ascent for ``k > 0`` (derivation in docs/designs.md). Defaults match the paper's averaged
-gain, ``alpha k = 0.3``, at the paper's w and Omega.
+gradient ascent for ``k > 0`` (derivation in docs/designs/scheinker.md). Defaults match the
+paper's averaged gain, ``alpha k = 0.3``, at the paper's w and Omega.
 """
 
 from __future__ import annotations
