@@ -27,6 +27,12 @@ SIM_SIDE = {
     "compare",
     "benchmark",
     "report",
+    "experiments",
+    "runs",
+    "cluster",
+    "scoring",
+    "tuning",
+    "sweep",
     "cli",
     "plotting",
 }
