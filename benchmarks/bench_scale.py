@@ -3,7 +3,7 @@ on a two-worker dask cluster on loopback, and the cold start of a design.
 
 Printed, never asserted (``make bench``, or ``python benchmarks/bench_scale.py``). The tuning
 runs are the issue's: 100 trials x 50 runs from each design's declared ranges, then the best
-parameters on 200 fresh seeds.
+parameters on 200 fresh seeds (gekf and durr, and robust beside them).
 """
 
 from __future__ import annotations
@@ -159,7 +159,7 @@ def main() -> None:
     print("dask: local threads vs a two-worker cluster on loopback")
     cluster_throughput()
     print("tune (optuna TPE, 2 cores): tb3-light-anywhere, Waffle Pi started 0.3-2.5 m away")
-    for design in ("gekf", "durr"):
+    for design in ("gekf", "durr", "robust"):
         tuned(design)
 
 
