@@ -70,7 +70,10 @@ TURN_RADIUS = 0.08
 
 class RobustParams(ParamsModel):
     """Parameters of ``robust``. Only ``sample_time`` and the robot's limits matter to a user;
-    every other default serves every benchmark suite.
+    every other default serves every benchmark suite. The behaviour's gains (cruise fraction to
+    re-arm sigmas) were found by ``sourceseek tune rooms -c robust`` (150 trials x 40 runs of
+    each family) and checked on what the tuner never saw: the plumes and quadratic suites,
+    ``tb3-light``, ``tb3-light-anywhere`` and ``paper-sim-noisy``.
     """
 
     sample_time: float = Field(
@@ -117,21 +120,21 @@ class RobustParams(ParamsModel):
     )
     # -- the design ---------------------------------------------------------------------------
     cruise_fraction: float = Field(
-        0.9,
+        0.978,
         gt=0,
         le=1,
         description="cruise speed / max_speed",
         json_schema_extra={"tune": tune_range(0.3, 1.0)},
     )
     explore_radius: float = Field(
-        0.15,
+        0.107,
         gt=0,
         le=2.0,
         description="radius of the exploration loops while no gradient is significant, m",
         json_schema_extra={"tune": tune_range(0.05, 0.5, log=True)},
     )
     memory_time: float = Field(
-        20.0,
+        24.8,
         gt=0,
         le=1e4,
         description="[tau] readings fade with age, s",
@@ -141,14 +144,14 @@ class RobustParams(ParamsModel):
         1.0, gt=0, le=100.0, description="[ell] readings fade with the distance travelled since, m"
     )
     confidence: float = Field(
-        2.5,
+        1.58,
         gt=0,
         le=20,
         description="gradient t-value above which the robot follows the gradient",
         json_schema_extra={"tune": tune_range(1.5, 4.0)},
     )
     weave_amplitude: float = Field(
-        0.6,
+        0.429,
         ge=0,
         le=1.5,
         description="[beta] heading weave about the gradient direction, rad",
@@ -161,21 +164,21 @@ class RobustParams(ParamsModel):
         description="heading weave, rad/s (default min(1, pi / (4 dt)): far under Nyquist)",
     )
     heading_gain: float = Field(
-        1.5,
+        1.42,
         gt=0,
         le=20,
         description="heading error -> turn rate, 1/s",
         json_schema_extra={"tune": tune_range(0.5, 4.0, log=True)},
     )
     approach_time: float = Field(
-        2.0,
+        1.09,
         gt=0,
         le=100,
         description="speed near the peak = Newton distance / approach_time, s",
         json_schema_extra={"tune": tune_range(0.5, 5.0, log=True)},
     )
     trust_radius: float = Field(
-        0.5,
+        0.117,
         gt=0,
         le=10,
         description="Newton steps longer than this are not trusted (gradient steering instead), m",
@@ -194,7 +197,7 @@ class RobustParams(ParamsModel):
         5, ge=1, le=1000, description="samples in a row the stop evidence must hold"
     )
     rearm_sigmas: float = Field(
-        6.0,
+        4.83,
         gt=0,
         le=100,
         description="departure of the smoothed "
