@@ -205,3 +205,15 @@ def test_binary_and_deeply_nested_scenario_files_are_exit_2(tmp_path):
 def test_bad_node_settings_fail_naming_them(data, needle):
     with pytest.raises(ConfigError, match=needle):
         parse_seek_config(data, "t.yaml")
+
+
+def test_every_yaml_fragment_in_the_ros_docs_loads():
+    """The parameter-file fragments docs/ros.md shows are valid sections of the node's file."""
+    import re
+
+    page = (Path(__file__).parent.parent / "docs" / "ros.md").read_text()
+    blocks = re.findall(r"```yaml\n(.*?)```", page, re.S)
+    assert len(blocks) >= 4
+    for block in blocks:
+        cfg = parse_seek_config(yaml.safe_load(block))
+        assert cfg.node_name == "sourceseek_seek"
