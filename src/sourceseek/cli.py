@@ -1,4 +1,6 @@
-"""The command line: ``sourceseek list | show | run | compare | benchmark | reproduce | ros``."""
+"""The command line: ``sourceseek list | show | run | compare | benchmark | tune | sweep |
+reproduce | bag | ros``; the reference page is generated from this app (``make docs``).
+"""
 
 from __future__ import annotations
 
