@@ -217,3 +217,11 @@ def test_every_yaml_fragment_in_the_ros_docs_loads():
     for block in blocks:
         cfg = parse_seek_config(yaml.safe_load(block))
         assert cfg.node_name == "sourceseek_seek"
+
+
+def test_a_fence_needs_the_pose_topic_and_a_valid_shape():
+    assert parse_seek_config({"fence": {"box": [0, 0, 2, 2]}}).fence is not None
+    with pytest.raises(ConfigError, match="fence needs a pose topic"):
+        parse_seek_config({"fence": {"box": [0, 0, 2, 2]}, "pose": {"topic": None}})
+    with pytest.raises(ConfigError, match="xmin < xmax"):
+        parse_seek_config({"fence": {"box": [2, 0, 0, 2]}})

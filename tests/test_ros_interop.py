@@ -26,7 +26,7 @@ from sourceseek.ros.seek_node import SeekNode
 DT = 0.1  # 10 Hz, as those sensor nodes publish
 
 
-def _run(context, measurement, publisher_qos, make_msg, raw, odom=None, seconds=3.0):
+def _run(context, measurement, publisher_qos, make_msg, raw, odom=None, seconds=3.0, **extra):
     """A node with ``measurement`` (and an ``/odom`` pose if given); a publisher of ``raw(k)``
     readings; returns the node's last design signals, its commands and the node.
     """
@@ -38,6 +38,7 @@ def _run(context, measurement, publisher_qos, make_msg, raw, odom=None, seconds=
             "pose": {"topic": "/odom"} if odom else {"topic": None},
             "command": {"topic": "/interop_cmd"},
             "measurement_timeout": 1.0,
+            **extra,
         }
     )
     node = SeekNode(cfg, context=context)
@@ -144,3 +145,31 @@ def test_the_turtlebot3_drivers_odometry(ros_context):
     )
     assert node._heading == pytest.approx(yaw)
     assert len(cmds) >= 20
+
+
+def test_the_fence_turns_the_robot_back_at_its_edge(ros_context):
+    """The node's fence acts on the reported pose: at the box's edge, heading out, no command
+    leaves the box within a sample; the ones that would are turns in place, counted.
+    """
+
+    def odom(k):
+        m = Odometry()
+        m.header.frame_id = "odom"
+        m.pose.pose.position.x = 0.999
+        m.pose.pose.position.y = 0.5
+        m.pose.pose.orientation.w = 1.0  # heading +x: out of the box
+        return m
+
+    _, cmds, node = _run(
+        ros_context,
+        {"topic": "/light_reading", "type": "std_msgs/Int32", "scale": 1 / 1023},
+        QoSProfile(depth=10),
+        lambda v: Int32(data=int(v)),
+        lambda k: 300 + 3 * k,
+        odom=odom,
+        fence={"box": [0.0, 0.0, 1.0, 1.0]},
+    )
+    dt = node.dt
+    assert cmds and all(0.999 + v * dt <= 1.0 + 1e-12 for v, _ in cmds)  # none leaves the box
+    assert (0.0, 1.0) in cmds  # the fence's turn back inside, at its 1 rad/s
+    assert node.fence_replaced > 0

@@ -15,6 +15,7 @@ from pydantic import BaseModel
 from sourceseek.controllers import REGISTRY
 from sourceseek.scenario import (
     DifferentialConfig,
+    FenceConfig,
     GaussianFieldConfig,
     LightFieldConfig,
     MapFieldConfig,
@@ -92,6 +93,7 @@ def scenario_keys() -> str:
         ('[robot], type = "differential"', DifferentialConfig),
         ("[noise]", NoiseConfig),
         ("[sensor]", SensorConfig),
+        ("[fence]", FenceConfig),
     ):
         lines += [f"## {title}", "", *model_table(model), ""]
     lines += [

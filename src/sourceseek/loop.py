@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ._jit import inline_kernel, kernel, loop_kernel
+from .fence import FENCE_CONFIG, NO_FENCE, fence_command
 from .fields import field_value_kernel
 from .kernels import S_OMEGA, S_V, XC_SIZE
 from .robots import (
@@ -56,6 +57,7 @@ BASE_SIGNALS = (
     "limit_wheel",
     "truncated",
     "heading_measured",
+    "fence",
 )
 N_BASE = len(BASE_SIGNALS)
 
@@ -106,7 +108,8 @@ def _axpy(a, x, y):
 (C_T0, C_N, C_DT, C_NSUB, C_CONT, C_LOGEVERY, C_HOLO, C_LOGCTRL) = range(8)
 C_ROBOT = 8  # Robot.kernel_config(): robots.ROBOT_CONFIG
 C_SENSOR = C_ROBOT + len(ROBOT_CONFIG)  # SensorModel.kernel_config(): sensors.SENSOR_CONFIG
-N_CFG = C_SENSOR + len(SENSOR_CONFIG)
+C_FENCE = C_SENSOR + len(SENSOR_CONFIG)  # Fence.kernel_config(): fence.FENCE_CONFIG
+N_CFG = C_FENCE + FENCE_CONFIG
 
 
 @loop_kernel
@@ -140,7 +143,7 @@ def closed_loop(
     h = dt / n_sub
     lag = math.exp(-h / tau) if tau > 0.0 else 0.0
     v_act, w_act = 0.0, 0.0  # the wheels' actual body speeds (first-order lag)
-    n_lim_v, n_lim_w, n_lim_wheel, n_trunc = 0.0, 0.0, 0.0, 0.0
+    n_lim_v, n_lim_w, n_lim_wheel, n_trunc, n_fence = 0.0, 0.0, 0.0, 0.0, 0.0
     # The continuous-time law between samples sees the last valid reading; before the first one
     # the controllers gate their command off, so the 0 here never moves the robot.
     hold = 0.0
@@ -180,10 +183,13 @@ def closed_loop(
         else:
             v_cmd, w_cmd = s[S_V], s[S_OMEGA]
         v, w = v_cmd, w_cmd
+        if not continuous:  # the workspace fence acts on the held command, before the driver
+            v, w, fh = fence_command(cfg, C_FENCE, x, y, th, v, w, dt)
+            n_fence += fh
         if diff:
             v, w, lv, lw, lwh, tr = drive_command(
-                v_cmd,
-                w_cmd,
+                v,
+                w,
                 cfg[rb + R_RADIUS],
                 cfg[rb + R_SEP],
                 cfg[rb + R_VMAX],
@@ -210,6 +216,7 @@ def closed_loop(
             out[r, 12] = n_lim_wheel
             out[r, 13] = n_trunc
             out[r, 14] = th_meas
+            out[r, 15] = n_fence
             if n_log > 0:
                 log(cp, s, xc_arr, row)
                 for i in range(n_log):
@@ -282,6 +289,7 @@ def loop_config(
     sensor: np.ndarray,
     holonomic: bool = False,
     log_controller: bool = True,
+    fence: np.ndarray | None = None,
 ) -> np.ndarray:
     """The settings of :func:`closed_loop` in one array (indices ``C_*``), so that every design's
     wrapper keeps one short, stable signature. ``robot`` and ``sensor`` are the models'
@@ -297,6 +305,6 @@ def loop_config(
         1.0 if holonomic else 0.0,
         1.0 if log_controller else 0.0,
     ]
-    cfg = np.concatenate([head, robot, sensor]).astype(float)
+    cfg = np.concatenate([head, robot, sensor, NO_FENCE if fence is None else fence]).astype(float)
     assert cfg.size == N_CFG
     return cfg

@@ -52,6 +52,7 @@ def simulate_scenario(
         metric_radius=scenario.metric_radius,
         scenario=scenario.name,
         controller_signals=controller_signals,
+        fence=None if scenario.fence is None else scenario.fence.build(),
     )
 
 

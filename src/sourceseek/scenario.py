@@ -27,6 +27,7 @@ from pydantic import (
 from . import variation
 from .controllers import REGISTRY, Controller, controller_class
 from .errors import ParameterError, ScenarioError, UnknownNameError
+from .fence import Fence
 from .fields import Field as ScalarField
 from .fields import (
     GaussianField,
@@ -214,6 +215,30 @@ class SensorConfig(_Strict):
         )
 
 
+class FenceConfig(_Strict):
+    """``[fence]``: a workspace fence (see :class:`sourceseek.fence.Fence`): ``box = [xmin,
+    ymin, xmax, ymax]`` or ``polygon = [[x, y], ...]`` (3 to 16 vertices), m.
+    """
+
+    box: tuple[float, float, float, float] | None = None
+    polygon: list[tuple[float, float]] | None = None
+    action: Literal["turn", "stop"] = Field(
+        "turn", description="a command that would leave: turned back inside, or stopped"
+    )
+    turn_rate: float = Field(1.0, gt=0, description="turn rate back inside, rad/s")
+
+    @model_validator(mode="after")
+    def _valid(self) -> FenceConfig:
+        try:
+            self.build()
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
+        return self
+
+    def build(self) -> Fence:
+        return Fence(self.polygon, box=self.box, action=self.action, turn_rate=self.turn_rate)
+
+
 # names become file names under --out: letters, digits, '.', '_', '-', no path, no '..'
 SAFE_NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$"
 
@@ -235,6 +260,9 @@ class Scenario(_Strict):
     robot: RobotConfig
     noise: NoiseConfig = NoiseConfig()
     sensor: SensorConfig = SensorConfig()
+    fence: FenceConfig | None = Field(
+        None, description="a workspace fence the robot must not leave (sampled clock)"
+    )
     controllers: dict[str, dict[str, Any]] = Field(min_length=1)
     vary: dict[str, Any] = Field(
         default_factory=dict, description="what a family draws per seed (see sourceseek.variation)"

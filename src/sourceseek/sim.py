@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from .controllers.base import Controller
 from .errors import ParameterError
+from .fence import Fence
 from .fields import Field
 from .loop import BASE_SIGNALS, N_BASE, loop_config
 from .results import RunResult
@@ -77,6 +78,7 @@ def simulate(
     metric_radius: float = 0.05,
     scenario: str = "",
     controller_signals: bool = True,
+    fence: Fence | None = None,
 ) -> RunResult:
     """Simulate one closed-loop run and return every signal.
 
@@ -102,6 +104,8 @@ def simulate(
         Keep every n-th controller sample (the final sample is always kept).
     controller_signals
         Log the design's internal signals too (a batch that keeps only metrics turns it off).
+    fence
+        A workspace fence the held commands must respect (sampled clock, wheeled robots).
     """
     if clock not in CLOCKS:
         raise ParameterError("simulate", "clock", clock, "one of 'continuous', 'sampled'")
@@ -128,6 +132,14 @@ def simulate(
             "'sampled' with a robot that has "
             "limits or a sensor that is not ideal (they act on held commands "
             "and samples)",
+        )
+    if fence is not None and (continuous or holonomic):
+        raise ParameterError(
+            "simulate",
+            "fence",
+            "a fence",
+            "the sampled clock and a unicycle or differential-drive design (a fence acts on "
+            "held commands)",
         )
     if holonomic and not robot.ideal:
         raise ParameterError(
@@ -178,6 +190,7 @@ def simulate(
         sensor.kernel_config(dt),
         holonomic,
         controller_signals,
+        None if fence is None else fence.kernel_config(),
     )
     run = runner_for(type(controller))
     r = run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
@@ -194,6 +207,7 @@ def simulate(
             "limit_wheel",
             "truncated",
             "heading_measured",
+            "fence",
         ):
             signals.pop(name)
     for i, name in enumerate(controller.signal_names[:n_log]):

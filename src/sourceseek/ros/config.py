@@ -29,7 +29,7 @@ from pydantic import (
 from ..controllers import REGISTRY, Controller, controller_class
 from ..errors import ParameterError, SourceseekError
 from ..robots import PRESETS
-from ..scenario import FieldConfig, format_validation, load_scenario
+from ..scenario import FenceConfig, FieldConfig, format_validation, load_scenario
 from ..strict import StrictModel
 
 # The message types each input and output takes; short forms (std_msgs/Float32) are accepted.
@@ -230,11 +230,23 @@ class SeekConfig(_Strict):
     use_sim_time: bool = False
     start_enabled: bool = True
     qos_depth: int = Field(10, ge=1, le=10000)
+    fence: FenceConfig | None = Field(
+        None,
+        description="a workspace fence (box or polygon, in the pose topic's frame): a command "
+        "that would leave it within a sample is turned back inside or stopped",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> SeekConfig:
         if self.measurement.objective is not None and self.pose.topic is None:
             raise ValueError("measurement.objective needs a pose topic (pose.topic)")
+        if self.fence is not None:
+            if self.pose.topic is None:
+                raise ValueError("fence needs a pose topic (pose.topic): it acts on the pose")
+            try:
+                self.fence.build()
+            except ParameterError as exc:
+                raise ValueError(f"fence: {exc}") from None
         self.make_controller()  # the design's own validation, naming the parameter
         return self
 

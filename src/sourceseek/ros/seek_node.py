@@ -102,6 +102,10 @@ class SeekNode(Node):
         self.limits = config.robot.limits()
         self.objective = config.objective_field()
         self.offset = config.robot.sensor_offset
+        self.fence = config.fence.build() if config.fence is not None else None
+        self.fence_replaced = 0  # commands the fence replaced, over the node's life
+        self._last_fence_warn = -math.inf
+        self._position: tuple[float, float] | None = None
         self.signal_names = NODE_SIGNALS + tuple(self.controller.signal_names)
         self.warnings: deque[str] = deque(maxlen=100)  # the latest, for tests and tools
         self.late_ticks = 0
@@ -214,6 +218,7 @@ class SeekNode(Node):
         if not all(math.isfinite(v) for v in (x, y, yaw)):
             return  # a bad pose is no pose
         self._heading = unwrap(self._heading, yaw)
+        self._position = (x, y)
         self._fresh_pose = True
         self._last_pose = self._now()
         if self.objective is not None:  # the pose is the measurement
@@ -349,6 +354,7 @@ class SeekNode(Node):
         self._last_valid = None  # node time of the last finite reading
         self._last_pose = None
         self._heading = None
+        self._position = None
         self._first_wait = True
         self._last_stamp = {}
 
@@ -381,7 +387,8 @@ class SeekNode(Node):
         self._fresh_reading = self._fresh_pose = False
         begin = time.perf_counter()
         cmd = self.controller.step(t - self._t_start, value, self._heading)
-        v, w = self.clamp(cmd.v, cmd.omega)
+        v, w = self._fenced(cmd.v, cmd.omega)
+        v, w = self.clamp(v, w)
         self._publish(v, w)
         end = time.perf_counter()
         self._publish_state(
@@ -393,6 +400,26 @@ class SeekNode(Node):
             latency=end - latency_from,
             step_time=end - begin,
         )
+
+    def _fenced(self, v: float, omega: float) -> tuple[float, float]:
+        """The command the workspace fence lets through (all of it without a fence)."""
+        if self.fence is None or self._position is None or self._heading is None:
+            return v, omega
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            return v, omega  # the clamp replaces it by a zero
+        x, y = self._position
+        v2, w2, hit = self.fence.command(x, y, self._heading, v, omega, self.dt)
+        if hit:
+            self.fence_replaced += 1
+            now = self._now()
+            if now - self._last_fence_warn >= WARN_EVERY:  # not once per sample
+                self._last_fence_warn = now
+                self._note(
+                    f"fence: a command that would leave the workspace was "
+                    f"{'stopped' if self.fence.action == 'stop' else 'turned back inside'} "
+                    f"({self.fence_replaced} so far)"
+                )
+        return v2, w2
 
     def clamp(self, v: float, omega: float) -> tuple[float, float]:
         """The command within the robot's limits (speed, turn rate, wheel speed keeping the
