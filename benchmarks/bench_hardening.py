@@ -151,7 +151,6 @@ def run_case(cmd: list[str], cwd: Path, out: Path) -> dict:
     outside = [p for p in after - before if out not in p.parents and p != out]
     outside += list(Path(tempfile.gettempdir()).glob("sourceseek-escaped*"))
     outside += [p for p in cwd.parent.rglob("escaped*") if p not in before]
-    error = next((line for line in text.splitlines() if "error" in line.lower()), "")
     msg = " ".join(text.split()) if code == 2 else ""
     return {
         "code": code,
@@ -159,7 +158,6 @@ def run_case(cmd: list[str], cwd: Path, out: Path) -> dict:
         "wall": wall,
         "message": len(msg),
         "outside": len(outside),
-        "first": error[:80],
     }
 
 

@@ -9,7 +9,6 @@ parameters on 200 fresh seeds (gekf and durr, and robust beside them).
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import tempfile
@@ -46,68 +45,39 @@ def tuned(design: str, trials: int = 100, runs: int = 50, fresh: int = 200) -> N
     )
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def cluster_throughput(n_runs: int = 400) -> None:
     try:
-        from distributed import Client
+        from distributed import LocalCluster
     except ImportError:
         print("  (dask.distributed not installed: pip install 'sourceseek[dask]')")
         return
+    from sourceseek.cluster import close_all
+
     sc = load_scenario("tb3-light-anywhere")
     specs = make_specs(["gekf", "robust"], range(n_runs // 2))
     run_batch(sc, specs[:4])
     t0 = time.perf_counter()
     here = run_batch(sc, specs)
     local = time.perf_counter() - t0
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-    procs = [
-        subprocess.Popen(
-            [str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port)]
-            + ["--no-dashboard"],
-            **quiet,
-        )
-    ]
-    procs += [
-        subprocess.Popen(
-            [str(BIN / "dask"), "worker", address, "--nthreads", "1", "--no-dashboard"], **quiet
-        )
-        for _ in range(2)
-    ]
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            try:
-                with Client(address, timeout=2) as c:
-                    if len(c.nthreads()) == 2:
-                        break
-            except OSError:
-                pass
-            time.sleep(0.5)
-        run_batch(sc, specs[:4], scheduler=address)  # each worker compiles (or loads) once
-        t0 = time.perf_counter()
-        there = run_batch(sc, specs, scheduler=address)
-        remote = time.perf_counter() - t0
-        same = [r.metrics for r in here] == [r.metrics for r in there]
-        print(
-            f"  {len(specs)} runs of {sc.name} (gekf, robust): this machine's threads "
-            f"{local:.2f} s ({len(specs) / local:.0f} runs/s), 2 loopback workers "
-            f"{remote:.2f} s ({len(specs) / remote:.0f} runs/s); identical metrics: {same}"
-        )
-    finally:
-        from sourceseek.cluster import close_all
-
-        close_all()
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=30)
+    # two worker processes of one thread each on loopback (the cluster test starts the same
+    # from the dask command line)
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        address = cluster.scheduler_address
+        try:
+            run_batch(sc, specs[:4], scheduler=address)  # each worker compiles (or loads) once
+            t0 = time.perf_counter()
+            there = run_batch(sc, specs, scheduler=address)
+            remote = time.perf_counter() - t0
+        finally:
+            close_all()
+    same = [r.metrics for r in here] == [r.metrics for r in there]
+    print(
+        f"  {len(specs)} runs of {sc.name} (gekf, robust): this machine's threads "
+        f"{local:.2f} s ({len(specs) / local:.0f} runs/s), 2 loopback workers "
+        f"{remote:.2f} s ({len(specs) / remote:.0f} runs/s); identical metrics: {same}"
+    )
 
 
 def cold_start() -> None:

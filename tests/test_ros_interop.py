@@ -26,6 +26,18 @@ from sourceseek.ros.seek_node import SeekNode
 DT = 0.1  # 10 Hz, as those sensor nodes publish
 
 
+def _odometry(x, y, yaw):
+    """``/odom`` as the TurtleBot3 driver publishes it: frame ``odom``, child
+    ``base_footprint``, the heading as a quaternion about z.
+    """
+    m = Odometry()
+    m.header.frame_id = "odom"
+    m.child_frame_id = "base_footprint"
+    m.pose.pose.position.x, m.pose.pose.position.y = x, y
+    m.pose.pose.orientation.z, m.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return m
+
+
 def _run(context, measurement, publisher_qos, make_msg, raw, odom=None, seconds=3.0, **extra):
     """A node with ``measurement`` (and an ``/odom`` pose if given); a publisher of ``raw(k)``
     readings; returns the node's last design signals, its commands and the node.
@@ -127,13 +139,7 @@ def test_the_turtlebot3_drivers_odometry(ros_context):
     yaw = 0.7
 
     def odom(k):
-        m = Odometry()
-        m.header.frame_id = "odom"
-        m.child_frame_id = "base_footprint"
-        m.pose.pose.position.x = 0.01 * k
-        m.pose.pose.orientation.z = math.sin(yaw / 2)
-        m.pose.pose.orientation.w = math.cos(yaw / 2)
-        return m
+        return _odometry(0.01 * k, 0.0, yaw)
 
     _, cmds, node = _run(
         ros_context,
@@ -153,12 +159,7 @@ def test_the_fence_turns_the_robot_back_at_its_edge(ros_context):
     """
 
     def odom(k):
-        m = Odometry()
-        m.header.frame_id = "odom"
-        m.pose.pose.position.x = 0.999
-        m.pose.pose.position.y = 0.5
-        m.pose.pose.orientation.w = 1.0  # heading +x: out of the box
-        return m
+        return _odometry(0.999, 0.5, 0.0)  # heading +x: out of the box
 
     _, cmds, node = _run(
         ros_context,

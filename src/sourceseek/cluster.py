@@ -16,7 +16,6 @@ the map file at the same path.
 
 from __future__ import annotations
 
-import hashlib
 import os
 from collections.abc import Callable, Sequence
 from functools import lru_cache
@@ -159,7 +158,7 @@ def run_on_cluster(
     size = chunk_size(len(specs), n_threads)
     # each batch's keys are its own: a batch rerun with the same data is run again (not served
     # from a previous batch's results that the scheduler may still hold)
-    token = hashlib.sha256(os.urandom(16)).hexdigest()[:12]
+    token = os.urandom(6).hex()
     futures = {}
     for start in range(0, len(specs), size):
         chunk = specs[start : start + size]

@@ -107,6 +107,7 @@ class Fence:
         self.polygon = p
         self.action = action
         self.turn_rate = float(turn_rate)
+        self._cfg = self.kernel_config()  # built once: the node asks every sample
 
     def kernel_config(self) -> NDArray[np.float64]:
         """The fence's block for the compiled kernels (``F_*`` offsets)."""
@@ -122,7 +123,7 @@ class Fence:
 
     def contains(self, x: float, y: float) -> bool:
         """Whether ``(x, y)`` is inside the fence."""
-        return bool(inside(self.kernel_config(), 0, float(x), float(y)))
+        return bool(inside(self._cfg, 0, float(x), float(y)))
 
     def command(
         self, x: float, y: float, heading: float, v: float, omega: float, dt: float
@@ -131,7 +132,7 @@ class Fence:
         whether it replaced the one asked for.
         """
         v2, w2, hit = _fence_command(
-            self.kernel_config(), float(x), float(y), float(heading), float(v), float(omega), dt
+            self._cfg, float(x), float(y), float(heading), float(v), float(omega), dt
         )
         return float(v2), float(w2), hit > 0.0
 

@@ -38,18 +38,12 @@ from .robots import (
 )
 from .sensors import S_DELAY, S_MAX, S_MIN, S_PERIOD, S_POS_STD, S_QUANT, SENSOR_CONFIG, sense
 
-# Logged by the loop for every design: time, plant state, applied command (after the robot's
-# limits), true field value, the controller's command, how many samples each limit of the
-# robot's driver was active (cumulative), and the heading the controller was given.
-BASE_SIGNALS = (
-    "t",
-    "x",
-    "y",
-    "theta",
-    "path_length",
-    "v",
-    "omega",
-    "f",
+# Logged by the loop for every design: time, plant state, applied command (after the fence and
+# the robot's limits), true field value; then what only a wheeled robot has: the controller's
+# command, how many samples each limit of the robot's driver (and the fence) was active
+# (cumulative), and the heading the controller was given.
+BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f")
+WHEELED_SIGNALS = (
     "v_cmd",
     "omega_cmd",
     "limit_speed",
@@ -59,7 +53,8 @@ BASE_SIGNALS = (
     "heading_measured",
     "fence",
 )
-N_BASE = len(BASE_SIGNALS)
+LOGGED = BASE_SIGNALS + WHEELED_SIGNALS
+N_BASE = len(LOGGED)
 
 
 @kernel

@@ -16,7 +16,7 @@ from pathlib import Path
 from string import Template
 from typing import Any
 
-from .experiments import ReproductionData, run_all
+from .experiments import EXPERIMENTS, ReproductionData, run_all
 from .metrics import Metrics, moves_reached
 from .output import write_text
 from .results import RunResult
@@ -186,8 +186,6 @@ def reproduce(out: str | Path) -> Path:
     data = run_all(out)
     summary = _template("summary.md").substitute(summary_values(data))
     text = _template("report.md").substitute(report_values(data, summary, time.perf_counter() - t0))
-    from .experiments import EXPERIMENTS
-
     drawn = [exp.key for exp in EXPERIMENTS if exp.figures]
     write_text(
         out / "runs.json",

@@ -22,12 +22,13 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .batch import RunSummary, make_specs, run_batch
-from .benchmark import Suite, builtin_suites, false_stop, load_suite
+from .benchmark import builtin_suites, false_stop, load_suite
 from .errors import ParameterError, SourceseekError
 from .scenario import Scenario, builtin_names, load_scenario, read_toml
 
@@ -57,29 +58,24 @@ def load_target(name: str) -> Target:
     """A built-in scenario or suite by name, or a scenario or suite file (a file with
     ``[families]`` tables is a suite).
     """
-    suite: Suite | None = None
-    if name in builtin_suites() and name not in builtin_names():
+    if name in builtin_names():
+        sc = load_scenario(name)
+        return Target(sc.name, {sc.name: sc})
+    if name in builtin_suites():
         suite = load_suite(name)
-    elif name not in builtin_names():
-        try:
-            data, _, _ = read_toml(name, "scenario or suite", "scenarios", builtin_names())
-        except SourceseekError:
-            if name in builtin_suites():
-                suite = load_suite(name)
-            else:
-                raise SourceseekError(
-                    f"no scenario or suite {name!r}: built-in scenarios are "
-                    f"{', '.join(builtin_names())}; suites {', '.join(builtin_suites())}; "
-                    "or give a TOML file's path"
-                ) from None
-        else:
-            if "families" in data:
-                suite = load_suite(name)
-    if suite is not None:
-        fams = {f"{suite.name}-{k}": v for k, v in suite.families.items()}
-        return Target(suite.name, fams)
-    sc = load_scenario(name)
-    return Target(sc.name, {sc.name: sc})
+    else:
+        if not Path(name).is_file():
+            raise SourceseekError(
+                f"no scenario or suite {name!r}: built-in scenarios are "
+                f"{', '.join(builtin_names())}; suites {', '.join(builtin_suites())}; "
+                "or give a TOML file's path"
+            )
+        data, _, _ = read_toml(name, "scenario or suite", "scenarios", builtin_names())
+        if "families" not in data:
+            sc = load_scenario(name)  # (its loader resolves map paths against the file)
+            return Target(sc.name, {sc.name: sc})
+        suite = load_suite(name)
+    return Target(suite.name, {f"{suite.name}-{k}": v for k, v in suite.families.items()})
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from .controllers.base import Controller
 from .errors import ParameterError
 from .fence import Fence
 from .fields import Field
-from .loop import BASE_SIGNALS, N_BASE, loop_config
+from .loop import LOGGED, N_BASE, WHEELED_SIGNALS, loop_config
 from .results import RunResult
 from .robots import R_HEAD_STD, R_OFFSET, Unicycle
 from .runners import runner_for
@@ -195,20 +195,11 @@ def simulate(
     run = runner_for(type(controller))
     r = run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
     data: NDArray = out[:r]
-    signals = {name: data[:, i] for i, name in enumerate(BASE_SIGNALS)}
+    signals = {name: data[:, i] for i, name in enumerate(LOGGED)}
     if holonomic:  # the command is a velocity; "v" is then the speed, as the metrics expect
         signals["vx"], signals["vy"] = signals.pop("v"), signals.pop("omega")
         signals["v"] = np.hypot(signals["vx"], signals["vy"])
-        for name in (
-            "v_cmd",
-            "omega_cmd",
-            "limit_speed",
-            "limit_turn",
-            "limit_wheel",
-            "truncated",
-            "heading_measured",
-            "fence",
-        ):
+        for name in WHEELED_SIGNALS:
             signals.pop(name)
     for i, name in enumerate(controller.signal_names[:n_log]):
         signals.setdefault(name, data[:, N_BASE + i])
