@@ -263,7 +263,7 @@ def hostile_readings() -> list[tuple[str, int, int, int]]:
 
 
 KILL_CHILD = """
-import sys, time
+import os, sys, time
 from sourceseek.bag import BagWriter, _typestore
 ts = _typestore()
 bag = BagWriter(sys.argv[1])
@@ -272,7 +272,8 @@ for k in range(1, 100000):
     msg.data = float(k)
     bag.write("/light", "std_msgs/msg/Float64", k * 10_000_000, msg)
     if k % 10 == 0:
-        open(sys.argv[2], "w").write(str(k))
+        open(sys.argv[2] + ".tmp", "w").write(str(k))   # whole or not at all:
+        os.replace(sys.argv[2] + ".tmp", sys.argv[2])
     time.sleep(0.01)
 """
 
@@ -282,7 +283,7 @@ def kill_9(tmp: Path) -> tuple[int, int]:
 
     bag, progress = tmp / "bag", tmp / "progress"
     child = subprocess.Popen([sys.executable, "-c", KILL_CHILD, str(bag), str(progress)])
-    while not (progress.exists() and progress.read_text() and int(progress.read_text()) >= 500):
+    while not (progress.exists() and int(progress.read_text()) >= 500):
         time.sleep(0.05)
     child.send_signal(signal.SIGKILL)
     child.wait()

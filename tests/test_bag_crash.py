@@ -24,7 +24,8 @@ for k in range(1, 100000):
     msg.data = float(k)
     bag.write("/light", "std_msgs/msg/Float64", k * 10_000_000, msg)   # 100 Hz stamps
     if k % 10 == 0:
-        open(sys.argv[2], "w").write(str(k))   # how far it got
+        open(sys.argv[2] + ".tmp", "w").write(str(k))   # whole or not at all:
+        os.replace(sys.argv[2] + ".tmp", sys.argv[2])   # how far it got
     time.sleep(0.01)
 """
 
@@ -34,7 +35,7 @@ def test_kill_9_loses_at_most_a_second_and_the_bag_reindexes(tmp_path):
     child = subprocess.Popen([sys.executable, "-c", CHILD, str(bag), str(progress)])
     try:
         deadline = time.monotonic() + 60
-        while not (progress.exists() and progress.read_text() and int(progress.read_text()) >= 300):
+        while not (progress.exists() and int(progress.read_text()) >= 300):
             assert time.monotonic() < deadline and child.poll() is None
             time.sleep(0.05)
     finally:
