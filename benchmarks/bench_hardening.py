@@ -74,9 +74,7 @@ def nested_sum(depth: int) -> str:
 
 YAML = """node_name: sourceseek_seek
 use_sim_time: true
-controller:
-  design: gekf
-  params: {{sample_time: 0.1, dither_frequency: 4.0{params}}}
+design: {{name: gekf, sample_time: 0.1, dither_frequency: 4.0{params}}}
 {extra}
 """
 

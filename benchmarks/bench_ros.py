@@ -41,7 +41,7 @@ def _latency(rate: float, seconds: float, folder: Path) -> tuple[np.ndarray, np.
         yaml.safe_dump(
             {
                 "node_name": "seek_bench",
-                "controller": {"scenario": "tb3-light", "params": {"sample_time": 1.0 / rate}},
+                "design": {"scenario": "tb3-light", "sample_time": 1.0 / rate},
                 "measurement": {"topic": "/bench_light", "type": "std_msgs/msg/Float32"},
                 "pose": {"topic": None},
                 "command": {"topic": "/bench_cmd"},

@@ -77,7 +77,9 @@ def node_file():
 
     from sourceseek.ros.config import load_seek_config  # noqa: F401 (no rclpy needed)
 
-    return yaml.safe_load(open("examples/ros/tb3-light.yaml").read())
+    return yaml.safe_load(open("examples/ros/tb3-light.yaml").read())["sourceseek_seek"][
+        "ros__parameters"
+    ]
 
 
 @settings(

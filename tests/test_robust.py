@@ -189,7 +189,7 @@ def test_the_ros_node_hands_its_preset_to_the_design():
     from sourceseek.ros.config import SeekConfig
 
     cfg = SeekConfig(
-        controller={"design": "robust", "params": {"sample_time": 0.1}},
+        design={"name": "robust", "sample_time": 0.1},
         robot={"preset": "waffle_pi", "sensor_offset": 0.05},
     )
     p = cfg.make_controller().params

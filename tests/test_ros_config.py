@@ -60,14 +60,17 @@ def test_unsupported_message_type_is_named_with_the_supported_ones(tmp_path):
 
 
 def test_bad_controller_parameter_is_named(tmp_path):
-    msg = _bad(tmp_path, {"controller": {"params": {"dither_frequency": -4.0}}})
+    msg = _bad(tmp_path, {"design": {"dither_frequency": -4.0}})
     assert "dither_frequency" in msg and "-4.0" in msg
-    msg = _bad(tmp_path, {"controller": {"params": {"dither_freq": 4.0}}})
+    msg = _bad(tmp_path, {"design": {"dither_freq": 4.0}})
     assert "dither_freq" in msg and "known parameters" in msg
-    msg = _bad(tmp_path, {"controller": {"design": "single-integrator"}})
+    msg = _bad(tmp_path, {"design": {"name": "single-integrator"}})
     assert "holonomic" in msg
-    msg = _bad(tmp_path, {"controller": {"design": "gekff"}})
+    msg = _bad(tmp_path, {"design": {"name": "gekff"}})
     assert "unknown design 'gekff'" in msg
+    # the layout before the settings were ROS 2 parameters: told what it is now
+    msg = _bad(tmp_path, {"controller": {"design": "gekf", "params": {"sample_time": 0.1}}})
+    assert "'controller' section is now 'design'" in msg and "design.name" in msg
 
 
 def test_objective_needs_a_pose_and_a_missing_file_is_named(tmp_path):
@@ -88,7 +91,7 @@ def test_ros2_params_file_layout_is_unwrapped():
             "my_seeker": {
                 "ros__parameters": {
                     "measurement": {"type": "std_msgs/Int32"},
-                    "controller": {"scenario": "tb3-light"},
+                    "design": {"scenario": "tb3-light"},
                 }
             }
         }
@@ -167,8 +170,12 @@ def test_duplicate_keys_and_binary_files_are_refused(tmp_path):
     from sourceseek.ros.config import load_seek_config
 
     dup = tmp_path / "dup.yaml"
-    dup.write_text("controller:\n  design: gekf\ncontroller:\n  design: durr\n")
-    with pytest.raises(ConfigError, match="key 'controller' is given twice"):
+    dup.write_text("design:\n  name: gekf\ndesign:\n  name: durr\n")
+    with pytest.raises(ConfigError, match="key 'design' is given twice"):
+        load_seek_config(dup)
+    # nested and dotted spellings of one key: also twice
+    dup.write_text("design:\n  name: gekf\ndesign.name: durr\n")
+    with pytest.raises(ConfigError, match="key 'design.name' is given twice"):
         load_seek_config(dup)
     binary = tmp_path / "bin.yaml"
     binary.write_bytes(b"\xff\xfe\x00\x01")

@@ -32,7 +32,7 @@ def _patient(folder: Path) -> Path:
     """The example's parameters with a watchdog that a loaded test machine cannot trip (these
     tests compare runs sample for sample; the watchdog has its own test).
     """
-    params = yaml.safe_load(EXAMPLE.read_text())
+    params = yaml.safe_load(EXAMPLE.read_text())["sourceseek_seek"]["ros__parameters"]
     params["watchdog_timeout"] = 30.0
     path = folder / "patient.yaml"
     path.write_text(yaml.safe_dump(params))
@@ -212,7 +212,7 @@ def _node_params(tmp_path: Path, topic: str) -> Path:
         yaml.safe_dump(
             {
                 "node_name": "seek_shutdown",
-                "controller": {"scenario": "tb3-light"},
+                "design": {"scenario": "tb3-light"},
                 "measurement": {"topic": f"/{topic}_light", "type": "std_msgs/msg/Float32"},
                 "pose": {"topic": None},
                 "command": {"topic": f"/{topic}_cmd"},

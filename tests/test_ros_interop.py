@@ -45,7 +45,7 @@ def _run(context, measurement, publisher_qos, make_msg, raw, odom=None, seconds=
     cfg = parse_seek_config(
         {
             "node_name": "interop_seek",
-            "controller": {"scenario": "tb3-light"},
+            "design": {"scenario": "tb3-light"},
             "measurement": measurement,
             "pose": {"topic": "/odom"} if odom else {"topic": None},
             "command": {"topic": "/interop_cmd"},

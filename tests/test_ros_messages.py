@@ -69,7 +69,7 @@ def test_node_publishes_twist_stamped_when_asked(ros_context):
     cfg = parse_seek_config(
         {
             "node_name": "stamped_under_test",
-            "controller": {"scenario": "tb3-light"},
+            "design": {"scenario": "tb3-light"},
             "measurement": {"topic": "/stamped_light", "type": "std_msgs/Float32"},
             "pose": {"topic": None},
             "command": {

@@ -28,7 +28,7 @@ TIMEOUT = 0.3
 def _config(**over):
     data = {
         "node_name": "seek_under_test",
-        "controller": {"scenario": "tb3-light", "params": {"sample_time": DT}},
+        "design": {"scenario": "tb3-light", "sample_time": DT},
         "measurement": {"topic": "/test_light", "type": "std_msgs/Float32"},
         "pose": {"topic": None},
         "command": {"topic": "/test_cmd"},
@@ -113,9 +113,11 @@ def test_commands_never_exceed_the_burger_limits(ros_context):
     r = Rig(
         ros_context,
         _config(
-            controller={
+            design={
                 "scenario": "tb3-light",
-                "params": {"sample_time": DT, "initial_amplitude": 2.0, "objective_gain": 50.0},
+                "sample_time": DT,
+                "initial_amplitude": 2.0,
+                "objective_gain": 50.0,
             }
         ),
     )

@@ -27,9 +27,10 @@ def test_each_step_uses_its_own_tick_reading_or_is_a_dropout(ros_context):
         {
             "node_name": "tick_under_test",
             "use_sim_time": True,
+            "tick": "timer",
             "wait_fraction": 0.2,
             "measurement_timeout": 0.5,
-            "controller": {"scenario": "tb3-light"},
+            "design": {"scenario": "tb3-light"},
             "measurement": {
                 "topic": "/tick_light",
                 "type": "std_msgs/msg/Float32",
@@ -155,7 +156,7 @@ def test_a_frozen_clock_stops_the_robot_on_wall_time(ros_context):
             "node_name": "watchdog_under_test",
             "use_sim_time": True,
             "watchdog_timeout": 0.3,
-            "controller": {"scenario": "tb3-light"},
+            "design": {"scenario": "tb3-light"},
             "measurement": {
                 "topic": "/wd_light",
                 "type": "std_msgs/msg/Float32",

@@ -19,6 +19,7 @@ from sourceseek.cli import app
 from sourceseek.controllers import REGISTRY
 from sourceseek.errors import SourceseekError
 from sourceseek.metrics import Metrics
+from sourceseek.ros.config import parse_seek_config
 from sourceseek.scoring import load_target, score
 from sourceseek.tuning import (
     SearchParam,
@@ -144,9 +145,10 @@ def test_outputs_load_back(tmp_path):
     assert section["objective_gain"] == pytest.approx(res.best_params["objective_gain"])
     assert section["sample_time"] == 0.1  # the scenario's own section, tuned values in it
     target.families["tb3-light"].make_controller("gekf", **section)
-    ros = yaml.safe_load((tmp_path / "t-best.yaml").read_text())["controller"]
-    assert ros["design"] == "gekf"
-    REGISTRY["gekf"](**ros["params"])
+    ros = yaml.safe_load((tmp_path / "t-best.yaml").read_text())["design"]
+    assert ros.pop("name") == "gekf"
+    REGISTRY["gekf"](**ros)
+    parse_seek_config({"design": {"name": "gekf", **ros}})  # the node's file takes it as is
     summary = json.loads((tmp_path / "t.json").read_text())
     assert len(summary["trials"]) == 3 and summary["best_params"] == res.best_params
 

@@ -518,13 +518,14 @@ ros_app = typer.Typer(
 app.add_typer(ros_app, name="ros")
 
 
-def _run_node(build, stepped: bool = False):
-    """Start rclpy, build the node (a bad input ends here, exit code 2), spin it until it is
-    done or signalled; return it. ``stepped``: the node drives the loop (``run_step``).
+def _run_node(build, stepped: bool = False, ros_args: list[str] | None = None):
+    """Start rclpy (with ``ros_args``, the ``--ros-args ...`` part of the command line), build
+    the node (a bad input ends here, exit code 2), spin it until it is done or signalled;
+    return it. ``stepped``: the node drives the loop (``run_step``).
     """
     from .ros import runtime
 
-    stop = runtime.init()
+    stop = runtime.init(["sourceseek", *(ros_args or [])])
     try:
         node = build()
     except SourceseekError as exc:
@@ -534,11 +535,18 @@ def _run_node(build, stepped: bool = False):
     return node
 
 
-@ros_app.command("seek")
+@ros_app.command(
+    "seek", context_settings={"allow_extra_args": True, "ignore_unknown_options": True}
+)
 def ros_seek(
+    ctx: typer.Context,
     params: Annotated[
-        Path, typer.Option(help="the node's YAML parameter file (examples/ros/*.yaml)")
-    ],
+        Path | None,
+        typer.Option(
+            help="the node's parameter file (examples/ros/*.yaml; a standard ROS 2 params "
+            "file); ROS 2's own --ros-args --params-file FILE and -p NAME:=VALUE apply over it"
+        ),
+    ] = None,
     bag: Annotated[Path | None, typer.Option(help="log to a new rosbag2 (MCAP) folder")] = None,
     use_sim_time: Annotated[
         bool | None,
@@ -546,21 +554,29 @@ def ros_seek(
     ] = None,
 ) -> None:
     """Run the controller node: measurement in, /cmd_vel out, until SIGINT or SIGTERM (which
-    publish a zero Twist first).
+    publish a zero Twist first). Every setting is a ROS 2 parameter (`ros2 param list`).
     """
     from .ros import require
-    from .ros.config import load_seek_config
+    from .ros.config import SeekConfig, load_seek_config
 
     try:
-        cfg = load_seek_config(params)  # a bad file fails here, before any ROS 2 call
+        if ctx.args and ctx.args[0] != "--ros-args":
+            raise SourceseekError(
+                f"unexpected argument {ctx.args[0]!r}: ROS 2 arguments follow --ros-args "
+                "(sourceseek ros seek --ros-args --params-file FILE -p NAME:=VALUE)"
+            )
+        # a bad file fails here, before any ROS 2 call
+        cfg = load_seek_config(params) if params is not None else SeekConfig()
         if use_sim_time is not None:
             cfg = cfg.model_copy(update={"use_sim_time": use_sim_time})
+        if bag is not None:
+            check_new_folder(bag, "--bag")
         require()
     except SourceseekError as exc:
         _fail(exc)
     from .ros.seek_node import SeekNode
 
-    _run_node(lambda: SeekNode(cfg, bag=bag))
+    _run_node(lambda: SeekNode(cfg, bag=bag), ros_args=list(ctx.args))
 
 
 @ros_app.command("sim")

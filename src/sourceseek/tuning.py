@@ -435,17 +435,15 @@ def best_toml(result: TuneResult) -> str:
 
 
 def best_yaml(result: TuneResult) -> str:
-    """The best parameters as the ROS node's ``controller`` section (every parameter
-    explicit, as ``sourceseek ros seek --params`` reads it).
+    """The best parameters as the ROS node's ``design`` section (every parameter explicit, as
+    ``sourceseek ros seek --params`` reads it, and as ROS 2 parameters ``design.NAME``).
     """
     import yaml
 
     first = next(iter(result.target.families.values()))
     ctrl = first.make_controller(result.design, **result.best_params)
     params = ctrl.params.model_dump(mode="json", exclude_none=True)
-    body = yaml.safe_dump(
-        {"controller": {"design": result.design, "params": params}}, sort_keys=False
-    )
+    body = yaml.safe_dump({"design": {"name": result.design, **params}}, sort_keys=False)
     return f"# sourceseek tune {result.target.name} -c {result.design}: the best parameters\n" + (
         body
     )

@@ -210,6 +210,17 @@ class Controller:
         self.kernels.sample(self.p, self.s, self.xc, float(t), y, th, True)
         return Command(float(self.s[S_V]), float(self.s[S_OMEGA]))
 
+    def retune(self, params: ParamsModel) -> None:
+        """Take new parameters (of this design) from the next sample on, keeping the state: a
+        gain or a limit acts at once; a value the design reads only at ``reset`` (an initial
+        amplitude, an initial covariance) at the next run.
+        """
+        if not isinstance(params, self.Params):
+            raise TypeError(f"{type(self).__name__}.retune takes {self.Params.__name__}")
+        self.check(params)
+        self.p = self.pack(params)
+        self.params = params
+
     @property
     def sample_time(self) -> float:
         """The design's sample time (s): every design has one."""

@@ -4,9 +4,16 @@ Plain data, no rclpy: a typo, a wrong type or an unsupported message type fails 
 message naming the key, on any machine. The file may be wrapped the way ``ros2 run --params-file``
 files are (``node_name: {ros__parameters: {...}}``, or ``/**``); the wrapper is removed.
 
-The controller's parameters use the same names as the scenario files and the Python API
-(``dither_frequency``, ``sample_time``, ...); ``controller.scenario`` takes a scenario's
-parameters and robot as the starting point, which ``controller.params`` and ``robot`` override.
+The file is a standard ROS 2 parameter file: every key is also the node's ROS 2 parameter of
+that (dotted) name (:mod:`sourceseek.ros.params`), so ``--ros-args --params-file FILE`` and
+``-p design.adaptation_rate:=0.02`` set the same things. Nested sections and dotted keys are
+equivalent (``design: {name: gekf}`` is ``design.name: gekf``). The design's parameters sit
+under ``design`` by the names scenario files and the Python API use (``dither_frequency``,
+``sample_time``, ...); ``design.scenario`` takes a scenario's parameters and robot as the
+starting point, which the file's own keys override.
+
+A field marked ``live`` (``json_schema_extra``) may be changed during a run (``ros2 param
+set``); the others are structural (topics, types, the design) and read-only once the node runs.
 """
 
 from __future__ import annotations
@@ -98,14 +105,28 @@ class _Strict(StrictModel):
     """Every section of the node's file (see :class:`sourceseek.strict.StrictModel`)."""
 
 
-class ControllerSection(_Strict):
-    """``controller``: which design, and its parameters."""
+class DesignSection(_Strict):
+    """``design``: which design, the scenario to start from, and the design's parameters (every
+    other key in the section, by the names scenarios and the Python API use).
+    """
 
-    design: str = "gekf"
-    scenario: str | None = Field(None, description="take parameters and robot from a scenario")
+    name: str = Field("gekf", description="the design (any wheeled one: sourceseek designs)")
+    scenario: str | None = Field(
+        None, description="a scenario whose parameters and robot are the starting point"
+    )
     params: dict[str, Any] = Field(default_factory=dict)
 
-    @field_validator("design")
+    @model_validator(mode="before")
+    @classmethod
+    def _gather_params(cls, data: Any) -> Any:
+        # ``design: {name: gekf, sample_time: 0.1}``: the keys that are not the section's own
+        # are the design's parameters (a ROS 2 parameter ``design.sample_time``)
+        if isinstance(data, dict):
+            own = {k: v for k, v in data.items() if k in ("name", "scenario")}
+            return {**own, "params": {k: v for k, v in data.items() if k not in own}}
+        return data
+
+    @field_validator("name")
     @classmethod
     def _known(cls, v: str) -> str:
         if v not in REGISTRY:
@@ -118,15 +139,26 @@ class ControllerSection(_Strict):
 class RobotSection(_Strict):
     """``robot``: the limits every command is clamped to before it is published."""
 
-    preset: Literal["burger", "waffle_pi"] | None = "burger"
-    max_linear: float | None = Field(None, gt=0, description="m/s")
-    max_angular: float | None = Field(None, gt=0, description="rad/s")
-    wheel_radius: float | None = Field(None, gt=0, description="m")
-    wheel_separation: float | None = Field(None, gt=0, description="m")
+    preset: Literal["burger", "waffle_pi"] | None = Field(
+        "burger", description="TurtleBot3 limits to start from"
+    )
+    max_linear: float | None = Field(
+        None, gt=0, description="top forward speed, m/s", json_schema_extra={"live": True}
+    )
+    max_angular: float | None = Field(
+        None, gt=0, description="top turn rate, rad/s", json_schema_extra={"live": True}
+    )
+    wheel_radius: float | None = Field(
+        None, gt=0, description="m", json_schema_extra={"live": True}
+    )
+    wheel_separation: float | None = Field(
+        None, gt=0, description="m", json_schema_extra={"live": True}
+    )
     sensor_offset: float = Field(
         0.0,
         description="sensor ahead of the axle centre, m "
         "(for a known objective evaluated at the pose)",
+        json_schema_extra={"live": True},
     )
 
     def limits(self) -> tuple[float, float, float, float]:
@@ -166,12 +198,22 @@ class MeasurementSection(_Strict):
     sensor's position from the pose topic, as in the paper's motion-capture experiment.
     """
 
-    topic: TopicName = "/light"
-    type: MeasurementType = "sensor_msgs/msg/Illuminance"  # type: ignore[valid-type]
-    reliability: Reliability = "best_effort"
-    scale: float = 1.0
-    offset: float = 0.0
-    objective: FieldConfig | None = None
+    topic: TopicName = Field("/light", description="the sensor's topic")
+    type: MeasurementType = Field(  # type: ignore[valid-type]
+        "sensor_msgs/msg/Illuminance", description="its message type"
+    )
+    reliability: Reliability = Field(
+        "best_effort", description="best_effort hears every publisher; reliable only reliable ones"
+    )
+    scale: float = Field(
+        1.0, description="value = scale * reading + offset", json_schema_extra={"live": True}
+    )
+    offset: float = Field(
+        0.0, description="value = scale * reading + offset", json_schema_extra={"live": True}
+    )
+    objective: FieldConfig | None = Field(
+        None, description="a known objective (a scenario's field table) evaluated at the pose"
+    )
 
     @field_validator("scale")
     @classmethod
@@ -186,31 +228,43 @@ class PoseSection(_Strict):
     objective). ``topic: null`` runs without one (the design integrates its own turn rate).
     """
 
-    topic: TopicName | None = "/odom"
-    type: PoseType = "nav_msgs/msg/Odometry"  # type: ignore[valid-type]
-    reliability: Reliability = "best_effort"
+    topic: TopicName | None = Field("/odom", description="the pose's topic")
+    type: PoseType = Field(  # type: ignore[valid-type]
+        "nav_msgs/msg/Odometry", description="its message type"
+    )
+    reliability: Reliability = Field(
+        "best_effort", description="best_effort hears every publisher; reliable only reliable ones"
+    )
 
 
 class CommandSection(_Strict):
     """``command``: the velocity output."""
 
-    topic: TopicName = "/cmd_vel"
-    type: CommandType = "geometry_msgs/msg/Twist"  # type: ignore[valid-type]
-    frame_id: str = "base_link"
+    topic: TopicName = Field("/cmd_vel", description="the velocity command's topic")
+    type: CommandType = Field(  # type: ignore[valid-type]
+        "geometry_msgs/msg/Twist", description="its message type"
+    )
+    frame_id: str = Field("base_link", description="a TwistStamped's frame")
 
 
 class SeekConfig(_Strict):
     """Everything the controller node needs (see ``examples/ros/*.yaml``)."""
 
     node_name: NodeName = "sourceseek_seek"
-    controller: ControllerSection = ControllerSection()
+    design: DesignSection = DesignSection()
     robot: RobotSection = RobotSection()
     measurement: MeasurementSection = MeasurementSection()
     pose: PoseSection = PoseSection()
     command: CommandSection = CommandSection()
-    state_topic: TopicName = "~/state"
+    state_topic: TopicName = Field(
+        "~/state", description="every step's numbers (Float64MultiArray, labelled)"
+    )
     measurement_timeout: float = Field(
-        0.5, gt=0, le=60, description="s without a valid reading before the robot is stopped"
+        0.5,
+        gt=0,
+        le=60,
+        description="s without a valid reading before the robot is stopped",
+        json_schema_extra={"live": True},
     )
     watchdog_timeout: float = Field(
         1.0,
@@ -218,22 +272,39 @@ class SeekConfig(_Strict):
         le=60,
         description="s of wall time without a tick (the node's clock stood still: under sim "
         "time, a simulator that died) before the robot is stopped",
+        json_schema_extra={"live": True},
+    )
+    tick: Literal["auto", "reading", "timer"] = Field(
+        "auto",
+        description="what clocks the design: each reading as it arrives (at its stamp), or a "
+        "timer at the sample time; auto: readings when they are stamped or arrive at a steady "
+        "rate near the sample time, else the timer",
+    )
+    jitter_tolerance: float = Field(
+        0.25,
+        gt=0,
+        le=1,
+        description="readings-driven: an interval between readings that differs from the "
+        "sample time by more than this fraction of it is warned about",
+        json_schema_extra={"live": True},
     )
     wait_fraction: float = Field(
         0.5,
         ge=0,
         lt=1,
-        description="how long after a tick, as a "
-        "fraction of the sample time, the step waits for that tick's "
-        "reading",
+        description="how long after a tick, as a fraction of the sample time, the step "
+        "waits for that tick's reading (reading-driven: for a pose with the reading's stamp, "
+        "or for a late reading before a dropout is stepped)",
+        json_schema_extra={"live": True},
     )
     use_sim_time: bool = False
-    start_enabled: bool = True
-    qos_depth: int = Field(10, ge=1, le=10000)
+    start_enabled: bool = Field(True, description="seek from the start (else wait for ~/enable)")
+    qos_depth: int = Field(10, ge=1, le=10000, description="history depth of every topic")
     fence: FenceConfig | None = Field(
         None,
         description="a workspace fence (box or polygon, in the pose topic's frame): a command "
         "that would leave it within a sample is turned back inside or stopped",
+        json_schema_extra={"live": True},
     )
 
     @model_validator(mode="after")
@@ -251,23 +322,23 @@ class SeekConfig(_Strict):
         return self
 
     def _scenario_values(self) -> tuple[dict[str, Any], dict[str, Any]]:
-        if self.controller.scenario is None:
+        if self.design.scenario is None:
             return {}, {}
-        sc = load_scenario(self.controller.scenario)
-        return sc.controllers.get(self.controller.design, {}), sc.robot.model_dump()
+        sc = load_scenario(self.design.scenario)
+        return sc.controllers.get(self.design.name, {}), sc.robot.model_dump()
 
     def make_controller(self) -> Controller:
         """The design with the file's parameters, over the scenario's (if one is named), over
         what the robot section supplies to a design that takes the robot's limits.
         """
         base, _ = self._scenario_values()
-        cls = controller_class(self.controller.design)
+        cls = controller_class(self.design.name)
         try:
             return cls(
-                **{**cls.robot_defaults(self.robot.as_robot()), **base, **self.controller.params}
+                **{**cls.robot_defaults(self.robot.as_robot()), **base, **self.design.params}
             )
         except ParameterError as exc:
-            raise ValueError(f"controller.params: {exc}") from None
+            raise ValueError(f"design: {exc}") from None
 
     @property
     def sample_time(self) -> float:
@@ -307,8 +378,40 @@ def _non_text_key(data: Any) -> Any:
     return None
 
 
-def parse_seek_config(data: Any, source: str = "<data>") -> SeekConfig:
-    """Validate a parameter set given as a dict (e.g. parsed YAML)."""
+def nest(data: dict[str, Any], source: str = "<data>") -> dict[str, Any]:
+    """Dotted keys as nested sections (``{"design.name": "gekf"}`` -> ``{"design": {"name":
+    "gekf"}}``), as ROS 2 reads a parameter file; a key given both ways fails, naming it.
+    """
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        value = nest(value, source) if isinstance(value, dict) else value
+        *path, last = key.split(".")
+        node = out
+        for i, part in enumerate(path):
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(
+                    f"parameter file {source}: {'.'.join(path[: i + 1])!r} is a value and "
+                    f"also a section (in {key!r})"
+                )
+        _merge(node, last, value, key, source)
+    return out
+
+
+def _merge(node: dict[str, Any], name: str, value: Any, key: str, source: str) -> None:
+    if name not in node:
+        node[name] = value
+    elif isinstance(node[name], dict) and isinstance(value, dict):
+        for k, v in value.items():
+            _merge(node[name], k, v, f"{key}.{k}", source)
+    else:
+        raise ConfigError(f"parameter file {source}: key {key!r} is given twice")
+
+
+def parse_seek_config(data: Any, source: str = "<data>", title: str | None = None) -> SeekConfig:
+    """Validate a parameter set given as a dict (e.g. parsed YAML); ``title`` heads the list of
+    problems (default: the file's name).
+    """
     data = _unwrap_ros_parameters(data)
     if not isinstance(data, dict):
         raise ConfigError(
@@ -317,13 +420,21 @@ def parse_seek_config(data: Any, source: str = "<data>") -> SeekConfig:
     bad = _non_text_key(data)
     if bad is not None:
         raise ConfigError(f"parameter file {source}: key {bad!r} is not text (keys are names)")
+    data = nest(data, source)
+    if "controller" in data:  # the layout before the node's settings were ROS 2 parameters
+        raise ConfigError(
+            f"parameter file {source}: the 'controller' section is now 'design': write "
+            "design.name for controller.design, design.scenario for controller.scenario, and "
+            "the design's parameters directly under design (no 'params' level); see "
+            "examples/ros/tb3-light.yaml"
+        )
     try:
         return SeekConfig(**data)
     except ValidationError as exc:
         raise ConfigError(
             format_validation(
                 exc,
-                f"parameter file {source} is invalid:",
+                title or f"parameter file {source} is invalid:",
                 "see docs/turtlebot3.md or examples/ros/tb3-light.yaml for the keys",
             )
         ) from None

@@ -33,9 +33,11 @@ class Stop:
         signal.signal(signal.SIGTERM, self)
 
 
-def init() -> Stop:
-    """``rclpy.init`` without rclpy's signal handlers; ours set the returned :class:`Stop`."""
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+def init(args: list[str] | None = None) -> Stop:
+    """``rclpy.init`` (with the command line ``args``, whose ``--ros-args`` part rclpy reads)
+    without rclpy's signal handlers; ours set the returned :class:`Stop`.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = Stop()
     stop.install()
     return stop

@@ -1,12 +1,26 @@
 """The controller node: the same :class:`~sourceseek.controllers.base.Controller` the simulator
-runs, driven by a timer on the node's clock, reading a sensor topic and publishing ``/cmd_vel``.
+runs, reading a sensor topic and publishing ``/cmd_vel``; every setting is a ROS 2 parameter
+(:mod:`sourceseek.ros.params`), and the gains and limits may be set during a run.
 
-One step per tick of a timer at the design's sample time (sim time honoured). A tick uses the
-reading that arrived since the last step; if none has arrived yet the step waits for it up to
-``wait_fraction`` of a sample (so a sensor publishing at the controller's rate, in any phase, is
-used in the sample it belongs to, and a simulator in lock-step with the clock gives the same run
-as the plain simulator). With no reading by the next tick, that step is a dropout: the design
-predicts and its command continues.
+Two clocks for the design (``tick``):
+
+``reading`` (the default for a stamped reading, or one arriving at a steady rate near the
+sample time)
+    One step per reading, as it arrives, at the reading's time (its header stamp, else its
+    arrival on the node's clock): the Twist leaves within the step's own time of the reading.
+    The interval between readings is checked against the design's sample time (a warning beyond
+    ``jitter_tolerance``); a reading that does not come within ``1 + wait_fraction`` samples is a
+    dropout step (the design predicts and its command continues), and a gap seen only when the
+    next reading comes is filled with dropout steps first. With a pose topic, a reading waits up
+    to ``wait_fraction`` of a sample for a pose newer than the last step's, as long as poses
+    have come with every reading (a simulator in lock-step publishes both); once one does not,
+    each step takes the latest pose (odometry at its own rate).
+``timer``
+    One step per tick of a timer at the sample time (sim time honoured). A tick uses the reading
+    that arrived since the last step; if none has arrived yet it waits up to ``wait_fraction``
+    of a sample (so a sensor in any phase is used in the sample it belongs to, and a simulator
+    in lock-step with the clock gives the same run as the plain simulator). With no reading by
+    the next tick, that step is a dropout. For sensors slower than the control rate.
 
 Safety: no valid reading (or, with a pose topic, no pose) for ``measurement_timeout`` seconds, or
 a non-finite reading, stops the robot (zero Twist every tick, a warning), and the controller is
@@ -18,12 +32,19 @@ from __future__ import annotations
 
 import math
 import re
+import statistics
 import time
 from collections import deque
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType, JumpThreshold
 from rclpy.duration import Duration
@@ -37,8 +58,9 @@ from std_srvs.srv import Trigger
 from ..bag import BagWriter
 from ..errors import SourceseekError
 from ..robots import drive_command
-from .config import SeekConfig
+from .config import ConfigError, SeekConfig
 from .messages import make_twist, message_class, pose_of, reading_of, unwrap
+from .params import ParamSpec, config_with, is_ros_own, parameter_specs
 
 # latency: wall s from the receipt of the reading a step used to its Twist's publication;
 # step_time: wall s of the step itself (the design, the clamp, the publication)
@@ -54,6 +76,34 @@ NODE_SIGNALS = (
     "step_time",
 )
 WARN_EVERY = 5.0  # s between repeats of the same safety warning
+STEADY_READINGS = 10  # intervals that decide whether an unstamped sensor can clock the design
+RATE_WINDOW = 50  # intervals the reading rate is judged over
+
+_TYPES = {
+    "bool": Parameter.Type.BOOL,
+    "integer": Parameter.Type.INTEGER,
+    "double": Parameter.Type.DOUBLE,
+    "string": Parameter.Type.STRING,
+    "double_array": Parameter.Type.DOUBLE_ARRAY,
+}
+
+
+def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    d = ParameterDescriptor(
+        name=spec.name,
+        description=spec.description,
+        additional_constraints=spec.constraints,
+        read_only=spec.read_only,
+        dynamic_typing=spec.kind == "any",
+    )
+    if spec.low is not None and spec.high is not None:
+        if spec.kind == "integer":
+            d.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high))]
+        elif spec.kind == "double" and math.isfinite(spec.value):
+            d.floating_point_range = [
+                FloatingPointRange(from_value=spec.low, to_value=spec.high, step=0.0)
+            ]
+    return d
 
 
 class SeekNode(Node):
@@ -62,11 +112,14 @@ class SeekNode(Node):
     Parameters
     ----------
     config
-        The validated parameter file (:func:`sourceseek.ros.config.load_seek_config`).
+        The validated parameter file (:func:`sourceseek.ros.config.load_seek_config`); the
+        node's ROS 2 parameter overrides (``--ros-args --params-file``, ``-p``) apply over it.
     bag
         A new folder to log ``/cmd_vel``, the measurement, the pose and the state topic to
         (rosbag2, MCAP), or None. Stamps are the node's clock; when it jumps back (a
         restarted simulator) the next run goes to a new bag, ``<bag>-2``, ``<bag>-3``, ...
+    cli_args
+        ROS 2 command-line arguments for this node alone (``["--ros-args", "-p", ...]``).
     """
 
     # a run's state, set by _new_run
@@ -81,23 +134,38 @@ class SeekNode(Node):
     _heading: float | None
     _first_wait: bool
     _last_stamp: dict[str, int]
+    _last_step_t: float | None
+    _held: tuple[float, float, float] | None
+    _pose_follows: bool
+    _stamp_offset: float | None
+    _last_rt: float | None
+    _arrivals: list[float]
+    _rate_warned: bool
 
     def __init__(
-        self, config: SeekConfig, *, bag: str | Path | None = None, context: Any = None
+        self,
+        config: SeekConfig,
+        *,
+        bag: str | Path | None = None,
+        context: Any = None,
+        cli_args: list[str] | None = None,
     ) -> None:
-        # the bag first: a folder that already exists must fail before a half-built node does
-        self._bag_base = Path(bag) if bag is not None else None
+        super().__init__(config.node_name, context=context, cli_args=cli_args)
+        try:
+            config = self._with_overrides(config)
+            self._bag_base = Path(bag) if bag is not None else None
+            self._bag = BagWriter(bag) if bag is not None else None
+        except SourceseekError:
+            super().destroy_node()
+            raise
         self._runs = 1
-        self._bag = BagWriter(bag) if bag is not None else None
-        super().__init__(
-            config.node_name,
-            context=context,
-            parameter_overrides=[
-                Parameter("use_sim_time", Parameter.Type.BOOL, config.use_sim_time)
-            ],
-        )
         self.config = config
         self.controller = config.make_controller()
+        # the first step loads (or compiles) the design's kernels, seconds on a cold cache: on
+        # a spare copy now, not on the robot's first reading
+        warm = config.make_controller()
+        warm.step(0.0, 0.0, 0.0)
+        drive_command(0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0)  # (the clamp's kernel too)
         self.dt = self.controller.sample_time
         self.limits = config.robot.limits()
         self.objective = config.objective_field()
@@ -115,11 +183,25 @@ class SeekNode(Node):
         self._safety: str | None = None
         self._safety_kind: str | None = None
         self._last_warn = -math.inf
+        # counters over the node's life (diagnostics)
+        self.dropout_steps = 0
+        self.late_readings = 0  # readings whose sample was already stepped as a dropout
+        self.jitter_events = 0
+        self.clamped = 0
+        self._last_jitter_warn = self._last_stamp_warn = -math.inf
+        self._intervals: deque[float] = deque(maxlen=RATE_WINDOW)
+        self.latencies: deque[float] = deque(maxlen=1000)
         self._new_run()
         self._cmd_type = message_class(config.command.type)
+        m = config.measurement
+        stamped = self.objective is not None or hasattr(message_class(m.type)(), "header")
+        # auto: a stamped sensor clocks the design from the start; an unstamped one once its
+        # first intervals show a steady rate near the sample time (the timer until then)
+        self.tick = config.tick if config.tick != "auto" else ("reading" if stamped else "timer")
+        self._deciding = config.tick == "auto" and not stamped
 
         # the timer first: under sim time it is then aligned with the clock's first ticks
-        self._timer = self.create_timer(self.dt, self._on_tick)
+        self._timer = self._make_timer()
         # the watchdog runs on the wall clock: under sim time a simulator that dies freezes the
         # node's clock, so no tick and no data timeout would ever stop the robot
         self._tick_wall: float | None = None  # armed by the first tick
@@ -142,7 +224,6 @@ class SeekNode(Node):
         self._cmd_pub: Any = self.create_publisher(self._cmd_type, config.command.topic, qos)
         self._state_pub = self.create_publisher(Float64MultiArray, config.state_topic, qos)
         self.state_topic = self._state_pub.topic_name
-        m = config.measurement
         if self.objective is None:
             self.create_subscription(
                 message_class(m.type), m.topic, self._on_measurement, self._input_qos(m.reliability)
@@ -157,11 +238,76 @@ class SeekNode(Node):
         self.create_service(Trigger, "~/enable", self._srv_enable)
         self.create_service(Trigger, "~/disable", self._srv_disable)
         self.create_service(Trigger, "~/reset", self._srv_reset)
+        self._declare_parameters()
         source = m.topic if self.objective is None else f"objective at {config.pose.topic}"
         self.get_logger().info(
-            f"{self.controller.name} at {1 / self.dt:g} Hz: {source} -> {config.command.topic}; "
-            f"limits |v| <= {self.limits[2]:g} m/s, |omega| <= {self.limits[3]:g} rad/s"
+            f"{self.controller.name} at {1 / self.dt:g} Hz ({self.tick}-driven"
+            f"{', until the readings show their rate' if self._deciding else ''}): {source} -> "
+            f"{config.command.topic}; limits |v| <= {self.limits[2]:g} m/s, "
+            f"|omega| <= {self.limits[3]:g} rad/s"
         )
+
+    # -- parameters ----------
+    def _with_overrides(self, config: SeekConfig) -> SeekConfig:
+        """The file's settings with this node's ROS 2 overrides (``--params-file``, ``-p``)
+        applied and validated; ``use_sim_time`` from the file unless an override sets it.
+        """
+        overrides = {n: p.value for n, p in self._parameter_overrides.items()}
+        if "use_sim_time" in overrides:
+            config = config.model_copy(update={"use_sim_time": bool(overrides["use_sim_time"])})
+        elif config.use_sim_time:
+            self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+        try:
+            return config_with(config, overrides, "parameter override")
+        except ConfigError as exc:
+            raise ConfigError(f"{self.get_name()}: {exc}") from None
+
+    def _declare_parameters(self) -> None:
+        for spec in parameter_specs(self.config).values():
+            d = _descriptor(spec)
+            if spec.kind == "double_array" and not spec.value:
+                # (an empty list has no type of its own: declare the type, then the value)
+                self.declare_parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, d)
+                self.set_parameters([Parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, [])])
+            elif spec.kind == "any":
+                self.declare_parameter(spec.name, spec.value, d, ignore_override=True)
+            else:
+                typed = Parameter(spec.name, _TYPES[spec.kind], spec.value)
+                self.declare_parameter(spec.name, typed.value, d, ignore_override=True)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """``ros2 param set``: validated as at start; applied from the next sample on."""
+        changes = {p.name: p.value for p in params if not is_ros_own(p.name)}
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            new = config_with(self.config, changes)
+            self._apply(new)
+        except (ConfigError, ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._note(
+            "parameters set: " + ", ".join(f"{n} = {v!r}" for n, v in changes.items()),
+            warn=False,
+        )
+        return SetParametersResult(successful=True)
+
+    def _apply(self, config: SeekConfig) -> None:
+        """Take a validated setting (only live fields differ: the others are read-only)."""
+        params = config.make_controller().params
+        self.controller.retune(params)
+        self.config = config
+        self.limits = config.robot.limits()
+        self.offset = config.robot.sensor_offset
+        self.fence = config.fence.build() if config.fence is not None else None
+
+    def _make_timer(self) -> Any:
+        """The tick (timer-driven) or the supervision of the readings (reading-driven: twice a
+        sample, for the dropouts and the timeouts).
+        """
+        if self.tick == "timer":
+            return self.create_timer(self.dt, self._on_tick)
+        return self.create_timer(self.dt / 2, self._on_supervise)
 
     def _input_qos(self, reliability: str) -> QoSProfile:
         return QoSProfile(
@@ -197,52 +343,68 @@ class SeekNode(Node):
         self._last_stamp[key] = ns
         return False
 
+    def _stamp_ns(self, msg: Any) -> int | None:
+        header = getattr(msg, "header", None)
+        if header is None:
+            return None
+        ns = header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+        return ns or None  # an unset stamp is no stamp
+
     def _on_measurement(self, msg: Any) -> None:
         wall = time.perf_counter()
         if self._duplicate("measurement", msg):
             return
-        self._record(self.config.measurement.topic, self.config.measurement.type, msg)
         m = self.config.measurement
         try:
             value = m.scale * reading_of(msg) + m.offset
         except (TypeError, ValueError, OverflowError):
             value = math.nan
-        self._take_reading(value, wall)
+        self._take_reading(value, wall, self._stamp_ns(msg))
+        self._record(m.topic, m.type, msg)  # after the step: not on the path to the Twist
 
     def _on_pose(self, msg: Any) -> None:
         wall = time.perf_counter()
         if self._duplicate("pose", msg):
             return
-        self._record(self.config.pose.topic, self.config.pose.type, msg)
         x, y, yaw = pose_of(msg)
-        if not all(math.isfinite(v) for v in (x, y, yaw)):
-            return  # a bad pose is no pose
-        self._heading = unwrap(self._heading, yaw)
-        self._position = (x, y)
-        self._fresh_pose = True
-        self._last_pose = self._now()
-        if self.objective is not None:  # the pose is the measurement
-            th = self._heading
-            px, py = x + self.offset * math.cos(th), y + self.offset * math.sin(th)
-            self._take_reading(float(self.objective.value((px, py))), wall)
-        else:
-            self._maybe_resolve_pending()
+        if all(math.isfinite(v) for v in (x, y, yaw)):  # a bad pose is no pose
+            self._heading = unwrap(self._heading, yaw)
+            self._position = (x, y)
+            self._fresh_pose = True
+            self._last_pose = self._now()
+            if self.objective is not None:  # the pose is the measurement
+                th = self._heading
+                px, py = x + self.offset * math.cos(th), y + self.offset * math.sin(th)
+                self._take_reading(float(self.objective.value((px, py))), wall, self._stamp_ns(msg))
+            elif self._held is not None:
+                self._step_held()
+            else:
+                self._maybe_resolve_pending()
+        self._record(self.config.pose.topic, self.config.pose.type, msg)
 
-    def _take_reading(self, value: float, wall: float) -> None:
+    def _take_reading(self, value: float, wall: float, stamp_ns: int | None = None) -> None:
         self._reading, self._reading_wall = value, wall
         if not math.isfinite(value):
             self._fresh_reading = False
-            self._pending = None
+            self._pending = self._held = None
             self._safe_stop(
                 f"non-finite measurement ({value!r}) on "
                 f"{self.config.measurement.topic}: robot stopped until valid "
                 "readings return"
             )
             return
+        now = self._now()
+        self._last_valid = now
+        if self.tick == "reading":
+            self._on_reading(value, wall, self._reading_time(stamp_ns, now))
+            return
         self._fresh_reading = True
-        self._last_valid = self._now()
         self._maybe_resolve_pending()
+        if self._deciding and self._decide_tick(now) and self._fresh_reading:
+            self._fresh_reading = False  # (not yet stepped by a tick: now by its arrival)
+            self._on_reading(value, wall, now)
 
+    # -- timer-driven ----------
     def _ready(self) -> bool:
         pose_ok = self.config.pose.topic is None or self._fresh_pose
         return self._fresh_reading and pose_ok
@@ -253,6 +415,161 @@ class SeekNode(Node):
         if self._now() - self._pending <= self.config.wait_fraction * self.dt:
             t, self._pending = self._pending, None
             self._step(t)
+
+    # -- reading-driven ----------
+    def _reading_time(self, stamp_ns: int | None, now: float) -> float:
+        """The reading's time on the node's clock: its stamp, carried over by the offset between
+        the two clocks (the sensor's need not be the node's), or its arrival without a stamp or
+        when the stamps jump against the arrivals by more than the measurement timeout.
+        """
+        if stamp_ns is None:
+            return now
+        stamp = stamp_ns * 1e-9
+        if self._stamp_offset is None or abs(stamp + self._stamp_offset - now) > (
+            self.config.measurement_timeout
+        ):
+            if self._stamp_offset is not None and now - self._last_stamp_warn >= WARN_EVERY:
+                self._last_stamp_warn = now
+                self._note(
+                    f"reading stamps jumped by {stamp + self._stamp_offset - now:+.3f} s against "
+                    "their arrival: timed by arrival from here"
+                )
+            # (no earlier than the next sample: the design's clock never runs back)
+            after = self._last_rt + self.dt if self._last_rt is not None else now
+            self._stamp_offset = max(now, after) - stamp
+        return stamp + self._stamp_offset
+
+    def _on_reading(self, value: float, wall: float, rt: float) -> None:
+        if self._last_step_t is not None and rt <= self._last_step_t + 0.5 * self.dt:
+            # its sample was already stepped (a dropout, the reading came too late) or it is
+            # a re-send: the next reading is the next sample's
+            self.late_readings += 1
+            return
+        self._check_interval(rt)
+        self._held = (value, wall, rt)
+        if self._pose_follows and self.config.pose.topic is not None and not self._fresh_pose:
+            return  # the pose of this sample is on its way: _on_pose or _on_supervise steps
+        self._step_held()
+
+    def _step_held(self) -> None:
+        """Step the held reading (with the latest pose), after any samples it missed."""
+        if self._held is None:
+            return
+        value, wall, rt = self._held
+        self._held = None
+        if not self.enabled:
+            return
+        now = self._now()
+        reason = self._unsafe(now)
+        if reason is not None:
+            self._safe_stop(reason)
+            return
+        self._resume()
+        last = self._last_step_t
+        if last is not None and rt - last <= self.config.measurement_timeout:
+            # samples that never came: dropout steps first, so the design's clock stays right
+            missing = round((rt - last) / self.dt) - 1
+            for k in range(1, max(0, missing) + 1):
+                self._fresh_reading = False
+                self._step(last + k * self.dt)
+        self._reading, self._reading_wall, self._fresh_reading = value, wall, True
+        self._step(rt)
+
+    def _check_interval(self, rt: float) -> None:
+        last, self._last_rt = self._last_rt, rt
+        if last is None:
+            return
+        gap = rt - last
+        if gap > 1.5 * self.dt:
+            return  # missing readings, not jitter
+        self._intervals.append(gap)
+        now = self._now()
+        if abs(gap - self.dt) > self.config.jitter_tolerance * self.dt:
+            self.jitter_events += 1
+            if now - self._last_jitter_warn >= WARN_EVERY:
+                self._last_jitter_warn = now
+                self._note(
+                    f"readings {gap * 1e3:.1f} ms apart against a sample time of "
+                    f"{self.dt * 1e3:g} ms (jitter beyond {self.config.jitter_tolerance:.0%}; "
+                    f"{self.jitter_events} so far)"
+                )
+        if len(self._intervals) == RATE_WINDOW and not self._rate_warned:
+            period = statistics.median(self._intervals)
+            if abs(period - self.dt) > 0.1 * self.dt:
+                self._rate_warned = True
+                self._note(
+                    f"readings come every {period:.4f} s but design.sample_time is {self.dt:g} "
+                    "s: the design's filters assume its sample time; set design.sample_time "
+                    "to the sensor's period"
+                )
+
+    def _decide_tick(self, now: float) -> bool:
+        """``tick: auto`` with an unstamped sensor: once its first intervals are known, let it
+        clock the design if they are steady and near the sample time, else keep the timer.
+        True when the readings take over.
+        """
+        self._arrivals.append(now)
+        if len(self._arrivals) <= STEADY_READINGS:
+            return False
+        self._deciding = False
+        gaps = np.diff(self._arrivals)
+        tol = self.config.jitter_tolerance * self.dt
+        if abs(float(np.median(gaps)) - self.dt) <= tol and np.all(
+            np.abs(gaps - self.dt) <= 2 * tol
+        ):
+            self.tick = "reading"
+            self._timer.cancel()
+            self._timer = self._make_timer()
+            self._pending = None
+            self._last_rt = self._last_step_t
+            self._note(
+                "readings arrive steadily at the sample time: each now steps the design", warn=False
+            )
+            return True
+        self._note(
+            f"readings arrive every {float(np.median(gaps)):.3f} s (sample time {self.dt:g} "
+            "s), not steadily at the sample time: the design keeps its timer",
+            warn=False,
+        )
+        return False
+
+    def _on_supervise(self) -> None:
+        """Reading-driven, twice a sample: step a held reading whose pose did not come, step a
+        dropout for a reading that did not, stop the robot when the data stops.
+        """
+        self._tick_wall = time.monotonic()
+        if self._watchdog_tripped:
+            self._watchdog_tripped = False
+            self._note("the clock moves again", warn=False)
+        if not self.enabled:
+            return
+        now = self._now()
+        wait = self.config.wait_fraction * self.dt
+        if self._held is not None and now - self._held[2] > wait:
+            if self._pose_follows and self.config.pose.topic is not None:
+                self._pose_follows = False
+                self._note(
+                    "no pose came with a reading: poses are not in step with the readings, so "
+                    "each step takes the latest pose",
+                    warn=False,
+                )
+            self._step_held()
+            return
+        reason = self._unsafe(now)
+        if reason is not None:
+            if self._t_start is not None or self._last_valid is not None or not self._first_wait:
+                self._safe_stop(reason)
+            self._first_wait = False
+            return
+        last = self._last_step_t
+        if last is not None and self._held is None and now > last + self.dt + wait:
+            self._fresh_reading = False  # the reading is late: a dropout, the design predicts
+            self._step(last + self.dt)
+
+    def _resume(self) -> None:
+        if self._safety is not None:
+            self._note(f"valid data again: {self.controller.name} resumes", warn=False)
+            self._safety = self._safety_kind = None
 
     # -- the control step ----------
     def _on_watchdog(self) -> None:
@@ -314,9 +631,7 @@ class SeekNode(Node):
         if reason is not None:
             self._safe_stop(reason)
             return
-        if self._safety is not None:
-            self._note(f"valid data again: {self.controller.name} resumes", warn=False)
-            self._safety = self._safety_kind = None
+        self._resume()
         if self._ready() or self.config.wait_fraction == 0.0:
             self._step(now)
         else:
@@ -357,6 +672,13 @@ class SeekNode(Node):
         self._position = None
         self._first_wait = True
         self._last_stamp = {}
+        self._last_step_t = None  # node time of the last step (reading-driven: of its reading)
+        self._held = None  # reading-driven: (value, wall, time) of a reading awaiting its pose
+        self._pose_follows = True  # poses have come with every reading so far
+        self._stamp_offset = None  # node clock - the readings' stamps
+        self._last_rt = None
+        self._arrivals = []  # tick auto, unstamped: the first readings' arrivals
+        self._rate_warned = False
 
     def _unsafe(self, now: float) -> str | None:
         timeout = self.config.measurement_timeout
@@ -385,12 +707,17 @@ class SeekNode(Node):
             self._t_start = t
             self.controller.reset(0.0, self._heading if self._heading is not None else 0.0)
         self._fresh_reading = self._fresh_pose = False
+        self._last_step_t = t
         begin = time.perf_counter()
         cmd = self.controller.step(t - self._t_start, value, self._heading)
         v, w = self._fenced(cmd.v, cmd.omega)
         v, w = self.clamp(v, w)
         self._publish(v, w)
         end = time.perf_counter()
+        if value is None:
+            self.dropout_steps += 1
+        else:
+            self.latencies.append(end - latency_from)
         self._publish_state(
             t - self._t_start,
             value,
@@ -431,8 +758,12 @@ class SeekNode(Node):
             return 0.0, 0.0
         r, sep, vmax, wmax = self.limits
         if sep > 0.0:
-            return drive_command(v, omega, r, sep, vmax, wmax, 0.0)[:2]
-        return max(-vmax, min(vmax, v)), max(-wmax, min(wmax, omega))
+            out = drive_command(v, omega, r, sep, vmax, wmax, 0.0)[:2]
+        else:
+            out = max(-vmax, min(vmax, v)), max(-wmax, min(wmax, omega))
+        if out != (v, omega):
+            self.clamped += 1
+        return out
 
     # -- outputs ----------
     def _publish(self, v: float, omega: float) -> None:
@@ -507,7 +838,7 @@ class SeekNode(Node):
 
     def _srv_disable(self, request: Any, response: Any) -> Any:
         self.enabled = False
-        self._pending = None
+        self._pending = self._held = None
         self.publish_zero()
         response.success, response.message = True, "disabled: robot stopped"
         return response
@@ -522,7 +853,7 @@ class SeekNode(Node):
         self._timer.cancel()
         self._watchdog.cancel()
         self.enabled = False
-        self._pending = None
+        self._pending = self._held = None
         self.publish_zero()
         self.get_logger().info("stopping: zero Twist published")
 
