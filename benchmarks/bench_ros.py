@@ -1,13 +1,14 @@
 """Control-step latency of the ROS 2 controller node (``make bench``).
 
 The node runs as its own process on wall time at 10 Hz and at 100 Hz (the design's sample time
-set to match); this process publishes readings as a sensor would, 0.5 % slower than the node's
-timer so that their phase against its ticks sweeps every value during the run, and reads the
-node's state topic, where every step reports ``latency`` (wall time from the receipt of the
-reading it used to the publication of its Twist) and ``step_time`` (the step itself). A reading
-that arrives within ``wait_fraction`` (0.5) of a sample after a tick is used at once; one that
-arrives later waits for the next tick, so the latency spreads over [0, 0.5 sample]. Then the
-lock-step loop with the simulated robot: samples per wall second.
+set to match), in each of its two clocks; this process publishes readings as a sensor would,
+0.5 % slower than the sample time (so that in timer mode their phase against the ticks sweeps
+every value during the run), and reads the node's state topic, where every step reports
+``latency`` (wall time from the receipt of the reading it used to the publication of its Twist)
+and ``step_time`` (the step itself). Reading-driven, each reading steps the design as it
+arrives. Timer-driven, a reading that arrives within ``wait_fraction`` (0.5) of a sample after a
+tick is used at once; one that arrives later waits for the next tick, so the latency spreads over
+[0, 0.5 sample]. Then the lock-step loop with the simulated robot: samples per wall second.
 """
 
 from __future__ import annotations
@@ -31,12 +32,12 @@ CLI = [sys.executable, "-m", "sourceseek.cli"]
 EXAMPLE = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
 
 
-def _latency(rate: float, seconds: float, folder: Path) -> tuple[np.ndarray, np.ndarray]:
+def _latency(rate: float, seconds: float, folder: Path, tick: str) -> tuple[np.ndarray, np.ndarray]:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float32, Float64MultiArray
 
-    params = folder / f"bench-{rate:g}.yaml"
+    params = folder / f"bench-{rate:g}-{tick}.yaml"
     params.write_text(
         yaml.safe_dump(
             {
@@ -45,6 +46,7 @@ def _latency(rate: float, seconds: float, folder: Path) -> tuple[np.ndarray, np.
                 "measurement": {"topic": "/bench_light", "type": "std_msgs/msg/Float32"},
                 "pose": {"topic": None},
                 "command": {"topic": "/bench_cmd"},
+                "tick": tick,
             }
         )
     )
@@ -117,22 +119,27 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        for rate, seconds in ((10.0, 20.0), (100.0, 10.0)):
-            lat, step = _latency(rate, seconds, folder)
-            print(
-                f"ROS 2 controller node at {rate:g} Hz ({lat.size} steps, wall clock, reading "
-                f"phase swept): receipt -> Twist median {np.median(lat) * 1e3:.2f} ms, mean "
-                f"{np.mean(lat) * 1e3:.2f} ms, served on arrival (< 1 ms) "
-                f"{np.mean(lat < 1e-3):.0%}, p99 "
-                f"{np.percentile(lat, 99) * 1e3:.2f} ms; the step itself median "
-                f"{np.median(step) * 1e3:.3f} ms, p99 {np.percentile(step, 99) * 1e3:.3f} ms"
-            )
+        for tick in ("reading", "timer"):
+            for rate, seconds in ((10.0, 30.0), (100.0, 10.0)):
+                _report(rate, tick, *_latency(rate, seconds, folder, tick))
         s = _lockstep(folder)
         print(
             f"ROS 2 lock-step loop, tb3-light ({s['samples']} samples, {s['sim_time']:.0f} s "
             f"sim): {s['wall_time']:.1f} s wall = {s['samples'] / s['wall_time']:.0f} samples/s"
             f" ({s['sim_time'] / s['wall_time']:.0f}x real time)"
         )
+
+
+def _report(rate: float, tick: str, lat: np.ndarray, step: np.ndarray) -> None:
+    print(
+        f"ROS 2 controller node, {tick}-driven, at {rate:g} Hz ({lat.size} steps, wall "
+        f"clock{', reading phase swept' if tick == 'timer' else ''}): receipt -> Twist "
+        f"median {np.median(lat) * 1e3:.2f} ms, mean "
+        f"{np.mean(lat) * 1e3:.2f} ms, served on arrival (< 1 ms) "
+        f"{np.mean(lat < 1e-3):.0%}, p99 "
+        f"{np.percentile(lat, 99) * 1e3:.2f} ms; the step itself median "
+        f"{np.median(step) * 1e3:.3f} ms, p99 {np.percentile(step, 99) * 1e3:.3f} ms"
+    )
 
 
 if __name__ == "__main__":
