@@ -137,7 +137,15 @@ def test_bags_hold_the_expected_topics_and_counts(ros_run):
     ):
         n = summary["samples"]
         seek, sim = read_bag(d / seek_dir), read_bag(d / f"sim_bag{k}")
-        assert set(seek) == {"/light", "/odom", "/cmd_vel", "/sourceseek_seek/state"}
+        assert set(seek) == {
+            "/light",
+            "/odom",
+            "/cmd_vel",
+            "/sourceseek_seek/state",
+            "/sourceseek_seek/markers",
+            "/sourceseek_seek/path",
+            "/diagnostics",
+        }
         assert len(seek["/light"]) == len(seek["/odom"]) == n
         # one state message and one command per step (the last sample may go unanswered as
         # the simulator closes); the last run's bag ends with the shutdown's two zeros

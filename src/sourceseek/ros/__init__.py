@@ -11,7 +11,8 @@ from ..errors import SourceseekError
 
 INSTALL_HINT = (
     "ROS 2's Python packages (rclpy, std_msgs, geometry_msgs, sensor_msgs, nav_msgs, "
-    "std_srvs, rosgraph_msgs) are not importable: on a robot, source the ROS 2 "
+    "std_srvs, rosgraph_msgs, rcl_interfaces, visualization_msgs, diagnostic_msgs) are not "
+    "importable: on a robot, source the ROS 2 "
     "install (e.g. `source /opt/ros/jazzy/setup.bash`); elsewhere "
     '`pip install "sourceseek[ros]"`'
 )
@@ -29,12 +30,15 @@ def available() -> bool:
 def require() -> None:
     """Raise a :class:`SourceseekError` with the install hint unless ROS 2 is importable."""
     try:
+        import diagnostic_msgs.msg  # noqa: F401
         import geometry_msgs.msg  # noqa: F401
         import nav_msgs.msg  # noqa: F401
+        import rcl_interfaces.msg  # noqa: F401
         import rclpy  # noqa: F401
         import rosgraph_msgs.msg  # noqa: F401
         import sensor_msgs.msg  # noqa: F401
         import std_msgs.msg  # noqa: F401
         import std_srvs.srv  # noqa: F401
+        import visualization_msgs.msg  # noqa: F401
     except ImportError as exc:
         raise SourceseekError(f"{INSTALL_HINT} ({exc})") from None

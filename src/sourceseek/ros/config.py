@@ -48,6 +48,9 @@ MEASUREMENT_TYPES = (
 )
 POSE_TYPES = ("nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped")
 COMMAND_TYPES = ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped")
+# the live views (sourceseek.ros.views): the node's own markers and path, and ROS 2's
+# diagnostics topic
+MARKERS_TOPIC, PATH_TOPIC, DIAGNOSTICS_TOPIC = "~/markers", "~/path", "/diagnostics"
 
 
 class ConfigError(SourceseekError, ValueError):
@@ -296,6 +299,13 @@ class SeekConfig(_Strict):
         "waits for that tick's reading (reading-driven: for a pose with the reading's stamp, "
         "or for a late reading before a dropout is stepped)",
         json_schema_extra={"live": True},
+    )
+    view_rate: float = Field(
+        2.0,
+        ge=0,
+        le=50,
+        description="Hz of wall time at which the markers (~/markers) and the path (~/path) "
+        "are published; 0: none. Diagnostics go to /diagnostics once a second",
     )
     use_sim_time: bool = False
     start_enabled: bool = Field(True, description="seek from the start (else wait for ~/enable)")

@@ -39,6 +39,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Path as PathMsg
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -54,11 +56,13 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from ..bag import BagWriter
 from ..errors import SourceseekError
 from ..robots import drive_command
-from .config import ConfigError, SeekConfig
+from . import views
+from .config import DIAGNOSTICS_TOPIC, MARKERS_TOPIC, PATH_TOPIC, ConfigError, SeekConfig
 from .messages import make_twist, message_class, pose_of, reading_of, unwrap
 from .params import ParamSpec, config_with, is_ros_own, parameter_specs
 
@@ -161,16 +165,12 @@ class SeekNode(Node):
         self._runs = 1
         self.config = config
         self.controller = config.make_controller()
-        # the first step loads (or compiles) the design's kernels, seconds on a cold cache: on
-        # a spare copy now, not on the robot's first reading
-        warm = config.make_controller()
-        warm.step(0.0, 0.0, 0.0)
-        drive_command(0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0)  # (the clamp's kernel too)
         self.dt = self.controller.sample_time
         self.limits = config.robot.limits()
         self.objective = config.objective_field()
         self.offset = config.robot.sensor_offset
         self.fence = config.fence.build() if config.fence is not None else None
+        self._warm_up(config)
         self.fence_replaced = 0  # commands the fence replaced, over the node's life
         self._last_fence_warn = -math.inf
         self._position: tuple[float, float] | None = None
@@ -191,6 +191,10 @@ class SeekNode(Node):
         self._last_jitter_warn = self._last_stamp_warn = -math.inf
         self._intervals: deque[float] = deque(maxlen=RATE_WINDOW)
         self.latencies: deque[float] = deque(maxlen=1000)
+        self.readings = 0  # valid readings received
+        self.trail = views.Trail()
+        self._frame = "odom"  # the pose topic's frame, from its messages
+        self._diag_last: tuple[float, int, int] | None = None  # wall, readings, rearms
         self._new_run()
         self._cmd_type = message_class(config.command.type)
         m = config.measurement
@@ -235,6 +239,14 @@ class SeekNode(Node):
                 self._on_pose,
                 self._input_qos(config.pose.reliability),
             )
+        self._markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos)
+        self._path_pub = self.create_publisher(PathMsg, PATH_TOPIC, qos)
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos)
+        steady = RosClock(clock_type=ClockType.STEADY_TIME)  # off the reading -> Twist path,
+        # and a few times a wall second however fast sim time runs
+        if config.view_rate > 0:
+            self.create_timer(1.0 / config.view_rate, self._publish_views, clock=steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_service(Trigger, "~/enable", self._srv_enable)
         self.create_service(Trigger, "~/disable", self._srv_disable)
         self.create_service(Trigger, "~/reset", self._srv_reset)
@@ -246,6 +258,15 @@ class SeekNode(Node):
             f"{config.command.topic}; limits |v| <= {self.limits[2]:g} m/s, "
             f"|omega| <= {self.limits[3]:g} rad/s"
         )
+
+    def _warm_up(self, config: SeekConfig) -> None:
+        """Load (or compile) every kernel a step calls, seconds on a cold cache: now, on spare
+        copies, not on the robot's first reading.
+        """
+        config.make_controller().step(0.0, 0.0, 0.0)
+        drive_command(0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0)
+        if config.fence is not None:
+            config.fence.build().command(0.0, 0.0, 0.0, 0.0, 0.0, self.dt)
 
     # -- parameters ----------
     def _with_overrides(self, config: SeekConfig) -> SeekConfig:
@@ -370,6 +391,10 @@ class SeekNode(Node):
         if all(math.isfinite(v) for v in (x, y, yaw)):  # a bad pose is no pose
             self._heading = unwrap(self._heading, yaw)
             self._position = (x, y)
+            self.trail.add(x, y, yaw)
+            header = getattr(msg, "header", None)
+            if header is not None and header.frame_id:
+                self._frame = header.frame_id
             self._fresh_pose = True
             self._last_pose = self._now()
             if self.objective is not None:  # the pose is the measurement
@@ -395,6 +420,7 @@ class SeekNode(Node):
             return
         now = self._now()
         self._last_valid = now
+        self.readings += 1
         if self.tick == "reading":
             self._on_reading(value, wall, self._reading_time(stamp_ns, now))
             return
@@ -679,6 +705,8 @@ class SeekNode(Node):
         self._last_rt = None
         self._arrivals = []  # tick auto, unstamped: the first readings' arrivals
         self._rate_warned = False
+        if hasattr(self, "trail"):
+            self.trail.clear()  # a new run draws a new path
 
     def _unsafe(self, now: float) -> str | None:
         timeout = self.config.measurement_timeout
@@ -808,6 +836,87 @@ class SeekNode(Node):
         msg.data = data.tolist()
         self._state_pub.publish(msg)
         self._record(self.state_topic, "std_msgs/msg/Float64MultiArray", msg)
+
+    # -- live views ----------
+    def status(self) -> tuple[str, str]:
+        """``(level, message)``: ok/warn/error and what the node is doing, and why."""
+        if self._safety is not None:
+            return "warn", f"safety stop: {self._safety}"
+        if self._watchdog_tripped:
+            return "error", "safety stop: the clock stands still"
+        if not self.enabled:
+            return "ok", "disabled (~/enable to seek)"
+        if self._t_start is None:
+            return "ok", "waiting for the first reading"
+        sig = self.controller.signals
+        rearms = int(sig.get("rearms", 0))
+        if self._diag_last is not None and rearms > self._diag_last[2]:
+            return "ok", f"re-armed: seeking again ({rearms} re-arms so far)"
+        if sig.get("stopped", 0.0) > 0.5:
+            return "ok", "stopped at the source (the evidence says so)"
+        return "ok", "seeking"
+
+    def diagnostic_values(self) -> dict[str, Any]:
+        """The numbers ``/diagnostics`` reports."""
+        wall = time.monotonic()
+        rearms = int(self.controller.signals.get("rearms", 0))
+        rate = math.nan
+        if self._diag_last is not None and wall > self._diag_last[0]:
+            rate = (self.readings - self._diag_last[1]) / (wall - self._diag_last[0])
+        lat = np.array(self.latencies) if self.latencies else np.array([math.nan])
+        return {
+            "design": self.controller.name,
+            "tick": self.tick,
+            "sample_time_s": self.dt,
+            "reading_rate_hz": rate,
+            "latency_p50_ms": float(np.median(lat)) * 1e3,
+            "latency_p99_ms": float(np.percentile(lat, 99)) * 1e3,
+            "readings": self.readings,
+            "dropout_steps": self.dropout_steps,
+            "late_readings": self.late_readings,
+            "jitter_events": self.jitter_events,
+            "late_ticks": self.late_ticks,
+            "clamped_commands": self.clamped,
+            "fence_replaced": self.fence_replaced,
+            "rearms": rearms,
+            "safety_stop": self._safety or "",
+        }
+
+    def _publish_diagnostics(self) -> None:
+        level, message = self.status()
+        values = self.diagnostic_values()
+        self._diag_last = (time.monotonic(), self.readings, int(values["rearms"]))
+        msg = views.diagnostics(
+            f"{self.get_name()}: source seeking",
+            level,
+            message,
+            values,
+            self.get_clock().now().to_msg(),
+        )
+        self._diag_pub.publish(msg)
+        self._record(DIAGNOSTICS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray", msg)
+
+    def _publish_views(self) -> None:
+        stamp = self.get_clock().now().to_msg()
+        sig = self.controller.signals
+        gradient = (sig["grad_x"], sig["grad_y"]) if "grad_x" in sig else None
+        fence = self.fence.polygon.tolist() if self.fence is not None else None
+        markers = views.markers(
+            frame=self._frame,
+            stamp=stamp,
+            trail=self.trail,
+            position=self._position,
+            gradient=gradient,
+            amplitude=sig.get("a"),
+            fence=fence,
+            state=self.status()[1].split(":")[0],
+        )
+        self._markers_pub.publish(markers)
+        self._record(self._markers_pub.topic_name, "visualization_msgs/msg/MarkerArray", markers)
+        if self.trail.points:
+            path = views.path_message(self.trail, self._frame, stamp)
+            self._path_pub.publish(path)
+            self._record(self._path_pub.topic_name, "nav_msgs/msg/Path", path)
 
     def _note(self, text: str, warn: bool = True) -> None:
         if warn:  # (rclpy wants one severity per call site)
