@@ -30,6 +30,7 @@ nav:
   - Benchmark output: bench-output.md
   - Hardening (hostile input, re-run): hardening.md
   - ROS 2: ros.md
+  - ROS 2 parameters: reference/ros-parameters.md
   - TurtleBot3 guide: turtlebot3.md
   - Architecture and contributing: architecture.md
   - API: api.md

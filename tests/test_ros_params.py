@@ -227,3 +227,56 @@ def test_ros_args_override_the_file_at_start(ros_context, tmp_path):
         with pytest.raises(ConfigError, match=expected) as info:
             SeekNode(_config(), context=ros_context, cli_args=["--ros-args", *args])
         assert NAME in str(info.value)
+
+
+def test_the_command_line_takes_ros_args_and_refuses_a_bad_one_with_exit_2(ros_context):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    example = Path(__file__).parent.parent / "examples" / "ros" / "tb3-light.yaml"
+    cli = [sys.executable, "-m", "sourceseek.cli", "ros", "seek"]
+    bad = subprocess.run(
+        [*cli, "--ros-args", "--params-file", str(example), "-p", "design.adaptaton_rate:=0.1"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 2
+    assert "did you mean design.adaptation_rate" in " ".join(bad.stderr.split())
+    stray = subprocess.run([*cli, "-p", "x:=1"], capture_output=True, text=True, timeout=60)
+    assert stray.returncode == 2 and "follow --ros-args" in " ".join(stray.stderr.split())
+
+    proc = subprocess.Popen(
+        [
+            *cli,
+            "--ros-args",
+            "--params-file",
+            str(example),
+            "-r",
+            f"__node:={NAME}",
+            "-p",
+            "design.adaptation_rate:=0.02",
+            "-p",
+            "use_sim_time:=false",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        # renamed, the node takes -p (for every node) but not the file's sourceseek_seek section
+        node = rclpy.create_node("cli_probe", context=ros_context)
+        ex = SingleThreadedExecutor(context=ros_context)
+        ex.add_node(node)
+        get = node.create_client(GetParameters, f"/{NAME}/get_parameters")
+        assert spin_for(ex, 30.0, get.service_is_ready)
+        future = get.call_async(
+            GetParameters.Request(names=["design.adaptation_rate", "use_sim_time", "design.name"])
+        )
+        assert spin_for(ex, 10.0, future.done)
+        assert [_plain(v) for v in future.result().values] == [0.02, False, "gekf"]
+        ex.shutdown()
+        node.destroy_node()
+    finally:
+        proc.send_signal(2)
+        proc.wait(timeout=20)

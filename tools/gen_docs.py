@@ -1,6 +1,6 @@
 """Write the generated pages of the docs site: the CLI reference (from the typer app), every
-scenario key and every design parameter (from the pydantic models), and the Results page (a
-copy of ``make run``'s report). ``make docs`` runs this before ``mkdocs build --strict``.
+scenario key, every design parameter and every ROS 2 parameter of the controller node (from the
+pydantic models), and the Results page (a copy of ``make run``'s report). ``make docs`` runs this before ``mkdocs build --strict``.
 """
 
 import re
@@ -112,7 +112,7 @@ def design_parameters() -> str:
         "# Design parameters",
         "",
         "Generated from each design's parameter model "
-        "(`[controllers.NAME]` in a scenario, `controller.params` in the ROS node's file). "
+        "(`[controllers.NAME]` in a scenario, `design.NAME` in the ROS node's parameters). "
         "The last column is the range `sourceseek tune` searches by default; a range marked "
         "per sample is divided by the design's sample time (rad per sample for a frequency).",
         "",
@@ -126,6 +126,43 @@ def design_parameters() -> str:
             *model_table(cls.Params, search=True),
             "",
         ]
+    return "\n".join(lines)
+
+
+def ros_parameters() -> str:
+    """Every ROS 2 parameter of the controller node, with the defaults of ``SeekConfig()``."""
+    from sourceseek.ros.config import SeekConfig
+    from sourceseek.ros.params import parameter_specs
+
+    lines = [
+        "# ROS 2 parameters",
+        "",
+        "Generated from the controller node's settings (`sourceseek.ros.params`): every key of its "
+        "parameter file is a ROS 2 parameter of the same dotted name, listed by `ros2 param "
+        "list`, set at start by `--ros-args --params-file FILE` or `-p NAME:=VALUE`, and, where "
+        "the last column says live, by `ros2 param set` during a run (validated by the same "
+        "rules; applied from the next sample). The values are those in effect with the default "
+        "file (the `gekf` design's own defaults): a node shows the ones in effect for its file. "
+        "Each design's parameters are `design.NAME` "
+        "([design parameters](design-parameters.md)); `design.sample_time` is fixed once the node "
+        "runs (its clocks are built on it). NaN, `''` and `[]` mean unset.",
+        "",
+        "| parameter | type | default | allowed | set | description |",
+        "|---|---|---|---|---|---|",
+    ]
+    for spec in parameter_specs(SeekConfig()).values():
+        if spec.name.startswith("design.") and spec.name not in ("design.name", "design.scenario"):
+            continue
+        value = f"`{spec.value!r}`".replace("|", "\\|")
+        lines.append(
+            f"| `{spec.name}` | {spec.kind} | {value} | {spec.constraints} | "
+            f"{'at start' if spec.read_only else 'live'} | {spec.description} |"
+        )
+    lines += [
+        "| `design.NAME` | by the design | the design's | [design parameters](design-parameters.md) "
+        "| live (`sample_time`: at start) | the design's parameters |",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -191,6 +228,7 @@ def main() -> None:
     )
     (REF / "scenario-keys.md").write_text(scenario_keys())
     (REF / "design-parameters.md").write_text(design_parameters())
+    (REF / "ros-parameters.md").write_text(ros_parameters())
     report = Path(sys.argv[1]) if len(sys.argv) > 1 else None
     results = DOCS / "results"
     if report is not None:
