@@ -113,7 +113,9 @@ class DesignSection(_Strict):
     other key in the section, by the names scenarios and the Python API use).
     """
 
-    name: str = Field("gekf", description="the design: any wheeled one (`sourceseek designs` lists them)")
+    name: str = Field(
+        "gekf", description="the design: any wheeled one (`sourceseek designs` lists them)"
+    )
     scenario: str | None = Field(
         None, description="a scenario whose parameters and robot are the starting point"
     )
