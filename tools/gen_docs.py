@@ -1,6 +1,7 @@
 """Write the generated pages of the docs site: the CLI reference (from the typer app), every
 scenario key, every design parameter and every ROS 2 parameter of the controller node (from the
-pydantic models), and the Results page (a copy of ``make run``'s report). ``make docs`` runs this before ``mkdocs build --strict``.
+pydantic models), and the Results page (a copy of ``make run``'s report). ``make docs`` runs
+this before ``mkdocs build --strict``.
 """
 
 import re
@@ -159,7 +160,8 @@ def ros_parameters() -> str:
             f"{'at start' if spec.read_only else 'live'} | {spec.description} |"
         )
     lines += [
-        "| `design.NAME` | by the design | the design's | [design parameters](design-parameters.md) "
+        "| `design.NAME` | by the design | the design's "
+        "| [design parameters](design-parameters.md) "
         "| live (`sample_time`: at start) | the design's parameters |",
         "",
     ]
