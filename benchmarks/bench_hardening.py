@@ -260,27 +260,15 @@ def hostile_readings() -> list[tuple[str, int, int, int]]:
     return rows
 
 
-KILL_CHILD = """
-import os, sys, time
-from sourceseek.bag import BagWriter, _typestore
-ts = _typestore()
-bag = BagWriter(sys.argv[1])
-msg = ts.types["std_msgs/msg/Float64"](data=0.0)
-for k in range(1, 100000):
-    msg.data = float(k)
-    bag.write("/light", "std_msgs/msg/Float64", k * 10_000_000, msg)
-    if k % 10 == 0:
-        open(sys.argv[2] + ".tmp", "w").write(str(k))   # whole or not at all:
-        os.replace(sys.argv[2] + ".tmp", sys.argv[2])
-    time.sleep(0.01)
-"""
+# the writer to be killed, shared with tests/test_bag_crash.py
+VICTIM = Path(__file__).parent.parent / "tools" / "bag_writer_victim.py"
 
 
 def kill_9(tmp: Path) -> tuple[int, int]:
     from sourceseek.bag import read_bag, reindex_bag
 
     bag, progress = tmp / "bag", tmp / "progress"
-    child = subprocess.Popen([sys.executable, "-c", KILL_CHILD, str(bag), str(progress)])
+    child = subprocess.Popen([sys.executable, str(VICTIM), str(bag), str(progress)])
     while not (progress.exists() and int(progress.read_text()) >= 500):
         time.sleep(0.05)
     child.send_signal(signal.SIGKILL)

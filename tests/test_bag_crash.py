@@ -8,31 +8,20 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from typer.testing import CliRunner
 
 from sourceseek.bag import FLUSH_EVERY, read_bag
 from sourceseek.cli import app
 
-CHILD = """
-import os, signal, sys, time
-from sourceseek.bag import BagWriter, _typestore
-ts = _typestore()
-bag = BagWriter(sys.argv[1])
-msg = ts.types["std_msgs/msg/Float64"](data=0.0)
-for k in range(1, 100000):
-    msg.data = float(k)
-    bag.write("/light", "std_msgs/msg/Float64", k * 10_000_000, msg)   # 100 Hz stamps
-    if k % 10 == 0:
-        open(sys.argv[2] + ".tmp", "w").write(str(k))   # whole or not at all:
-        os.replace(sys.argv[2] + ".tmp", sys.argv[2])   # how far it got
-    time.sleep(0.01)
-"""
+# the writer to be killed, shared with the hardening benchmark
+VICTIM = Path(__file__).parent.parent / "tools" / "bag_writer_victim.py"
 
 
 def test_kill_9_loses_at_most_a_second_and_the_bag_reindexes(tmp_path):
     bag, progress = tmp_path / "bag", tmp_path / "progress"
-    child = subprocess.Popen([sys.executable, "-c", CHILD, str(bag), str(progress)])
+    child = subprocess.Popen([sys.executable, str(VICTIM), str(bag), str(progress)])
     try:
         deadline = time.monotonic() + 60
         while not (progress.exists() and int(progress.read_text()) >= 300):
