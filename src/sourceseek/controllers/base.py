@@ -122,6 +122,30 @@ def tune_range(
     return {"low": low, "high": high, "log": log, "per_sample": per_sample}
 
 
+def dither_frequency_field(default: float, note: str = "") -> Any:
+    """The ``[w]`` dither frequency (rad/s) of a dithering design, with its default search range
+    (rad per sample, so it serves every sample time); ``note`` qualifies the description.
+    """
+    return Field(
+        default,
+        gt=0,
+        description=f"[w] dither frequency{note}, rad/s",
+        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
+    )
+
+
+def objective_gain_field(default: float, description: str, low: float, high: float) -> Any:
+    """The ``[c]`` gain on the (filtered or demodulated) objective, searched log-uniformly on
+    ``[low, high]``.
+    """
+    return Field(
+        default,
+        gt=0,
+        description=f"[c] {description}",
+        json_schema_extra={"symbol": "c", "tune": tune_range(low, high, log=True)},
+    )
+
+
 def option_code(params: BaseModel, name: str) -> float:
     """Index of an option's value among its allowed values, for packing into a kernel array."""
     choices = typing.get_args(type(params).model_fields[name].annotation)
@@ -256,6 +280,8 @@ __all__ = [
     "ParamsModel",
     "PointCommand",
     "accept_measurement",
+    "dither_frequency_field",
     "gate_spike",
+    "objective_gain_field",
     "option_code",
 ]

@@ -22,7 +22,13 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from .base import Controller, ControllerKernels, tune_range
+from .base import (
+    Controller,
+    ControllerKernels,
+    dither_frequency_field,
+    objective_gain_field,
+    tune_range,
+)
 from .hpf_design import (
     N_CONT,
     N_STATE,
@@ -47,24 +53,14 @@ class CochranParams(HpfParams):
         description="[V_c] constant forward speed, m/s",
         json_schema_extra={"symbol": "Vc", "tune": tune_range(0.01, 0.5, log=True)},
     )
-    dither_frequency: float = Field(
-        40.0,
-        gt=0,
-        description="[w] dither frequency, rad/s",
-        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
-    )
+    dither_frequency: float = dither_frequency_field(40.0)
     dither_amplitude: float = Field(
         0.5,
         gt=0,
         description="[a] heading dither amplitude, rad",
         json_schema_extra={"symbol": "a", "tune": tune_range(0.05, 1.5)},
     )
-    objective_gain: float = Field(
-        200.0,
-        gt=0,
-        description="[c] demodulation gain",
-        json_schema_extra={"symbol": "c", "tune": tune_range(1.0, 1e4, log=True)},
-    )
+    objective_gain: float = objective_gain_field(200.0, "demodulation gain", 1.0, 1e4)
 
 
 P_V, P_W, P_A, P_C = range(P_LAW, P_LAW + 4)

@@ -18,7 +18,13 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from .base import Controller, ControllerKernels, tune_range
+from .base import (
+    Controller,
+    ControllerKernels,
+    dither_frequency_field,
+    objective_gain_field,
+    tune_range,
+)
 from .hpf_design import (
     N_CONT,
     N_STATE,
@@ -38,18 +44,8 @@ from .unicycle_law import esc_forward_speed
 class DurrParams(HpfParams):
     """Parameters of the Dürr et al. baseline (paper symbols in brackets; SI units)."""
 
-    dither_frequency: float = Field(
-        120.0,
-        gt=0,
-        description="[w] dither frequency, rad/s",
-        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
-    )
-    objective_gain: float = Field(
-        0.3,
-        gt=0,
-        description="[c] gain on the filtered objective",
-        json_schema_extra={"symbol": "c", "tune": tune_range(0.01, 100.0, log=True)},
-    )
+    dither_frequency: float = dither_frequency_field(120.0)
+    objective_gain: float = objective_gain_field(0.3, "gain on the filtered objective", 0.01, 100.0)
     turn_rate: float = Field(
         3.0,
         description="[Omega] fixed turn rate, rad/s",

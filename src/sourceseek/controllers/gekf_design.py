@@ -22,7 +22,15 @@ from pydantic import Field, field_validator
 from .._jit import inline_kernel, kernel
 from ..estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
 from ..kernels import SPIKE_SLOTS
-from .base import ParamsModel, SpikeGatedParams, accept_measurement, gate_spike, tune_range
+from .base import (
+    ParamsModel,
+    SpikeGatedParams,
+    accept_measurement,
+    dither_frequency_field,
+    gate_spike,
+    objective_gain_field,
+    tune_range,
+)
 from .unicycle_law import start_hpf
 
 Positive5 = float | list[float]
@@ -157,18 +165,8 @@ class GekfDesignParams(SpikeGatedParams, GekfParams):
     brackets; SI units).
     """
 
-    dither_frequency: float = Field(
-        120.0,
-        gt=0,
-        description="[w] dither frequency (the single integrator's x axis), rad/s",
-        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
-    )
-    objective_gain: float = Field(
-        0.3,
-        gt=0,
-        description="[c] gain on the filtered objective",
-        json_schema_extra={"symbol": "c", "tune": tune_range(0.01, 100.0, log=True)},
-    )
+    dither_frequency: float = dither_frequency_field(120.0, " (the single integrator's x axis)")
+    objective_gain: float = objective_gain_field(0.3, "gain on the filtered objective", 0.01, 100.0)
     hpf_gain: float = Field(
         1.0,
         ge=0,

@@ -24,7 +24,12 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from .base import Controller, ControllerKernels, tune_range
+from .base import (
+    Controller,
+    ControllerKernels,
+    dither_frequency_field,
+    tune_range,
+)
 from .hpf_design import (
     N_CONT,
     N_STATE,
@@ -43,12 +48,7 @@ from .hpf_design import (
 class ScheinkerParams(HpfParams):
     """Parameters of the bounded-update forward-velocity seeker (SI units)."""
 
-    dither_frequency: float = Field(
-        120.0,
-        gt=0,
-        description="[w] dither frequency, rad/s",
-        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
-    )
+    dither_frequency: float = dither_frequency_field(120.0)
     amplitude: float = Field(
         0.05,
         gt=0,

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from pydantic import Field
 
-from .base import Controller, tune_range
+from .base import Controller, dither_frequency_field, objective_gain_field, tune_range
 from .durr import KERNELS, pack_forward_speed_law
 from .hpf_design import SIGNALS, HpfParams
 
@@ -29,24 +29,14 @@ from .hpf_design import SIGNALS, HpfParams
 class ZhangParams(HpfParams):
     """Parameters of Zhang et al.'s forward-velocity seeker (SI units)."""
 
-    dither_frequency: float = Field(
-        120.0,
-        gt=0,
-        description="[w] dither frequency, rad/s",
-        json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
-    )
+    dither_frequency: float = dither_frequency_field(120.0)
     dither_amplitude: float = Field(
         0.05,
         gt=0,
         description="[a] position dither amplitude, m",
         json_schema_extra={"symbol": "a", "tune": tune_range(0.005, 0.5, log=True)},
     )
-    objective_gain: float = Field(
-        6.0,
-        gt=0,
-        description="[c] demodulation gain",
-        json_schema_extra={"symbol": "c", "tune": tune_range(0.1, 1000.0, log=True)},
-    )
+    objective_gain: float = objective_gain_field(6.0, "demodulation gain", 0.1, 1000.0)
     turn_rate: float = Field(
         3.0,
         description="[Omega] fixed turn rate, rad/s",
