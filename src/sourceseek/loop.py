@@ -116,7 +116,8 @@ def closed_loop(
     plant reads the command as ``(vx, vy)``. The fine-step state lives in scalars and 4-tuples,
     not arrays, so that the compiler keeps it in registers: this loop is where a run spends its
     time. (The RK4 stages run as a loop, so that each kernel has one call site: 15 % less to
-    compile than the four stages written out, at the same speed and to the same bit.) The robot's limits and lag and the sensor's processing act in the sampled clock only
+    compile than the four stages written out, at the same speed and to the same bit.) The
+    robot's limits and lag and the sensor's processing act in the sampled clock only
     (``sim.simulate`` refuses them in the continuous one).
     """
     t0, n_samples, dt, n_sub = cfg[C_T0], int(cfg[C_N]), cfg[C_DT], int(cfg[C_NSUB])
