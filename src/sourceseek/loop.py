@@ -238,20 +238,20 @@ def closed_loop(
             # a single call site (the design's kernels are called here directly, not through
             # a helper: numba can cache a loop that calls function arguments, not one that
             # passes them on).
-            xs, ys, ths, cs, ss, xcs = x, y, th, ct, st, xc
+            x_k, y_k, th_k, c_k, s_k, xc_k = x, y, th, ct, st, xc
             for i in range(4):
                 ti = tj if i == 0 else (tj + h if i == 3 else tmid)
-                ym = _measure(spec, xs, ys, ths, offset, ti, nz, hold)
-                vi, wi = command(cp, s, xcs, ti, ym)
-                a, b, c, d = _plant_rhs(holo, cs, ss, vi, wi)
-                e = deriv(cp, s, xcs, ti, ym)
+                ym = _measure(spec, x_k, y_k, th_k, offset, ti, nz, hold)
+                vi, wi = command(cp, s, xc_k, ti, ym)
+                a, b, c, d = _plant_rhs(holo, c_k, s_k, vi, wi)
+                e = deriv(cp, s, xc_k, ti, ym)
                 ks[i, 0], ks[i, 1], ks[i, 2], ks[i, 3] = a, b, c, d
                 ks[i, 4], ks[i, 5], ks[i, 6], ks[i, 7] = e[0], e[1], e[2], e[3]
                 if i < 3:
                     f = h if i == 2 else 0.5 * h
-                    xs, ys, ths = x + f * a, y + f * b, th + f * c
-                    cs, ss = rotate(ct, st, f * c)
-                    xcs = _axpy(f, e, xc)
+                    x_k, y_k, th_k = x + f * a, y + f * b, th + f * c
+                    c_k, s_k = rotate(ct, st, f * c)
+                    xc_k = _axpy(f, e, xc)
             k6 = h / 6.0
             # (the sums in the order of the unrolled stages: the same rounding)
             x += k6 * (ks[0, 0] + 2.0 * ks[1, 0] + 2.0 * ks[2, 0] + ks[3, 0])
