@@ -229,3 +229,18 @@ def test_auto_keeps_the_timer_for_a_sensor_slower_than_the_sample_time(bench):
         bench.clock(1.02 + 0.3 * k)
         bench.reading(0.3)
     assert bench.node.tick == "timer" and not bench.node._deciding
+
+
+def test_a_sensor_faster_than_the_sample_time_is_used_once_a_sample(bench):
+    bench.clock(1.0)
+    for k in range(61):  # 50 Hz readings, stamped, against a 10 Hz design: 1.2 s of them
+        bench.clock(1.0 + 0.02 * k)
+        bench.reading(0.3 + 0.001 * k, stamp=1.0 + 0.02 * k)
+    s = bench.new_states(13)
+    times = [x[0] for x in s]
+    # the first reading, then one every 0.1 s: the design keeps its own sample time
+    assert times == pytest.approx([0.1 * k for k in range(13)], abs=1e-6)
+    assert not any(x[2] for x in s)  # no dropouts
+    assert bench.node.skipped_readings == 61 - 13 and bench.node.late_readings == 0
+    assert bench.node.jitter_events == 0  # decimation is not jitter
+    assert not any("design.sample_time" in w for w in bench.node.warnings)

@@ -11,7 +11,9 @@ sample time)
     The interval between readings is checked against the design's sample time (a warning beyond
     ``jitter_tolerance``); a reading that does not come within ``1 + wait_fraction`` samples is a
     dropout step (the design predicts and its command continues), and a gap seen only when the
-    next reading comes is filled with dropout steps first. With a pose topic, a reading waits up
+    next reading comes is filled with dropout steps first; a sensor faster than the sample time
+    steps the design once a sample, with the first reading at its time. With a pose topic, a
+    reading waits up
     to ``wait_fraction`` of a sample for a pose newer than the last step's, as long as poses
     have come with every reading (a simulator in lock-step publishes both); once one does not,
     each step takes the latest pose (odometry at its own rate).
@@ -145,6 +147,8 @@ class SeekNode(Node):
     _last_rt: float | None
     _arrivals: list[float]
     _rate_warned: bool
+    _last_raw: float | None
+    _last_dropout: bool
 
     def __init__(
         self,
@@ -186,6 +190,9 @@ class SeekNode(Node):
         # counters over the node's life (diagnostics)
         self.dropout_steps = 0
         self.late_readings = 0  # readings whose sample was already stepped as a dropout
+        self.skipped_readings = 0  # a faster sensor's readings between samples
+        self._raw_intervals: deque[float] = deque(maxlen=RATE_WINDOW)
+        self._fast_noted = False
         self.jitter_events = 0
         self.clamped = 0
         self._last_jitter_warn = self._last_stamp_warn = -math.inf
@@ -466,12 +473,24 @@ class SeekNode(Node):
         return stamp + self._stamp_offset
 
     def _on_reading(self, value: float, wall: float, rt: float) -> None:
-        if self._last_step_t is not None and rt <= self._last_step_t + 0.5 * self.dt:
-            # its sample was already stepped (a dropout, the reading came too late) or it is
-            # a re-send: the next reading is the next sample's
-            self.late_readings += 1
+        period = self._sensor_period(rt)
+        last = self._last_step_t
+        # the next sample is due a sample time after the last step: a reading counts for it
+        # from half a sensor period before (half a sample for a sensor at the sample time)
+        if last is not None and rt < last + self.dt - 0.5 * min(period, self.dt):
+            if self._last_dropout:  # its sample was stepped as a dropout: it came too late
+                self.late_readings += 1
+            else:  # a sensor faster than the sample time: this one falls between samples
+                self.skipped_readings += 1
             return
-        self._check_interval(rt)
+        if period < 0.75 * self.dt and not self._fast_noted:
+            self._fast_noted = True
+            self._note(
+                f"readings come every {period:.4f} s, faster than the sample time "
+                f"({self.dt:g} s): each step takes the first reading at its time",
+                warn=False,
+            )
+        self._check_interval(rt, decimating=period < 0.75 * self.dt)
         self._held = (value, wall, rt)
         if self._pose_follows and self.config.pose.topic is not None and not self._fresh_pose:
             return  # the pose of this sample is on its way: _on_pose or _on_supervise steps
@@ -501,7 +520,18 @@ class SeekNode(Node):
         self._reading, self._reading_wall, self._fresh_reading = value, wall, True
         self._step(rt)
 
-    def _check_interval(self, rt: float) -> None:
+    def _sensor_period(self, rt: float) -> float:
+        """The sensor's own period: the median interval of its recent readings (every one,
+        stepped or not), the sample time until there are a few.
+        """
+        last, self._last_raw = self._last_raw, rt
+        if last is not None and 0.0 < rt - last <= 1.5 * self.dt:
+            self._raw_intervals.append(rt - last)
+        if len(self._raw_intervals) < 3:
+            return self.dt
+        return statistics.median(self._raw_intervals)
+
+    def _check_interval(self, rt: float, decimating: bool = False) -> None:
         last, self._last_rt = self._last_rt, rt
         if last is None:
             return
@@ -510,7 +540,8 @@ class SeekNode(Node):
             return  # missing readings, not jitter
         self._intervals.append(gap)
         now = self._now()
-        if abs(gap - self.dt) > self.config.jitter_tolerance * self.dt:
+        # (a faster sensor's steps lie a sample apart to within its period: not jitter)
+        if not decimating and abs(gap - self.dt) > self.config.jitter_tolerance * self.dt:
             self.jitter_events += 1
             if now - self._last_jitter_warn >= WARN_EVERY:
                 self._last_jitter_warn = now
@@ -703,6 +734,8 @@ class SeekNode(Node):
         self._pose_follows = True  # poses have come with every reading so far
         self._stamp_offset = None  # node clock - the readings' stamps
         self._last_rt = None
+        self._last_raw = None  # the time of the last reading, stepped or not
+        self._last_dropout = False  # the last step was a dropout
         self._arrivals = []  # tick auto, unstamped: the first readings' arrivals
         self._rate_warned = False
         if hasattr(self, "trail"):
@@ -736,6 +769,7 @@ class SeekNode(Node):
             self.controller.reset(0.0, self._heading if self._heading is not None else 0.0)
         self._fresh_reading = self._fresh_pose = False
         self._last_step_t = t
+        self._last_dropout = value is None
         begin = time.perf_counter()
         cmd = self.controller.step(t - self._t_start, value, self._heading)
         v, w = self._fenced(cmd.v, cmd.omega)
@@ -874,6 +908,7 @@ class SeekNode(Node):
             "readings": self.readings,
             "dropout_steps": self.dropout_steps,
             "late_readings": self.late_readings,
+            "skipped_readings": self.skipped_readings,
             "jitter_events": self.jitter_events,
             "late_ticks": self.late_ticks,
             "clamped_commands": self.clamped,
