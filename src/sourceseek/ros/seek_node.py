@@ -13,10 +13,9 @@ sample time)
     dropout step (the design predicts and its command continues), and a gap seen only when the
     next reading comes is filled with dropout steps first; a sensor faster than the sample time
     steps the design once a sample, with the first reading at its time. With a pose topic, a
-    reading waits up
-    to ``wait_fraction`` of a sample for a pose newer than the last step's, as long as poses
-    have come with every reading (a simulator in lock-step publishes both); once one does not,
-    each step takes the latest pose (odometry at its own rate).
+    reading waits up to ``wait_fraction`` of a sample for a pose newer than the last step's, as
+    long as poses have come with every reading (a simulator in lock-step publishes both); once
+    one does not, each step takes the latest pose (odometry at its own rate).
 ``timer``
     One step per tick of a timer at the sample time (sim time honoured). A tick uses the reading
     that arrived since the last step; if none has arrived yet it waits up to ``wait_fraction``
