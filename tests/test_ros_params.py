@@ -182,6 +182,11 @@ def test_a_good_value_applies_at_the_next_sample_and_a_bad_one_is_refused(client
     assert not unknown.successful
     cross = client.set("fence.polygon", [0.0, 0.0, 1.0])  # odd count: refused by the rules
     assert not cross.successful and "pairs" in cross.reason
+    for hostile in (math.nan, math.inf, -math.inf):
+        assert not client.set("design.adaptation_rate", hostile).successful
+    # an unset limit (NaN) falls back to the preset's, never to no limit at all
+    assert client.set("robot.max_linear", math.nan).successful
+    assert node.limits[2] == 0.22
 
     # a limit set during the run holds from the next command on
     assert client.set("robot.max_linear", 0.05).successful
