@@ -74,7 +74,9 @@ def _sensor(spec, x, y, th, offset, t):
 @kernel
 def _measure(spec, x, y, th, offset, t, noise, hold):
     """What the continuous-time law sees: field plus noise, or the last valid reading when the
-    sample is dropped (the sampled parts of the controller get the NaN itself).
+    sample is dropped (the sampled parts of the controller get the NaN itself). A called
+    function, not inlined into the four RK4 stages: that halves compile time for ~10 % of run
+    time.
     """
     if noise != noise:
         return hold
@@ -115,9 +117,7 @@ def closed_loop(
     measurement noise (NaN = dropout), sensor position noise x, y, heading noise. A holonomic
     plant reads the command as ``(vx, vy)``. The fine-step state lives in scalars and 4-tuples,
     not arrays, so that the compiler keeps it in registers: this loop is where a run spends its
-    time. (The RK4 stages run as a loop, so that each kernel has one call site: 15 % less to
-    compile than the four stages written out, at the same speed and to the same bit.) The
-    robot's limits and lag and the sensor's processing act in the sampled clock only
+    time. The robot's limits and lag and the sensor's processing act in the sampled clock only
     (``sim.simulate`` refuses them in the continuous one).
     """
     t0, n_samples, dt, n_sub = cfg[C_T0], int(cfg[C_N]), cfg[C_DT], int(cfg[C_NSUB])
@@ -135,7 +135,6 @@ def closed_loop(
     init(cp, s, xc_arr, t0, start[THETA])
     x, y, th, path = start[X], start[Y], start[THETA], start[PATH]
     row = np.zeros(n_log)
-    ks = np.zeros((4, 8))  # an RK4 step's stage rates: plant (4), controller (4)
     h = dt / n_sub
     lag = math.exp(-h / tau) if tau > 0.0 else 0.0
     v_act, w_act = 0.0, 0.0  # the wheels' actual body speeds (first-order lag)
@@ -234,36 +233,40 @@ def closed_loop(
         for j in range(n_sub):
             tj = t + j * h
             tmid = t + (j + 0.5) * h
-            # The four RK4 stages as one loop: each of the design's kernels and the sensor has
-            # a single call site (the design's kernels are called here directly, not through
-            # a helper: numba can cache a loop that calls function arguments, not one that
-            # passes them on).
-            x_k, y_k, th_k, c_k, s_k, xc_k = x, y, th, ct, st, xc
-            for i in range(4):
-                ti = tj if i == 0 else (tj + h if i == 3 else tmid)
-                ym = _measure(spec, x_k, y_k, th_k, offset, ti, nz, hold)
-                vi, wi = command(cp, s, xc_k, ti, ym)
-                a, b, c, d = _plant_rhs(holo, c_k, s_k, vi, wi)
-                e = deriv(cp, s, xc_k, ti, ym)
-                ks[i, 0], ks[i, 1], ks[i, 2], ks[i, 3] = a, b, c, d
-                ks[i, 4], ks[i, 5], ks[i, 6], ks[i, 7] = e[0], e[1], e[2], e[3]
-                if i < 3:
-                    f = h if i == 2 else 0.5 * h
-                    x_k, y_k, th_k = x + f * a, y + f * b, th + f * c
-                    c_k, s_k = rotate(ct, st, f * c)
-                    xc_k = _axpy(f, e, xc)
+            # The design's kernels are called here directly, not through a helper: numba can
+            # cache a loop that calls function arguments, not one that passes them on.
+            y1 = _measure(spec, x, y, th, offset, tj, nz, hold)
+            v1, w1 = command(cp, s, xc, tj, y1)
+            a1, b1, c1, d1 = _plant_rhs(holo, ct, st, v1, w1)
+            e1 = deriv(cp, s, xc, tj, y1)
+            x2, y2, th_2 = x + 0.5 * h * a1, y + 0.5 * h * b1, th + 0.5 * h * c1
+            xc2 = _axpy(0.5 * h, e1, xc)
+            y2m = _measure(spec, x2, y2, th_2, offset, tmid, nz, hold)
+            v2, w2 = command(cp, s, xc2, tmid, y2m)
+            c2_, s2_ = rotate(ct, st, 0.5 * h * c1)
+            a2, b2, c2, d2 = _plant_rhs(holo, c2_, s2_, v2, w2)
+            e2 = deriv(cp, s, xc2, tmid, y2m)
+            x3, y3, th_3 = x + 0.5 * h * a2, y + 0.5 * h * b2, th + 0.5 * h * c2
+            xc3 = _axpy(0.5 * h, e2, xc)
+            y3m = _measure(spec, x3, y3, th_3, offset, tmid, nz, hold)
+            v3, w3 = command(cp, s, xc3, tmid, y3m)
+            c3_, s3_ = rotate(ct, st, 0.5 * h * c2)
+            a3, b3, c3, d3 = _plant_rhs(holo, c3_, s3_, v3, w3)
+            e3 = deriv(cp, s, xc3, tmid, y3m)
+            x4, y4, th_4 = x + h * a3, y + h * b3, th + h * c3
+            xc4 = _axpy(h, e3, xc)
+            y4m = _measure(spec, x4, y4, th_4, offset, tj + h, nz, hold)
+            v4, w4 = command(cp, s, xc4, tj + h, y4m)
+            c4_, s4_ = rotate(ct, st, h * c3)
+            a4, b4, c4, d4 = _plant_rhs(holo, c4_, s4_, v4, w4)
+            e4 = deriv(cp, s, xc4, tj + h, y4m)
             k6 = h / 6.0
-            # (the sums in the order of the unrolled stages: the same rounding)
-            x += k6 * (ks[0, 0] + 2.0 * ks[1, 0] + 2.0 * ks[2, 0] + ks[3, 0])
-            y += k6 * (ks[0, 1] + 2.0 * ks[1, 1] + 2.0 * ks[2, 1] + ks[3, 1])
-            turn = k6 * (ks[0, 2] + 2.0 * ks[1, 2] + 2.0 * ks[2, 2] + ks[3, 2])
+            x += k6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            y += k6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+            turn = k6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
             th += turn
             ct, st = rotate(ct, st, turn)
-            path += k6 * (ks[0, 3] + 2.0 * ks[1, 3] + 2.0 * ks[2, 3] + ks[3, 3])
-            e1 = (ks[0, 4], ks[0, 5], ks[0, 6], ks[0, 7])
-            e2 = (ks[1, 4], ks[1, 5], ks[1, 6], ks[1, 7])
-            e3 = (ks[2, 4], ks[2, 5], ks[2, 6], ks[2, 7])
-            e4 = (ks[3, 4], ks[3, 5], ks[3, 6], ks[3, 7])
+            path += k6 * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
             xc = _axpy(k6, _axpy(2.0, e2, _axpy(2.0, e3, _axpy(1.0, e4, e1))), xc)
         for i in range(XC_SIZE):
             xc_arr[i] = xc[i]
