@@ -175,12 +175,10 @@ class SeekNode(Node):
         self.fence = config.fence.build() if config.fence is not None else None
         self._warm_up(config)
         self.fence_replaced = 0  # commands the fence replaced, over the node's life
-        self._last_fence_warn = -math.inf
         self._position: tuple[float, float] | None = None
         self.signal_names = NODE_SIGNALS + tuple(self.controller.signal_names)
         self.warnings: deque[str] = deque(maxlen=100)  # the latest, for tests and tools
         self.late_ticks = 0
-        self._last_late_warn = -math.inf
         self.enabled = config.start_enabled
         self._reading_wall = math.nan  # perf_counter at the latest reading's receipt
         self._safety: str | None = None
@@ -191,10 +189,12 @@ class SeekNode(Node):
         self.late_readings = 0  # readings whose sample was already stepped as a dropout
         self.skipped_readings = 0  # a faster sensor's readings between samples
         self._raw_intervals: deque[float] = deque(maxlen=RATE_WINDOW)
+        self._period = self.controller.sample_time  # the sensor's, until measured
+        self._n_raw = 0  # intervals measured
         self._fast_noted = False
         self.jitter_events = 0
         self.clamped = 0
-        self._last_jitter_warn = self._last_stamp_warn = -math.inf
+        self._warned: dict[str, float] = {}  # node time of the last warning of each kind
         self._intervals: deque[float] = deque(maxlen=RATE_WINDOW)
         self.latencies: deque[float] = deque(maxlen=1000)
         self.readings = 0  # valid readings received
@@ -269,7 +269,9 @@ class SeekNode(Node):
         """Load (or compile) every kernel a step calls, seconds on a cold cache: now, on spare
         copies, not on the robot's first reading.
         """
-        config.make_controller().step(0.0, 0.0, 0.0)
+        spare = config.make_controller()
+        spare.step(0.0, 0.0, 0.0)
+        spare.signals  # noqa: B018 - (the log kernel: the views and diagnostics read it)
         drive_command(0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0)
         if config.fence is not None:
             config.fence.build().command(0.0, 0.0, 0.0, 0.0, 0.0, self.dt)
@@ -460,8 +462,7 @@ class SeekNode(Node):
         if self._stamp_offset is None or abs(stamp + self._stamp_offset - now) > (
             self.config.measurement_timeout
         ):
-            if self._stamp_offset is not None and now - self._last_stamp_warn >= WARN_EVERY:
-                self._last_stamp_warn = now
+            if self._stamp_offset is not None and self._due("stamps"):
                 self._note(
                     f"reading stamps jumped by {stamp + self._stamp_offset - now:+.3f} s against "
                     "their arrival: timed by arrival from here"
@@ -526,9 +527,12 @@ class SeekNode(Node):
         last, self._last_raw = self._last_raw, rt
         if last is not None and 0.0 < rt - last <= 1.5 * self.dt:
             self._raw_intervals.append(rt - last)
-        if len(self._raw_intervals) < 3:
-            return self.dt
-        return statistics.median(self._raw_intervals)
+            self._n_raw += 1
+            # (the median at the third interval, then every tenth: it is on the path from
+            # reading to Twist, and a sensor's period does not change by the reading)
+            if self._n_raw == 3 or self._n_raw % 10 == 0:
+                self._period = statistics.median(self._raw_intervals)
+        return self._period
 
     def _check_interval(self, rt: float, decimating: bool = False) -> None:
         last, self._last_rt = self._last_rt, rt
@@ -538,12 +542,10 @@ class SeekNode(Node):
         if gap > 1.5 * self.dt:
             return  # missing readings, not jitter
         self._intervals.append(gap)
-        now = self._now()
         # (a faster sensor's steps lie a sample apart to within its period: not jitter)
         if not decimating and abs(gap - self.dt) > self.config.jitter_tolerance * self.dt:
             self.jitter_events += 1
-            if now - self._last_jitter_warn >= WARN_EVERY:
-                self._last_jitter_warn = now
+            if self._due("jitter"):
                 self._note(
                     f"readings {gap * 1e3:.1f} ms apart against a sample time of "
                     f"{self.dt * 1e3:g} ms (jitter beyond {self.config.jitter_tolerance:.0%}; "
@@ -660,8 +662,7 @@ class SeekNode(Node):
         if self._last_tick is not None and now - self._last_tick > 1.5 * self.dt:
             # the executor fell behind (an overloaded computer): samples were skipped
             self.late_ticks += 1
-            if now - self._last_late_warn >= WARN_EVERY:
-                self._last_late_warn = now
+            if self._due("late ticks"):
                 self._note(
                     f"tick {now - self._last_tick:.3f} s after the last one (sample "
                     f"time {self.dt:g} s): the node is falling behind; "
@@ -799,9 +800,7 @@ class SeekNode(Node):
         v2, w2, hit = self.fence.command(x, y, self._heading, v, omega, self.dt)
         if hit:
             self.fence_replaced += 1
-            now = self._now()
-            if now - self._last_fence_warn >= WARN_EVERY:  # not once per sample
-                self._last_fence_warn = now
+            if self._due("fence"):  # not once per sample
                 self._note(
                     f"fence: a command that would leave the workspace was "
                     f"{'stopped' if self.fence.action == 'stop' else 'turned back inside'} "
@@ -871,8 +870,10 @@ class SeekNode(Node):
         self._record(self.state_topic, "std_msgs/msg/Float64MultiArray", msg)
 
     # -- live views ----------
-    def status(self) -> tuple[str, str]:
-        """``(level, message)``: ok/warn/error and what the node is doing, and why."""
+    def status(self, sig: dict[str, float] | None = None) -> tuple[str, str]:
+        """``(level, message)``: ok/warn/error and what the node is doing, and why (``sig``:
+        the design's signals, if already read).
+        """
         if self._safety is not None:
             return "warn", f"safety stop: {self._safety}"
         if self._watchdog_tripped:
@@ -881,7 +882,7 @@ class SeekNode(Node):
             return "ok", "disabled (~/enable to seek)"
         if self._t_start is None:
             return "ok", "waiting for the first reading"
-        sig = self.controller.signals
+        sig = self.controller.signals if sig is None else sig
         rearms = int(sig.get("rearms", 0))
         if self._diag_last is not None and rearms > self._diag_last[2]:
             return "ok", f"re-armed: seeking again ({rearms} re-arms so far)"
@@ -889,10 +890,10 @@ class SeekNode(Node):
             return "ok", "stopped at the source (the evidence says so)"
         return "ok", "seeking"
 
-    def diagnostic_values(self) -> dict[str, Any]:
+    def diagnostic_values(self, sig: dict[str, float] | None = None) -> dict[str, Any]:
         """The numbers ``/diagnostics`` reports."""
         wall = time.monotonic()
-        rearms = int(self.controller.signals.get("rearms", 0))
+        rearms = int((self.controller.signals if sig is None else sig).get("rearms", 0))
         rate = math.nan
         if self._diag_last is not None and wall > self._diag_last[0]:
             rate = (self.readings - self._diag_last[1]) / (wall - self._diag_last[0])
@@ -917,8 +918,9 @@ class SeekNode(Node):
         }
 
     def _publish_diagnostics(self) -> None:
-        level, message = self.status()
-        values = self.diagnostic_values()
+        sig = self.controller.signals  # (read once for both)
+        level, message = self.status(sig)
+        values = self.diagnostic_values(sig)
         self._diag_last = (time.monotonic(), self.readings, int(values["rearms"]))
         msg = views.diagnostics(
             f"{self.get_name()}: source seeking",
@@ -943,7 +945,7 @@ class SeekNode(Node):
             gradient=gradient,
             amplitude=sig.get("a"),
             fence=fence,
-            state=self.status()[1].split(":")[0],
+            state=self.status(sig)[1].split(":")[0],
         )
         self._markers_pub.publish(markers)
         self._record(self._markers_pub.topic_name, "visualization_msgs/msg/MarkerArray", markers)
@@ -951,6 +953,16 @@ class SeekNode(Node):
             path = views.path_message(self.trail, self._frame, stamp)
             self._path_pub.publish(path)
             self._record(self._path_pub.topic_name, "nav_msgs/msg/Path", path)
+
+    def _due(self, kind: str) -> bool:
+        """Whether a warning of ``kind`` is due (none in the last ``WARN_EVERY`` s); if so, it
+        counts as given now. Repeated conditions warn once, then as reminders, not per sample.
+        """
+        now = self._now()
+        if now - self._warned.get(kind, -math.inf) < WARN_EVERY:
+            return False
+        self._warned[kind] = now
+        return True
 
     def _note(self, text: str, warn: bool = True) -> None:
         if warn:  # (rclpy wants one severity per call site)

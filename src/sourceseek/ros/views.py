@@ -93,27 +93,24 @@ def markers(
     state: str,
 ) -> MarkerArray:
     """Every marker (see the module docstring); one without data is deleted."""
-    out = MarkerArray()
-    path = _marker("path", Marker.LINE_STRIP, frame, stamp)
-    path.scale.x = 0.01
-    _color(path, 0.2, 0.5, 1.0)
-    path.points = [Point(x=x, y=y) for x, y, _ in trail.points]
-    out.markers.append(path if len(path.points) >= 2 else _deleted("path", frame, stamp))
+    shown: dict[str, Marker | None] = dict.fromkeys(MARKER_IDS)
+    if len(trail.points) >= 2:
+        path = shown["path"] = _marker("path", Marker.LINE_STRIP, frame, stamp)
+        path.scale.x = 0.01
+        _color(path, 0.2, 0.5, 1.0)
+        path.points = [Point(x=x, y=y) for x, y, _ in trail.points]
     if position is not None and gradient is not None and all(map(math.isfinite, gradient)):
         gx, gy = gradient
         norm = math.hypot(gx, gy)
-        arrow = _marker("gradient", Marker.ARROW, frame, stamp)
+        arrow = shown["gradient"] = _marker("gradient", Marker.ARROW, frame, stamp)
         length = ARROW_MAX * math.tanh(norm)  # longer for a stronger estimate, bounded
         ux, uy = (gx / norm, gy / norm) if norm > 0 else (0.0, 0.0)
         x, y = position
         arrow.points = [Point(x=x, y=y), Point(x=x + length * ux, y=y + length * uy)]
         arrow.scale.x, arrow.scale.y, arrow.scale.z = 0.015, 0.04, 0.05
         _color(arrow, 1.0, 0.4, 0.0)
-        out.markers.append(arrow)
-    else:
-        out.markers.append(_deleted("gradient", frame, stamp))
     if position is not None and amplitude is not None and math.isfinite(amplitude):
-        ring = _marker("dither", Marker.LINE_STRIP, frame, stamp)
+        ring = shown["dither"] = _marker("dither", Marker.LINE_STRIP, frame, stamp)
         x, y = position
         r = max(0.0, amplitude)
         ring.points = [
@@ -122,26 +119,19 @@ def markers(
         ]
         ring.scale.x = 0.008
         _color(ring, 0.1, 0.8, 0.3)
-        out.markers.append(ring)
-    else:
-        out.markers.append(_deleted("dither", frame, stamp))
     if fence is not None:
-        wall = _marker("fence", Marker.LINE_STRIP, frame, stamp)
+        wall = shown["fence"] = _marker("fence", Marker.LINE_STRIP, frame, stamp)
         wall.points = [Point(x=float(x), y=float(y)) for x, y in [*fence, fence[0]]]
         wall.scale.x = 0.02
         _color(wall, 0.9, 0.1, 0.1)
-        out.markers.append(wall)
-    else:
-        out.markers.append(_deleted("fence", frame, stamp))
     if position is not None:
-        text = _marker("state", Marker.TEXT_VIEW_FACING, frame, stamp)
+        text = shown["state"] = _marker("state", Marker.TEXT_VIEW_FACING, frame, stamp)
         text.pose.position.x, text.pose.position.y, text.pose.position.z = (*position, 0.3)
         text.scale.z = 0.08
         text.text = state
         _color(text, 1.0, 1.0, 1.0)
-        out.markers.append(text)
-    else:
-        out.markers.append(_deleted("state", frame, stamp))
+    out = MarkerArray()
+    out.markers = [m if m is not None else _deleted(k, frame, stamp) for k, m in shown.items()]
     return out
 
 
