@@ -363,16 +363,16 @@ class SeekNode(Node):
         """A stamped message with the stamp of the last one on its topic (a re-send after a
         suspected loss) carries nothing new; it must not pass for the next sample's data.
         """
-        header = getattr(msg, "header", None)
-        if header is None:
+        ns = self._stamp_ns(msg)
+        if ns is None:
             return False
-        ns = header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
-        if ns != 0 and self._last_stamp.get(key) == ns:
+        if self._last_stamp.get(key) == ns:
             return True
         self._last_stamp[key] = ns
         return False
 
     def _stamp_ns(self, msg: Any) -> int | None:
+        """A message's header stamp (ns), or None without a header or with an unset stamp."""
         header = getattr(msg, "header", None)
         if header is None:
             return None
