@@ -49,6 +49,57 @@ def kappa_section() -> list[str]:
     return out
 
 
+SCENARIOS = ("tb3-light", "tb3-light-anywhere", "paper-sim-noisy")
+
+
+def scenario_section() -> list[str]:
+    """``robust`` beside ``gekf`` and ``durr`` on the named scenarios the suites leave out: the
+    paper's light with the Burger (one start), the same robot started anywhere, and the paper's
+    noisy simulation (its residual oscillation, last 10 % of the run, is the paper's figure).
+    """
+    import numpy as np
+
+    from sourceseek.batch import make_specs, run_batch
+    from sourceseek.benchmark import family_stats
+    from sourceseek.scenario import load_scenario
+
+    out = [
+        "## Named scenarios",
+        "",
+        f"`robust` beside `gekf` and `durr` on scenarios outside the suites, {RUNS} seeds "
+        "each (`sourceseek compare SCENARIO -c robust -c gekf -c durr --runs 100`). gekf and "
+        "durr run with each scenario's own parameters (found by hand for `tb3-light`); robust "
+        "with its defaults. Residual: the largest distance over the last 10 % of the run, "
+        "median over the runs.",
+        "",
+        "| scenario | design | reach | stop | false stop | time to source (s) "
+        "| time / bound | residual (m) | final distance (m) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    designs = ["robust", "gekf", "durr"]
+    for name in SCENARIOS:
+        sc = load_scenario(name)
+        t0 = time.perf_counter()
+        res = run_batch(sc, make_specs(designs, range(RUNS)))
+        wall = time.perf_counter() - t0
+        for d in designs:
+            rs = [r for r in res if r.controller == d]
+            st = family_stats(name, d, rs, sc.metric_radius)
+            resid = float(np.median([r.metrics.residual_oscillation_m for r in rs]))
+            print(
+                f"  {name:<18} {d:<7} reach {st.reach_rate:4.0%}  stop {st.stop_rate:4.0%}  "
+                f"time {_f(st.median_time_to_source_s, '.1f'):>6} s  residual {resid:.3f} m"
+            )
+            out.append(
+                f"| {name} | {d} | {st.reach_rate:.0%} | {st.stop_rate:.0%} "
+                f"| {st.false_stop_rate:.0%} | {_f(st.median_time_to_source_s, '.1f')} "
+                f"| {_f(st.median_time_ratio, '.1f')} | {resid:.3f} "
+                f"| {st.median_final_distance_m:.3f} |"
+            )
+        print(f"  {name}: {len(res)} runs in {wall:.1f} s")
+    return out
+
+
 def main() -> None:
     lines = [
         "# Benchmark suites",
@@ -100,7 +151,7 @@ def main() -> None:
         ]
     print(f"all suites: {total:.1f} s")
     lines.append(f"All suites: {total:.1f} s wall on the machine that wrote this page.")
-    lines += ["", *kappa_section()]
+    lines += ["", *scenario_section(), "", *kappa_section()]
     DOC.write_text("\n".join(lines) + "\n")
     print(f"written: {DOC}")
 

@@ -9,7 +9,12 @@ along the robot's own motion, and changes what the estimate is used for:
   fitted by forgetting least squares over the dead-reckoned path
   (:mod:`sourceseek.estimators.local_quadratic`). Its residual variance is the noise level, so
   every decision below is a statistic (a t-value, a confidence radius) that does not change when
-  the reading is scaled or offset.
+  the reading is scaled or offset. Two such fits run side by side, over ``memory_length`` of
+  path and over a quarter of it; the long one is used unless its residual is well above the
+  sensor's noise (measured apart from any model) and the local one's is lower. Far from the
+  source the long memory averages the noise out of a weak gradient; near a peak narrower than
+  the memory (a light hung low) a quadratic fits only locally, and the local fit finds the
+  peak without first forgetting the flanks it climbed.
 * **Steering**: the estimate steers speed and heading. Without a significant gradient
   (``t < confidence``) the robot explores on loops of radius ``explore_radius``; with one it
   drives along it at a speed that grows with the t-value, weaving ``+-weave_amplitude`` about
@@ -141,7 +146,11 @@ class RobustParams(ParamsModel):
         json_schema_extra={"tune": tune_range(5.0, 60.0, log=True)},
     )
     memory_length: float = Field(
-        1.0, gt=0, le=100.0, description="[ell] readings fade with the distance travelled since, m"
+        1.0,
+        gt=0,
+        le=100.0,
+        description="[ell] readings fade with the distance travelled since, m "
+        "(in the local fit, with four times that distance)",
     )
     confidence: float = Field(
         1.58,
@@ -313,6 +322,7 @@ STATE = (
     "target_distance",
     "newton_path",
     "curvature_t",
+    "active_fit",
 )
 (
     _,
@@ -359,9 +369,11 @@ STATE = (
     S_TDIST,
     S_NPATH,
     S_HT,
+    S_ACTIVE,
 ) = range(len(STATE))
-S_LQ = len(STATE)
-S_WORK = S_LQ + LQ_SIZE
+S_LQ = len(STATE)  # the fit over memory_length
+S_LQ_LOCAL = S_LQ + LQ_SIZE  # the same fit over LOCAL_MEMORY of it
+S_WORK = S_LQ_LOCAL + LQ_SIZE
 N_STATE = S_WORK + 72
 SIGNALS = (
     "measurement",
@@ -384,6 +396,7 @@ SIGNALS = (
     "best_level",
     "noise",
     "curvature_t",
+    "local_fit",
 )
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
@@ -394,8 +407,8 @@ PRIOR_LOADING = 1e-6
 # seeking are rounding, not a moved source
 REARM_RESOLUTION = 1e-4
 NOISE_TIME = 20.0  # s, the window of the model-free noise estimate
-MISFIT_RATIO = 2.0  # fit residual / sensor noise above which readings fade faster
-MISFIT_MEMORY = 3.0  # s of readings (and at least 30) kept, at least, while they do
+MISFIT_RATIO = 2.0  # fit residual / sensor noise above which the long fit misfits
+LOCAL_MEMORY = 0.25  # the local fit's memory length, as a fraction of memory_length
 
 
 @kernel
@@ -421,6 +434,7 @@ def _init(p, s, xc, t0, heading0):
     s[S_NOISE] = np.nan
     s[S_HEADING] = heading0
     s[S_PREV_T] = t0
+    s[S_ACTIVE] = S_LQ
     xc[:] = 0.0
 
 
@@ -447,15 +461,17 @@ def _take_reading(p, s, yr):
     outliers in a row are taken (the field changed, not the sensor).
     """
     sig = max(s[S_SIGMA], s[S_NOISE])
+    o = int(s[S_ACTIVE])
     if s[S_FIT] > 0.0 and sig == sig:
-        pred = s[S_LQ + LQ_THETA]
-        sd = sig * math.sqrt(1.0 + max(s[S_LQ + LQ_COV], 0.0))
+        pred = s[o + LQ_THETA]
+        sd = sig * math.sqrt(1.0 + max(s[o + LQ_COV], 0.0))
         if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < 3.0:
             s[S_ORUN] += 1.0
             s[S_OUTLIERS] += 1.0
             return
     s[S_ORUN] = 0.0
     lq_add(s, S_LQ, yr)
+    lq_add(s, S_LQ_LOCAL, yr)
     s[S_YMIN] = min(s[S_YMIN], yr)
     s[S_YMAX] = max(s[S_YMAX], yr)
 
@@ -480,12 +496,22 @@ def _evidence(p, s):
     """Fit the model; set sigma, the gradient's t-value, the largest curvature and the Newton
     step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``.
     """
-    o = S_LQ
     work = s[S_WORK : S_WORK + 72]
     s[S_FIT] = 0.0
-    if s[o + LQ_N] < 2.0 * N_LQ or not solve(s, o, PRIOR_LOADING, work):
+    # the long fit, unless it misfits (residual well above the sensor's noise) where the
+    # local one does not: near a peak narrower than the memory, a quadratic fits only locally
+    o = S_LQ
+    ok = s[o + LQ_N] >= 2.0 * N_LQ and solve(s, o, PRIOR_LOADING, work)
+    var = residual_variance(s, o) if ok else math.nan
+    ol = S_LQ_LOCAL
+    if not var <= (MISFIT_RATIO * s[S_NOISE]) ** 2:
+        if s[ol + LQ_N] >= 2.0 * N_LQ and solve(s, ol, PRIOR_LOADING, work):
+            varl = residual_variance(s, ol)
+            if varl == varl and not varl >= var:
+                o, ok, var = ol, True, varl
+    s[S_ACTIVE] = o
+    if not ok:
         return False, 0.0, 0.0, False, 0.0, 0.0
-    var = residual_variance(s, o)
     floor = 1e-9 * max(s[S_YMAX] - s[S_YMIN], 1e-300)  # a noise-free field
     if not var == var:
         return False, 0.0, 0.0, False, 0.0, 0.0
@@ -574,7 +600,7 @@ def _stop(p, s, t):
     s[S_YSTOP] = s[S_LEVEL]
     s[S_EMA] = s[S_LEVEL]
     s[S_STOP_SIGMA] = s[S_SIGMA]
-    s[S_YSTOP_SD] = s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
+    s[S_YSTOP_SD] = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
     s[S_MODE] = MODE_STOPPED
     return True
 
@@ -594,17 +620,18 @@ def _sample(p, s, xc, t, y, heading, held):
         # readings fade with age, and with the distance travelled unless the robot is circling
         # a peak (there the readings all lie within the orbit, local however long the path)
         # (circling a peak, the memory in time lengthens too: a flat, noisy peak needs minutes of
-        # readings to be located, and a source that moves shows as misfit, which fades them)
+        # readings to be located, and a source that moves shows as misfit, where the local fit
+        # takes over)
         circling = s[S_MODE] == MODE_NEWTON
-        travel = 0.0 if circling else math.hypot(dx, dy) / p[P_ELL]
+        step = math.hypot(dx, dy)
+        travel = 0.0 if circling else step / p[P_ELL]
         tau = p[P_TAU] * (CIRCLING_MEMORY if circling else 1.0)
         forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
-        # readings the quadratic cannot explain (misfit well above the sensor's own noise)
-        # fade faster, down to a memory of about MISFIT_MEMORY readings
-        keep = max(30.0, MISFIT_MEMORY / p[P_DT])
-        if s[S_SIGMA] > MISFIT_RATIO * s[S_NOISE] and s[S_LQ + LQ_N] > keep:
-            forget *= 1.0 - 1.0 / keep
         lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + 72])
+        # the local fit forgets by distance even while circling: its readings stay within
+        # LOCAL_MEMORY of the long fit's memory length around the sensor
+        local = math.exp(-(t - s[S_PREV_T]) / tau - step / (LOCAL_MEMORY * p[P_ELL]))
+        lq_move(s, S_LQ_LOCAL, dx, dy, local, s[S_WORK : S_WORK + 72])
         s[S_PX] += dx
         s[S_PY] += dy
         if s[S_MODE] == MODE_NEWTON:  # the path travelled while approaching and circling
@@ -637,6 +664,7 @@ def _sample(p, s, xc, t, y, heading, held):
             s[S_STOPPED] = 0.0
             s[S_REARMS] += 1.0
             lq_reset(s, S_LQ)
+            lq_reset(s, S_LQ_LOCAL)
             s[S_YREF] = y
             s[S_YMIN], s[S_YMAX] = 0.0, 0.0
             s[S_BEST] = -np.inf
@@ -687,7 +715,7 @@ def _sample(p, s, xc, t, y, heading, held):
             # the evidence to stop: the peak is located within stop_radius with 95 %
             # confidence, and the level it predicts there, f + g.N / 2, is as high as the best
             # smoothed reading seen (within the noise): the reading can no longer improve
-            lev_sd = s[S_SIGMA] * math.sqrt(max(s[S_LQ + LQ_COV], 0.0))
+            lev_sd = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
             peak = s[S_LEVEL] + 0.5 * (gx * nx + gy * ny)
             # (and the readings go all round it: at least one orbit's length travelled, so that
             # no fit of a short arc, however exact, can stop the robot)
@@ -710,7 +738,8 @@ def _sample(p, s, xc, t, y, heading, held):
             speed = cruise * min(1.0, s[S_TVAL] / (1.2 * p[P_CONF]))
             # the curvature along the gradient, if negative, says where the reading peaks on
             # this line (|g| / |k|): slow down before it rather than overshoot at cruise speed
-            th = s[S_LQ + LQ_THETA : S_LQ + LQ_THETA + N_LQ]
+            oa = int(s[S_ACTIVE])
+            th = s[oa + LQ_THETA : oa + LQ_THETA + N_LQ]
             gn = math.hypot(gx, gy)
             ux, uy = gx / gn, gy / gn
             k = th[3] * ux * ux + 2.0 * th[4] * ux * uy + th[5] * uy * uy
@@ -773,6 +802,7 @@ def _log(p, s, xc, row):
     row[17] = s[S_BEST]
     row[18] = s[S_NOISE]
     row[19] = s[S_HT]
+    row[20] = 1.0 if s[S_ACTIVE] == S_LQ_LOCAL else 0.0
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0, len(SIGNALS))
@@ -786,7 +816,8 @@ class Robust(Controller):
     gradient (``grad_x``, ``grad_y``) and its ``t_value``, the largest curvature
     ``hess_max``, the Newton distance to the estimated peak and its spread, the ``mode``
     (0 explore, 1 gradient, 2 approach, 3 stopped), stop flag and time, dropouts, skipped
-    outliers, re-arms and the dead-reckoned sensor position.
+    outliers, re-arms, the dead-reckoned sensor position, and ``local_fit`` (1 while the local
+    fit is in use).
     """
 
     name = "robust"
