@@ -156,6 +156,20 @@ def test_reaches_and_stops_on_tb3_light():
     r = sc.simulate(sc.make_controller("robust"), seed=0)
     assert r.metrics.reached and r.metrics.stopped
     assert r.metrics.final_distance_m < 0.1
+    # 0.83 m at 0.22 m/s is 3.8 s in a straight line; with the long fit alone it took 25 s
+    assert r.metrics.time_to_source_s < 20.0
+
+
+def test_the_local_fit_takes_over_near_a_light_narrower_than_the_memory():
+    # the light hangs 0.4 m up: a quadratic fits its peak over about 0.2 m, not over the 1 m
+    # the long fit remembers, so near the light the local fit is in use, far from it the long
+    sc = load_scenario("tb3-light")
+    r = sc.simulate(sc.make_controller("robust"), seed=0)
+    moving = r["v"] != 0.0
+    near, far = moving & (r.distance < 0.15), moving & (r.distance > 0.4)
+    assert near.any() and far.any()
+    assert r["local_fit"][near].mean() > 0.6
+    assert r["local_fit"][far].mean() < 0.3
 
 
 def test_rearms_when_the_light_moves():
