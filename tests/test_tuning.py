@@ -1,8 +1,10 @@
 """The tuner: declared search ranges, the loss, studies that resume, and what bad input gets."""
 
+import contextlib
 import json
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
@@ -165,10 +167,22 @@ def test_a_study_in_storage_continues(tmp_path):
         tune(target, "durr", trials=6, **{**kw, "runs_per_trial": 3})
 
 
-def test_ctrl_c_then_restart_continues_from_the_last_trial(tmp_path):
-    db = tmp_path / "study.db"
-    url = f"sqlite:///{db}"
-    cmd = [
+def _finished_trials(db):
+    """Finished trials in a study file, read only: opening it through optuna while the tuner
+    creates it would race the tuner's schema creation.
+    """
+    if not db.exists():
+        return 0
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True)) as con:
+            q = "SELECT COUNT(*) FROM trials WHERE state IN ('COMPLETE', 'PRUNED', 'FAIL')"
+            return con.execute(q).fetchone()[0]
+    except sqlite3.Error:  # the tables are not there yet
+        return 0
+
+
+def _tune_command(url, out, *extra):
+    return [
         sys.executable,
         "-m",
         "sourceseek.cli",
@@ -186,8 +200,35 @@ def test_ctrl_c_then_restart_continues_from_the_last_trial(tmp_path):
         "--sampler",
         "random",
         "--out",
-        str(tmp_path / "out"),
+        str(out),
+        *extra,
     ]
+
+
+def test_two_processes_share_one_new_study(tmp_path):
+    # both start on a storage that does not exist yet: they race to create its tables
+    url = f"sqlite:///{tmp_path / 'shared.db'}"
+    procs = [
+        subprocess.Popen(
+            _tune_command(url, tmp_path / f"out{i}", "--trials", "4"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        for i in range(2)
+    ]
+    for p in procs:
+        _, err = p.communicate(timeout=180)
+        assert p.returncode == 0, err.decode()
+    st = optuna.load_study(study_name="s", storage=url)
+    finished = [t for t in st.trials if t.state.is_finished()]
+    assert len(finished) >= 4  # each stops at 4 finished trials, counting the other's
+    assert len({t.number for t in finished}) == len(finished)
+
+
+def test_ctrl_c_then_restart_continues_from_the_last_trial(tmp_path):
+    db = tmp_path / "study.db"
+    url = f"sqlite:///{db}"
+    cmd = _tune_command(url, tmp_path / "out")
     proc = subprocess.Popen(
         [*cmd, "--trials", "400"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )
@@ -195,12 +236,7 @@ def test_ctrl_c_then_restart_continues_from_the_last_trial(tmp_path):
     done = 0
     while time.monotonic() < deadline and done < 3:
         time.sleep(0.5)
-        if db.exists():
-            try:
-                st = optuna.load_study(study_name="s", storage=url)
-                done = len([t for t in st.trials if t.state.is_finished()])
-            except Exception:
-                pass
+        done = _finished_trials(db)
     assert done >= 3, proc.communicate()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)

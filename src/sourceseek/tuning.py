@@ -18,6 +18,7 @@ PostgreSQL URL does the same on a cluster.
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -34,6 +35,7 @@ from .scoring import OBJECTIVES, Score, Target, run_params, scalar, score
 SAMPLERS = ("tpe", "cmaes", "random")
 INVALID_LOSS = 10.0  # a parameter set the design refuses: worse than any that runs
 FRESH_SEEDS = 1_000_000  # validation seeds start here, far from the tuning seeds 0..M-1
+STORAGE_ATTEMPTS, STORAGE_RETRY_S = 4, 0.25  # opening a storage: 1 s of retries at most
 
 
 @dataclass(frozen=True)
@@ -200,21 +202,28 @@ def open_study(
         raise SourceseekError(f"--sampler {sampler!r}: one of {', '.join(SAMPLERS)}")
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    try:
-        study = optuna.create_study(
-            study_name=study_name,
-            storage=storage,
-            sampler=smp,
-            pruner=pruner,
-            direction="minimize",
-            load_if_exists=True,
-        )
-    except Exception as exc:  # sqlalchemy's and optuna's errors: a URL that cannot be opened
-        raise SourceseekError(
-            f"cannot open the study storage {storage!r}: {type(exc).__name__}: "
-            f"{str(exc).splitlines()[0] if str(exc) else ''} (expected sqlite:///FILE in a "
-            "writable folder, or a database URL optuna can open)"
-        ) from None
+    for attempt in range(STORAGE_ATTEMPTS):
+        try:
+            study = optuna.create_study(
+                study_name=study_name,
+                storage=storage,
+                sampler=smp,
+                pruner=pruner,
+                direction="minimize",
+                load_if_exists=True,
+            )
+            break
+        except Exception as exc:  # sqlalchemy's and optuna's errors
+            # processes that open a new storage at once race to create its tables: the loser
+            # sees the winner's half-made schema, and succeeds a moment later
+            if attempt + 1 < STORAGE_ATTEMPTS:
+                time.sleep(STORAGE_RETRY_S)
+                continue
+            raise SourceseekError(
+                f"cannot open the study storage {storage!r}: {type(exc).__name__}: "
+                f"{str(exc).splitlines()[0] if str(exc) else ''} (expected sqlite:///FILE in "
+                "a writable folder, or a database URL optuna can open)"
+            ) from None
     what = {
         "target": target.name,
         "design": design,
