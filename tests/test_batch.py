@@ -31,6 +31,8 @@ def test_batch_run_equals_single_run():
             NOISY.field.build(),
             NOISY.robot.build(),
             30.0,
+            clock=NOISY.clock,
+            plant_step=NOISY.plant_step,
             noise=NOISY.noise.build(),
             seed=spec.seed,
         )
@@ -56,6 +58,8 @@ def test_kept_signals_are_decimated_envelopes():
         NOISY.field.build(),
         NOISY.robot.build(),
         20.0,
+        clock=NOISY.clock,
+        plant_step=NOISY.plant_step,
         noise=NOISY.noise.build(),
         seed=0,
     )

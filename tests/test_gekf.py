@@ -87,11 +87,16 @@ def _true_output_change(field, p1, th1, t1, y_out1):
     return field.value((x2, y2)) - H * e2
 
 
+def _cs(theta):
+    """The heading as the measurement model takes it: its cosine and sine."""
+    return math.cos(theta), math.sin(theta)
+
+
 def _predicted(field, p1, th1, t1, y_out1, **options):
     ctrl = GekfEsc(objective_gain_exponent=0.0, **options)  # the law integrated above
     g = field.gradient(p1)
     xi = np.array([g[0], g[1], 0.0, 0.0, y_out1])
-    return _measurement_model(ctrl.p, xi, DT, t1, th1, A, 0.0, False, np.zeros(5))
+    return _measurement_model(ctrl.p, xi, DT, t1, *_cs(th1), A, 0.0, False, np.zeros(5))
 
 
 T1S = np.linspace(0.1, 0.2, 7)
@@ -142,7 +147,7 @@ def test_paper_parametrisation_is_the_same_model_when_consistent(paper_field):
     x2 = C_GAIN * A / 2 * g[1] * math.sin(th1) ** 2
     lit = GekfEsc(parametrisation="paper", objective_gain_exponent=0.0)
     hx_lit = _measurement_model(
-        lit.p, np.array([x1, x2, 0, 0, y_out1]), DT, t1, th1, A, 0.0, False, np.zeros(5)
+        lit.p, np.array([x1, x2, 0, 0, y_out1]), DT, t1, *_cs(th1), A, 0.0, False, np.zeros(5)
     )
     assert hx_lit == pytest.approx(_predicted(paper_field, p1, th1, t1, y_out1), rel=1e-12)
 
@@ -151,7 +156,7 @@ def test_jacobian_matches_finite_differences(paper_field):
     ctrl = GekfEsc()
     xi = np.array([-0.6, -1.2, 0.1, 0.2, 0.4])
     C = np.zeros(5)
-    args = (DT, 0.13, 0.7, A, 0.0, False)
+    args = (DT, 0.13, *_cs(0.7), A, 0.0, False)
     _measurement_model(ctrl.p, xi, *args, C)
     for i in range(5):
         e = np.zeros(5)

@@ -38,3 +38,23 @@ def test_amplitude_decays_no_slower_than_lambda_allows(paper_sim_runs):
     running = t < run.metrics.stop_time_s
     assert np.all(np.diff(a[running]) <= 1e-12)
     assert np.all(a[running] >= np.exp(-0.0105 * t[running]) - 1e-9)
+
+
+def test_the_plant_step_is_converged(paper_sim_runs):
+    """The scenario's 2.5 ms RK4 step gives the metrics of a 1 ms step: the same times to the
+    sample, the same distances to a micrometre.
+    """
+    from sourceseek.runs import run_scenario
+    from sourceseek.scenario import load_scenario
+
+    sc = load_scenario("paper-sim")
+    assert sc.plant_step == 0.0025
+    fine = run_scenario(sc.model_copy(update={"plant_step": 0.001}), log_every=1)
+    for r in fine:
+        a, b = paper_sim_runs[r.controller].metrics, r.metrics
+        for t_a, t_b in ((a.time_to_source_s, b.time_to_source_s), (a.stop_time_s, b.stop_time_s)):
+            assert (t_a is None) == (t_b is None)
+            assert t_a is None or abs(t_a - t_b) < 0.005
+        assert abs(a.final_distance_m - b.final_distance_m) < 1e-6
+        assert abs(a.residual_oscillation_m - b.residual_oscillation_m) < 1e-6
+        assert abs(a.path_length_m - b.path_length_m) < 1e-5 * b.path_length_m

@@ -5,6 +5,13 @@ the per-division zero checks of Python semantics (a division by
 zero gives inf/nan, which the kernels guard against explicitly); ``cache=True`` keeps compiled
 code across processes.
 
+``_nrt=False`` (numba's switch for its reference-counting runtime): a kernel never allocates;
+the arrays it is handed, and the views it takes of them, live in the caller's arrays, so
+counting references to them is pure cost. With the runtime on, every call to a kernel taking
+an array paid an atomic increment and decrement (a quarter of a 600 s paper-sim run went to
+them). The few compiled functions that allocate (the closed loop's wrappers, which make the
+state and log arrays) use ``alloc_kernel``.
+
 numba invalidates a cached function only when *its own* file changes, yet each design's cached
 closed loop has the shared loop and the kernels of other modules compiled into it. So the cache
 lives in a folder named after a hash of every source file of the package: any change to any of
@@ -17,6 +24,7 @@ import hashlib
 import os
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numba as nb
 
@@ -46,10 +54,16 @@ def _use_versioned_cache() -> None:
 
 _use_versioned_cache()
 
-kernel = nb.njit(cache=True, error_model="numpy", nogil=True)
-inline_kernel = nb.njit(cache=True, error_model="numpy", nogil=True, inline="always")
+# (a numba option its type stubs do not declare)
+_NO_REFCOUNTS: dict[str, Any] = {"_nrt": False}
+kernel = nb.njit(cache=True, error_model="numpy", nogil=True, **_NO_REFCOUNTS)
+inline_kernel = nb.njit(
+    cache=True, error_model="numpy", nogil=True, inline="always", **_NO_REFCOUNTS
+)
+alloc_kernel = nb.njit(cache=True, error_model="numpy", nogil=True)
 
 # The shared closed loop takes the design's kernels as arguments. It is inlined (at numba IR
 # level) into each design's wrapper in ``runners.py``: a real call would pass the kernels as
 # run-time pointers, which numba cannot cache, so every process would compile the loop again.
-loop_kernel = inline_kernel
+# (It allocates the state and the log: reference counting on.)
+loop_kernel = nb.njit(cache=True, error_model="numpy", nogil=True, inline="always")

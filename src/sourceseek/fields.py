@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from ._jit import inline_kernel, kernel
+from ._jit import alloc_kernel, inline_kernel, kernel
 from .errors import ParameterError
 
 # Primitive kinds understood by the compiled evaluator.
@@ -123,7 +123,7 @@ def field_value_kernel(spec: NDArray, x: float, y: float, t: float) -> float:
     return total
 
 
-@kernel
+@alloc_kernel
 def _field_values(spec: NDArray, xs: NDArray, ys: NDArray, t: float) -> NDArray:
     out = np.empty(xs.shape[0])
     for k in range(xs.shape[0]):

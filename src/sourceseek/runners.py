@@ -13,7 +13,7 @@ from typing import Any
 
 import numba as nb
 
-from ._jit import kernel
+from ._jit import alloc_kernel
 from .controllers import (
     Cochran,
     Controller,
@@ -36,7 +36,7 @@ c_sample, c_command = Cochran.kernels.sample, Cochran.kernels.command
 s_sample, s_command = Scheinker.kernels.sample, Scheinker.kernels.command
 
 
-@kernel
+@alloc_kernel
 def _run_gekf(n_state, n_log, cp, spec, start, cfg, noise, out):
     return closed_loop(
         g_init,
@@ -55,7 +55,7 @@ def _run_gekf(n_state, n_log, cp, spec, start, cfg, noise, out):
     )
 
 
-@kernel
+@alloc_kernel
 def _run_single_integrator(n_state, n_log, cp, spec, start, cfg, noise, out):
     return closed_loop(
         si_init,
@@ -74,7 +74,7 @@ def _run_single_integrator(n_state, n_log, cp, spec, start, cfg, noise, out):
     )
 
 
-@kernel
+@alloc_kernel
 def _run_robust(n_state, n_log, cp, spec, start, cfg, noise, out):
     return closed_loop(
         r_init,
@@ -93,7 +93,7 @@ def _run_robust(n_state, n_log, cp, spec, start, cfg, noise, out):
     )
 
 
-@kernel
+@alloc_kernel
 def _run_durr(n_state, n_log, cp, spec, start, cfg, noise, out):
     return closed_loop(
         init_hpf,
@@ -112,7 +112,7 @@ def _run_durr(n_state, n_log, cp, spec, start, cfg, noise, out):
     )
 
 
-@kernel
+@alloc_kernel
 def _run_cochran(n_state, n_log, cp, spec, start, cfg, noise, out):
     return closed_loop(
         init_hpf,
@@ -131,7 +131,7 @@ def _run_cochran(n_state, n_log, cp, spec, start, cfg, noise, out):
     )
 
 
-@kernel
+@alloc_kernel
 def _run_scheinker(n_state, n_log, cp, spec, start, cfg, noise, out):
     return closed_loop(
         init_hpf,

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from .._jit import kernel
+from .._jit import inline_kernel, kernel
 from .base import (
     Controller,
     ControllerKernels,
@@ -72,7 +72,7 @@ def _sample(p, s, xc, t, y, heading, held):
     sample_hpf(_law, p, s, xc, t, y, heading, held)
 
 
-@kernel
+@inline_kernel
 def _command(p, s, xc, t, y):
     return command_hpf(_law, p, s, xc, t, y)
 

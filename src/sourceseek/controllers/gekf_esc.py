@@ -172,6 +172,7 @@ PARAMS = (
     "rearm_threshold",
     "rearm_time_constant",
     "rearm_amplitude",
+    "dither_gain",
 )
 (
     P_W,
@@ -190,13 +191,13 @@ PARAMS = (
     P_REARM_TH,
     P_REARM_TAU,
     P_REARM_A,
+    P_K,
 ) = range(P_OWN, P_OWN + len(PARAMS))
 N_PARAMS = P_OWN + len(PARAMS)
 
 # -- state: the common slots and the filter's block (gekf_design.COMMON_STATE), then these -----
 STATE = (
     "J",
-    "prev_theta",
     "prev_a",
     "prev_v",
     "heading",
@@ -207,10 +208,11 @@ STATE = (
     "y_stop",
     "rearms",
     "y_max",
+    "prev_cos",
+    "prev_sin",
 )
 (
     S_J,
-    S_PREV_THETA,
     S_PREV_A,
     S_PREV_V,
     S_HEADING,
@@ -221,6 +223,8 @@ STATE = (
     S_YSTOP,
     S_REARMS,
     S_YMAX,
+    S_PREV_COS,
+    S_PREV_SIN,
 ) = range(S_OWN, S_OWN + len(STATE))
 N_STATE = S_OWN + len(STATE)
 
@@ -264,6 +268,7 @@ def _init(p, s, xc, t0, heading0):
     s[S_EMA] = np.nan
     s[S_YMAX] = np.nan
     s[S_HEADING] = heading0
+    s[S_PREV_COS] = 1.0  # (never read before a sample sets it)
     xc[X_A] = p[P_A0]
 
 
@@ -281,12 +286,13 @@ def _guarded(x, delta):
 
 
 @kernel
-def _lbs_entries(p, xi, theta, a):
-    """The paper's LBS entries x1 = (c a / 2) f_x cos^2, x2 = (c a / 2) f_y sin^2."""
+def _lbs_entries(p, xi, ct, st, a):
+    """The paper's LBS entries x1 = (c a / 2) f_x cos^2, x2 = (c a / 2) f_y sin^2, at the
+    heading whose cosine and sine are ``ct``, ``st``.
+    """
     if int(p[P_PARAM]) == 1:
         return xi[0], xi[1]
     k = 0.5 * _objective_gain(p, a) * a
-    ct, st = math.cos(theta), math.sin(theta)
     return k * xi[0] * ct * ct, k * xi[1] * st * st
 
 
@@ -304,8 +310,8 @@ def _gradient_estimate(p, xi, theta, a):
 
 
 @kernel
-def _j_value(p, xi, theta, a):
-    x1, x2 = _lbs_entries(p, xi, theta, a)
+def _j_value(p, xi, ct, st, a):
+    x1, x2 = _lbs_entries(p, xi, ct, st, a)
     mode = int(p[P_JMODE])
     if mode == 0:
         return math.sqrt(x1 * x1 + x2 * x2)
@@ -315,8 +321,10 @@ def _j_value(p, xi, theta, a):
 
 
 @kernel
-def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
-    """Predicted y_out(t2) and its Jacobian C (written in place) for one sample interval."""
+def _measurement_model(p, xi, dt, t1, ct, st, a1, v1, held, C):
+    """Predicted y_out(t2) and its Jacobian C (written in place) for one sample interval that
+    started at ``t1`` with heading ``(cos, sin) = (ct, st)``, amplitude ``a1`` and speed ``v1``.
+    """
     w, c, h = p[P_W], _objective_gain(p, a1), p[P_H]
     y1 = xi[4]
     drift = 1.0 - h * dt if int(p[P_DRIFT]) == 0 else 1.0
@@ -324,14 +332,13 @@ def _measurement_model(p, xi, dt, t1, theta1, a1, v1, held, C):
         phi = v1 * dt  # the displacement actually commanded (a known number)
         dphi = 0.0
     else:
-        K = 2.0 / math.sqrt(w) * math.sin(0.5 * w * dt)
+        K = p[P_K]
         tm = t1 + 0.5 * dt
         sf, sa = math.sin(w * tm), math.cos(w * tm)
         if int(p[P_PAIRING]) == 1:  # the paper's printed pairing
             sf, sa = sa, sf
         phi = c * y1 * K * sf + a1 * K * sa
         dphi = c * K * sf
-    ct, st = math.cos(theta1), math.sin(theta1)
     if int(p[P_PARAM]) == 0:
         dd0, dd1 = ct, st
     else:
@@ -396,7 +403,16 @@ def _sample(p, s, xc, t, y, heading, held):
     if predicted:  # then the update with this sample
         if valid:
             hx = _measurement_model(
-                p, xi, dt, s[S_PREV_T], s[S_PREV_THETA], s[S_PREV_A], s[S_PREV_V], held, C
+                p,
+                xi,
+                dt,
+                s[S_PREV_T],
+                s[S_PREV_COS],
+                s[S_PREV_SIN],
+                s[S_PREV_A],
+                s[S_PREV_V],
+                held,
+                C,
             )
             if int(p[P_INNOV]) == 0:
                 innov = yout - hx
@@ -410,7 +426,9 @@ def _sample(p, s, xc, t, y, heading, held):
             if var > 0.0:
                 s[S_INNOV] = innov
                 s[S_INNOV_VAR] = var
-    J = min(_j_value(p, xi, heading, a), p[P_AMAX])
+    # the heading's cosine and sine, once: J now, the measurement model at the next sample
+    ct, st = math.cos(heading), math.sin(heading)
+    J = min(_j_value(p, xi, ct, st, a), p[P_AMAX])
     s[S_J] = J
 
     # the smoothed measurement, watched for a departure while stopped
@@ -439,12 +457,12 @@ def _sample(p, s, xc, t, y, heading, held):
         xc[X_A] = a - dt * s[S_RATE] * (a - J)
 
     close_sample(s, t)
-    s[S_PREV_THETA] = heading
+    s[S_PREV_COS], s[S_PREV_SIN] = ct, st
     s[S_PREV_A] = a
     s[S_PREV_V] = s[S_V]
 
 
-@kernel
+@inline_kernel
 def _command(p, s, xc, t, y):
     # No branches here (this runs four times per fine step): the stop gate, the adaptation rate
     # and the turn rate are set once per sample by _sample.
@@ -452,7 +470,7 @@ def _command(p, s, xc, t, y):
     return s[S_GATE] * v, s[S_OMEGA]
 
 
-@kernel
+@inline_kernel
 def _deriv(p, s, xc, t, y):
     return hpf_rate(xc[X_E], y, p[P_H]), -s[S_RATE] * (xc[X_A] - s[S_J]), 0.0, 0.0
 
@@ -471,7 +489,8 @@ def _log(p, s, xc, row):
     row[8] = s[S_UPDATES]
     row[9] = s[S_REARMS]
     row[10] = s[S_INNOV]
-    x1, x2 = _lbs_entries(p, xi, s[S_HEADING], xc[X_A])
+    th = s[S_HEADING]
+    x1, x2 = _lbs_entries(p, xi, math.cos(th), math.sin(th), xc[X_A])
     row[11] = x1
     row[12] = x2
     row[13] = xi[2]
@@ -531,6 +550,9 @@ class GekfEsc(Controller):
         p[P_REARM_A] = params.rearm_amplitude or params.initial_amplitude
         p[P_GUARD] = params.singularity_guard
         p[P_AMIN] = params.amplitude_floor
+        # the dither's integral over one sample, 2 / sqrt(w) sin(w dt / 2) (a constant)
+        w, dt = params.dither_frequency, params.sample_time
+        p[P_K] = 2.0 / math.sqrt(w) * math.sin(0.5 * w * dt)
         return p
 
     @property

@@ -45,7 +45,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field
 
-from .._jit import kernel
+from .._jit import inline_kernel, kernel
 from ..estimators.local_quadratic import (
     LQ_COV,
     LQ_N,
@@ -769,13 +769,13 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_PREV_T] = t
 
 
-@kernel
+@inline_kernel
 def _command(p, s, xc, t, y):
     # a sampled-data design: the continuous clock holds its command too
     return s[S_V], s[S_OMEGA]
 
 
-@kernel
+@inline_kernel
 def _deriv(p, s, xc, t, y):
     return 0.0, 0.0, 0.0, 0.0
 

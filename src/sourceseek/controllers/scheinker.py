@@ -23,7 +23,7 @@ import math
 import numpy as np
 from pydantic import Field
 
-from .._jit import kernel
+from .._jit import inline_kernel, kernel
 from .base import (
     Controller,
     ControllerKernels,
@@ -81,7 +81,7 @@ def _sample(p, s, xc, t, y, heading, held):
     sample_hpf(_law, p, s, xc, t, y, heading, held)
 
 
-@kernel
+@inline_kernel
 def _command(p, s, xc, t, y):
     return command_hpf(_law, p, s, xc, t, y)
 

@@ -30,7 +30,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field, field_validator
 
-from .._jit import kernel
+from .._jit import inline_kernel, kernel
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, PointCommand, tune_range
 from .gekf_design import (
     P_A0,
@@ -184,7 +184,7 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_PREV_UX], s[S_PREV_UY] = s[S_V], s[S_OMEGA]
 
 
-@kernel
+@inline_kernel
 def _command(p, s, xc, t, y):
     yh = y - p[P_H] * xc[X_E]
     g = s[S_GATE]
@@ -194,7 +194,7 @@ def _command(p, s, xc, t, y):
     )
 
 
-@kernel
+@inline_kernel
 def _deriv(p, s, xc, t, y):
     r = s[S_RATE]
     return (hpf_rate(xc[X_E], y, p[P_H]), -r * (xc[X_AX] - s[S_JX]), -r * (xc[X_AY] - s[S_JY]), 0.0)
