@@ -44,7 +44,7 @@ def measure(controllers: str, runs: int, cold: bool) -> dict:
 def main() -> None:
     print(
         f"compare paper-sim-noisy --runs 200 on {os.cpu_count()} cores "
-        "(600 s runs, 1 ms plant step, per-run metrics at full rate)"
+        "(600 s runs, the scenario's plant step, per-run metrics at full rate)"
     )
     for label, names, cold in (
         ("gekf + durr, cold (compile included)", "gekf,durr", True),

@@ -66,7 +66,7 @@ class CochranParams(HpfParams):
 P_V, P_W, P_A, P_C = range(P_LAW, P_LAW + 4)
 
 
-@kernel
+@inline_kernel
 def _law(p, t, y_hp):
     w = p[P_W]
     return p[P_V], p[P_A] * w * math.cos(w * t) + p[P_C] * y_hp * math.sin(w * t)

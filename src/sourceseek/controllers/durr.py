@@ -62,7 +62,7 @@ class DurrParams(HpfParams):
 P_W, P_C, P_A, P_OMEGA = range(P_LAW, P_LAW + 4)
 
 
-@kernel
+@inline_kernel
 def _law(p, t, y_hp):
     return esc_forward_speed(t, y_hp, p[P_A], p[P_W], p[P_C]), p[P_OMEGA]
 

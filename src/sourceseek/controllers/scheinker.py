@@ -71,7 +71,7 @@ class ScheinkerParams(HpfParams):
 P_W, P_VMAX, P_K, P_OMEGA = range(P_LAW, P_LAW + 4)
 
 
-@kernel
+@inline_kernel
 def _law(p, t, y_hp):
     return p[P_VMAX] * math.cos(p[P_W] * t - p[P_K] * y_hp), p[P_OMEGA]
 
