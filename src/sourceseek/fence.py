@@ -42,7 +42,8 @@ def inside(cfg, o, x, y):
     return c
 
 
-@inline_kernel
+# once a sample: a plain call, compiled once, not into every design's loop
+@kernel
 def fence_command(cfg, o, x, y, th, v, w, dt):
     """``(v, w, replaced)``: the command, or its replacement if it would leave the fence within
     ``dt`` (the block at ``cfg[o:]``; a disabled block passes every command).

@@ -145,7 +145,8 @@ def drive_command(
     return v, omega, lv, lw, lwh, tr
 
 
-@inline_kernel
+# once a sample: a plain call, compiled once, not into every design's loop
+@kernel
 def advance_held(
     x: float,
     y: float,

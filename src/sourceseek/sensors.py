@@ -79,7 +79,8 @@ def sensor_reading(raw: float, quant: float, lo: float, hi: float) -> float:
     return v
 
 
-@inline_kernel
+# once a sample: a plain call, compiled once, not into every design's loop
+@kernel
 def sense(
     spec: NDArray,
     x: float,
