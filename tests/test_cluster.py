@@ -142,7 +142,15 @@ def test_an_unreachable_scheduler_fails_fast():
     started = time.monotonic()
     with pytest.raises(SourceseekError, match="cannot reach the dask scheduler"):
         connect(f"tcp://127.0.0.1:{_free_port()}")
-    assert time.monotonic() - started < 8
+    assert time.monotonic() - started < 1  # nothing listens: refused at once, not retried
+    # a port that accepts and never answers: dask's own timeout
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen()
+        started = time.monotonic()
+        with pytest.raises(SourceseekError, match="within 3 s"):
+            connect(f"tcp://127.0.0.1:{silent.getsockname()[1]}")
+        assert time.monotonic() - started < 5
     res = runner.invoke(
         app, ["compare", "tb3-light", "--runs", "2", "--no-plot", "--scheduler", "nonsense"]
     )

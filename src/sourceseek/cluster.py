@@ -17,9 +17,11 @@ the map file at the same path.
 from __future__ import annotations
 
 import os
+import socket
 from collections.abc import Callable, Sequence
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
+from urllib.parse import urlsplit
 
 from .errors import SourceseekError
 from .metrics import Metrics
@@ -29,7 +31,7 @@ if TYPE_CHECKING:
     from .batch import RunSpec, RunSummary
     from .scenario import Scenario
 
-CONNECT_TIMEOUT = 5.0  # s: an unreachable scheduler is an error this soon
+CONNECT_TIMEOUT = 3.0  # s: a silent scheduler is an error this soon (the command within 5 s)
 TASKS_PER_THREAD = 4  # chunks per worker thread in a batch: load balance vs round trips
 MAX_CHUNK = 64  # runs per task at most
 ENV_VAR = "SOURCESEEK_SCHEDULER"
@@ -67,6 +69,7 @@ def connect(address: str, timeout: float = CONNECT_TIMEOUT) -> Any:
             f"(or drop --scheduler / unset {ENV_VAR} to run on this machine)"
         ) from None
     try:
+        _probe(address, timeout)
         client = Client(address, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         raise SourceseekError(
@@ -76,6 +79,27 @@ def connect(address: str, timeout: float = CONNECT_TIMEOUT) -> Any:
         ) from None
     _clients[address] = client
     return client
+
+
+def _probe(address: str, timeout: float) -> None:
+    """Check a ``tcp://`` address before dask's client does: a refused connection fails at
+    once (the client retries it until its timeout), and a port that accepts but stays silent
+    (not a scheduler) fails after ``timeout`` (the client would wait for its handshake for
+    ever). A scheduler speaks first on a new connection, so one byte peeked is the answer.
+    Other protocols are left to dask.
+    """
+    url = urlsplit(address)
+    if url.scheme != "tcp" or not url.hostname or not url.port:
+        return
+    with socket.create_connection((url.hostname, url.port), timeout=timeout) as sock:
+        try:
+            answered = sock.recv(1, socket.MSG_PEEK)
+        except TimeoutError:
+            raise TimeoutError(
+                "a connection is accepted there but nothing answers as a dask scheduler"
+            ) from None
+        if not answered:
+            raise ConnectionError("the connection is closed at once: not a dask scheduler")
 
 
 def close_all() -> None:

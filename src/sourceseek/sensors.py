@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._jit import inline_kernel, kernel
+from ._jit import kernel
 from .errors import ParameterError
 from .fields import field_value_kernel
 from .kernels import MAX_READING

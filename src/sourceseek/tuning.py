@@ -36,6 +36,8 @@ SAMPLERS = ("tpe", "cmaes", "random")
 INVALID_LOSS = 10.0  # a parameter set the design refuses: worse than any that runs
 FRESH_SEEDS = 1_000_000  # validation seeds start here, far from the tuning seeds 0..M-1
 STORAGE_ATTEMPTS, STORAGE_RETRY_S = 4, 0.25  # opening a storage: 1 s of retries at most
+# what the loser of a race to create a storage's tables is told (sqlite, via sqlalchemy)
+STORAGE_RACE = ("UNIQUE constraint failed", "already exists", "database is locked")
 
 
 @dataclass(frozen=True)
@@ -216,7 +218,7 @@ def open_study(
         except Exception as exc:  # sqlalchemy's and optuna's errors
             # processes that open a new storage at once race to create its tables: the loser
             # sees the winner's half-made schema, and succeeds a moment later
-            if attempt + 1 < STORAGE_ATTEMPTS:
+            if attempt + 1 < STORAGE_ATTEMPTS and any(m in str(exc) for m in STORAGE_RACE):
                 time.sleep(STORAGE_RETRY_S)
                 continue
             raise SourceseekError(
