@@ -9,6 +9,7 @@ parameters on 200 fresh seeds (gekf and durr, and robust beside them).
 from __future__ import annotations
 
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -112,12 +113,15 @@ def paper_sim_run() -> None:
     sc = load_scenario("paper-sim")
     for name in ("gekf", "durr"):
         run_batch(sc, make_specs([name], range(1)), workers=1, duration=1.0)
-        t0 = time.perf_counter()
-        for _ in range(5):
+        walls = []
+        for _ in range(7):
+            t0 = time.perf_counter()
             run_batch(sc, make_specs([name], range(1)), workers=1)
+            walls.append(time.perf_counter() - t0)
+        # the median: this machine's speed swings by half from one run to the next
         print(
-            f"  paper-sim, one 600 s run of {name}, metrics only: "
-            f"{(time.perf_counter() - t0) / 5 * 1e3:.0f} ms"
+            f"  paper-sim, one 600 s run of {name}, metrics only: median of 7 "
+            f"{statistics.median(walls) * 1e3:.0f} ms (fastest {min(walls) * 1e3:.0f} ms)"
         )
 
 
