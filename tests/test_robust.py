@@ -156,7 +156,7 @@ def test_reaches_and_stops_on_tb3_light():
     r = sc.simulate(sc.make_controller("robust"), seed=0)
     assert r.metrics.reached and r.metrics.stopped
     assert r.metrics.final_distance_m < 0.1
-    # 0.83 m at 0.22 m/s is 3.8 s in a straight line; with the long fit alone it took 25 s
+    # 0.83 m at 0.22 m/s is 3.8 s in a straight line; with the long fit alone it took 26.5 s
     assert r.metrics.time_to_source_s < 20.0
 
 
