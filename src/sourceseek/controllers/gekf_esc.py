@@ -77,7 +77,7 @@ from .gekf_design import (
     open_sample,
     pack_common,
 )
-from .unicycle_law import esc_forward_speed, hpf_rate
+from .unicycle_law import dither_weight, esc_forward_speed, hpf_rate
 
 
 class GekfEscParams(GekfDesignParams):
@@ -550,9 +550,8 @@ class GekfEsc(Controller):
         p[P_REARM_A] = params.rearm_amplitude or params.initial_amplitude
         p[P_GUARD] = params.singularity_guard
         p[P_AMIN] = params.amplitude_floor
-        # the dither's integral over one sample, 2 / sqrt(w) sin(w dt / 2) (a constant)
-        w, dt = params.dither_frequency, params.sample_time
-        p[P_K] = 2.0 / math.sqrt(w) * math.sin(0.5 * w * dt)
+        # a constant of the run: computed here once (the plain Python of the same kernel)
+        p[P_K] = dither_weight.py_func(params.dither_frequency, params.sample_time)
         return p
 
     @property

@@ -635,7 +635,7 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_PX] += dx
         s[S_PY] += dy
         if s[S_MODE] == MODE_NEWTON:  # the path travelled while approaching and circling
-            s[S_NPATH] += math.hypot(dx, dy)
+            s[S_NPATH] += step
     s[S_HEADING] = heading
     if valid:
         if s[S_READY] == 0.0:

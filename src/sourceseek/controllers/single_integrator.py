@@ -65,7 +65,7 @@ from .gekf_design import (
     open_sample,
     pack_common,
 )
-from .unicycle_law import esc_forward_speed, hpf_rate
+from .unicycle_law import dither_weight, esc_forward_speed, hpf_rate
 
 
 class SingleIntegratorParams(GekfDesignParams):
@@ -141,7 +141,7 @@ def _regressor(w, c, a, y1, t1, dt, u1, held):
     """One axis' displacement over the sample, and its derivative in y1."""
     if held:
         return u1 * dt, 0.0
-    K = 2.0 / math.sqrt(w) * math.sin(0.5 * w * dt)
+    K = dither_weight(w, dt)
     tm = t1 + 0.5 * dt
     return c * y1 * K * math.sin(w * tm) + a * K * math.cos(w * tm), c * K * math.sin(w * tm)
 

@@ -29,6 +29,14 @@ def esc_forward_speed(t: float, y_hp: float, a: float, w: float, c: float) -> fl
 
 
 @inline_kernel
+def dither_weight(w: float, dt: float) -> float:
+    """``K = 2 / sqrt(w) sin(w dt / 2)``: the dither's weight in the displacement over one
+    sample (the integral of ``sqrt(w) cos(w t)`` over the sample, about its middle).
+    """
+    return 2.0 / math.sqrt(w) * math.sin(0.5 * w * dt)
+
+
+@inline_kernel
 def hpf_rate(e: float, y: float, h: float) -> float:
     """``e' = -h e + y``: the high-pass filter's state derivative (its output is ``y - e h``)."""
     return -h * e + y
