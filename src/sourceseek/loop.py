@@ -14,7 +14,7 @@ import numpy as np
 
 from ._jit import inline_kernel, kernel, loop_kernel
 from .fence import FENCE_CONFIG, NO_FENCE, fence_command
-from .fields import field_value_kernel
+from .fields import field_value, field_value_kernel
 from .kernels import S_OMEGA, S_V, XC_SIZE
 from .robots import (
     PATH,
@@ -57,18 +57,12 @@ LOGGED = BASE_SIGNALS + WHEELED_SIGNALS
 N_BASE = len(LOGGED)
 
 
-@kernel
-def _field_at(spec, x, y, t):
-    """The field once per sample (not inlined: it is not on the fine-step hot path)."""
-    return field_value_kernel(spec, x, y, t)
-
-
 @inline_kernel
 def _sensor(spec, x, y, th, offset, t):
     """Field value at the sensor, mounted ``offset`` m ahead of the wheel axle's centre."""
-    if offset == 0.0:
-        return field_value_kernel(spec, x, y, t)
-    return field_value_kernel(spec, x + offset * math.cos(th), y + offset * math.sin(th), t)
+    if offset != 0.0:  # (one call site: the field's code is compiled in once)
+        x, y = x + offset * math.cos(th), y + offset * math.sin(th)
+    return field_value_kernel(spec, x, y, t)
 
 
 @kernel
@@ -129,7 +123,6 @@ def closed_loop(
     s_quant, s_min, s_max = cfg[sb + S_QUANT], cfg[sb + S_MIN], cfg[sb + S_MAX]
     delay, period, pos_std = int(cfg[sb + S_DELAY]), int(cfg[sb + S_PERIOD]), cfg[sb + S_POS_STD]
     ring = np.full(delay + 1, np.nan)  # readings waiting out the sensor's delay
-    n_read = 0
     s = np.zeros(n_state)
     xc_arr = np.zeros(XC_SIZE)
     init(cp, s, xc_arr, t0, start[THETA])
@@ -162,9 +155,8 @@ def closed_loop(
                 s_min,
                 s_max,
                 ring,
-                n_read,
+                k // period,  # readings so far (not a counter: its literal 0 would compile twice)
             )
-            n_read += 1
         else:
             meas = np.nan  # no new reading from a slower sensor: the controller predicts
         if meas == meas:
@@ -203,7 +195,7 @@ def closed_loop(
             out[r, 4] = path
             out[r, 5] = v
             out[r, 6] = w
-            out[r, 7] = _field_at(spec, x, y, t)
+            out[r, 7] = field_value(spec, x, y, t)
             out[r, 8] = v_cmd
             out[r, 9] = w_cmd
             out[r, 10] = n_lim_v
