@@ -9,8 +9,8 @@ code across processes.
 the arrays it is handed, and the views it takes of them, live in the caller's arrays, so
 counting references to them is pure cost. With the runtime on, every call to a kernel taking
 an array paid an atomic increment and decrement (a quarter of a 600 s paper-sim run went to
-them). The few compiled functions that allocate (the closed loop's wrappers, which make the
-state and log arrays) use ``alloc_kernel``.
+them). Even the closed loop is handed its work arrays; the one compiled function that
+allocates (a field's values on a grid, for figures) uses ``alloc_kernel``.
 
 numba invalidates a cached function only when *its own* file changes, yet each design's cached
 closed loop has the shared loop and the kernels of other modules compiled into it. So the cache
@@ -61,9 +61,3 @@ inline_kernel = nb.njit(
     cache=True, error_model="numpy", nogil=True, inline="always", **_NO_REFCOUNTS
 )
 alloc_kernel = nb.njit(cache=True, error_model="numpy", nogil=True)
-
-# The shared closed loop takes the design's kernels as arguments. It is inlined (at numba IR
-# level) into each design's wrapper in ``runners.py``: a real call would pass the kernels as
-# run-time pointers, which numba cannot cache, so every process would compile the loop again.
-# (It allocates the state and the log: reference counting on.)
-loop_kernel = nb.njit(cache=True, error_model="numpy", nogil=True, inline="always")

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ._jit import inline_kernel, kernel, loop_kernel
+from ._jit import inline_kernel, kernel
 from .fence import FENCE_CONFIG, NO_FENCE, fence_command
 from .fields import field_value, field_value_kernel
 from .kernels import S_OMEGA, S_V, XC_SIZE
@@ -101,9 +101,11 @@ C_FENCE = C_SENSOR + len(SENSOR_CONFIG)  # Fence.kernel_config(): fence.FENCE_CO
 N_CFG = C_FENCE + FENCE_CONFIG
 
 
-@loop_kernel
+# Inlined (at numba IR level) into each design's wrapper: a real call would pass the design's
+# kernels as run-time pointers, which numba cannot cache, so every process would compile it again.
+@inline_kernel
 def closed_loop(
-    init, sample, command, deriv, log, n_state, n_log, cp, spec, start, cfg, noise, out
+    init, sample, command, deriv, log, cp, spec, start, cfg, noise, out, s, xc_arr, ring, row
 ):
     """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
 
@@ -112,22 +114,19 @@ def closed_loop(
     plant reads the command as ``(vx, vy)``. The fine-step state lives in scalars and 4-tuples,
     not arrays, so that the compiler keeps it in registers: this loop is where a run spends its
     time. The robot's limits and lag and the sensor's processing act in the sampled clock only
-    (``sim.simulate`` refuses them in the continuous one).
+    (``sim.simulate`` refuses them in the continuous one). ``s, xc_arr, ring, row`` are the
+    work arrays of :func:`loop_work`: the loop allocates nothing.
     """
     t0, n_samples, dt, n_sub = cfg[C_T0], int(cfg[C_N]), cfg[C_DT], int(cfg[C_NSUB])
     continuous, log_every, holo = cfg[C_CONT] > 0.0, int(cfg[C_LOGEVERY]), cfg[C_HOLO] > 0.0
-    n_log = n_log if cfg[C_LOGCTRL] > 0.0 else 0  # batches keeping only metrics skip the log
+    n_log = row.shape[0] if cfg[C_LOGCTRL] > 0.0 else 0  # batches keeping only metrics skip it
     rb, sb = C_ROBOT, C_SENSOR
     offset, diff = cfg[rb + R_OFFSET], cfg[rb + R_DIFF] > 0.0
     tau, head_std, drift = cfg[rb + R_LAG], cfg[rb + R_HEAD_STD], cfg[rb + R_DRIFT]
     s_quant, s_min, s_max = cfg[sb + S_QUANT], cfg[sb + S_MIN], cfg[sb + S_MAX]
     delay, period, pos_std = int(cfg[sb + S_DELAY]), int(cfg[sb + S_PERIOD]), cfg[sb + S_POS_STD]
-    ring = np.full(delay + 1, np.nan)  # readings waiting out the sensor's delay
-    s = np.zeros(n_state)
-    xc_arr = np.zeros(XC_SIZE)
     init(cp, s, xc_arr, t0, start[THETA])
     x, y, th, path = start[X], start[Y], start[THETA], start[PATH]
-    row = np.zeros(n_log)
     h = dt / n_sub
     lag = math.exp(-h / tau) if tau > 0.0 else 0.0
     v_act, w_act = 0.0, 0.0  # the wheels' actual body speeds (first-order lag)
@@ -263,6 +262,15 @@ def closed_loop(
         for i in range(XC_SIZE):
             xc_arr[i] = xc[i]
     return r
+
+
+def loop_work(
+    n_state: int, n_log: int, delay: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The arrays :func:`closed_loop` works in: the design's discrete state, its continuous
+    state, the readings waiting out the sensor's ``delay``, one row of the design's log.
+    """
+    return np.zeros(n_state), np.zeros(XC_SIZE), np.full(delay + 1, np.nan), np.zeros(n_log)
 
 
 def loop_config(

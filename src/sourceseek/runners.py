@@ -13,7 +13,7 @@ from typing import Any
 
 import numba as nb
 
-from ._jit import alloc_kernel
+from ._jit import kernel
 from .controllers import (
     Cochran,
     Controller,
@@ -36,117 +36,129 @@ c_sample, c_command = Cochran.kernels.sample, Cochran.kernels.command
 s_sample, s_command = Scheinker.kernels.sample, Scheinker.kernels.command
 
 
-@alloc_kernel
-def _run_gekf(n_state, n_log, cp, spec, start, cfg, noise, out):
+@kernel
+def _run_gekf(cp, spec, start, cfg, noise, out, s, xc, ring, row):
     return closed_loop(
         g_init,
         g_sample,
         g_command,
         g_deriv,
         g_log,
-        n_state,
-        n_log,
         cp,
         spec,
         start,
         cfg,
         noise,
         out,
+        s,
+        xc,
+        ring,
+        row,
     )
 
 
-@alloc_kernel
-def _run_single_integrator(n_state, n_log, cp, spec, start, cfg, noise, out):
+@kernel
+def _run_single_integrator(cp, spec, start, cfg, noise, out, s, xc, ring, row):
     return closed_loop(
         si_init,
         si_sample,
         si_command,
         si_deriv,
         si_log,
-        n_state,
-        n_log,
         cp,
         spec,
         start,
         cfg,
         noise,
         out,
+        s,
+        xc,
+        ring,
+        row,
     )
 
 
-@alloc_kernel
-def _run_robust(n_state, n_log, cp, spec, start, cfg, noise, out):
+@kernel
+def _run_robust(cp, spec, start, cfg, noise, out, s, xc, ring, row):
     return closed_loop(
         r_init,
         r_sample,
         r_command,
         r_deriv,
         r_log,
-        n_state,
-        n_log,
         cp,
         spec,
         start,
         cfg,
         noise,
         out,
+        s,
+        xc,
+        ring,
+        row,
     )
 
 
-@alloc_kernel
-def _run_durr(n_state, n_log, cp, spec, start, cfg, noise, out):
+@kernel
+def _run_durr(cp, spec, start, cfg, noise, out, s, xc, ring, row):
     return closed_loop(
         init_hpf,
         d_sample,
         d_command,
         deriv_hpf,
         log_hpf,
-        n_state,
-        n_log,
         cp,
         spec,
         start,
         cfg,
         noise,
         out,
+        s,
+        xc,
+        ring,
+        row,
     )
 
 
-@alloc_kernel
-def _run_cochran(n_state, n_log, cp, spec, start, cfg, noise, out):
+@kernel
+def _run_cochran(cp, spec, start, cfg, noise, out, s, xc, ring, row):
     return closed_loop(
         init_hpf,
         c_sample,
         c_command,
         deriv_hpf,
         log_hpf,
-        n_state,
-        n_log,
         cp,
         spec,
         start,
         cfg,
         noise,
         out,
+        s,
+        xc,
+        ring,
+        row,
     )
 
 
-@alloc_kernel
-def _run_scheinker(n_state, n_log, cp, spec, start, cfg, noise, out):
+@kernel
+def _run_scheinker(cp, spec, start, cfg, noise, out, s, xc, ring, row):
     return closed_loop(
         init_hpf,
         s_sample,
         s_command,
         deriv_hpf,
         log_hpf,
-        n_state,
-        n_log,
         cp,
         spec,
         start,
         cfg,
         noise,
         out,
+        s,
+        xc,
+        ring,
+        row,
     )
 
 
@@ -163,8 +175,8 @@ _BUILT: dict[int, Any] = {}
 
 
 def runner_for(cls: type[Controller]) -> Any:
-    """The compiled closed loop for a design: ``run(n_state, n_log, p, spec, start, cfg, noise,
-    out) -> rows``.
+    """The compiled closed loop for a design: ``run(p, spec, start, cfg, noise, out, *work) ->
+    rows``, ``work`` from :func:`sourceseek.loop.loop_work`.
     """
     key = id(cls.kernels)
     if key in _BY_KERNELS:
@@ -174,9 +186,9 @@ def runner_for(cls: type[Controller]) -> Any:
         init, sample, command, deriv, log = k.init, k.sample, k.command, k.deriv, k.log
 
         @nb.njit(error_model="numpy", nogil=True)
-        def run(n_state, n_log, cp, spec, start, cfg, noise, out):  # pragma: no cover - numba
+        def run(cp, spec, start, cfg, noise, out, s, xc, ring, row):  # pragma: no cover - numba
             return closed_loop(
-                init, sample, command, deriv, log, n_state, n_log, cp, spec, start, cfg, noise, out
+                init, sample, command, deriv, log, cp, spec, start, cfg, noise, out, s, xc, ring, row
             )
 
         _BUILT[key] = run

@@ -28,7 +28,7 @@ from .controllers.base import Controller
 from .errors import ParameterError
 from .fence import Fence
 from .fields import Field
-from .loop import LOGGED, N_BASE, WHEELED_SIGNALS, loop_config
+from .loop import LOGGED, N_BASE, WHEELED_SIGNALS, loop_config, loop_work
 from .results import RunResult
 from .robots import R_HEAD_STD, R_OFFSET, Unicycle
 from .runners import runner_for
@@ -193,7 +193,8 @@ def simulate(
         None if fence is None else fence.kernel_config(),
     )
     run = runner_for(type(controller))
-    r = run(k.n_state, k.n_log, controller.p, field.kernel_spec(), start, cfg, noise_arr, out)
+    work = loop_work(k.n_state, k.n_log, sensor.delay)
+    r = run(controller.p, field.kernel_spec(), start, cfg, noise_arr, out, *work)
     data: NDArray = out[:r]
     signals = {name: data[:, i] for i, name in enumerate(LOGGED)}
     if holonomic:  # the command is a velocity; "v" is then the speed, as the metrics expect
