@@ -169,12 +169,15 @@ def test_jacobian_matches_finite_differences(paper_field):
 
 
 def test_objective_gain_scales_with_the_amplitude():
-    """C (a / a0)^kappa: with c = 0.3, a0 = 1, a = 0.25, kappa = 1/2 the gain is 0.15."""
-    from sourceseek.controllers.gekf_esc import _objective_gain
+    """C (a / a0)^kappa: with c = 0.3, a0 = 1, a = 0.25, kappa = 1/2 the gain is 0.15; kappa = 0
+    gives c for any amplitude, a NaN one included.
+    """
+    from sourceseek.controllers.gekf_design import objective_gain
 
-    assert _objective_gain(GekfEsc(objective_gain_exponent=0.5).p, 0.25) == pytest.approx(0.15)
-    assert _objective_gain(GekfEsc(objective_gain_exponent=0.0).p, 0.25) == pytest.approx(0.3)
-    assert _objective_gain(GekfEsc(objective_gain_exponent=1.0).p, 0.25) == pytest.approx(0.075)
+    assert objective_gain(GekfEsc(objective_gain_exponent=0.5).p, 0.25) == pytest.approx(0.15)
+    assert objective_gain(GekfEsc(objective_gain_exponent=0.0).p, 0.25) == 0.3
+    assert objective_gain(GekfEsc(objective_gain_exponent=0.0).p, math.nan) == 0.3
+    assert objective_gain(GekfEsc(objective_gain_exponent=1.0).p, 0.25) == pytest.approx(0.075)
 
 
 def test_closed_form_prediction_equals_the_euler_substeps():

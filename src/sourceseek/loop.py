@@ -36,7 +36,7 @@ from .robots import (
     drive_command,
     rotate,
 )
-from .sensors import S_DELAY, S_MAX, S_MIN, S_PERIOD, S_POS_STD, S_QUANT, SENSOR_CONFIG, sense
+from .sensors import S_MAX, S_MIN, S_PERIOD, S_POS_STD, S_QUANT, SENSOR_CONFIG, sense
 
 # Logged by the loop for every design: time, plant state, applied command (after the fence and
 # the robot's limits), true field value; then what only a wheeled robot has: the controller's
@@ -124,7 +124,7 @@ def closed_loop(
     offset, diff = cfg[rb + R_OFFSET], cfg[rb + R_DIFF] > 0.0
     tau, head_std, drift = cfg[rb + R_LAG], cfg[rb + R_HEAD_STD], cfg[rb + R_DRIFT]
     s_quant, s_min, s_max = cfg[sb + S_QUANT], cfg[sb + S_MIN], cfg[sb + S_MAX]
-    delay, period, pos_std = int(cfg[sb + S_DELAY]), int(cfg[sb + S_PERIOD]), cfg[sb + S_POS_STD]
+    period, pos_std = int(cfg[sb + S_PERIOD]), cfg[sb + S_POS_STD]  # (the delay: ring's size)
     init(cp, s, xc_arr, t0, start[THETA])
     x, y, th, path = start[X], start[Y], start[THETA], start[PATH]
     h = dt / n_sub

@@ -183,12 +183,12 @@ def runner_for(cls: type[Controller]) -> Any:
         return _BY_KERNELS[key]
     if key not in _BUILT:
         k = cls.kernels
-        init, sample, command, deriv, log = k.init, k.sample, k.command, k.deriv, k.log
+        init, sample, cmd, deriv, log = k.init, k.sample, k.command, k.deriv, k.log
 
         @nb.njit(error_model="numpy", nogil=True)
         def run(cp, spec, start, cfg, noise, out, s, xc, ring, row):  # pragma: no cover - numba
             return closed_loop(
-                init, sample, command, deriv, log, cp, spec, start, cfg, noise, out, s, xc, ring, row
+                init, sample, cmd, deriv, log, cp, spec, start, cfg, noise, out, s, xc, ring, row
             )
 
         _BUILT[key] = run

@@ -344,6 +344,14 @@ def correct(p, s, xi, P, C, work, innovation, y_out, reset_output):
 
 
 @inline_kernel
+def objective_gain(p, a):
+    """Objective gain ``c (a / a0)^kappa`` (kappa = 0: the paper's eq. extended_system)."""
+    if p[P_KAPPA] == 0.0:  # the paper's case, without the power (x^0 = 1, NaN included)
+        return p[P_C]
+    return p[P_C] * (max(a, 0.0) / p[P_A0]) ** p[P_KAPPA]
+
+
+@inline_kernel
 def bounded_amplitude(p, a):
     """An amplitude (or J) held within ``[0, amplitude_limit * a(0)]``; NaN becomes 0."""
     return min(a, p[P_AMAX]) if a > 0.0 else 0.0

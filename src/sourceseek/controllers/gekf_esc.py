@@ -41,11 +41,9 @@ from .gekf_design import (
     B_P,
     P_A0,
     P_AMAX,
-    P_C,
     P_DT,
     P_EPS,
     P_H,
-    P_KAPPA,
     P_LAM,
     P_OWN,
     P_R,
@@ -74,6 +72,7 @@ from .gekf_design import (
     correct,
     init_common,
     init_covariance,
+    objective_gain,
     open_sample,
     pack_common,
 )
@@ -273,12 +272,6 @@ def _init(p, s, xc, t0, heading0):
 
 
 @inline_kernel
-def _objective_gain(p, a):
-    """Objective gain ``c (a / a0)^kappa`` (kappa = 0: the paper's eq. extended_system)."""
-    return p[P_C] * (max(a, 0.0) / p[P_A0]) ** p[P_KAPPA]
-
-
-@inline_kernel
 def _guarded(x, delta):
     if abs(x) >= delta:
         return x
@@ -292,7 +285,7 @@ def _lbs_entries(p, xi, ct, st, a):
     """
     if int(p[P_PARAM]) == 1:
         return xi[0], xi[1]
-    k = 0.5 * _objective_gain(p, a) * a
+    k = 0.5 * objective_gain(p, a) * a
     return k * xi[0] * ct * ct, k * xi[1] * st * st
 
 
@@ -305,7 +298,7 @@ def _gradient_estimate(p, xi, theta, a):
     ct = _guarded(math.cos(theta), d)
     st = _guarded(math.sin(theta), d)
     a = max(a, p[P_AMIN])
-    k = 0.5 * _objective_gain(p, a) * a
+    k = 0.5 * objective_gain(p, a) * a
     return xi[0] / (k * ct * ct), xi[1] / (k * st * st)
 
 
@@ -325,7 +318,7 @@ def _measurement_model(p, xi, dt, t1, ct, st, a1, v1, held, C):
     """Predicted y_out(t2) and its Jacobian C (written in place) for one sample interval that
     started at ``t1`` with heading ``(cos, sin) = (ct, st)``, amplitude ``a1`` and speed ``v1``.
     """
-    w, c, h = p[P_W], _objective_gain(p, a1), p[P_H]
+    w, c, h = p[P_W], objective_gain(p, a1), p[P_H]
     y1 = xi[4]
     drift = 1.0 - h * dt if int(p[P_DRIFT]) == 0 else 1.0
     if held and int(p[P_DITHER]) == 0:
@@ -344,7 +337,7 @@ def _measurement_model(p, xi, dt, t1, ct, st, a1, v1, held, C):
     else:
         g = p[P_GUARD]
         am = max(a1, p[P_AMIN])
-        k = 2.0 / (_objective_gain(p, am) * am)
+        k = 2.0 / (objective_gain(p, am) * am)
         dd0 = k / _guarded(ct, g)
         dd1 = k / _guarded(st, g)
     D = dd0 * xi[0] + dd1 * xi[1]
@@ -445,12 +438,12 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_RATE] = 0.0 if stopped else rate
     # the objective gain c (a/a0)^kappa, held between samples on the hot path (a moves by less
     # than lambda dt, relatively, in one sample)
-    s[S_CEFF] = _objective_gain(p, a)
+    s[S_CEFF] = objective_gain(p, a)
     if held:
         s[S_V] = (
             0.0
             if (stopped or not ready)
-            else esc_forward_speed(t, yout, a, p[P_W], _objective_gain(p, a))
+            else esc_forward_speed(t, yout, a, p[P_W], objective_gain(p, a))
         )
         if ready:
             xc[X_E] = e + dt * hpf_rate(e, y, h)

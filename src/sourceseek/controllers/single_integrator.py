@@ -35,10 +35,8 @@ from .base import S_OMEGA, S_V, Controller, ControllerKernels, PointCommand, tun
 from .gekf_design import (
     P_A0,
     P_AMAX,
-    P_C,
     P_DT,
     P_H,
-    P_KAPPA,
     P_LAM,
     P_OWN,
     S_DROPOUTS,
@@ -62,6 +60,7 @@ from .gekf_design import (
     correct,
     init_common,
     latch_stop,
+    objective_gain,
     open_sample,
     pack_common,
 )
@@ -125,11 +124,6 @@ SIGNALS = (
 
 
 @kernel
-def _gain(p, a):
-    return p[P_C] * (max(a, 0.0) / p[P_A0]) ** p[P_KAPPA]
-
-
-@kernel
 def _init(p, s, xc, t0, heading0):
     init_common(p, s, xc, t0)
     xc[X_AX] = p[P_A0]
@@ -157,14 +151,18 @@ def _sample(p, s, xc, t, y, heading, held):
             # y_out(t2) = y_out(t1) (1 - h dt) + g_x phi_x + g_y phi_y
             y1, t1 = xi[4], s[S_PREV_T]
             pax, pay = s[S_PREV_AX], s[S_PREV_AY]
-            phx, dphx = _regressor(p[P_WX], _gain(p, pax), pax, y1, t1, dt, s[S_PREV_UX], held)
-            phy, dphy = _regressor(p[P_WY], _gain(p, pay), pay, y1, t1, dt, s[S_PREV_UY], held)
+            phx, dphx = _regressor(
+                p[P_WX], objective_gain(p, pax), pax, y1, t1, dt, s[S_PREV_UX], held
+            )
+            phy, dphy = _regressor(
+                p[P_WY], objective_gain(p, pay), pay, y1, t1, dt, s[S_PREV_UY], held
+            )
             drift = 1.0 - h * dt
             C[0], C[1], C[2], C[3] = phx, phy, 0.0, 0.0
             C[4] = drift + xi[0] * dphx + xi[1] * dphy
             hx = y1 * drift + xi[0] * phx + xi[1] * phy
             correct(p, s, xi, P, C, work, yout - hx, yout, True)
-    cx, cy = _gain(p, ax), _gain(p, ay)
+    cx, cy = objective_gain(p, ax), objective_gain(p, ay)
     s[S_JX] = min(0.5 * cx * ax * abs(xi[0]), p[P_AMAX])
     s[S_JY] = min(0.5 * cy * ay * abs(xi[1]), p[P_AMAX])
     stopped = latch_stop(s, p, max(ax, ay), t)
