@@ -77,7 +77,7 @@ def _sample(p, s, xc, t, y, heading, held):
     sample_hpf(_law, p, s, xc, t, y, heading, held)
 
 
-@inline_kernel
+@kernel
 def _command(p, s, xc, t, y):
     return command_hpf(_law, p, s, xc, t, y)
 

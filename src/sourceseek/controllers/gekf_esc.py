@@ -455,7 +455,7 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_PREV_V] = s[S_V]
 
 
-@inline_kernel
+@kernel
 def _command(p, s, xc, t, y):
     # No branches here (this runs four times per fine step): the stop gate, the adaptation rate
     # and the turn rate are set once per sample by _sample.
@@ -463,7 +463,7 @@ def _command(p, s, xc, t, y):
     return s[S_GATE] * v, s[S_OMEGA]
 
 
-@inline_kernel
+@kernel
 def _deriv(p, s, xc, t, y):
     return hpf_rate(xc[X_E], y, p[P_H]), -s[S_RATE] * (xc[X_A] - s[S_J]), 0.0, 0.0
 

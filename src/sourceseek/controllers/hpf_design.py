@@ -101,7 +101,7 @@ def command_hpf(law, p, s, xc, t, y):
     return g * v, g * w
 
 
-@inline_kernel
+@kernel
 def deriv_hpf(p, s, xc, t, y):
     """The HPF state's rate; the other continuous states are unused."""
     return hpf_rate(xc[X_E], y, p[P_H]), 0.0, 0.0, 0.0

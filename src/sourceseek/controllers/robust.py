@@ -769,13 +769,13 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_PREV_T] = t
 
 
-@inline_kernel
+@kernel
 def _command(p, s, xc, t, y):
     # a sampled-data design: the continuous clock holds its command too
     return s[S_V], s[S_OMEGA]
 
 
-@inline_kernel
+@kernel
 def _deriv(p, s, xc, t, y):
     return 0.0, 0.0, 0.0, 0.0
 

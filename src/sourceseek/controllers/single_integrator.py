@@ -182,7 +182,7 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_PREV_UX], s[S_PREV_UY] = s[S_V], s[S_OMEGA]
 
 
-@inline_kernel
+@kernel
 def _command(p, s, xc, t, y):
     yh = y - p[P_H] * xc[X_E]
     g = s[S_GATE]
@@ -192,7 +192,7 @@ def _command(p, s, xc, t, y):
     )
 
 
-@inline_kernel
+@kernel
 def _deriv(p, s, xc, t, y):
     r = s[S_RATE]
     return (hpf_rate(xc[X_E], y, p[P_H]), -r * (xc[X_AX] - s[S_JX]), -r * (xc[X_AY] - s[S_JY]), 0.0)
