@@ -12,6 +12,13 @@ an array paid an atomic increment and decrement (a quarter of a 600 s paper-sim 
 them). Even the closed loop is handed its work arrays; the one compiled function that
 allocates (a field's values on a grid, for figures) uses ``alloc_kernel``.
 
+Calls between kernels are plain calls: LLVM inlines a small callee into its caller all the
+same (the run times are those of inlining by hand), and a kernel used in many places is
+compiled once, not into each of them. ``inline_kernel`` (numba inlines its IR at each call
+site, which costs compile time at every one) is kept for the functions that take other
+kernels as arguments (the closed loop, the HPF skeleton's law), since only bound at compile
+time can such a function be cached, and for small helpers used in one place.
+
 numba invalidates a cached function only when *its own* file changes, yet each design's cached
 closed loop has the shared loop and the kernels of other modules compiled into it. So the cache
 lives in a folder named after a hash of every source file of the package: any change to any of

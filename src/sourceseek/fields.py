@@ -84,7 +84,7 @@ def _schedule_shift(spec: NDArray, j: int, n: int, mode: int, t: float) -> tuple
     return spec[j + 3 * (n - 1) + 1], spec[j + 3 * (n - 1) + 2]
 
 
-@inline_kernel
+@kernel
 def field_value_kernel(spec: NDArray, x: float, y: float, t: float) -> float:
     """Value of the field described by ``spec`` at ``(x, y)`` and time ``t``."""
     n = int(spec[0])
@@ -123,19 +123,11 @@ def field_value_kernel(spec: NDArray, x: float, y: float, t: float) -> float:
     return total
 
 
-@kernel
-def field_value(spec: NDArray, x: float, y: float, t: float) -> float:
-    """:func:`field_value_kernel` as a called function, for the code that asks once a sample
-    (the sensor, the log, a grid for a figure): compiled once, not into each of its callers.
-    """
-    return field_value_kernel(spec, x, y, t)
-
-
 @alloc_kernel
 def _field_values(spec: NDArray, xs: NDArray, ys: NDArray, t: float) -> NDArray:
     out = np.empty(xs.shape[0])
     for k in range(xs.shape[0]):
-        out[k] = field_value(spec, xs[k], ys[k], t)
+        out[k] = field_value_kernel(spec, xs[k], ys[k], t)
     return out
 
 

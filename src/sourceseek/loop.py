@@ -14,7 +14,7 @@ import numpy as np
 
 from ._jit import inline_kernel, kernel
 from .fence import FENCE_CONFIG, NO_FENCE, fence_command
-from .fields import field_value, field_value_kernel
+from .fields import field_value_kernel
 from .kernels import S_OMEGA, S_V, XC_SIZE
 from .robots import (
     PATH,
@@ -68,16 +68,14 @@ def _sensor(spec, x, y, th, offset, t):
 @kernel
 def _measure(spec, x, y, th, offset, t, noise, hold):
     """What the continuous-time law sees: field plus noise, or the last valid reading when the
-    sample is dropped (the sampled parts of the controller get the NaN itself). A called
-    function, not inlined into the four RK4 stages: that halves compile time for ~10 % of run
-    time.
+    sample is dropped (the sampled parts of the controller get the NaN itself).
     """
     if noise != noise:
         return hold
     return _sensor(spec, x, y, th, offset, t) + noise
 
 
-@inline_kernel
+@kernel
 def _plant_rhs(holonomic, c, s, u1, u2):
     """Unicycle ``(v, omega)`` at heading ``(cos θ, sin θ) = (c, s)``, or a holonomic point's
     ``(vx, vy)``.
@@ -87,7 +85,7 @@ def _plant_rhs(holonomic, c, s, u1, u2):
     return u1 * c, u1 * s, u2, abs(u1)
 
 
-@inline_kernel
+@kernel
 def _axpy(a, x, y):
     """``y + a x`` for the 4-tuples of continuous controller states."""
     return (y[0] + a * x[0], y[1] + a * x[1], y[2] + a * x[2], y[3] + a * x[3])
@@ -194,7 +192,7 @@ def closed_loop(
             out[r, 4] = path
             out[r, 5] = v
             out[r, 6] = w
-            out[r, 7] = field_value(spec, x, y, t)
+            out[r, 7] = field_value_kernel(spec, x, y, t)
             out[r, 8] = v_cmd
             out[r, 9] = w_cmd
             out[r, 10] = n_lim_v

@@ -44,7 +44,7 @@ def unicycle_rhs(theta: float, v: float, omega: float) -> tuple[float, float, fl
 SMALL_ANGLE = 0.1  # rad: below this the series of sin, cos and the arc factors are exact
 
 
-@inline_kernel
+@kernel
 def small_angle(d: float) -> tuple[float, float, float, float]:
     """``(sin d, cos d, sin d / d, (1 - cos d) / d)`` for a turn ``d`` of one plant step.
 
@@ -62,7 +62,7 @@ def small_angle(d: float) -> tuple[float, float, float, float]:
     return sd, math.cos(d), sd / d, 2.0 * half * half / d
 
 
-@inline_kernel
+@kernel
 def rotate(c: float, s: float, d: float) -> tuple[float, float]:
     """``(cos(θ + d), sin(θ + d))`` from ``(cos θ, sin θ)`` for a small turn ``d``."""
     sd, cd, _, _ = small_angle(d)

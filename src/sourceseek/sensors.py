@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from ._jit import kernel
 from .errors import ParameterError
-from .fields import field_value
+from .fields import field_value_kernel
 from .kernels import MAX_READING
 
 # A sensor's settings as the compiled loop reads them (``kernel_config()``), by name.
@@ -106,7 +106,7 @@ def sense(
     """
     px = x + offset * math.cos(th) + pos_std * noise_x
     py = y + offset * math.sin(th) + pos_std * noise_y
-    raw = field_value(spec, px, py, t) + noise_value
+    raw = field_value_kernel(spec, px, py, t) + noise_value
     n = ring.shape[0]
     ring[n_read % n] = sensor_reading(raw, quant, lo, hi)
     return ring[(n_read - (n - 1)) % n] if n_read >= n - 1 else np.nan

@@ -343,7 +343,7 @@ def correct(p, s, xi, P, C, work, innovation, y_out, reset_output):
     return var
 
 
-@inline_kernel
+@kernel
 def objective_gain(p, a):
     """Objective gain ``c (a / a0)^kappa`` (kappa = 0: the paper's eq. extended_system)."""
     if p[P_KAPPA] == 0.0:  # the paper's case, without the power (x^0 = 1, NaN included)

@@ -34,7 +34,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from .._jit import inline_kernel, kernel
+from .._jit import kernel
 from ..estimators.gekf import N_GEKF, reset_output_state
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, option_code, tune_range
 from .gekf_design import (
@@ -271,7 +271,7 @@ def _init(p, s, xc, t0, heading0):
     xc[X_A] = p[P_A0]
 
 
-@inline_kernel
+@kernel
 def _guarded(x, delta):
     if abs(x) >= delta:
         return x

@@ -45,7 +45,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field
 
-from .._jit import inline_kernel, kernel
+from .._jit import kernel
 from ..estimators.local_quadratic import (
     LQ_COV,
     LQ_N,

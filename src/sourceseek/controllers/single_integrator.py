@@ -30,7 +30,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field, field_validator
 
-from .._jit import inline_kernel, kernel
+from .._jit import kernel
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, PointCommand, tune_range
 from .gekf_design import (
     P_A0,
