@@ -23,13 +23,16 @@ from sourceseek.scoring import load_target, run_params, score
 BIN = Path(sys.executable).parent
 
 
+BANDS = ((0.3, 0.8), (0.8, 1.3), (1.3, 1.8), (1.8, 2.51))
+
+
 def tuned(design: str, trials: int = 100, runs: int = 50, fresh: int = 200) -> None:
-    from sourceseek.tuning import tune
+    from sourceseek.tuning import FRESH_SEEDS, tune
 
     target = load_target("tb3-light-anywhere")
     sc = target.families["tb3-light-anywhere"]
     before = score(
-        run_params(target, design, {}, list(range(1_000_000, 1_000_000 + fresh))),
+        run_params(target, design, {}, list(range(FRESH_SEEDS, FRESH_SEEDS + fresh))),
         target,
         "reach",
     )
@@ -44,6 +47,16 @@ def tuned(design: str, trials: int = 100, runs: int = 50, fresh: int = 200) -> N
         f"{v.reach_rate:4.0%}, false stops {v.false_stop_rate:.0%}, median time / bound "
         f"{v.median_time_ratio or float('nan'):.1f}"
     )
+    # where the tuned parameters fail: reach by start distance, on the same fresh seeds
+    runs = run_params(
+        target, design, res.best_params, list(range(FRESH_SEEDS, FRESH_SEEDS + fresh))
+    )
+    bands = []
+    for lo, hi in BANDS:
+        band = [r for r in runs if lo <= (r.start_distance_m or 0.0) < hi]
+        hit = sum(r.metrics.reached for r in band) / max(len(band), 1)
+        bands.append(f"{lo:.1f}-{hi:.1f} m {hit:4.0%} of {len(band)}")
+    print(f"         reach by start distance: {'; '.join(bands)}")
 
 
 def cluster_throughput(n_runs: int = 400) -> None:
