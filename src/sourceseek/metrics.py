@@ -82,9 +82,15 @@ def compute_metrics(
     radius: float = DEFAULT_RADIUS,
 ) -> Metrics:
     """All metrics of a run sampled at times ``t`` (s), positions ``(n, 2)`` and speeds ``v``."""
+    return metrics_of_distance(t, distance_to_source(position, source), v, path_length, radius)
+
+
+def metrics_of_distance(
+    t: NDArray, d: NDArray, v: NDArray, path_length: float, radius: float = DEFAULT_RADIUS
+) -> Metrics:
+    """:func:`compute_metrics` from the distances ``d`` to the source (m) at times ``t``."""
     if radius <= 0:
         raise ValueError(f"metric radius must be > 0 m; got {radius}")
-    d = distance_to_source(position, source)
     # "reached" must mean more than a lucky last sample of an oscillating robot: it has to stay
     # within the radius for the whole window the residual oscillation is measured over
     tts = time_to_stay_within(t, d, radius, min_dwell=RESIDUAL_FRACTION * (t[-1] - t[0]))

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import csv
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .metrics import DEFAULT_RADIUS, Metrics, compute_metrics, distance_to_source
+from .metrics import DEFAULT_RADIUS, Metrics, distance_to_source, metrics_of_distance
 
 
 @dataclass
@@ -36,11 +37,12 @@ class RunResult:
     def time(self) -> NDArray[np.float64]:
         return self.signals["t"]
 
-    @property
+    # (computed once: a batch asks for both the metrics and the distance of every run)
+    @cached_property
     def position(self) -> NDArray[np.float64]:
         return np.column_stack([self.signals["x"], self.signals["y"]])
 
-    @property
+    @cached_property
     def distance(self) -> NDArray[np.float64]:
         """Distance to the source at each logged time (m)."""
         return distance_to_source(self.position, self.source)
@@ -51,12 +53,11 @@ class RunResult:
     @property
     def metrics(self) -> Metrics:
         if self._metrics is None:
-            self._metrics = compute_metrics(
+            self._metrics = metrics_of_distance(
                 self.time,
-                self.position,
+                self.distance,
                 self.signals["v"],
                 float(self.signals["path_length"][-1]),
-                self.source,
                 self.metric_radius,
             )
         return self._metrics
