@@ -129,6 +129,26 @@ def test_tune_starts_from_the_users_setting_and_never_returns_worse(tmp_path):
     assert res.trials_done == 4
 
 
+def test_hopeless_trials_are_pruned_after_a_partial_batch():
+    """optuna's median pruner on the partial batches: a pruned trial ran fewer than all its
+    seeds, and its loss at the step it stopped was above the median of the complete trials
+    before it at that step.
+    """
+    res = tune(
+        load_target("tb3-light-anywhere"), "durr", trials=20, runs_per_trial=8, sampler="random"
+    )
+    trials = res.study.trials
+    pruned = [t for t in trials if t.state == optuna.trial.TrialState.PRUNED]
+    assert pruned and len(pruned) < len(trials)
+    for t in pruned:
+        step = max(t.intermediate_values)
+        assert t.user_attrs["score"]["runs"] == 2 * (step + 1) < 8  # 4 chunks of 2 seeds
+        done = optuna.trial.TrialState.COMPLETE
+        before = [u.intermediate_values[step] for u in trials[: t.number] if u.state == done]
+        assert t.intermediate_values[step] > np.median(before)
+    assert res.trials_done == 20  # pruned trials count towards --trials
+
+
 def test_outputs_load_back(tmp_path):
     from sourceseek.tuning import write_outputs
 
