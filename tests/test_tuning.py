@@ -130,7 +130,7 @@ def test_tune_starts_from_the_users_setting_and_never_returns_worse(tmp_path):
 
 
 def test_hopeless_trials_are_pruned_after_a_partial_batch():
-    """optuna's median pruner on the partial batches: a pruned trial ran fewer than all its
+    """The median pruner on the partial batches: a pruned trial ran fewer than all its
     seeds, and its loss at the step it stopped was above the median of the complete trials
     before it at that step.
     """
