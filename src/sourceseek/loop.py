@@ -60,7 +60,7 @@ N_BASE = len(LOGGED)
 @inline_kernel
 def _sensor(spec, x, y, th, offset, t):
     """Field value at the sensor, mounted ``offset`` m ahead of the wheel axle's centre."""
-    if offset != 0.0:  # (one call site: the field's code is compiled in once)
+    if offset != 0.0:
         x, y = x + offset * math.cos(th), y + offset * math.sin(th)
     return field_value_kernel(spec, x, y, t)
 
