@@ -11,6 +11,8 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
+from pathlib import Path
 
 CHILD = r"""
 import json, resource, sys, time
@@ -41,6 +43,18 @@ def measure(controllers: str, runs: int, cold: bool) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def command_line_seconds() -> float:
+    """``sourceseek compare paper-sim-noisy -c gekf -c durr --runs 200`` as a user types it
+    (warm cache): start-up, the runs and its three figures.
+    """
+    exe = Path(sys.executable).parent / "sourceseek"
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [str(exe), "compare", "paper-sim-noisy", "-c", "gekf", "-c", "durr"]
+        t0 = time.perf_counter()
+        subprocess.run([*cmd, "--runs", "200", "--out", out], check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+
 def main() -> None:
     print(
         f"compare paper-sim-noisy --runs 200 on {os.cpu_count()} cores "
@@ -56,6 +70,7 @@ def main() -> None:
             f"  {label:<40} {r['wall']:6.1f} s  {r['runs'] / r['wall']:5.1f} runs/s  "
             f"peak {r['peak_mb']:.0f} MB  ({r['runs']} runs)"
         )
+    print(f"  {'the command, gekf + durr, warm, with figures':<40} {command_line_seconds():6.1f} s")
 
 
 if __name__ == "__main__":
