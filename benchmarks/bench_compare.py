@@ -70,7 +70,8 @@ def main() -> None:
             f"  {label:<40} {r['wall']:6.1f} s  {r['runs'] / r['wall']:5.1f} runs/s  "
             f"peak {r['peak_mb']:.0f} MB  ({r['runs']} runs)"
         )
-    print(f"  {'the command, gekf + durr, warm, with figures':<40} {command_line_seconds():6.1f} s")
+    label = "the command, warm, with its figures"
+    print(f"  {label:<40} {command_line_seconds():6.1f} s  (gekf + durr, 400 runs)")
 
 
 if __name__ == "__main__":
