@@ -23,6 +23,7 @@ from sourceseek.scoring import load_target, run_params, score
 BIN = Path(sys.executable).parent
 
 
+# start distances (m); the last band's end is past the family's largest start, 2.5 m
 BANDS = ((0.3, 0.8), (0.8, 1.3), (1.3, 1.8), (1.8, 2.51))
 
 
@@ -31,29 +32,24 @@ def tuned(design: str, trials: int = 100, runs: int = 50, fresh: int = 200) -> N
 
     target = load_target("tb3-light-anywhere")
     sc = target.families["tb3-light-anywhere"]
-    before = score(
-        run_params(target, design, {}, list(range(FRESH_SEEDS, FRESH_SEEDS + fresh))),
-        target,
-        "reach",
-    )
+    fresh_seeds = list(range(FRESH_SEEDS, FRESH_SEEDS + fresh))
+    before = score(run_params(target, design, {}, fresh_seeds), target, "reach")
     t0 = time.perf_counter()
-    res = tune(target, design, trials=trials, runs_per_trial=runs, validate=fresh)
+    res = tune(target, design, trials=trials, runs_per_trial=runs)
+    # the validation (tune's own, done here to keep its runs for the bands below)
+    checked = run_params(target, design, res.best_params, fresh_seeds)
+    v = score(checked, target, "reach")
     wall = time.perf_counter() - t0
-    v = res.validation
-    assert v is not None
     print(
         f"  {design:<6} {sc.name}'s own parameters: reach {before.reach_rate:4.0%} on {fresh} "
         f"fresh seeds; tuned ({trials} trials x {runs} runs, {wall:.0f} s incl. validation): reach "
         f"{v.reach_rate:4.0%}, false stops {v.false_stop_rate:.0%}, median time / bound "
         f"{v.median_time_ratio or float('nan'):.1f}"
     )
-    # where the tuned parameters fail: reach by start distance, on the same fresh seeds
-    runs = run_params(
-        target, design, res.best_params, list(range(FRESH_SEEDS, FRESH_SEEDS + fresh))
-    )
+    # where the tuned parameters fail: reach by start distance
     bands = []
     for lo, hi in BANDS:
-        band = [r for r in runs if lo <= (r.start_distance_m or 0.0) < hi]
+        band = [r for r in checked if lo <= (r.start_distance_m or 0.0) < hi]
         hit = sum(r.metrics.reached for r in band) / max(len(band), 1)
         bands.append(f"{lo:.1f}-{hi:.1f} m {hit:4.0%} of {len(band)}")
     print(f"         reach by start distance: {'; '.join(bands)}")

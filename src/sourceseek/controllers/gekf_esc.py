@@ -440,11 +440,7 @@ def _sample(p, s, xc, t, y, heading, held):
     # than lambda dt, relatively, in one sample)
     s[S_CEFF] = objective_gain(p, a)
     if held:
-        s[S_V] = (
-            0.0
-            if (stopped or not ready)
-            else esc_forward_speed(t, yout, a, p[P_W], objective_gain(p, a))
-        )
+        s[S_V] = 0.0 if (stopped or not ready) else esc_forward_speed(t, yout, a, p[P_W], s[S_CEFF])
         if ready:
             xc[X_E] = e + dt * hpf_rate(e, y, h)
         xc[X_A] = a - dt * s[S_RATE] * (a - J)

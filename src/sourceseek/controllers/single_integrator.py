@@ -137,7 +137,8 @@ def _regressor(w, c, a, y1, t1, dt, u1, held):
         return u1 * dt, 0.0
     K = dither_weight(w, dt)
     tm = t1 + 0.5 * dt
-    return c * y1 * K * math.sin(w * tm) + a * K * math.cos(w * tm), c * K * math.sin(w * tm)
+    sf = math.sin(w * tm)
+    return c * y1 * K * sf + a * K * math.cos(w * tm), c * K * sf
 
 
 @kernel
