@@ -107,6 +107,11 @@ def test_ros_loop_reaches_the_source_on_sim_time(ros_run):
     assert m["final_distance_m"] < 0.1
 
 
+def _notes(log: str) -> list[str]:
+    """The controller node's warnings and notes (its log lines but the periodic ones)."""
+    return [line for line in log.splitlines() if "WARN" in line or "no pose" in line]
+
+
 def test_ros_loop_and_plain_simulator_agree(ros_run):
     # Same kernels on both paths (tests/test_plant.py holds the stepwise world to the compiled
     # loop bit for bit); the ROS path adds only the heading's round trip through a quaternion
@@ -121,11 +126,13 @@ def test_ros_loop_and_plain_simulator_agree(ros_run):
     for summary, seed, duration in zip(ros_run["summary"], (0, 1), (120.0, 60.0), strict=True):
         plain = sc.simulate(sc.make_controller("gekf"), seed=seed, duration=duration).metrics
         ros = summary["metrics"]
-        assert summary["missed_commands"] == 0
+        # (what to look at if they part: the sim's counts and the controller's notes)
+        why = f"sim: {summary}; controller: {_notes(ros_run['seek_out'])}"
+        assert summary["missed_commands"] == 0, why
         assert plain.time_to_source_s is not None
-        assert abs(ros["time_to_source_s"] - plain.time_to_source_s) <= 0.1 + 1e-9
-        assert ros["final_distance_m"] == pytest.approx(plain.final_distance_m, abs=1e-3)
-        assert ros["path_length_m"] == pytest.approx(plain.path_length_m, abs=0.01)
+        assert abs(ros["time_to_source_s"] - plain.time_to_source_s) <= 0.1 + 1e-9, why
+        assert ros["final_distance_m"] == pytest.approx(plain.final_distance_m, abs=1e-3), why
+        assert ros["path_length_m"] == pytest.approx(plain.path_length_m, abs=0.01), why
     assert "clock jumped back" in ros_run["seek_out"]
 
 
