@@ -17,8 +17,8 @@ from pathlib import Path
 CHILD = r"""
 import json, resource, sys, time
 t0 = time.perf_counter()
-from sourceseek.compare import compare
-from sourceseek.scenario import load_scenario
+from sourceseek.studies.compare import compare
+from sourceseek.scenarios.scenario import load_scenario
 names = sys.argv[1].split(",") if sys.argv[1] else None
 cmp = compare(load_scenario("paper-sim-noisy"), names, int(sys.argv[2]))
 wall = time.perf_counter() - t0

@@ -17,8 +17,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from sourceseek import GekfEsc, simulate
-from sourceseek.controllers import gekf_esc as K
-from sourceseek.scenario import load_scenario
+from sourceseek.designs import gekf_esc as K
+from sourceseek.scenarios.scenario import load_scenario
 
 
 def compiled_run(scenario, duration):

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sourceseek.controllers import REGISTRY
+from sourceseek.designs import REGISTRY
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs" / "hardening.md"
@@ -260,12 +260,12 @@ def hostile_readings() -> list[tuple[str, int, int, int]]:
     return rows
 
 
-# the writer to be killed, shared with tests/test_bag_crash.py
+# the writer to be killed, shared with tests/ros/test_bag_crash.py
 VICTIM = Path(__file__).parent.parent / "tools" / "bag_writer_victim.py"
 
 
 def kill_9(tmp: Path) -> tuple[int, int]:
-    from sourceseek.bag import read_bag, reindex_bag
+    from sourceseek.ros.bag import read_bag, reindex_bag
 
     bag, progress = tmp / "bag", tmp / "progress"
     child = subprocess.Popen([sys.executable, str(VICTIM), str(bag), str(progress)])
@@ -302,10 +302,10 @@ def main() -> None:
         "`sourceseek bag reindex`.",
         "",
         "Checked by the tests rather than here, because they need ROS 2 processes: both "
-        "nodes killed with SIGKILL mid-run (`tests/test_ros_e2e.py`: each bag reindexes and "
+        "nodes killed with SIGKILL mid-run (`tests/ros/test_ros_e2e.py`: each bag reindexes and "
         "holds every reading but the last second's), a simulator killed under sim time (the "
-        "wall-clock watchdog sends a zero Twist: `tests/test_ros_ticks.py`), and 1e200, 1e308 "
-        "and 1e30 into the node's input (`tests/test_ros_nodes.py`: the design is seeking "
+        "wall-clock watchdog sends a zero Twist: `tests/ros/test_ros_ticks.py`), and 1e200, 1e308 "
+        "and 1e30 into the node's input (`tests/ros/test_ros_nodes.py`: the design is seeking "
         "again within a second of good data).",
         "",
         "| case | exit code | traceback | s | message chars | files outside --out |",

@@ -16,9 +16,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from sourceseek.batch import make_specs, run_batch
-from sourceseek.scenario import load_scenario
-from sourceseek.scoring import load_target, run_params, score
+from sourceseek.scenarios.scenario import load_scenario
+from sourceseek.studies.batch import make_specs, run_batch
+from sourceseek.studies.scoring import load_target, run_params, score
 
 BIN = Path(sys.executable).parent
 
@@ -28,7 +28,7 @@ BANDS = ((0.3, 0.8), (0.8, 1.3), (1.3, 1.8), (1.8, 2.51))
 
 
 def tuned(design: str, trials: int = 100, runs: int = 50, fresh: int = 200) -> None:
-    from sourceseek.tuning import FRESH_SEEDS, tune
+    from sourceseek.studies.tuning import FRESH_SEEDS, tune
 
     target = load_target("tb3-light-anywhere")
     sc = target.families["tb3-light-anywhere"]
@@ -61,7 +61,7 @@ def cluster_throughput(n_runs: int = 400) -> None:
     except ImportError:
         print("  (dask.distributed not installed: pip install 'sourceseek[dask]')")
         return
-    from sourceseek.cluster import close_all
+    from sourceseek.studies.cluster import close_all
 
     sc = load_scenario("tb3-light-anywhere")
     specs = make_specs(["gekf", "robust"], range(n_runs // 2))

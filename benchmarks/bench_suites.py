@@ -7,7 +7,7 @@ Every number in docs/suites.md comes from this run (``make bench``, or
 import time
 from pathlib import Path
 
-from sourceseek.benchmark import builtin_suites, load_suite, run_suite
+from sourceseek.studies.benchmark import builtin_suites, load_suite, run_suite
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "suites.md"
 RUNS = 100
@@ -24,7 +24,7 @@ def kappa_section() -> list[str]:
     """Gekf's one departure from the printed equations, measured on the suites: the reach rate
     of each objective_gain_exponent (0 = eq. extended_system as printed) per family.
     """
-    from sourceseek.batch import make_specs, run_batch
+    from sourceseek.studies.batch import make_specs, run_batch
 
     out = [
         "## gekf's objective_gain_exponent on the suites",
@@ -59,9 +59,9 @@ def scenario_section() -> list[str]:
     """
     import numpy as np
 
-    from sourceseek.batch import make_specs, run_batch
-    from sourceseek.benchmark import family_stats
-    from sourceseek.scenario import load_scenario
+    from sourceseek.scenarios.scenario import load_scenario
+    from sourceseek.studies.batch import make_specs, run_batch
+    from sourceseek.studies.benchmark import family_stats
 
     out = [
         "## Named scenarios",

@@ -5,8 +5,8 @@ from __future__ import annotations
 import statistics
 import time
 
-from sourceseek.batch import make_specs, run_batch
-from sourceseek.scenario import load_scenario
+from sourceseek.scenarios.scenario import load_scenario
+from sourceseek.studies.batch import make_specs, run_batch
 
 
 def main() -> None:

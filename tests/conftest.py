@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from sourceseek import QuadraticField, Unicycle
-from sourceseek.runs import run_scenario
-from sourceseek.scenario import load_scenario
+from sourceseek.scenarios.running import run_scenario
+from sourceseek.scenarios.scenario import load_scenario
 
 
 @pytest.fixture(scope="session")

@@ -12,9 +12,9 @@ import pytest
 
 import sourceseek
 from sourceseek import QuadraticField, Unicycle, simulate
-from sourceseek.controllers import Durr, GekfEsc
-from sourceseek.controllers.base import Controller
-from sourceseek.runners import runner_for
+from sourceseek.designs import Durr, GekfEsc
+from sourceseek.designs.base import Controller
+from sourceseek.sim.runners import runner_for
 
 PKG = Path(sourceseek.__file__).parent
 SIM_SIDE = {
@@ -49,7 +49,7 @@ def _imports(path: Path) -> set[str]:
     return out
 
 
-@pytest.mark.parametrize("path", sorted((PKG / "controllers").glob("*.py")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted((PKG / "designs").glob("*.py")), ids=lambda p: p.name)
 def test_no_design_module_imports_the_simulator(path):
     assert not (_imports(path) & SIM_SIDE), f"{path.name} imports simulation code"
 
@@ -68,7 +68,7 @@ def test_the_kernel_contract_is_a_leaf():
 
 
 def test_loop_imports_before_the_controllers():
-    code = "import sourceseek.loop, sourceseek.controllers; print('ok')"
+    code = "import sourceseek.sim.loop, sourceseek.designs; print('ok')"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "ok"
 
@@ -100,8 +100,8 @@ def test_a_design_defined_elsewhere_runs_through_a_built_runner():
 
 
 def test_gekf_designs_share_one_layout_and_one_stop_code_table():
-    from sourceseek.controllers import gekf_design as gd
-    from sourceseek.controllers import gekf_esc, single_integrator
+    from sourceseek.designs import gekf_design as gd
+    from sourceseek.designs import gekf_esc, single_integrator
 
     for mod in (gekf_esc, single_integrator):
         assert mod.N_STATE == gd.S_OWN + len(mod.STATE)
@@ -109,7 +109,7 @@ def test_gekf_designs_share_one_layout_and_one_stop_code_table():
     g = GekfEsc(stop_mode="latch")
     assert g.p.size == gekf_esc.N_PARAMS and g.s.size == gekf_esc.N_STATE
     assert g.p[gd.P_STOPMODE] == gd.STOP_LATCH
-    from sourceseek.controllers import SingleIntegrator
+    from sourceseek.designs import SingleIntegrator
 
     si = SingleIntegrator(stop_mode="latch")
     assert si.p[gd.P_STOPMODE] == gd.STOP_LATCH  # latch is the same code in both designs

@@ -1,6 +1,6 @@
 """A bag writer to be killed: writes ``/light`` at 100 Hz into the bag folder ``argv[1]`` and,
 every 10 messages, how many it has written into the file ``argv[2]`` (whole or not at all: a
-temporary file, then a rename). The kill -9 test (``tests/test_bag_crash.py``) and the hardening
+temporary file, then a rename). The kill -9 test (``tests/ros/test_bag_crash.py``) and the hardening
 benchmark (``benchmarks/bench_hardening.py``) run it and kill it with SIGKILL.
 """
 
@@ -8,7 +8,7 @@ import os
 import sys
 import time
 
-from sourceseek.bag import BagWriter, _typestore
+from sourceseek.ros.bag import BagWriter, _typestore
 
 ts = _typestore()
 bag = BagWriter(sys.argv[1])

@@ -13,8 +13,8 @@ from pathlib import Path
 
 from pydantic import BaseModel
 
-from sourceseek.controllers import REGISTRY
-from sourceseek.scenario import (
+from sourceseek.designs import REGISTRY
+from sourceseek.scenarios.scenario import (
     DifferentialConfig,
     FenceConfig,
     GaussianFieldConfig,
@@ -35,7 +35,7 @@ REF = DOCS / "reference"
 
 def _type(ann) -> str:
     text = str(ann).replace("typing.", "").replace("<class '", "").replace("'>", "")
-    return text.replace("sourceseek.scenario.", "").replace("|", "\\|")
+    return text.replace("sourceseek.scenarios.scenario.", "").replace("|", "\\|")
 
 
 def _range(field) -> str:
@@ -102,7 +102,7 @@ def scenario_keys() -> str:
         "",
         "A family's draws per seed: see "
         "[the `robust` design's page](../designs/robust.md) and the module "
-        "`sourceseek.variation`.",
+        "`sourceseek.scenarios.variation`.",
         "",
     ]
     return "\n".join(lines)

@@ -1,6 +1,6 @@
 """sourceseek: model-free source seeking by wheeled robots with extremum seeking control."""
 
-from .controllers import (
+from .designs import (
     REGISTRY,
     Cochran,
     Command,
@@ -14,11 +14,11 @@ from .controllers import (
     controller_class,
 )
 from .errors import ParameterError, ScenarioError, SourceseekError, UnknownNameError
-from .fields import Field, QuadraticField
-from .results import RunResult
-from .robots import Unicycle
-from .sensors import MeasurementNoise
-from .sim import simulate
+from .sim.results import RunResult
+from .sim.simulation import simulate
+from .world.fields import Field, QuadraticField
+from .world.robots import Unicycle
+from .world.sensors import MeasurementNoise
 
 __version__ = "0.1.0"
 

@@ -18,12 +18,12 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from .controllers import REGISTRY
+from .designs import REGISTRY
 from .errors import SourceseekError
+from .figures.tables import benchmark_table, metrics_table, stats_table, sweep_table, tune_table
 from .output import check_file, check_folder, check_new_folder, write_text
-from .runs import run_scenario
-from .scenario import builtin_names, load_scenario
-from .tables import benchmark_table, metrics_table, stats_table, sweep_table, tune_table
+from .scenarios.running import run_scenario
+from .scenarios.scenario import builtin_names, load_scenario
 
 app = typer.Typer(
     add_completion=False,
@@ -50,7 +50,7 @@ SchedulerOption = Annotated[
 def _connect(scheduler: str | None) -> str | None:
     """Reach the scheduler before any work (an unreachable one fails within seconds)."""
     if scheduler:
-        from .cluster import connect
+        from .studies.cluster import connect
 
         connect(scheduler)
     return scheduler or None
@@ -138,14 +138,14 @@ def run(
         for r in runs:
             console.print(f"signals: {r.to_csv(out / f'{sc.name}-{r.controller}.csv')}")
     if not no_plot:
-        from . import plotting
+        from .figures import plotting
 
         path = plotting.save(
             plotting.paper_figure(runs, sc.built_field(), sc.name), out / f"{sc.name}.png"
         )
         console.print(f"figure: {path}")
     if bag is not None:
-        from .bag import write_run_bag
+        from .ros.bag import write_run_bag
 
         for r in runs:
             try:
@@ -156,7 +156,7 @@ def run(
                 f"bag: {bag / f'{sc.name}-{r.controller}'} ({sum(counts.values())} messages)"
             )
     if animate:
-        from . import plotting
+        from .figures import plotting
 
         for r in runs:
             gif = plotting.animate(r, sc.built_field(), out / f"{sc.name}-{r.controller}.gif")
@@ -184,8 +184,8 @@ def compare(
     """
     from rich.progress import Progress
 
-    from .compare import compare as do_compare
-    from .compare import write_figures
+    from .studies.compare import compare as do_compare
+    from .studies.compare import write_figures
 
     try:
         sc = load_scenario(scenario)
@@ -250,7 +250,7 @@ def benchmark(
     """
     from rich.progress import Progress
 
-    from .benchmark import builtin_suites, load_suite, run_suite
+    from .studies.benchmark import builtin_suites, load_suite, run_suite
 
     results = []
     try:
@@ -276,8 +276,8 @@ def benchmark(
         write_text(json_file, json.dumps({"suites": [r.to_json_dict() for r in results]}, indent=2))
         console.print(f"metrics: {json_file}")
     if not no_plot:
-        from . import plotting
-        from .benchmark import reach_figure
+        from .figures import plotting
+        from .studies.benchmark import reach_figure
 
         for r in results:
             path = plotting.save(reach_figure(r), out / f"benchmark-{r.suite.name}.png")
@@ -329,9 +329,9 @@ def tune(
     """
     from rich.progress import Progress
 
-    from .scoring import load_target
-    from .tuning import parse_param, write_outputs
-    from .tuning import tune as do_tune
+    from .studies.scoring import load_target
+    from .studies.tuning import parse_param, write_outputs
+    from .studies.tuning import tune as do_tune
 
     try:
         tgt = load_target(target)
@@ -428,9 +428,9 @@ def sweep(
     """
     from rich.progress import Progress
 
-    from .scoring import OBJECTIVES, load_target
-    from .sweep import parse_axis, sweep_figure
-    from .sweep import sweep as do_sweep
+    from .studies.scoring import OBJECTIVES, load_target
+    from .studies.sweep import parse_axis, sweep_figure
+    from .studies.sweep import sweep as do_sweep
 
     try:
         if objective not in OBJECTIVES:
@@ -463,7 +463,7 @@ def sweep(
         write_text(json_file, json.dumps(res.to_json_dict(), indent=2))
         console.print(f"metrics: {json_file}")
     if not no_plot:
-        from . import plotting
+        from .figures import plotting
 
         path = plotting.save(sweep_figure(res), out / f"sweep-{tgt.name}-{controller}.png")
         console.print(f"figure: {path}")
@@ -474,7 +474,7 @@ def reproduce(out: Annotated[Path, typer.Option(help="output folder")] = Path("o
     """Reproduce the paper's results: figures and out/report.md with the paper's numbers beside
     ours.
     """
-    from .report import reproduce as do_reproduce
+    from .report.reproduce import reproduce as do_reproduce
 
     path = do_reproduce(out)
     console.print(f"report: {path}")
@@ -494,7 +494,7 @@ def bag_reindex(
     """Recover a bag whose writer was killed: every message on disk into a new, complete bag
     (the original is left as it is).
     """
-    from .bag import reindex_bag
+    from .ros.bag import reindex_bag
 
     target = out or bag.with_name(f"{bag.name}-reindexed")
     try:

@@ -25,9 +25,9 @@ state, ``xc`` continuous state):
 loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.
 
 **Cache rule.** numba caches a function that *calls* kernels it finds as globals, but not one
-that receives them as arguments. So the shared loop (:func:`sourceseek.loop.closed_loop`) is
+that receives them as arguments. So the shared loop (:func:`sourceseek.sim.loop.closed_loop`) is
 inlined into one small wrapper per design that names the design's kernels as globals; those
-wrappers live on the simulator's side, in :mod:`sourceseek.runners`, so that a design module
+wrappers live on the simulator's side, in :mod:`sourceseek.sim.runners`, so that a design module
 (and the controller object a robot runs) imports no simulation code.
 """
 

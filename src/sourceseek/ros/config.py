@@ -33,11 +33,11 @@ from pydantic import (
     model_validator,
 )
 
-from ..controllers import REGISTRY, Controller, controller_class
+from ..designs import REGISTRY, Controller, controller_class
 from ..errors import ParameterError, SourceseekError
-from ..robots import PRESETS
-from ..scenario import FenceConfig, FieldConfig, format_validation, load_scenario
+from ..scenarios.scenario import FenceConfig, FieldConfig, format_validation, load_scenario
 from ..strict import StrictModel
+from ..world.robots import PRESETS
 
 # The message types each input and output takes; short forms (std_msgs/Float32) are accepted.
 MEASUREMENT_TYPES = (

@@ -27,8 +27,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel
 
-from ..controllers import controller_class
-from ..scenario import FenceConfig
+from ..designs import controller_class
+from ..scenarios.scenario import FenceConfig
 from .config import ConfigError, SeekConfig, parse_seek_config
 
 Kind = Literal["bool", "integer", "double", "string", "double_array", "any"]

@@ -1,4 +1,4 @@
-"""The controller node: the same :class:`~sourceseek.controllers.base.Controller` the simulator
+"""The controller node: the same :class:`~sourceseek.designs.base.Controller` the simulator
 runs, reading a sensor topic and publishing ``/cmd_vel``; every setting is a ROS 2 parameter
 (:mod:`sourceseek.ros.params`), and the gains and limits may be set during a run.
 
@@ -59,10 +59,10 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from ..bag import BagWriter
 from ..errors import SourceseekError
-from ..robots import drive_command
+from ..world.robots import drive_command
 from . import views
+from .bag import BagWriter
 from .config import DIAGNOSTICS_TOPIC, MARKERS_TOPIC, PATH_TOPIC, ConfigError, SeekConfig
 from .messages import make_twist, message_class, pose_of, reading_of, unwrap
 from .params import ParamSpec, config_with, is_ros_own, parameter_specs

@@ -4,7 +4,7 @@ Subscribes ``/cmd_vel``; each sample it publishes the sensor reading (none when 
 dropped), ``/odom`` (the pose odometry reports: heading with the robot's heading noise and drift;
 the applied speeds), the true pose on ``/sim/pose`` (what motion capture would give) and
 ``/clock``, then holds the latest command for one sample. The world is
-:class:`~sourceseek.plant.SteppedPlant`, which is the plain simulator's loop step by step.
+:class:`~sourceseek.sim.plant.SteppedPlant`, which is the plain simulator's loop step by step.
 
 Two ways to keep time, both on ``/clock`` (run the controller with ``use_sim_time``):
 
@@ -39,11 +39,11 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
-from ..bag import CMD_TOPIC, MEASUREMENT_TOPIC, ODOM_TOPIC, POSE_TOPIC, BagWriter
 from ..errors import SourceseekError
-from ..metrics import compute_metrics
-from ..plant import SteppedPlant
-from ..scenario import Scenario
+from ..scenarios.scenario import Scenario
+from ..sim.metrics import compute_metrics
+from ..sim.plant import SteppedPlant
+from .bag import CMD_TOPIC, MEASUREMENT_TOPIC, ODOM_TOPIC, POSE_TOPIC, BagWriter
 from .config import COMMAND_TYPES, MEASUREMENT_TYPES, full_message_type
 from .messages import make_reading, message_class, set_pose, twist_of
 

@@ -1,0 +1,192 @@
+"""A local quadratic model of the field around the sensor, fitted by weighted least squares.
+
+The parameters are the field's value, gradient and Hessian *at the sensor's current position*:
+
+    theta = [f, f_x, f_y, f_xx, f_xy, f_yy],
+    y(q) ~ f + g . d + 1/2 d^T H d,      d = q - p (the offset of a reading's position q).
+
+The fit is kept in information form, ``A = sum_i w_i phi_i phi_i^T`` and ``z = sum_i w_i phi_i
+y_i`` with ``phi(d) = [1, d_x, d_y, d_x^2/2, d_x d_y, d_y^2/2]``, and moved with the sensor: when
+the sensor moves by ``delta`` (dead-reckoned), every stored regressor becomes
+``phi(d - delta) = M^T phi(d)`` with ``M`` the exact re-expansion of a quadratic about a point
+``delta`` away (:func:`shift_matrix`), so ``A <- M^T A M`` and ``z <- M^T z``. A new reading is
+then always taken at ``d = 0``: ``phi = e_0``. Old readings fade by a forgetting factor per
+sample, ``exp(-dt / tau - |delta| / ell)``: a memory in time (the source may move) and in
+distance (the quadratic is only local).
+
+Why this form: it needs no prior in the reading's units, so the estimates scale with the reading
+(multiply the field by 100 and the gradient is 100 times larger, its t-statistic the same), and
+the information matrix depends on the path alone. The reading's noise level is the fit's own
+residual variance (which also absorbs the model's misfit, so confidence stays honest where the
+field is not quadratic). A small relative prior saying "zero gradient and curvature"
+(:func:`solve`) resolves directions the path has not excited (a circle cannot tell the
+curvature's trace from a radial gradient) without biasing directions it has.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numpy.typing import NDArray
+
+from ..._jit import kernel
+
+N_LQ = 6  # parameters
+# the layout of the estimator's slice of the design state: A (36), z (6), sum w y^2, sum w,
+# then the solution (6) and its unscaled covariance (A + prior)^-1 (36)
+LQ_A = 0
+LQ_Z = LQ_A + N_LQ * N_LQ
+LQ_YY = LQ_Z + N_LQ
+LQ_N = LQ_YY + 1
+LQ_THETA = LQ_N + 1
+LQ_COV = LQ_THETA + N_LQ
+LQ_SIZE = LQ_COV + N_LQ * N_LQ
+
+
+@kernel
+def lq_reset(s: NDArray, o: int) -> None:
+    """Forget everything (``s[o:o + LQ_SIZE]`` is the estimator's slice)."""
+    for i in range(LQ_SIZE):
+        s[o + i] = 0.0
+
+
+@kernel
+def shift_matrix(dx: float, dy: float, M: NDArray) -> None:
+    """``M`` (6x6) with ``theta(p + delta) = M theta(p)`` for a quadratic, ``delta = (dx, dy)``.
+    Its inverse is ``shift_matrix(-dx, -dy)``.
+    """
+    for i in range(N_LQ * N_LQ):
+        M.flat[i] = 0.0
+    for i in range(N_LQ):
+        M[i, i] = 1.0
+    M[0, 1], M[0, 2] = dx, dy
+    M[0, 3], M[0, 4], M[0, 5] = 0.5 * dx * dx, dx * dy, 0.5 * dy * dy
+    M[1, 3], M[1, 4] = dx, dy
+    M[2, 4], M[2, 5] = dx, dy
+
+
+@kernel
+def lq_move(s: NDArray, o: int, dx: float, dy: float, forget: float, work: NDArray) -> None:
+    """The sensor moved by ``(dx, dy)``: re-express the stored fit (and the last solution) about
+    the new position and fade the fit by ``forget`` (in (0, 1]). ``work`` is 72-long
+    scratch.
+    """
+    M = work[0:36].reshape((N_LQ, N_LQ))
+    T = work[36:72].reshape((N_LQ, N_LQ))
+    shift_matrix(-dx, -dy, M)
+    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    z = s[o + LQ_Z : o + LQ_Z + N_LQ]
+    # T = A M, then A = M^T T; M is unit upper triangular, so most products vanish (kept plain)
+    for i in range(N_LQ):
+        for j in range(N_LQ):
+            acc = 0.0
+            for k in range(N_LQ):
+                acc += A[i, k] * M[k, j]
+            T[i, j] = acc
+    for i in range(N_LQ):
+        for j in range(i, N_LQ):
+            acc = 0.0
+            for k in range(N_LQ):
+                acc += M[k, i] * T[k, j]
+            A[i, j] = forget * acc
+            A[j, i] = A[i, j]
+    for j in range(N_LQ):
+        acc = 0.0
+        for k in range(N_LQ):
+            acc += M[k, j] * z[k]
+        T[0, j] = acc
+    for j in range(N_LQ):
+        z[j] = forget * T[0, j]
+    # the last solution, re-expanded about the new position too (a prediction of the reading)
+    shift_matrix(dx, dy, M)
+    th = s[o + LQ_THETA : o + LQ_THETA + N_LQ]
+    for i in range(N_LQ):
+        acc = 0.0
+        for k in range(N_LQ):
+            acc += M[i, k] * th[k]
+        T[0, i] = acc
+    for i in range(N_LQ):
+        th[i] = T[0, i]
+    s[o + LQ_YY] *= forget
+    s[o + LQ_N] *= forget
+
+
+@kernel
+def lq_add(s: NDArray, o: int, y: float) -> None:
+    """A reading ``y`` at the current position (regressor ``e_0``)."""
+    s[o + LQ_A] += 1.0
+    s[o + LQ_Z] += y
+    s[o + LQ_YY] += y * y
+    s[o + LQ_N] += 1.0
+
+
+@kernel
+def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
+    """Solve ``(A + prior) theta = z`` by Cholesky; store ``theta`` and ``(A + prior)^-1``.
+
+    The prior, ``loading`` times the diagonal of ``A`` (plus 1e-300), says "no gradient and no
+    curvature" with a weight relative to the data in each direction: it resolves directions the
+    path has left unexcited without biasing the others, at any scale of the path. Returns False
+    (and leaves the last solution) if the system is not positive definite.
+    """
+    L = work[0:36].reshape((N_LQ, N_LQ))
+    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    for i in range(N_LQ):
+        for j in range(N_LQ):
+            L[i, j] = 0.0
+    for j in range(N_LQ):
+        d = A[j, j] * (1.0 + loading) + 1e-300
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return False
+        L[j, j] = math.sqrt(d)
+        for i in range(j + 1, N_LQ):
+            acc = A[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / L[j, j]
+    # the inverse, column by column: L L^T x = e_c
+    cov = s[o + LQ_COV : o + LQ_COV + 36].reshape((N_LQ, N_LQ))
+    col = work[36:42]
+    for c in range(N_LQ):
+        for i in range(N_LQ):
+            acc = 1.0 if i == c else 0.0
+            for k in range(i):
+                acc -= L[i, k] * col[k]
+            col[i] = acc / L[i, i]
+        for i in range(N_LQ - 1, -1, -1):
+            acc = col[i]
+            for k in range(i + 1, N_LQ):
+                acc -= L[k, i] * col[k]
+            col[i] = acc / L[i, i]
+        for i in range(N_LQ):
+            cov[i, c] = col[i]
+    z = s[o + LQ_Z : o + LQ_Z + N_LQ]
+    for i in range(N_LQ):
+        acc = 0.0
+        for k in range(N_LQ):
+            acc += cov[i, k] * z[k]
+        s[o + LQ_THETA + i] = acc
+    return True
+
+
+@kernel
+def residual_variance(s: NDArray, o: int) -> float:
+    """The fit's weighted residual variance ``sum w (y - phi^T theta)^2 / (sum w - 6)`` (NaN
+    while fewer than 7 readings' weight is stored).
+    """
+    n = s[o + LQ_N]
+    if n <= N_LQ + 1.0:
+        return math.nan
+    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    th = s[o + LQ_THETA : o + LQ_THETA + N_LQ]
+    z = s[o + LQ_Z : o + LQ_Z + N_LQ]
+    rss = s[o + LQ_YY]
+    for i in range(N_LQ):
+        rss -= 2.0 * th[i] * z[i]
+        acc = 0.0
+        for k in range(N_LQ):
+            acc += A[i, k] * th[k]
+        rss += th[i] * acc
+    return max(rss, 0.0) / (n - N_LQ)

@@ -1,0 +1,878 @@
+"""``robust``: our design that seeks from wherever the robot is put down, and stops on evidence.
+
+Why the paper's design cannot: its amplitude decays at the adaptation rate wherever the gradient
+is weak, so its stop is in effect a timer (``a0 exp(-lambda t) < eps``), and its speed scales
+with the reading. This design keeps the paper's idea, estimate the gradient from the reading
+along the robot's own motion, and changes what the estimate is used for:
+
+* **Estimator**: a local quadratic model of the reading about the sensor, ``f + g.d + d^T H d/2``,
+  fitted by forgetting least squares over the dead-reckoned path
+  (:mod:`sourceseek.designs.estimators.local_quadratic`). Its residual variance is the noise
+  level, so every decision below is a statistic (a t-value, a confidence radius) that does not
+  change when the reading is scaled or offset. Two such fits run side by side, over
+  ``memory_length`` of path and over a quarter of it; the long one is used unless its residual is
+  well above the sensor's noise (measured apart from any model) and the local one's is lower. Far
+  from the source the long memory averages the noise out of a weak gradient; near a peak narrower
+  than the memory (a light hung low) a quadratic fits only locally, and the local fit finds the
+  peak without first forgetting the flanks it climbed.
+* **Steering**: the estimate steers speed and heading. Without a significant gradient
+  (``t < confidence``) the robot explores on loops of radius ``explore_radius``; with one it
+  drives along it at a speed that grows with the t-value, weaving ``+-weave_amplitude`` about
+  the direction so that the cross-gradient stays observable; once the curvature is confidently
+  negative (both eigenvalues of ``H`` below zero by two standard deviations) and the Newton step
+  ``-H^-1 g`` is within reach, it drives to the estimated peak, slowing as it nears it.
+* **Stop on evidence**: it stops when the estimated peak lies within ``stop_radius`` of the
+  sensor with 95 % confidence (``|H^-1 g| + 2 sigma < stop_radius``) and the fitted level is
+  not below the best seen (the reading no longer improves), for ``confirm_samples`` samples in
+  a row. Far from the source, in a weak gradient, the curvature is not negative (the tail of a
+  light or a plume is convex), so it keeps seeking however long that takes; nothing counts
+  elapsed time.
+* **Re-arm**: stopped, it watches the smoothed reading; when it leaves its level at the stop by
+  more than ``rearm_sigmas`` of its own standard error (the source moved, a light changed), the
+  fit is forgotten and seeking resumes.
+* **Defaults from the robot**: the speed and turn-rate limits, the wheel separation, the
+  driver's quantisation and the sensor's mount come from the robot (a scenario or the ROS
+  node fills them in when left out); every command is clamped to them by the same driver
+  model the simulator uses, so the dead reckoning integrates what the wheels will do. On an
+  ideal unicycle ``max_speed`` alone sets the scale.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field
+
+from .._jit import kernel
+from ..world.robots import drive_command
+from .base import (
+    S_OMEGA,
+    S_V,
+    Controller,
+    ControllerKernels,
+    ParamsModel,
+    accept_measurement,
+    tune_range,
+)
+from .estimators.local_quadratic import (
+    LQ_COV,
+    LQ_N,
+    LQ_SIZE,
+    LQ_THETA,
+    N_LQ,
+    lq_add,
+    lq_move,
+    lq_reset,
+    residual_variance,
+    solve,
+)
+
+# the minimum turning radius a robot without a turn-rate limit is given (m)
+TURN_RADIUS = 0.08
+
+
+class RobustParams(ParamsModel):
+    """Parameters of ``robust``. Only ``sample_time`` and the robot's limits matter to a user;
+    every other default serves every benchmark suite. The behaviour's gains (cruise fraction to
+    re-arm sigmas) were found by ``sourceseek tune rooms -c robust`` (150 trials x 40 runs of
+    each family) and checked on what the tuner never saw: the plumes and quadratic suites,
+    ``tb3-light``, ``tb3-light-anywhere`` and ``paper-sim-noisy``.
+    """
+
+    sample_time: float = Field(
+        0.1,
+        gt=0,
+        le=1.0,
+        description="[dt] controller sample time, s",
+        json_schema_extra={"symbol": "dt"},
+    )
+    # -- the robot (filled in from the scenario's robot or the ROS node's preset) -------------
+    max_speed: float | None = Field(
+        None,
+        gt=0,
+        le=10.0,
+        description="largest forward speed, m/s (default: the robot's, else 0.22)",
+    )
+    max_turn_rate: float | None = Field(
+        None,
+        gt=0,
+        le=50.0,
+        description="largest turn rate, rad/s (default: the robot's, else max_speed / 0.08 m)",
+    )
+    wheel_separation: float | None = Field(
+        None,
+        ge=0,
+        le=5.0,
+        description="m; each wheel is "
+        "held to max_speed (default: the robot's, else 0: "
+        "no wheel limit)",
+    )
+    command_quantisation: float | None = Field(
+        None,
+        ge=0,
+        le=0.1,
+        description="the driver "
+        "truncates commands to multiples of this "
+        "(default: the robot's, else 0)",
+    )
+    sensor_offset: float | None = Field(
+        None,
+        ge=-1.0,
+        le=1.0,
+        description="sensor ahead of the axle, m (default: the robot's, else 0)",
+    )
+    # -- the design ---------------------------------------------------------------------------
+    cruise_fraction: float = Field(
+        0.978,
+        gt=0,
+        le=1,
+        description="cruise speed / max_speed",
+        json_schema_extra={"tune": tune_range(0.3, 1.0)},
+    )
+    explore_radius: float = Field(
+        0.107,
+        gt=0,
+        le=2.0,
+        description="radius of the exploration loops while no gradient is significant, m",
+        json_schema_extra={"tune": tune_range(0.05, 0.5, log=True)},
+    )
+    memory_time: float = Field(
+        24.8,
+        gt=0,
+        le=1e4,
+        description="[tau] readings fade with age, s",
+        json_schema_extra={"tune": tune_range(5.0, 60.0, log=True)},
+    )
+    memory_length: float = Field(
+        1.0,
+        gt=0,
+        le=100.0,
+        description="[ell] readings fade with the distance travelled since, m "
+        "(in the local fit, with four times that distance)",
+    )
+    confidence: float = Field(
+        1.58,
+        gt=0,
+        le=20,
+        description="gradient t-value above which the robot follows the gradient",
+        json_schema_extra={"tune": tune_range(1.5, 4.0)},
+    )
+    weave_amplitude: float = Field(
+        0.429,
+        ge=0,
+        le=1.5,
+        description="[beta] heading weave about the gradient direction, rad",
+        json_schema_extra={"tune": tune_range(0.2, 1.2)},
+    )
+    weave_frequency: float | None = Field(
+        None,
+        gt=0,
+        le=100.0,
+        description="heading weave, rad/s (default min(1, pi / (4 dt)): far under Nyquist)",
+    )
+    heading_gain: float = Field(
+        1.42,
+        gt=0,
+        le=20,
+        description="heading error -> turn rate, 1/s",
+        json_schema_extra={"tune": tune_range(0.5, 4.0, log=True)},
+    )
+    approach_time: float = Field(
+        1.09,
+        gt=0,
+        le=100,
+        description="speed near the peak = Newton distance / approach_time, s",
+        json_schema_extra={"tune": tune_range(0.5, 5.0, log=True)},
+    )
+    trust_radius: float = Field(
+        0.117,
+        gt=0,
+        le=10,
+        description="Newton steps longer than this are not trusted (gradient steering instead), m",
+        json_schema_extra={"tune": tune_range(0.1, 1.5, log=True)},
+    )
+    stop_radius: float = Field(
+        0.04,
+        gt=0,
+        le=1.0,
+        description="the 95 % confidence radius of "
+        "the estimated peak that ends the search (the robot then moves "
+        "onto the estimate and stops; it circles the peak at twice this "
+        "radius to get there), m",
+    )
+    confirm_samples: int = Field(
+        5, ge=1, le=1000, description="samples in a row the stop evidence must hold"
+    )
+    rearm_sigmas: float = Field(
+        4.83,
+        gt=0,
+        le=100,
+        description="departure of the smoothed "
+        "reading from its level at the stop that restarts seeking, in "
+        "its standard errors",
+        json_schema_extra={"tune": tune_range(3.0, 12.0)},
+    )
+    outlier_sigmas: float = Field(
+        6.0,
+        gt=1,
+        le=1000,
+        description="a reading this many "
+        "standard deviations off the fit is skipped (three in a row "
+        "are taken: the field changed)",
+    )
+    stop_mode: Literal["rearm", "latch", "never"] = Field(
+        "rearm",
+        description="stop on evidence and re-arm when the reading changes, stay "
+        "stopped, or never stop",
+    )
+
+    def resolved(self) -> dict[str, float]:
+        """The robot-dependent values with their fallbacks applied."""
+        v = self.max_speed if self.max_speed is not None else 0.22
+        return {
+            "max_speed": v,
+            "max_turn_rate": self.max_turn_rate
+            if self.max_turn_rate is not None
+            else v / TURN_RADIUS,
+            "wheel_separation": self.wheel_separation or 0.0,
+            "command_quantisation": self.command_quantisation or 0.0,
+            "sensor_offset": self.sensor_offset or 0.0,
+            "weave_frequency": self.weave_frequency
+            if self.weave_frequency is not None
+            else min(1.0, math.pi / (4.0 * self.sample_time)),
+        }
+
+
+(
+    P_DT,
+    P_VMAX,
+    P_WMAX,
+    P_SEP,
+    P_QUANT,
+    P_OFFSET,
+    P_CRUISE,
+    P_REXP,
+    P_TAU,
+    P_ELL,
+    P_CONF,
+    P_BETA,
+    P_WWEAVE,
+    P_KH,
+    P_TAPP,
+    P_TRUST,
+    P_RSTOP,
+    P_CONFIRM,
+    P_REARM,
+    P_OUTLIER,
+    P_STOPMODE,
+) = range(21)
+N_PARAMS = 21
+
+MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
+FINAL_TOLERANCE = 0.005  # m: the last move ends this close to the estimated peak
+WEAVE_COST = 0.2  # the largest share of forward speed the weave may cost a wheeled robot
+EXPLORE_SPEED = 0.66  # explore loops at this fraction of cruise (x 1.5 at their fastest)
+CIRCLING_MEMORY = 5.0  # memory_time is this many times longer while circling a peak
+ORBIT = 2.0  # the peak is circled at this many stop radii
+FINAL_ALIGN = 0.05  # rad: it turns on the spot until the peak is this close to ahead
+STATE = (
+    "v",
+    "omega",
+    "dropouts",
+    "y_last",
+    "ready",
+    "y_ref",
+    "y_min",
+    "y_max",
+    "pos_x",
+    "pos_y",
+    "heading",
+    "prev_t",
+    "have_prev",
+    "mode",
+    "stopped",
+    "stop_time",
+    "sigma",
+    "t_value",
+    "newton_distance",
+    "newton_sigma",
+    "hess_max",
+    "level",
+    "best_level",
+    "stop_level",
+    "ema",
+    "stop_sigma",
+    "rearms",
+    "outliers",
+    "outlier_run",
+    "confirm",
+    "grad_x",
+    "grad_y",
+    "explore_phase",
+    "y_prev",
+    "y_prev2",
+    "d2_mean",
+    "noise",
+    "stop_level_sd",
+    "fit_ok",
+    "target_x",
+    "target_y",
+    "target_distance",
+    "newton_path",
+    "curvature_t",
+    "active_fit",
+)
+(
+    _,
+    _,
+    S_DROPOUTS,
+    S_YLAST,
+    S_READY,
+    S_YREF,
+    S_YMIN,
+    S_YMAX,
+    S_PX,
+    S_PY,
+    S_HEADING,
+    S_PREV_T,
+    S_HAVE_PREV,
+    S_MODE,
+    S_STOPPED,
+    S_STOP_TIME,
+    S_SIGMA,
+    S_TVAL,
+    S_NDIST,
+    S_NSIG,
+    S_HMAX,
+    S_LEVEL,
+    S_BEST,
+    S_YSTOP,
+    S_EMA,
+    S_STOP_SIGMA,
+    S_REARMS,
+    S_OUTLIERS,
+    S_ORUN,
+    S_CONFIRM,
+    S_GX,
+    S_GY,
+    S_EPHASE,
+    S_Y1,
+    S_Y2,
+    S_D2,
+    S_NOISE,
+    S_YSTOP_SD,
+    S_FIT,
+    S_TX,
+    S_TY,
+    S_TDIST,
+    S_NPATH,
+    S_HT,
+    S_ACTIVE,
+) = range(len(STATE))
+S_LQ = len(STATE)  # the fit over memory_length
+S_LQ_LOCAL = S_LQ + LQ_SIZE  # the same fit over LOCAL_MEMORY of it
+S_WORK = S_LQ_LOCAL + LQ_SIZE
+N_STATE = S_WORK + 72
+SIGNALS = (
+    "measurement",
+    "level",
+    "sigma",
+    "t_value",
+    "grad_x",
+    "grad_y",
+    "hess_max",
+    "newton_distance",
+    "newton_sigma",
+    "mode",
+    "stopped",
+    "stop_time",
+    "dropouts",
+    "outliers",
+    "rearms",
+    "pos_x",
+    "pos_y",
+    "best_level",
+    "noise",
+    "curvature_t",
+    "local_fit",
+)
+# a reading this large cannot be a measurement of anything (and its square would overflow)
+HUGE = 1e100
+# the fit's prior, relative to the data in each direction: "no gradient, no curvature" (enough
+# to resolve directions the path leaves unexcited, too little to bias the others)
+PRIOR_LOADING = 1e-6
+# stopped on a noise-free field, changes below this fraction of the readings' range seen while
+# seeking are rounding, not a moved source
+REARM_RESOLUTION = 1e-4
+NOISE_TIME = 20.0  # s, the window of the model-free noise estimate
+MISFIT_RATIO = 2.0  # fit residual / sensor noise above which the long fit misfits
+LOCAL_MEMORY = 0.25  # the local fit's memory length, as a fraction of memory_length
+
+
+@kernel
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@kernel
+def _init(p, s, xc, t0, heading0):
+    s[:] = 0.0
+    s[S_YLAST] = np.nan
+    s[S_STOP_TIME] = np.nan
+    s[S_SIGMA] = np.nan
+    s[S_NDIST] = np.nan
+    s[S_NSIG] = np.nan
+    s[S_HMAX] = np.nan
+    s[S_LEVEL] = np.nan
+    s[S_BEST] = -np.inf
+    s[S_EMA] = np.nan
+    s[S_Y1] = np.nan
+    s[S_Y2] = np.nan
+    s[S_D2] = np.nan
+    s[S_NOISE] = np.nan
+    s[S_HEADING] = heading0
+    s[S_PREV_T] = t0
+    s[S_ACTIVE] = S_LQ
+    xc[:] = 0.0
+
+
+@kernel
+def _dead_reckon(p, s, t, heading):
+    """The sensor's displacement over the interval just ended, from the held command and the
+    headings at both ends (the chord of a constant-curvature arc).
+    """
+    th0 = s[S_HEADING]
+    dth = heading - th0
+    half = 0.5 * dth
+    sinc = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+    chord = s[S_V] * (t - s[S_PREV_T]) * sinc
+    mid = th0 + half
+    off = p[P_OFFSET]
+    dx = chord * math.cos(mid) + off * (math.cos(heading) - math.cos(th0))
+    dy = chord * math.sin(mid) + off * (math.sin(heading) - math.sin(th0))
+    return dx, dy
+
+
+@kernel
+def _take_reading(p, s, yr):
+    """Add a reading (relative to the first) unless it is an outlier against the fit; three
+    outliers in a row are taken (the field changed, not the sensor).
+    """
+    sig = max(s[S_SIGMA], s[S_NOISE])
+    o = int(s[S_ACTIVE])
+    if s[S_FIT] > 0.0 and sig == sig:
+        pred = s[o + LQ_THETA]
+        sd = sig * math.sqrt(1.0 + max(s[o + LQ_COV], 0.0))
+        if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < 3.0:
+            s[S_ORUN] += 1.0
+            s[S_OUTLIERS] += 1.0
+            return
+    s[S_ORUN] = 0.0
+    lq_add(s, S_LQ, yr)
+    lq_add(s, S_LQ_LOCAL, yr)
+    s[S_YMIN] = min(s[S_YMIN], yr)
+    s[S_YMAX] = max(s[S_YMAX], yr)
+
+
+@kernel
+def _track_noise(p, s, y):
+    """The sensor's noise, model-free: the mean of ``|y_k - 2 y_(k-1) + y_(k-2)|`` over about
+    NOISE_TIME s, which for white noise of std sigma is ``sigma sqrt(6) sqrt(2 / pi)`` (the
+    field's own second difference along a smooth path is far smaller).
+    """
+    y1, y2 = s[S_Y1], s[S_Y2]
+    if y1 == y1 and y2 == y2:
+        d2 = abs(y - 2.0 * y1 + y2)
+        m = s[S_D2]
+        s[S_D2] = d2 if m != m else m + min(1.0, p[P_DT] / NOISE_TIME) * (d2 - m)
+        s[S_NOISE] = s[S_D2] * math.sqrt(0.5 * math.pi / 6.0)
+    s[S_Y2], s[S_Y1] = y1, y
+
+
+@kernel
+def _evidence(p, s):
+    """Fit the model; set sigma, the gradient's t-value, the largest curvature and the Newton
+    step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``.
+    """
+    work = s[S_WORK : S_WORK + 72]
+    s[S_FIT] = 0.0
+    # the long fit, unless it misfits (residual well above the sensor's noise) where the
+    # local one does not: near a peak narrower than the memory, a quadratic fits only locally
+    o = S_LQ
+    ok = s[o + LQ_N] >= 2.0 * N_LQ and solve(s, o, PRIOR_LOADING, work)
+    var = residual_variance(s, o) if ok else math.nan
+    ol = S_LQ_LOCAL
+    if not var <= (MISFIT_RATIO * s[S_NOISE]) ** 2:
+        if s[ol + LQ_N] >= 2.0 * N_LQ and solve(s, ol, PRIOR_LOADING, work):
+            varl = residual_variance(s, ol)
+            if varl == varl and not varl >= var:
+                o, ok, var = ol, True, varl
+    s[S_ACTIVE] = o
+    if not ok:
+        return False, 0.0, 0.0, False, 0.0, 0.0
+    floor = 1e-9 * max(s[S_YMAX] - s[S_YMIN], 1e-300)  # a noise-free field
+    if not var == var:
+        return False, 0.0, 0.0, False, 0.0, 0.0
+    s[S_FIT] = 1.0
+    var = max(var, floor * floor)
+    sig = math.sqrt(var)
+    s[S_SIGMA] = sig
+    th = s[o + LQ_THETA : o + LQ_THETA + N_LQ]
+    cov = s[o + LQ_COV : o + LQ_COV + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
+    s[S_LEVEL] = th[0] + s[S_YREF]
+    gx, gy = th[1], th[2]
+    s[S_GX], s[S_GY] = gx, gy
+    # gradient t-value: sqrt(g^T Sigma_g^-1 g)
+    a, b, c = var * cov[1, 1], var * cov[1, 2], var * cov[2, 2]
+    det = a * c - b * b
+    t2 = (c * gx * gx - 2.0 * b * gx * gy + a * gy * gy) / det if det > 0.0 else 0.0
+    s[S_TVAL] = math.sqrt(max(t2, 0.0))
+    # the largest curvature and its standard deviation (along its eigenvector)
+    hxx, hxy, hyy = th[3], th[4], th[5]
+    m = 0.5 * (hxx + hyy)
+    r = math.sqrt(0.25 * (hxx - hyy) ** 2 + hxy * hxy)
+    lmax = m + r
+    ux, uy = (hxy, lmax - hxx) if abs(hxy) > 1e-300 else ((1.0, 0.0) if hxx >= hyy else (0.0, 1.0))
+    nu = math.hypot(ux, uy)
+    ux, uy = ux / nu, uy / nu
+    j0, j1, j2 = ux * ux, 2.0 * ux * uy, uy * uy
+    vl = var * (
+        j0 * (j0 * cov[3, 3] + j1 * cov[3, 4] + j2 * cov[3, 5])
+        + j1 * (j0 * cov[4, 3] + j1 * cov[4, 4] + j2 * cov[4, 5])
+        + j2 * (j0 * cov[5, 3] + j1 * cov[5, 4] + j2 * cov[5, 5])
+    )
+    s[S_HMAX] = lmax
+    s[S_NDIST] = np.nan
+    s[S_NSIG] = np.nan
+    hdet = hxx * hyy - hxy * hxy
+    # a peak ahead: the curvature is negative by two standard deviations, or, already
+    # approaching one, still negative (hysteresis, so that noise does not flip the mode)
+    s[S_HT] = -lmax / math.sqrt(vl) if vl > 0.0 else (math.inf if lmax < 0.0 else 0.0)
+    sure = s[S_HT] > 2.0
+    if not ((sure or (s[S_MODE] == MODE_NEWTON and lmax < 0.0)) and hdet > 0.0):
+        return True, gx, gy, False, 0.0, 0.0
+    # Newton step N = -H^-1 g and its spread by the delta method over gradient and curvature:
+    # dN = -H^-1 (dg + dH N), so Cov N = H^-1 B Sigma B^T H^-1 with B = [[1, 0, Nx, Ny, 0],
+    # [0, 1, 0, Nx, Ny]] over (g_x, g_y, h_xx, h_xy, h_yy). (The curvature's own uncertainty
+    # matters: on a circle about the peak, gradient and curvature are confounded, the peak not.)
+    i00, i01, i11 = hyy / hdet, -hxy / hdet, hxx / hdet
+    nx = -(i00 * gx + i01 * gy)
+    ny = -(i01 * gx + i11 * gy)
+    b0 = (1.0, 0.0, nx, ny, 0.0)
+    b1 = (0.0, 1.0, 0.0, nx, ny)
+    s00 = s01 = s11 = 0.0
+    for i in range(5):
+        for j in range(5):
+            cij = var * cov[1 + i, 1 + j]
+            s00 += b0[i] * cij * b0[j]
+            s01 += b0[i] * cij * b1[j]
+            s11 += b1[i] * cij * b1[j]
+    c00 = i00 * (i00 * s00 + i01 * s01) + i01 * (i00 * s01 + i01 * s11)
+    c11 = i01 * (i01 * s00 + i11 * s01) + i11 * (i01 * s01 + i11 * s11)
+    s[S_NDIST] = math.hypot(nx, ny)
+    s[S_NSIG] = math.sqrt(max(c00 + c11, 0.0))
+    return True, gx, gy, s[S_NDIST] < p[P_TRUST], nx, ny
+
+
+@kernel
+def _steer(p, s, t, heading, dx, dy, speed, beta):
+    """Turn rate and speed that drive along ``(dx, dy)``, weaving ``beta`` about it."""
+    ww = p[P_WWEAVE]
+    ref = math.atan2(dy, dx) + beta * math.sin(ww * t)
+    err = _wrap(ref - heading)
+    if abs(err) > 0.5 * math.pi and s[S_OMEGA] != 0.0:
+        # facing away: keep turning the way it already turns (near +-pi the error's sign
+        # flips from sample to sample, and so would the turn)
+        err = math.copysign(abs(err), s[S_OMEGA])
+    w = p[P_KH] * err + beta * ww * math.cos(ww * t)
+    return speed * max(0.0, math.cos(err)), w
+
+
+@kernel
+def _stop(p, s, t):
+    """Stop; from here the smoothed reading, watched for re-arming, starts at the fitted
+    level.
+    """
+    s[S_STOPPED] = 1.0
+    s[S_STOP_TIME] = t
+    s[S_YSTOP] = s[S_LEVEL]
+    s[S_EMA] = s[S_LEVEL]
+    s[S_STOP_SIGMA] = s[S_SIGMA]
+    s[S_YSTOP_SD] = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
+    s[S_MODE] = MODE_STOPPED
+    return True
+
+
+@kernel
+def _sample(p, s, xc, t, y, heading, held):
+    valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
+    if valid and abs(y) > HUGE:
+        valid = False
+        s[S_DROPOUTS] += 1.0
+    if heading != heading:  # no heading measured: integrate our own turn-rate command
+        heading = (
+            s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0.0 else s[S_HEADING]
+        )
+    if s[S_HAVE_PREV] > 0.0 and s[S_READY] > 0.0:
+        dx, dy = _dead_reckon(p, s, t, heading)
+        # readings fade with age, and with the distance travelled unless the robot is circling
+        # a peak (there the readings all lie within the orbit, local however long the path)
+        # (circling a peak, the memory in time lengthens too: a flat, noisy peak needs minutes of
+        # readings to be located, and a source that moves shows as misfit, where the local fit
+        # takes over)
+        circling = s[S_MODE] == MODE_NEWTON
+        step = math.hypot(dx, dy)
+        travel = 0.0 if circling else step / p[P_ELL]
+        tau = p[P_TAU] * (CIRCLING_MEMORY if circling else 1.0)
+        forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
+        lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + 72])
+        # the local fit forgets by distance even while circling: its readings stay within
+        # LOCAL_MEMORY of the long fit's memory length around the sensor
+        local = math.exp(-(t - s[S_PREV_T]) / tau - step / (LOCAL_MEMORY * p[P_ELL]))
+        lq_move(s, S_LQ_LOCAL, dx, dy, local, s[S_WORK : S_WORK + 72])
+        s[S_PX] += dx
+        s[S_PY] += dy
+        if s[S_MODE] == MODE_NEWTON:  # the path travelled while approaching and circling
+            s[S_NPATH] += step
+    s[S_HEADING] = heading
+    if valid:
+        if s[S_READY] == 0.0:
+            s[S_READY] = 1.0
+            s[S_YREF] = y
+        _take_reading(p, s, y - s[S_YREF])
+        _track_noise(p, s, y)
+        alpha = min(1.0, p[P_DT] / 1.0)  # the smoothed reading watched while stopped
+        if s[S_EMA] != s[S_EMA]:
+            s[S_EMA] = y
+        else:
+            s[S_EMA] += alpha * (y - s[S_EMA])
+    else:
+        s[S_Y1], s[S_Y2] = np.nan, np.nan
+    usable, gx, gy, newton, nx, ny = _evidence(p, s)
+    stopped = s[S_STOPPED] > 0.0
+    mode = int(p[P_STOPMODE])  # 0 rearm, 1 latch, 2 never
+    if stopped and mode == 0 and valid:
+        # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
+        # fitted level's at the stop
+        alpha = min(1.0, p[P_DT] / 1.0)
+        se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
+        se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
+        if abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM] * se:
+            stopped = False
+            s[S_STOPPED] = 0.0
+            s[S_REARMS] += 1.0
+            lq_reset(s, S_LQ)
+            lq_reset(s, S_LQ_LOCAL)
+            s[S_YREF] = y
+            s[S_YMIN], s[S_YMAX] = 0.0, 0.0
+            s[S_BEST] = -np.inf
+            s[S_SIGMA] = np.nan
+            usable, newton = False, False
+    v, w = 0.0, 0.0
+    if stopped:
+        s[S_MODE] = MODE_STOPPED
+    elif s[S_READY] > 0.0:
+        cruise = p[P_CRUISE] * p[P_VMAX]
+        if valid:  # the best smoothed reading seen (readings, not fits: a misfit is no peak)
+            s[S_BEST] = max(s[S_BEST], s[S_EMA])
+        if s[S_MODE] == MODE_FINAL:
+            # the last move: turn on the spot towards the estimated peak, drive the robot's
+            # centre (the sensor is sensor_offset ahead of it) onto it, stop. On the way the
+            # estimate keeps improving (its error from the curvature's shrinks with the
+            # distance): the target follows it, within the certified radius
+            if newton and math.hypot(s[S_PX] + nx - s[S_TX], s[S_PY] + ny - s[S_TY]) < p[P_RSTOP]:
+                s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
+            off = p[P_OFFSET]
+            tx = s[S_TX] - (s[S_PX] - off * math.cos(heading))
+            ty = s[S_TY] - (s[S_PY] - off * math.sin(heading))
+            dist = math.hypot(tx, ty)
+            err = _wrap(math.atan2(ty, tx) - heading)
+            aligned = abs(err) < FINAL_ALIGN
+            if dist < FINAL_TOLERANCE or (aligned and dist > s[S_TDIST] + FINAL_TOLERANCE):
+                stopped = _stop(p, s, t)
+            else:
+                if aligned:
+                    s[S_TDIST] = dist
+                    v = min(0.25 * cruise, dist / p[P_DT])
+                w = p[P_KH] * err
+        elif newton:
+            s[S_MODE] = MODE_NEWTON
+            d = s[S_NDIST]
+            orbit = ORBIT * p[P_RSTOP]
+            if d > orbit:  # approach the estimated peak, slowing as it nears
+                speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
+                v, w = _steer(p, s, t, heading, nx, ny, speed, p[P_BETA])
+            else:
+                # circle it at the orbit radius: readings all round the peak pin it down
+                if d > 1e-9:
+                    rx, ry = -nx / d, -ny / d
+                else:
+                    rx, ry = math.cos(heading), math.sin(heading)
+                k = (orbit - d) / orbit
+                v, w = _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, 0.5 * cruise, 0.0)
+            # the evidence to stop: the peak is located within stop_radius with 95 %
+            # confidence, and the level it predicts there, f + g.N / 2, is as high as the best
+            # smoothed reading seen (within the noise): the reading can no longer improve
+            lev_sd = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
+            peak = s[S_LEVEL] + 0.5 * (gx * nx + gy * ny)
+            # (and the readings go all round it: at least one orbit's length travelled, so that
+            # no fit of a short arc, however exact, can stop the robot)
+            here = (
+                d < orbit * 1.5
+                and 2.0 * s[S_NSIG] < p[P_RSTOP]
+                and s[S_NPATH] >= 2.0 * math.pi * orbit
+                and peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
+            )
+            s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
+            if mode != 2 and s[S_CONFIRM] >= p[P_CONFIRM]:
+                s[S_MODE] = MODE_FINAL
+                s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
+                s[S_TDIST] = math.inf
+                s[S_YSTOP_SD] = lev_sd
+        elif usable and s[S_TVAL] >= p[P_CONF]:
+            s[S_MODE] = MODE_GRADIENT
+            s[S_CONFIRM] = 0.0
+            s[S_NPATH] = 0.0
+            speed = cruise * min(1.0, s[S_TVAL] / (1.2 * p[P_CONF]))
+            # the curvature along the gradient, if negative, says where the reading peaks on
+            # this line (|g| / |k|): slow down before it rather than overshoot at cruise speed
+            oa = int(s[S_ACTIVE])
+            th = s[oa + LQ_THETA : oa + LQ_THETA + N_LQ]
+            gn = math.hypot(gx, gy)
+            ux, uy = gx / gn, gy / gn
+            k = th[3] * ux * ux + 2.0 * th[4] * ux * uy + th[5] * uy * uy
+            if k < 0.0:
+                speed = min(speed, max(gn / -k / p[P_TAPP], 0.25 * cruise))
+            # a gradient known well needs less weave to keep its cross component observable
+            # (and a weave costs speed on a wide robot, whose wheels share the speed limit)
+            beta = p[P_BETA] * min(1.0, 2.0 * p[P_CONF] / s[S_TVAL])
+            v, w = _steer(p, s, t, heading, gx, gy, speed, beta)
+        else:
+            # explore: loops of radius explore_radius whose speed varies, so that they precess
+            # and excite every direction (a pure circle cannot tell curvature from gradient)
+            s[S_MODE] = MODE_EXPLORE
+            s[S_CONFIRM] = 0.0
+            s[S_NPATH] = 0.0
+            ve = EXPLORE_SPEED * cruise
+            s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
+            v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
+            # where the curvature is already negative the robot is near a peak: small loops,
+            # at the orbit radius, keep it there while the evidence builds up
+            w = ve / (ORBIT * p[P_RSTOP] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
+    v, w, _, _, _, _ = drive_command(v, w, 1.0, p[P_SEP], p[P_VMAX], p[P_WMAX], p[P_QUANT])
+    if not (abs(v) < math.inf and abs(w) < math.inf):  # never a non-finite command
+        v, w = 0.0, 0.0
+    s[S_V], s[S_OMEGA] = v, w
+    s[S_HAVE_PREV] = 1.0
+    s[S_PREV_T] = t
+
+
+@kernel
+def _command(p, s, xc, t, y):
+    # a sampled-data design: the continuous clock holds its command too
+    return s[S_V], s[S_OMEGA]
+
+
+@kernel
+def _deriv(p, s, xc, t, y):
+    return 0.0, 0.0, 0.0, 0.0
+
+
+@kernel
+def _log(p, s, xc, row):
+    row[0] = s[S_YLAST]
+    row[1] = s[S_LEVEL]
+    row[2] = s[S_SIGMA]
+    row[3] = s[S_TVAL]
+    row[4] = s[S_GX]
+    row[5] = s[S_GY]
+    row[6] = s[S_HMAX]
+    row[7] = s[S_NDIST]
+    row[8] = s[S_NSIG]
+    row[9] = s[S_MODE]
+    row[10] = s[S_STOPPED]
+    row[11] = s[S_STOP_TIME]
+    row[12] = s[S_DROPOUTS]
+    row[13] = s[S_OUTLIERS]
+    row[14] = s[S_REARMS]
+    row[15] = s[S_PX]
+    row[16] = s[S_PY]
+    row[17] = s[S_BEST]
+    row[18] = s[S_NOISE]
+    row[19] = s[S_HT]
+    row[20] = 1.0 if s[S_ACTIVE] == S_LQ_LOCAL else 0.0
+
+
+KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0, len(SIGNALS))
+
+
+class Robust(Controller):
+    """Seek from anywhere: local quadratic fit, gradient and Newton steering, stop on evidence.
+
+    ``Robust(sample_time=0.1, max_speed=0.22)`` is a complete setting; a scenario or the ROS
+    node fills in the robot's limits. ``signals``: the fitted ``level``, noise ``sigma``,
+    gradient (``grad_x``, ``grad_y``) and its ``t_value``, the largest curvature
+    ``hess_max``, the Newton distance to the estimated peak and its spread, the ``mode``
+    (0 explore, 1 gradient, 2 approach, 3 stopped), stop flag and time, dropouts, skipped
+    outliers, re-arms, the dead-reckoned sensor position, and ``local_fit`` (1 while the local
+    fit is in use).
+    """
+
+    name = "robust"
+    summary = (
+        "ours: local quadratic fit, gradient/Newton steering within the robot's limits, "
+        "stop on evidence, re-arm"
+    )
+    Params = RobustParams
+    kernels = KERNELS
+    signal_names = SIGNALS
+
+    @classmethod
+    def robot_defaults(cls, robot: Any) -> dict[str, float]:
+        """The parameters a robot supplies when a setting leaves them out."""
+        out = {"sensor_offset": float(getattr(robot, "sensor_offset", 0.0))}
+        if hasattr(robot, "max_linear"):
+            out.update(
+                max_speed=float(robot.max_linear),
+                max_turn_rate=float(robot.max_angular),
+                wheel_separation=float(robot.wheel_separation),
+                command_quantisation=float(robot.quantisation),
+            )
+        elif getattr(robot, "rated_speed", None):
+            out["max_speed"] = float(robot.rated_speed)
+        return out
+
+    @classmethod
+    def pack(cls, params: RobustParams) -> np.ndarray:
+        r = params.resolved()
+        p = np.zeros(N_PARAMS)
+        p[P_DT] = params.sample_time
+        p[P_VMAX], p[P_WMAX] = r["max_speed"], r["max_turn_rate"]
+        p[P_SEP], p[P_QUANT], p[P_OFFSET] = (
+            r["wheel_separation"],
+            r["command_quantisation"],
+            r["sensor_offset"],
+        )
+        p[P_CRUISE] = params.cruise_fraction
+        p[P_REXP] = params.explore_radius
+        p[P_TAU], p[P_ELL] = params.memory_time, params.memory_length
+        p[P_CONF] = params.confidence
+        beta = params.weave_amplitude
+        if r["wheel_separation"] > 0.0:
+            # the weave turns at about beta * w_weave, which a wheeled robot pays for in forward
+            # speed (its wheels share max_speed): keep that cost under WEAVE_COST
+            turn_cost = r["weave_frequency"] * 0.5 * r["wheel_separation"] / r["max_speed"]
+            beta = min(beta, WEAVE_COST / turn_cost)
+        p[P_BETA], p[P_WWEAVE] = beta, r["weave_frequency"]
+        p[P_KH], p[P_TAPP] = params.heading_gain, params.approach_time
+        p[P_TRUST], p[P_RSTOP] = params.trust_radius, params.stop_radius
+        p[P_CONFIRM] = params.confirm_samples
+        p[P_REARM], p[P_OUTLIER] = params.rearm_sigmas, params.outlier_sigmas
+        p[P_STOPMODE] = ("rearm", "latch", "never").index(params.stop_mode)
+        return p
+
+    @property
+    def stopped(self) -> bool:
+        return bool(self.s[S_STOPPED] > 0)

@@ -1,0 +1,1 @@
+"""The paper's reproduction: its experiments and the report ``make run`` writes."""

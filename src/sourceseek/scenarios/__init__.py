@@ -1,0 +1,1 @@
+"""Scenarios: the TOML format (schema, loading, families) and running one; the built-in files."""

@@ -1,0 +1,549 @@
+"""Scenarios as data: a TOML file names the field, the robot, the controllers and their
+parameters, the noise, the duration, the clock and the metric radius, with the same names as the
+code. Files are validated on load: an unknown key or a wrong type fails naming the key.
+
+Built-in scenarios ship as TOML files in ``sourceseek/scenarios/``; anywhere a scenario is asked
+for, a built-in name or a path to a file will do.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import tomli_w
+from pydantic import (
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from ..designs import REGISTRY, Controller, controller_class
+from ..errors import ParameterError, ScenarioError, UnknownNameError
+from ..sim.metrics import DEFAULT_RADIUS
+from ..sim.results import RunResult
+from ..strict import StrictModel
+from ..world.fence import Fence
+from ..world.fields import Field as ScalarField
+from ..world.fields import (
+    GaussianField,
+    LightField,
+    MapField,
+    MovingSource,
+    QuadraticField,
+    ScaledField,
+    SumField,
+)
+from ..world.robots import DifferentialDrive, Unicycle
+from ..world.sensors import MeasurementNoise, SensorModel
+from . import variation
+
+
+class _Strict(StrictModel):
+    """Every table of a scenario (see :class:`sourceseek.strict.StrictModel`)."""
+
+
+class MovingConfig(_Strict):
+    """``[field.moving]``: the source follows a schedule (see :class:`MovingSource`)."""
+
+    mode: Literal["jump", "linear"] = "jump"
+    times: list[float]
+    positions: list[tuple[float, float]]
+
+
+class _FieldConfig(_Strict):
+    """Keys every ``[field]`` table may have besides its own: scale and offset (normalised
+    intensity) and a schedule that moves the source.
+    """
+
+    scale: float = 1.0
+    offset: float = 0.0
+    moving: MovingConfig | None = None
+
+    def build(self) -> ScalarField:
+        f = self.primitive()
+        if self.scale != 1.0 or self.offset != 0.0:
+            f = ScaledField(f, self.scale, self.offset)
+        if self.moving is not None:
+            f = MovingSource(f, self.moving.times, self.moving.positions, self.moving.mode)
+        return f
+
+    def primitive(self) -> ScalarField:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class QuadraticFieldConfig(_FieldConfig):
+    """``type = "quadratic"``: see :class:`sourceseek.world.fields.QuadraticField`."""
+
+    type: Literal["quadratic"] = "quadratic"
+    peak: float = 10.0
+    center: tuple[float, float] = (1.0, 1.0)
+    curvature: tuple[float, float] | tuple[tuple[float, float], tuple[float, float]] = (1.0, 3.0)
+
+    def primitive(self) -> ScalarField:
+        return QuadraticField(self.peak, self.center, self.curvature)
+
+
+class GaussianFieldConfig(_FieldConfig):
+    """``type = "gaussian"``: see :class:`sourceseek.world.fields.GaussianField`."""
+
+    type: Literal["gaussian"]
+    peak: float = 1.0
+    center: tuple[float, float] = (0.0, 0.0)
+    sigma: float | tuple[float, float] = 0.5
+
+    def primitive(self) -> ScalarField:
+        return GaussianField(self.peak, self.center, self.sigma)
+
+
+class LightFieldConfig(_FieldConfig):
+    """``type = "light"``: see :class:`sourceseek.world.fields.LightField`."""
+
+    type: Literal["light"]
+    intensity: float = 1.0
+    center: tuple[float, float] = (0.0, 0.0)
+    height: float = 0.5
+    ambient: float = 0.0
+
+    def primitive(self) -> ScalarField:
+        return LightField(self.intensity, self.center, self.height, self.ambient)
+
+
+class MapFieldConfig(_FieldConfig):
+    """``type = "map"``: a measured grid in a ``.csv`` or ``.npy`` file (path relative to the
+    scenario file).
+    """
+
+    type: Literal["map"]
+    path: str
+    origin: tuple[float, float] = (0.0, 0.0)
+    spacing: float | tuple[float, float] = 0.1
+
+    def primitive(self) -> ScalarField:
+        return MapField.from_file(self.path, self.origin, self.spacing)
+
+
+class SumFieldConfig(_FieldConfig):
+    """``type = "sum"`` with ``components = [{type = ...}, ...]``."""
+
+    type: Literal["sum"]
+    components: list[FieldConfig] = Field(min_length=1)
+
+    def primitive(self) -> ScalarField:
+        return SumField([c.build() for c in self.components])
+
+
+FieldConfig = Annotated[
+    QuadraticFieldConfig | GaussianFieldConfig | LightFieldConfig | MapFieldConfig | SumFieldConfig,
+    Field(discriminator="type"),
+]
+SumFieldConfig.model_rebuild()
+
+
+class UnicycleConfig(_Strict):
+    """``[robot]`` with ``type = "unicycle"``: an ideal unicycle."""
+
+    type: Literal["unicycle"] = "unicycle"
+    start: tuple[float, float] = (0.0, 0.0)
+    heading: float = 0.0
+    sensor_offset: float = Field(0.0, description="sensor ahead of the axle centre, m")
+    rated_speed: float | None = Field(
+        None,
+        gt=0,
+        description="top speed for the straight-line "
+        "bound and for designs that take the robot's limits, m/s "
+        "(not enforced: the unicycle is ideal)",
+    )
+
+    def build(self) -> Unicycle:
+        return Unicycle(self.start, self.heading, self.sensor_offset, self.rated_speed)
+
+
+class DifferentialConfig(_Strict):
+    """``[robot]`` with ``type = "differential"``: see :class:`DifferentialDrive`."""
+
+    type: Literal["differential"]
+    start: tuple[float, float] = (0.0, 0.0)
+    heading: float = 0.0
+    sensor_offset: float = 0.0
+    preset: Literal["burger", "waffle_pi"] | None = "burger"
+    wheel_radius: float | None = None
+    wheel_separation: float | None = None
+    max_linear: float | None = None
+    max_angular: float | None = None
+    quantisation: float = 0.01
+    actuator_lag: float = 0.0
+    heading_noise: float = 0.0
+    odometry_drift: float = 0.0
+
+    def build(self) -> DifferentialDrive:
+        return DifferentialDrive(**self.model_dump(exclude={"type"}))
+
+
+RobotConfig = Annotated[UnicycleConfig | DifferentialConfig, Field(discriminator="type")]
+
+
+class NoiseConfig(_Strict):
+    """``[noise]``: additive Gaussian measurement noise and dropouts."""
+
+    std: float = Field(0.0, ge=0)
+    dropout_probability: float = Field(0.0, ge=0, lt=1)
+
+    def build(self) -> MeasurementNoise:
+        return MeasurementNoise(self.std, self.dropout_probability)
+
+
+class SensorConfig(_Strict):
+    """``[sensor]``: see :class:`sourceseek.world.sensors.SensorModel` (all optional)."""
+
+    quantisation: float = 0.0
+    range: tuple[float, float] | None = None
+    delay: int = 0
+    sample_time: float | None = None
+    position_noise: float = 0.0
+
+    def build(self) -> SensorModel:
+        lo, hi = self.range if self.range is not None else (-math.inf, math.inf)
+        return SensorModel(
+            self.quantisation, (lo, hi), self.delay, self.sample_time, self.position_noise
+        )
+
+
+class FenceConfig(_Strict):
+    """``[fence]``: a workspace fence (see :class:`sourceseek.world.fence.Fence`): ``box = [xmin,
+    ymin, xmax, ymax]`` or ``polygon = [[x, y], ...]`` (3 to 16 vertices), m.
+    """
+
+    box: tuple[float, float, float, float] | None = None
+    polygon: list[tuple[float, float]] | None = None
+    action: Literal["turn", "stop"] = Field(
+        "turn", description="a command that would leave: turned back inside, or stopped"
+    )
+    turn_rate: float = Field(1.0, gt=0, description="turn rate back inside, rad/s")
+
+    @model_validator(mode="after")
+    def _valid(self) -> FenceConfig:
+        try:
+            self.build()
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
+        return self
+
+    def build(self) -> Fence:
+        return Fence(self.polygon, box=self.box, action=self.action, turn_rate=self.turn_rate)
+
+
+# names become file names under --out: letters, digits, '.', '_', '-', no path, no '..'
+SAFE_NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$"
+
+
+class Scenario(_Strict):
+    """A complete, runnable scenario."""
+
+    name: str = Field(
+        description="also the stem of every file written for "
+        "it: letters, digits, '.', '_', '-' (no path separators, no '..')"
+    )
+    description: str = ""
+    duration: float = Field(gt=0, description="run length, s")
+    clock: Literal["continuous", "sampled"] = "continuous"
+    plant_step: float = Field(1e-3, ge=1e-6, le=1e-2, description="largest plant step, s")
+    metric_radius: float = Field(DEFAULT_RADIUS, gt=0, description="radius of 'at the source', m")
+    seed: int = Field(0, ge=0, lt=2**63, description="the noise seed (and a family's draw)")
+    field: FieldConfig
+    robot: RobotConfig
+    noise: NoiseConfig = NoiseConfig()
+    sensor: SensorConfig = SensorConfig()
+    fence: FenceConfig | None = Field(
+        None, description="a workspace fence the robot must not leave (sampled clock)"
+    )
+    controllers: dict[str, dict[str, Any]] = Field(min_length=1)
+    vary: dict[str, Any] = Field(
+        default_factory=dict,
+        description="what a family draws per seed (see sourceseek.scenarios.variation)",
+    )
+    _built: dict[str, Any] = PrivateAttr(default_factory=dict)  # the field, built once
+
+    def built_field(self) -> ScalarField:
+        """The field, built once per scenario (a map is read from its file once, not per run)."""
+        if "field" not in self._built:
+            self._built["field"] = self.field.build()
+        return self._built["field"]
+
+    def source_at_start(self) -> Any:
+        """The source's position at time 0 (found once: for a sum it is a numerical search)."""
+        if "source" not in self._built:
+            self._built["source"] = self.built_field().source_position(0.0)
+        return self._built["source"]
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v: str) -> str:
+        if not re.fullmatch(SAFE_NAME, v) or ".." in v:
+            raise ValueError(
+                "must be 1-100 letters, digits, '.', '_' or '-', starting with a "
+                "letter or digit, without '..' (it names the files written under "
+                "--out)"
+            )
+        return v
+
+    @field_validator("controllers")
+    @classmethod
+    def _known_and_valid(cls, value: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        resolved = {}
+        for name, params in value.items():
+            if name not in REGISTRY:
+                raise ValueError(f"unknown controller {name!r}; known: {', '.join(REGISTRY)}")
+            try:
+                model = controller_class(name).Params.build(f"controllers.{name}", **params)
+            except ParameterError as exc:
+                raise ValueError(str(exc)) from None
+            resolved[name] = model.model_dump(exclude_none=True)
+        return resolved
+
+    @model_validator(mode="after")
+    def _parts_build(self) -> Scenario:
+        # build every part once, so a bad map file, schedule, robot or sensor fails at load
+        for name in ("field", "robot", "sensor"):
+            try:
+                getattr(self, name).build()
+            except ParameterError as exc:
+                raise ValueError(f"{name}: {exc}") from None
+        self._check_vary()
+        return self
+
+    def _check_vary(self) -> None:
+        """Every ``[vary]`` entry is a valid range whose both ends give a valid scenario."""
+        if not self.vary:
+            return
+        for key, spec in self.vary.items():
+            try:
+                variation.describe(key, spec)
+            except ValueError as exc:
+                raise ValueError(f"vary.{key}: {exc}") from None
+        if "start_bearing" in self.vary and "start_distance" not in self.vary:
+            raise ValueError("vary.start_bearing: needs vary.start_distance")
+        base = self._fixed_data()
+        for values in variation.ends(self.vary):
+            for key, value in values.items():
+                try:
+                    data = variation.apply(base, {key: value})
+                    Scenario(**data)
+                except KeyError as exc:
+                    raise ValueError(f"vary.{key}: no such setting ({exc.args[0]})") from None
+                except ValidationError as exc:
+                    err = exc.errors()[0]
+                    raise ValueError(
+                        f"vary.{key} = {value!r} gives an invalid scenario: "
+                        f"{_key(err['loc'])}: {err['msg']}"
+                    ) from None
+                if key == "start_distance" and not value > 0:
+                    raise ValueError(f"vary.start_distance: {value} must be > 0 m")
+
+    def _fixed_data(self) -> dict[str, Any]:
+        data = self.model_dump(mode="json", exclude_none=True)
+        data.pop("vary")
+        return data
+
+    @property
+    def family(self) -> bool:
+        """Whether the scenario draws a world per seed (``[vary]``)."""
+        return bool(self.vary)
+
+    def world(self, seed: int) -> Scenario:
+        """The scenario for run ``seed``: itself, or for a family the world drawn for the seed
+        (its ``[vary]`` values set, the start placed relative to the drawn source).
+        """
+        if not self.vary:
+            return self
+        values = variation.draw_values(self.vary, seed)
+        data = variation.apply(self._fixed_data(), values)
+        world = Scenario(**data)
+        start = variation.start_from_source(world.source_at_start(), values)
+        if start is not None:
+            data["robot"]["start"] = list(start)
+            world = Scenario(**data)
+        return world
+
+    def start_distance(self) -> float:
+        """Distance from the start to the source at time 0 (m)."""
+        src = self.source_at_start()
+        return float(math.hypot(self.robot.start[0] - src[0], self.robot.start[1] - src[1]))
+
+    def straight_line_bound(self) -> float | None:
+        """The start distance over the robot's top speed (s): no run can reach sooner; None
+        for a robot without a top speed.
+        """
+        top = self.robot.build().top_speed
+        return None if top is None else self.start_distance() / top
+
+    def simulate(
+        self,
+        controller: Controller,
+        *,
+        seed: int | None = None,
+        duration: float | None = None,
+        noise: MeasurementNoise | None = None,
+        log_every: int = 1,
+        controller_signals: bool = True,
+    ) -> RunResult:
+        """One run of ``controller`` in this scenario:
+        :func:`sourceseek.scenarios.running.simulate_scenario` (the running lives there; this module
+        is the format).
+        """
+        from .running import simulate_scenario
+
+        return simulate_scenario(
+            self,
+            controller,
+            seed=seed,
+            duration=duration,
+            noise=noise,
+            log_every=log_every,
+            controller_signals=controller_signals,
+        )
+
+    def controller_params(self, name: str, **overrides: Any) -> dict[str, Any]:
+        """The parameters of controller ``name`` here: what the robot supplies (its limits, for
+        a design that takes them), then this scenario's section, then ``overrides``.
+        """
+        cls = controller_class(name)
+        return {
+            **cls.robot_defaults(self.robot.build()),
+            **self.controllers.get(name, {}),
+            **overrides,
+        }
+
+    def make_controller(self, name: str, **overrides: Any) -> Controller:
+        """The controller ``name`` with this scenario's parameters (or its defaults)."""
+        return controller_class(name)(**self.controller_params(name, **overrides))
+
+    def to_toml(self) -> str:
+        """The resolved scenario (every parameter explicit) as TOML that loads back as is."""
+        data = self.model_dump(mode="json", exclude_none=True)
+        if not data["vary"]:
+            data.pop("vary")
+        return tomli_w.dumps(data)
+
+
+def builtin_names() -> list[str]:
+    """Names of the scenarios shipped with sourceseek."""
+    folder = resources.files("sourceseek") / "scenarios"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+_UNION_TAGS = {"unicycle", "differential", "quadratic", "gaussian", "light", "map", "sum"}
+
+
+def _key(loc: tuple) -> str:
+    """A validation error's location as the key a user wrote: without the union tags pydantic
+    inserts (``robot.unicycle.start`` is ``robot.start`` in the file).
+    """
+    parts = [
+        str(x)
+        for i, x in enumerate(loc)
+        if not (
+            x in _UNION_TAGS
+            and i > 0
+            and (loc[i - 1] in ("robot", "field", "objective") or isinstance(loc[i - 1], int))
+        )
+    ]
+    return ".".join(parts)
+
+
+def format_validation(exc: ValidationError, title: str, spelling_hint: str) -> str:
+    """A pydantic error as one line per problem, each naming the key as the user wrote it
+    (also used for the ROS 2 node's parameter file).
+    """
+    lines = [title]
+    for err in exc.errors():
+        key = _key(err["loc"])
+        if err["type"] == "extra_forbidden":
+            lines.append(f"  unknown key {key!r} ({spelling_hint})")
+        elif err["type"] == "missing":
+            lines.append(f"  missing key {key!r}")
+        else:
+            msg = err["msg"].removeprefix("Value error, ")
+            if not key or isinstance(err.get("input"), dict):  # a table's own check
+                lines.append(f"  {key + ': ' if key else ''}{msg}")
+                continue
+            got = repr(err.get("input"))
+            got = got if len(got) <= 60 else got[:57] + "..."
+            lines.append(f"  {key}: {msg} (got {got})")
+    return "\n".join(lines)
+
+
+def parse_scenario(data: dict[str, Any], source: str = "<data>") -> Scenario:
+    """Validate a scenario given as a dict (e.g. parsed TOML)."""
+    try:
+        return Scenario(**data)
+    except ValidationError as exc:
+        raise ScenarioError(
+            format_validation(
+                exc,
+                f"scenario {source} is invalid:",
+                "check its spelling against `sourceseek show paper-sim`",
+            )
+        ) from None
+
+
+def read_toml(
+    name_or_path: str | Path, what: str, folder: str, builtin: list[str]
+) -> tuple[dict[str, Any], str, Path]:
+    """A built-in ``what`` (a TOML file in the package's ``folder``) by name, or a file by
+    path: ``(data, source name for messages, path)``.
+    """
+    path = Path(name_or_path)
+    # a built-in name wins over a folder of the same name (``--out paper-sim``), not a file
+    builtin_name = str(name_or_path) in builtin and not path.is_file()
+    if not builtin_name and (path.suffix == ".toml" or path.exists()):
+        if not path.is_file():
+            raise ScenarioError(
+                f"{what} file {str(path)!r} does not exist; built-in {what}s: {', '.join(builtin)}"
+            )
+        try:
+            text, source = path.read_bytes().decode("utf-8"), str(path)
+        except UnicodeDecodeError:
+            raise ScenarioError(f"{what} file {str(path)!r} is not UTF-8 text") from None
+        except OSError as exc:
+            raise ScenarioError(
+                f"{what} file {str(path)!r} cannot be read: {exc.strerror}"
+            ) from None
+    else:
+        name = str(name_or_path)
+        if name not in builtin:
+            raise UnknownNameError(what, name, builtin)
+        text = (resources.files("sourceseek") / folder / f"{name}.toml").read_text()
+        source = name
+    try:
+        return tomllib.loads(text), source, path
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{what} {source} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{what} {source} is nested too deeply to read") from None
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A built-in scenario by name, or a scenario file by path."""
+    data, source, path = read_toml(name_or_path, "scenario", "scenarios", builtin_names())
+    if path.is_file():
+        _resolve_map_paths(data.get("field"), path.parent)
+    return parse_scenario(data, source)
+
+
+def _resolve_map_paths(table: Any, base: Path) -> None:
+    """Make a map field's relative ``path`` relative to the scenario file, not the shell."""
+    if not isinstance(table, dict):
+        return
+    if table.get("type") == "map" and isinstance(table.get("path"), str):
+        p = Path(table["path"])
+        if not p.is_absolute():
+            table["path"] = str(base / p)
+    for comp in table.get("components", []) if isinstance(table.get("components"), list) else []:
+        _resolve_map_paths(comp, base)

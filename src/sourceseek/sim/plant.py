@@ -1,0 +1,186 @@
+"""The simulated world one controller sample at a time: what the ROS 2 simulated robot node runs.
+
+:func:`sourceseek.sim.simulation.simulate` runs a whole closed loop inside one compiled
+function. A robot behind ROS 2 topics needs the same world stepped from outside: read the sensor,
+wait for a command, hold it for one sample. :class:`SteppedPlant` is that world for the sampled
+clock, built from the kernels the compiled loop uses (``sensors.sense``, ``robots.drive_command``,
+``robots.advance_held``) and the same up-front noise draws (``sim.draw_noise``), so a run through
+it with ``Controller.step`` is the run ``simulate`` gives, bit for bit (a test holds this).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..world.fields import Field
+from ..world.robots import (
+    PATH,
+    R_DRIFT,
+    R_HEAD_STD,
+    R_LAG,
+    R_OFFSET,
+    R_QUANT,
+    R_RADIUS,
+    THETA,
+    DifferentialDrive,
+    Unicycle,
+    X,
+    Y,
+    advance_held,
+    drive_command,
+)
+from ..world.sensors import S_DELAY, MeasurementNoise, SensorModel, sense
+from .simulation import draw_noise, fine_substeps
+
+
+@dataclass(frozen=True)
+class Reading:
+    """What the robot's instruments give at one sample.
+
+    ``value`` is the sensor's reading (NaN: none this sample, dropped or still in the delay);
+    ``pose`` the true ``(x, y, theta)``; ``heading`` the heading odometry reports (true heading
+    plus the robot's heading noise and drift).
+    """
+
+    k: int
+    t: float
+    value: float
+    pose: tuple[float, float, float]
+    heading: float
+
+
+class SteppedPlant:
+    """Field, sensor and robot of a sampled-clock run, advanced one controller sample at a time.
+
+    Parameters
+    ----------
+    field, robot, noise, sensor, seed
+        As :func:`sourceseek.sim.simulation.simulate`.
+    sample_time
+        The controller's sample time (s): one :meth:`read` and one :meth:`apply` per sample.
+    duration
+        Run length (s): the noise of ``duration / sample_time + 1`` samples is drawn up front, as
+        ``simulate`` draws it.
+    plant_step
+        Largest plant integration step (s).
+    """
+
+    def __init__(
+        self,
+        field: Field,
+        robot: Unicycle,
+        sample_time: float,
+        duration: float,
+        *,
+        plant_step: float = 1e-3,
+        noise: MeasurementNoise | None = None,
+        sensor: SensorModel | None = None,
+        seed: int = 0,
+    ) -> None:
+        if not (math.isfinite(sample_time) and sample_time > 0):
+            raise ParameterError("SteppedPlant", "sample_time", sample_time, "a number > 0 (s)")
+        if not (math.isfinite(duration) and duration > 0):
+            raise ParameterError("SteppedPlant", "duration", duration, "a number > 0 (s)")
+        self.field, self.robot = field, robot
+        self.sensor = sensor or SensorModel()
+        self.dt = float(sample_time)
+        self.n_samples = int(round(duration / self.dt))
+        self.n_sub = fine_substeps(self.dt, plant_step)
+        self._spec = field.kernel_spec()
+        self._cfg = robot.kernel_config()
+        self._sensor_cfg = self.sensor.kernel_config(self.dt)
+        self._noise = draw_noise(
+            noise or MeasurementNoise(), self.sensor, robot, self.n_samples + 1, seed
+        )
+        tau = self._cfg[R_LAG]
+        self._lag = math.exp(-self.dt / self.n_sub / tau) if tau > 0 else 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the robot's start pose at ``t = 0``, sensor delay line empty."""
+        self.k = 0
+        self.state = np.array([self.robot.start[0], self.robot.start[1], self.robot.heading, 0.0])
+        self.wheels = (0.0, 0.0)  # actual body speeds behind the actuator lag
+        self.applied = (0.0, 0.0)  # the command the driver let through, last sample
+        self._ring = np.full(int(self._sensor_cfg[S_DELAY]) + 1, np.nan)
+        self._n_read = 0
+
+    @property
+    def t(self) -> float:
+        return self.k * self.dt
+
+    @property
+    def done(self) -> bool:
+        """The drawn noise is used up: the run's duration is over."""
+        return self.k >= self.n_samples
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return float(self.state[X]), float(self.state[Y]), float(self.state[THETA])
+
+    @property
+    def path_length(self) -> float:
+        return float(self.state[PATH])
+
+    def read(self) -> Reading:
+        """The instruments at the current sample (call once per sample, before :meth:`apply`)."""
+        k, t, nz = self.k, self.t, self._noise[self.k]
+        x, y, th = self.pose
+        quant, lo, hi, _, period, pos_std = self._sensor_cfg
+        value = math.nan
+        if k % int(period) == 0:
+            value = float(
+                sense(
+                    self._spec,
+                    x,
+                    y,
+                    th,
+                    t,
+                    self._cfg[R_OFFSET],
+                    pos_std,
+                    nz[1],
+                    nz[2],
+                    nz[0],
+                    quant,
+                    lo,
+                    hi,
+                    self._ring,
+                    self._n_read,
+                )
+            )
+            self._n_read += 1
+        heading = th + self._cfg[R_HEAD_STD] * nz[3] + self._cfg[R_DRIFT] * t
+        return Reading(k, t, value, (x, y, th), float(heading))
+
+    def apply(self, v: float, omega: float) -> None:
+        """Hold the command ``(v, omega)`` for one sample (through the robot's driver limits,
+        quantisation and lag) and advance to the next sample. A non-finite command is a zero.
+        """
+        v = float(v) if math.isfinite(v) else 0.0
+        omega = float(omega) if math.isfinite(omega) else 0.0
+        if isinstance(self.robot, DifferentialDrive):
+            r, sep, vmax, wmax, quant = self._cfg[R_RADIUS : R_QUANT + 1]
+            v, omega = drive_command(v, omega, r, sep, vmax, wmax, quant)[:2]
+        self.applied = (v, omega)
+        x, y, th, path = self.state
+        x, y, th, path, va, wa = advance_held(
+            x,
+            y,
+            th,
+            path,
+            self.wheels[0],
+            self.wheels[1],
+            v,
+            omega,
+            self.dt / self.n_sub,
+            self.n_sub,
+            self._lag,
+            self._cfg[R_LAG] > 0.0,
+        )
+        self.state[:] = (x, y, th, path)
+        self.wheels = (va, wa)
+        self.k += 1

@@ -1,0 +1,80 @@
+"""Results: every signal of a run as arrays over time, its metrics, and export."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .metrics import DEFAULT_RADIUS, Metrics, distance_to_source, metrics_of_distance
+
+
+@dataclass
+class RunResult:
+    """One closed-loop run.
+
+    ``signals`` maps each name to an array over the logged times ``signals["t"]``: the plant
+    (``x, y, theta, path_length``), the applied command (``v, omega``), the true field value ``f``
+    and every internal signal of the controller (``Controller.signal_names``).
+    """
+
+    controller: str
+    params: dict[str, Any]
+    scenario: str
+    seed: int
+    clock: str
+    signals: dict[str, NDArray[np.float64]]
+    source: NDArray[np.float64]
+    metric_radius: float = DEFAULT_RADIUS
+    _metrics: Metrics | None = field(default=None, repr=False)
+
+    @property
+    def time(self) -> NDArray[np.float64]:
+        return self.signals["t"]
+
+    # (computed once: a batch asks for both the metrics and the distance of every run)
+    @cached_property
+    def position(self) -> NDArray[np.float64]:
+        return np.column_stack([self.signals["x"], self.signals["y"]])
+
+    @cached_property
+    def distance(self) -> NDArray[np.float64]:
+        """Distance to the source at each logged time (m)."""
+        return distance_to_source(self.position, self.source)
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        return self.signals[name]
+
+    @property
+    def metrics(self) -> Metrics:
+        if self._metrics is None:
+            self._metrics = metrics_of_distance(
+                self.time,
+                self.distance,
+                self.signals["v"],
+                float(self.signals["path_length"][-1]),
+                self.metric_radius,
+            )
+        return self._metrics
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """The run in the ``--json`` schema: controller, seed and metrics."""
+        return {"controller": self.controller, "seed": self.seed, "metrics": self.metrics.as_dict()}
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write every signal as a CSV column (header = signal names)."""
+        from ..output import atomic_path
+
+        path = Path(path)
+        names = list(self.signals)
+        with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(names)
+            cols = np.column_stack([self.signals[n] for n in names])
+            w.writerows(cols.tolist())
+        return path

@@ -1,0 +1,1 @@
+"""Studies of many runs: batches (here or on a Dask cluster), compare, suites, tuning, sweeps."""

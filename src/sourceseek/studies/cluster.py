@@ -1,0 +1,220 @@
+"""Batches of runs on a ``dask.distributed`` cluster, for sweeps and tuning beyond one machine.
+
+A batch goes out as plain data: the scenario as the TOML text :meth:`Scenario.to_toml` writes,
+and per run the design's name, its parameter overrides, the seed and the label. A worker reads
+the scenario back, makes each run with :func:`sourceseek.studies.batch.run_one` (the call a
+local batch makes) and returns plain data: the metrics, the start distance, the straight-line bound
+and any coarse signals asked for. Same seeds, same metrics, bit for bit, here or on the cluster.
+
+Runs travel in chunks of a few per task, so that a batch keeps every worker thread busy without
+paying a round trip per run. A worker that dies mid-batch loses nothing: the scheduler gives its
+tasks to another worker (dask's own resilience; each task is a pure function of its data).
+
+The workers need sourceseek installed (the same version) and, for a scenario with a map field,
+the map file at the same path.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from collections.abc import Callable, Sequence
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any
+from urllib.parse import urlsplit
+
+from ..errors import SourceseekError
+from ..sim.metrics import Metrics
+from ..world.sensors import MeasurementNoise
+
+if TYPE_CHECKING:
+    from ..scenarios.scenario import Scenario
+    from .batch import RunSpec, RunSummary
+
+CONNECT_TIMEOUT = 3.0  # s: a silent scheduler is an error this soon (the command within 5 s)
+TASKS_PER_THREAD = 4  # chunks per worker thread in a batch: load balance vs round trips
+MAX_CHUNK = 64  # runs per task at most
+ENV_VAR = "SOURCESEEK_SCHEDULER"
+
+_clients: dict[str, Any] = {}
+
+
+def scheduler_from_env(address: str | None) -> str | None:
+    """The scheduler to use: ``address`` if given, else ``$SOURCESEEK_SCHEDULER`` (if set and
+    not empty), else None (this machine).
+    """
+    if address:
+        return address
+    return os.environ.get(ENV_VAR) or None
+
+
+def connect(address: str, timeout: float = CONNECT_TIMEOUT) -> Any:
+    """A client of the scheduler at ``address`` (one per address and process, reused).
+
+    Raises SourceseekError, naming the address and the fix, if dask.distributed is not installed
+    or the scheduler does not answer within ``timeout`` seconds.
+    """
+    if address in _clients:
+        return _clients[address]
+    if "://" not in address:
+        raise SourceseekError(
+            f"--scheduler {address!r} is not a scheduler address; expected tcp://HOST:PORT "
+            "(what `dask scheduler` prints)"
+        )
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SourceseekError(
+            f'--scheduler needs dask.distributed: pip install "sourceseek[dask]" '
+            f"(or drop --scheduler / unset {ENV_VAR} to run on this machine)"
+        ) from None
+    try:
+        _probe(address, timeout)
+        client = Client(address, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SourceseekError(
+            f"cannot reach the dask scheduler at {address} within {timeout:g} s ({exc}); start "
+            f"one with `dask scheduler` and workers with `dask worker {address}`, or drop "
+            f"--scheduler / unset {ENV_VAR} to run on this machine"
+        ) from None
+    _clients[address] = client
+    return client
+
+
+def _probe(address: str, timeout: float) -> None:
+    """Check a ``tcp://`` address before dask's client does: a refused connection fails at
+    once (the client retries it until its timeout), and a port that accepts but stays silent
+    (not a scheduler) fails after ``timeout`` (the client would wait for its handshake for
+    ever). A scheduler speaks first on a new connection, so one byte peeked is the answer.
+    Other protocols are left to dask.
+    """
+    url = urlsplit(address)
+    if url.scheme != "tcp" or not url.hostname or not url.port:
+        return
+    with socket.create_connection((url.hostname, url.port), timeout=timeout) as sock:
+        try:
+            answered = sock.recv(1, socket.MSG_PEEK)
+        except TimeoutError:
+            raise TimeoutError(
+                "a connection is accepted there but nothing answers as a dask scheduler"
+            ) from None
+        if not answered:
+            raise ConnectionError("the connection is closed at once: not a dask scheduler")
+
+
+def close_all() -> None:
+    """Close every client this process opened."""
+    while _clients:
+        _, client = _clients.popitem()
+        client.close()
+
+
+def chunk_size(n_runs: int, n_threads: int) -> int:
+    """Runs per task: about TASKS_PER_THREAD tasks per worker thread, 1 to MAX_CHUNK runs."""
+    return max(1, min(MAX_CHUNK, -(-n_runs // max(1, TASKS_PER_THREAD * n_threads))))
+
+
+@lru_cache(maxsize=16)
+def _scenario_from_text(text: str) -> Scenario:
+    import tomllib
+
+    from ..scenarios.scenario import parse_scenario
+
+    return parse_scenario(tomllib.loads(text), "<cluster work item>")
+
+
+def run_items(
+    scenario_toml: str,
+    items: list[tuple[str, dict[str, Any], int, str]],
+    noise: tuple[float, float] | None,
+    duration: float | None,
+    keep: tuple[str, ...],
+    keep_every: float,
+) -> list[dict[str, Any]]:
+    """A worker's task: each item ``(design, params, seed, label)`` run on the scenario; plain
+    data back (see the module's docstring).
+    """
+    from .batch import RunSpec, run_one
+
+    sc = _scenario_from_text(scenario_toml)
+    nz = None if noise is None else MeasurementNoise(*noise)
+    out = []
+    for design, params, seed, label in items:
+        r = run_one(sc, RunSpec(design, seed, params, label), nz, duration, keep, keep_every)
+        out.append(
+            {
+                "metrics": r.metrics.as_dict(),
+                "signals": r.signals,
+                "start_distance_m": r.start_distance_m,
+                "bound_s": r.bound_s,
+                "family": r.family,
+            }
+        )
+    return out
+
+
+def run_on_cluster(
+    address: str,
+    scenario: Scenario,
+    specs: Sequence[RunSpec],
+    noise: MeasurementNoise | None,
+    duration: float | None,
+    keep: tuple[str, ...],
+    keep_every: float,
+    progress: Callable[[int], None] | None = None,
+) -> list[RunSummary]:
+    """:func:`sourceseek.studies.batch.run_batch` on the cluster at ``address``; results in the
+    order of ``specs``.
+    """
+    from distributed import as_completed
+
+    from .batch import RunSummary
+
+    client = connect(address)
+    text = scenario.to_toml()
+    nz = None if noise is None else (noise.std, noise.dropout_probability)
+    n_threads = sum(client.nthreads().values())
+    if n_threads == 0:
+        raise SourceseekError(
+            f"the dask scheduler at {address} has no workers; start some with "
+            f"`dask worker {address}`"
+        )
+    size = chunk_size(len(specs), n_threads)
+    # each batch's keys are its own: a batch rerun with the same data is run again (not served
+    # from a previous batch's results that the scheduler may still hold)
+    token = os.urandom(6).hex()
+    futures = {}
+    for start in range(0, len(specs), size):
+        chunk = specs[start : start + size]
+        items = [(s.controller, dict(s.params), int(s.seed), s.label) for s in chunk]
+        fut = client.submit(
+            run_items,
+            text,
+            items,
+            nz,
+            duration,
+            keep,
+            keep_every,
+            key=f"sourceseek-runs-{token}-{start}",
+            pure=False,
+        )
+        futures[fut] = start
+    results: list[RunSummary | None] = [None] * len(specs)
+    try:
+        for fut in as_completed(list(futures), loop=client.loop):
+            start = futures[fut]
+            for i, d in enumerate(fut.result()):
+                spec = specs[start + i]
+                results[start + i] = RunSummary(
+                    spec,
+                    Metrics(**d["metrics"]),
+                    d["signals"],
+                    d["start_distance_m"],
+                    d["bound_s"],
+                    d["family"],
+                )
+            if progress is not None:
+                progress(min(size, len(specs) - start))
+    finally:
+        client.cancel(list(futures))
+    return [r for r in results if r is not None]

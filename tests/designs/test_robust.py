@@ -1,0 +1,211 @@
+"""The robust design and its estimator: exact fits, defaults from the robot, scale-free
+decisions, no stop without evidence, bounded commands on hostile readings, re-arming.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sourceseek import QuadraticField, Unicycle, simulate
+from sourceseek.designs import GekfEsc, Robust
+from sourceseek.designs.estimators import local_quadratic as lq
+from sourceseek.scenarios.scenario import load_scenario, parse_scenario
+from sourceseek.world.fields import LightField
+
+
+def test_shift_matrix_inverse_and_reexpansion():
+    m, minv = np.zeros((6, 6)), np.zeros((6, 6))
+    lq.shift_matrix(0.3, -0.2, m)
+    lq.shift_matrix(-0.3, 0.2, minv)
+    np.testing.assert_allclose(m @ minv, np.eye(6), atol=1e-15)
+
+    # theta about p of f = 1 + 2x - y + x^2/2 ... re-expanded about p + (0.3, -0.2)
+    def f(x, y):
+        return 1 + 2 * x - y + 0.5 * 1.0 * x * x + 0.7 * x * y - 0.5 * 2.0 * y * y
+
+    th0 = np.array([f(0, 0), 2.0, -1.0, 1.0, 0.7, -2.0])
+    th1 = m @ th0
+    x, y = 0.3, -0.2
+    assert th1[0] == pytest.approx(f(x, y))
+    assert th1[1] == pytest.approx(2 + x + 0.7 * y)
+    assert th1[2] == pytest.approx(-1 + 0.7 * x - 2 * y)
+
+
+def test_local_quadratic_recovers_a_quadratic_exactly():
+    s, work = np.zeros(lq.LQ_SIZE), np.zeros(72)
+
+    def f(x, y):
+        return 10 - 0.5 * (1.0 * (x - 1) ** 2 + 3 * (y + 0.5) ** 2) + 0.3 * x * y
+
+    p, th, rng = np.zeros(2), 0.0, np.random.default_rng(0)
+    for k in range(300):
+        th += 0.3
+        d = 0.02 * np.array([math.cos(th), math.sin(th)]) + 0.01 * rng.standard_normal(2)
+        if k:
+            lq.lq_move(s, 0, d[0], d[1], 0.99, work)
+        p = p + d
+        lq.lq_add(s, 0, f(*p))
+    assert lq.solve(s, 0, 1e-6, work)
+    est = s[lq.LQ_THETA : lq.LQ_THETA + 6]
+    x, y = p
+    np.testing.assert_allclose(
+        est,
+        [f(x, y), -(x - 1) + 0.3 * y, -3 * (y + 0.5) + 0.3 * x, -1.0, 0.3, -3.0],
+        rtol=0,
+        atol=5e-3,
+    )
+    assert lq.residual_variance(s, 0) < 1e-8
+
+
+def test_defaults_come_from_the_robot():
+    sc = load_scenario("tb3-light")
+    data = sc.model_dump(mode="json", exclude_none=True)
+    data["robot"]["preset"] = "waffle_pi"
+    data["controllers"] = {"robust": {"sample_time": 0.1}}
+    ctrl = parse_scenario(data).make_controller("robust")
+    p = ctrl.params
+    assert (p.max_speed, p.max_turn_rate, p.wheel_separation) == (0.26, 1.82, 0.287)
+    assert (p.command_quantisation, p.sensor_offset) == (0.01, 0.05)
+    # given explicitly, the section wins
+    data["controllers"] = {"robust": {"sample_time": 0.1, "max_speed": 0.1}}
+    assert parse_scenario(data).make_controller("robust").params.max_speed == 0.1
+    # an ideal unicycle: one speed sets the scale, the turn rate follows from it
+    r = Robust(max_speed=0.4).params.resolved()
+    assert r["max_turn_rate"] == pytest.approx(0.4 / 0.08) and r["wheel_separation"] == 0.0
+    assert r["weave_frequency"] <= math.pi / (4 * 0.1) + 1e-12
+
+
+def _light_run(scale: float, offset: float, std: float, seed: int = 3):
+    field = LightField(0.15, (0.6, 0.4), 0.4, 0.05)
+    from sourceseek.world.fields import ScaledField
+    from sourceseek.world.robots import DifferentialDrive
+    from sourceseek.world.sensors import MeasurementNoise
+
+    return simulate(
+        Robust(
+            sample_time=0.1,
+            max_speed=0.22,
+            max_turn_rate=2.84,
+            wheel_separation=0.16,
+            command_quantisation=0.01,
+        ),
+        ScaledField(field, scale, offset),
+        DifferentialDrive((1.3, 0.85), 0.0, preset="burger"),
+        90.0,
+        clock="sampled",
+        noise=MeasurementNoise(std),
+        seed=seed,
+    )
+
+
+def test_scale_free_in_the_reading():
+    base = _light_run(1.0, 0.0, 0.005)
+    scaled = _light_run(100.0, 50.0, 0.5)  # reading and noise x100, offset 50: same decisions
+    assert base.metrics.reached
+    np.testing.assert_allclose(scaled["x"], base["x"], atol=1e-6)
+    np.testing.assert_allclose(scaled["y"], base["y"], atol=1e-6)
+    np.testing.assert_allclose(scaled["t_value"], base["t_value"], rtol=1e-6, atol=1e-9)
+
+
+def test_never_stops_without_evidence_where_the_paper_design_stops_on_its_timer():
+    flat = QuadraticField(1.0, (0.0, 0.0), (1e-9, 1e-9))  # no usable gradient anywhere
+    from sourceseek.world.sensors import MeasurementNoise
+
+    r = simulate(
+        Robust(sample_time=0.1),
+        flat,
+        Unicycle((2.0, 0.0)),
+        300.0,
+        clock="sampled",
+        noise=MeasurementNoise(0.01),
+        seed=1,
+    )
+    assert not r.metrics.stopped and np.nanmax(r["stopped"]) == 0
+    g = simulate(
+        GekfEsc(
+            sample_time=0.1,
+            dither_frequency=4,
+            objective_gain=4,
+            turn_rate=0.6,
+            initial_amplitude=0.1,
+            adaptation_rate=0.03,
+            stop_threshold=0.005,
+            substeps=20,
+            process_noise=0.005,
+            measurement_noise=0.001,
+        ),
+        flat,
+        Unicycle((2.0, 0.0)),
+        300.0,
+        clock="sampled",
+        noise=MeasurementNoise(0.01),
+        seed=1,
+    )
+    # its stop is a timer: not before a0 e^(-lambda t) < eps, ln(0.1 / 0.005) / 0.03 = 99.9 s
+    # (noise in J holds a up for a while), wherever the robot is
+    assert g.metrics.stopped and 99.8 < g.metrics.stop_time_s < 200
+
+
+def test_reaches_and_stops_on_tb3_light():
+    sc = load_scenario("tb3-light")
+    r = sc.simulate(sc.make_controller("robust"), seed=0)
+    assert r.metrics.reached and r.metrics.stopped
+    assert r.metrics.final_distance_m < 0.1
+    # 0.83 m at 0.22 m/s is 3.8 s in a straight line; with the long fit alone it took 26.5 s
+    assert r.metrics.time_to_source_s < 20.0
+
+
+def test_the_local_fit_takes_over_near_a_light_narrower_than_the_memory():
+    # the light hangs 0.4 m up: a quadratic fits its peak over about 0.2 m, not over the 1 m
+    # the long fit remembers, so near the light the local fit is in use, far from it the long
+    sc = load_scenario("tb3-light")
+    r = sc.simulate(sc.make_controller("robust"), seed=0)
+    moving = r["v"] != 0.0
+    near, far = moving & (r.distance < 0.15), moving & (r.distance > 0.4)
+    assert near.any() and far.any()
+    assert r["local_fit"][near].mean() > 0.6
+    assert r["local_fit"][far].mean() < 0.3
+
+
+def test_rearms_when_the_light_moves():
+    sc = load_scenario("tb3-moving-light")
+    r = sc.simulate(sc.make_controller("robust"), seed=0)
+    assert r["rearms"][-1] >= 1
+    assert r.distance[-1] < 0.1  # at the light's new position
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.lists(
+        st.one_of(
+            st.floats(allow_nan=True, allow_infinity=True),
+            st.sampled_from([1e308, -1e308, 5e-324, 1e200, 0.0]),
+        ),
+        min_size=1,
+        max_size=60,
+    )
+)
+def test_hostile_readings_give_finite_commands_within_limits(readings):
+    c = Robust(sample_time=0.1, max_speed=0.22, max_turn_rate=2.84, wheel_separation=0.16)
+    c.reset(0.0, 0.0)
+    for k, y in enumerate(readings + [0.5] * 20):
+        cmd = c.step(0.1 * k, y, 0.0)
+        assert math.isfinite(cmd.v) and math.isfinite(cmd.omega)
+        assert abs(cmd.v) <= 0.22 + 1e-12 and abs(cmd.omega) <= 2.84 + 1e-12
+
+
+def test_the_ros_node_hands_its_preset_to_the_design():
+    from sourceseek.ros.config import SeekConfig
+
+    cfg = SeekConfig(
+        design={"name": "robust", "sample_time": 0.1},
+        robot={"preset": "waffle_pi", "sensor_offset": 0.05},
+    )
+    p = cfg.make_controller().params
+    assert (p.max_speed, p.max_turn_rate, p.wheel_separation) == (0.26, 1.82, 0.287)
+    assert (p.command_quantisation, p.sensor_offset) == (0.01, 0.05)
