@@ -33,11 +33,16 @@ nav:
   - ROS 2 parameters: reference/ros-parameters.md
   - TurtleBot3 guide: turtlebot3.md
   - Architecture and contributing: architecture.md
+  - The import graph: reference/import-graph.md
   - API: api.md
 markdown_extensions:
   - tables
   - admonition
-  - pymdownx.superfences
+  - pymdownx.superfences:
+      custom_fences:
+        - name: mermaid
+          class: mermaid
+          format: !!python/name:pymdownx.superfences.fence_code_format
 plugins:
   - search
   - mkdocstrings:

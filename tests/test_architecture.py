@@ -17,25 +17,8 @@ from sourceseek.designs.base import Controller
 from sourceseek.sim.runners import runner_for
 
 PKG = Path(sourceseek.__file__).parent
-SIM_SIDE = {
-    "loop",
-    "sim",
-    "runners",
-    "batch",
-    "plant",
-    "scenario",
-    "compare",
-    "benchmark",
-    "report",
-    "experiments",
-    "runs",
-    "cluster",
-    "scoring",
-    "tuning",
-    "sweep",
-    "cli",
-    "plotting",
-}
+sys.path.insert(0, str(Path(__file__).parents[1] / "tools"))
+import import_graph  # noqa: E402 - the graph and the layer rules, shared with the docs' drawing
 
 
 def _imports(path: Path) -> set[str]:
@@ -49,9 +32,60 @@ def _imports(path: Path) -> set[str]:
     return out
 
 
-@pytest.mark.parametrize("path", sorted((PKG / "designs").glob("*.py")), ids=lambda p: p.name)
-def test_no_design_module_imports_the_simulator(path):
-    assert not (_imports(path) & SIM_SIDE), f"{path.name} imports simulation code"
+def test_no_import_breaks_a_layer_rule():
+    graph = import_graph.imports(PKG)
+    assert len(graph) > 50  # the whole package was read
+    assert import_graph.violations(graph) == []
+
+
+def test_no_import_circle():
+    assert import_graph.cycles(import_graph.imports(PKG)) == []
+
+
+def test_every_module_lives_in_a_layer():
+    layers = {import_graph.layer(m) for m in import_graph.modules(PKG)}
+    assert layers <= set(import_graph.LAYERS) | {"api"}
+    folders = {p.name for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert folders <= set(import_graph.LAYERS)
+
+
+def _package(tmp_path: Path, files: dict[str, str]) -> Path:
+    pkg = tmp_path / "sourceseek"
+    for rel, text in {"__init__.py": "", **files}.items():
+        (pkg / rel).parent.mkdir(parents=True, exist_ok=True)
+        (pkg / rel).write_text(text)
+    return pkg
+
+
+def test_a_deliberate_bad_import_is_caught(tmp_path):
+    pkg = _package(
+        tmp_path,
+        {
+            "designs/__init__.py": "",
+            "designs/bad.py": "def f():\n    from ..sim.loop import x\n",  # deferred: counts
+            "world/__init__.py": "",
+            "world/up.py": "from ..scenarios import running\n",
+            "sim/__init__.py": "",
+            "sim/loop.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+            "    from ..studies import batch\n",  # annotations only: no arrow
+            "scenarios/__init__.py": "",
+            "scenarios/running.py": "from . import a\n",
+            "scenarios/a.py": "from .running import y\n",
+            "studies/__init__.py": "",
+            "studies/batch.py": "from ..ros import bag\n",
+            "ros/__init__.py": "",
+            "ros/bag.py": "",
+        },
+    )
+    graph = import_graph.imports(pkg)
+    assert graph["sourceseek.sim.loop"] == set()
+    bad = import_graph.violations(graph)
+    assert any("designs.bad (designs) imports sourceseek.sim.loop" in b for b in bad)
+    assert any("world.up (world) imports sourceseek.scenarios.running" in b for b in bad)
+    assert any("studies/ never imports ros/" in b for b in bad)
+    assert import_graph.cycles(graph) == [
+        ["sourceseek.scenarios.a", "sourceseek.scenarios.running"]
+    ]
 
 
 def test_the_kernel_contract_is_a_leaf():

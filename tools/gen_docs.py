@@ -210,6 +210,33 @@ def embed_report(report_dir: Path) -> list[Path]:
     return changed
 
 
+def import_graph_page() -> str:
+    """The layers and their imports, drawn from the code (``tools/import_graph.py``)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import import_graph
+
+    graph = import_graph.imports()
+    bad = import_graph.violations(graph) + [" <-> ".join(c) for c in import_graph.cycles(graph)]
+    lines = [
+        "# The import graph",
+        "",
+        "Drawn by `make docs` from the package's imports (annotation-only imports left out). Each",
+        "box is a layer (a folder), lowest at the bottom; an arrow is a layer importing a lower",
+        "one, labelled with the number of module pairs. A module imports only its own layer and",
+        "the layers below it; `designs/` imports nothing from the simulator, the studies or the",
+        "front ends, and `studies/` never imports `ros/` or `cli`. The architecture test",
+        "(`tests/test_architecture.py`) holds these rules and finds no circle.",
+        "",
+        "```mermaid",
+        import_graph.mermaid(graph),
+        "```",
+        "",
+        f"{len(graph)} modules; rule violations and circles: {len(bad)}.",
+        "",
+    ]
+    return "\n".join(lines + [f"- {b}" for b in bad])
+
+
 def main() -> None:
     REF.mkdir(parents=True, exist_ok=True)
     subprocess.run(
@@ -231,6 +258,7 @@ def main() -> None:
     (REF / "scenario-keys.md").write_text(scenario_keys())
     (REF / "design-parameters.md").write_text(design_parameters())
     (REF / "ros-parameters.md").write_text(ros_parameters())
+    (REF / "import-graph.md").write_text(import_graph_page())
     report = Path(sys.argv[1]) if len(sys.argv) > 1 else None
     results = DOCS / "results"
     if report is not None:

@@ -9,6 +9,7 @@ from typing import Any
 from rich.table import Table
 from rich.text import Text
 
+from ..sim.metrics import METRIC_FIELDS
 from ..sim.results import RunResult
 
 
@@ -47,8 +48,6 @@ def metrics_table(runs: list[RunResult], title: str) -> Table:
 
 def stats_table(cmp: Any, title: str) -> Table:
     """One row per design of a comparison: reach and stop rates, median [IQR] of each metric."""
-    from ..studies.batch import METRIC_FIELDS
-
     t = Table(title=title, title_justify="left")
     t.add_column("controller")
     t.add_column("reach", justify="right")

@@ -6,11 +6,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..designs import Controller
 from ..sim.results import RunResult
 from ..sim.simulation import simulate
 from ..world.sensors import MeasurementNoise
-from .scenario import Scenario
+
+if TYPE_CHECKING:  # annotations only: the format (scenario.py) calls the running, not back
+    from .scenario import Scenario
 
 
 def simulate_scenario(

@@ -119,3 +119,13 @@ def moves_reached(t: NDArray, position: NDArray, source: NDArray, radius: float)
         for a, b in zip(change[:-1], change[1:], strict=True)
         if b > a
     ]
+
+
+# the metrics a batch summarises (median and IQR) and its tables show, in their order
+METRIC_FIELDS = (
+    "time_to_source_s",
+    "final_distance_m",
+    "stop_time_s",
+    "residual_oscillation_m",
+    "path_length_m",
+)

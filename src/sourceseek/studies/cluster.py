@@ -2,7 +2,7 @@
 
 A batch goes out as plain data: the scenario as the TOML text :meth:`Scenario.to_toml` writes,
 and per run the design's name, its parameter overrides, the seed and the label. A worker reads
-the scenario back, makes each run with :func:`sourceseek.studies.batch.run_one` (the call a
+the scenario back, makes each run with :func:`sourceseek.studies.records.run_one` (the call a
 local batch makes) and returns plain data: the metrics, the start distance, the straight-line bound
 and any coarse signals asked for. Same seeds, same metrics, bit for bit, here or on the cluster.
 
@@ -26,10 +26,10 @@ from urllib.parse import urlsplit
 from ..errors import SourceseekError
 from ..sim.metrics import Metrics
 from ..world.sensors import MeasurementNoise
+from .records import RunSpec, RunSummary, run_one
 
 if TYPE_CHECKING:
     from ..scenarios.scenario import Scenario
-    from .batch import RunSpec, RunSummary
 
 CONNECT_TIMEOUT = 3.0  # s: a silent scheduler is an error this soon (the command within 5 s)
 TASKS_PER_THREAD = 4  # chunks per worker thread in a batch: load balance vs round trips
@@ -134,8 +134,6 @@ def run_items(
     """A worker's task: each item ``(design, params, seed, label)`` run on the scenario; plain
     data back (see the module's docstring).
     """
-    from .batch import RunSpec, run_one
-
     sc = _scenario_from_text(scenario_toml)
     nz = None if noise is None else MeasurementNoise(*noise)
     out = []
@@ -167,8 +165,6 @@ def run_on_cluster(
     order of ``specs``.
     """
     from distributed import as_completed
-
-    from .batch import RunSummary
 
     client = connect(address)
     text = scenario.to_toml()
