@@ -153,7 +153,7 @@ def main() -> None:
     lines.append(f"All suites: {total:.1f} s wall on the machine that wrote this page.")
     lines += ["", *scenario_section(), "", *kappa_section()]
     DOC.write_text("\n".join(lines) + "\n")
-    print(f"written: {DOC}")
+    print(f"written: {DOC.relative_to(DOC.parents[1]).as_posix()}")
 
 
 if __name__ == "__main__":

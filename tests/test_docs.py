@@ -29,7 +29,8 @@ def _blocks(lang: set[str]):
 @pytest.mark.parametrize(
     "page", [p for p in PAGES if "```python" in p.read_text()], ids=lambda p: p.name
 )
-def test_python_blocks_run(page):
+def test_python_blocks_run(page, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # what an example writes lands here, never in the repository
     namespace: dict = {}
     for m in BLOCK.finditer(page.read_text()):
         if m.group(1) == "python":

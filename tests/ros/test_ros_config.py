@@ -68,9 +68,8 @@ def test_bad_controller_parameter_is_named(tmp_path):
     assert "holonomic" in msg
     msg = _bad(tmp_path, {"design": {"name": "gekff"}})
     assert "unknown design 'gekff'" in msg
-    # the layout before the settings were ROS 2 parameters: told what it is now
-    msg = _bad(tmp_path, {"controller": {"design": "gekf", "params": {"sample_time": 0.1}}})
-    assert "'controller' section is now 'design'" in msg and "design.name" in msg
+    msg = _bad(tmp_path, {"controller": {"design": "gekf"}})  # not a section of the file
+    assert "unknown key 'controller'" in msg and "examples/ros/tb3-light.yaml" in msg
 
 
 def test_objective_needs_a_pose_and_a_missing_file_is_named(tmp_path):

@@ -433,13 +433,6 @@ def parse_seek_config(data: Any, source: str = "<data>", title: str | None = Non
     if bad is not None:
         raise ConfigError(f"parameter file {source}: key {bad!r} is not text (keys are names)")
     data = nest(data, source)
-    if "controller" in data:  # the layout before the node's settings were ROS 2 parameters
-        raise ConfigError(
-            f"parameter file {source}: the 'controller' section is now 'design': write "
-            "design.name for controller.design, design.scenario for controller.scenario, and "
-            "the design's parameters directly under design (no 'params' level); see "
-            "examples/ros/tb3-light.yaml"
-        )
     try:
         return SeekConfig(**data)
     except ValidationError as exc:
