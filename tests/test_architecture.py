@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -98,6 +99,8 @@ def test_the_kernel_contract_is_a_leaf():
         "NamedTuple",
         "_jit",
         "inline_kernel",
+        "layout",
+        "Layout",
     }
 
 
@@ -138,8 +141,11 @@ def test_gekf_designs_share_one_layout_and_one_stop_code_table():
     from sourceseek.designs import gekf_esc, single_integrator
 
     for mod in (gekf_esc, single_integrator):
-        assert mod.N_STATE == gd.S_OWN + len(mod.STATE)
-        assert mod.N_PARAMS == gd.P_OWN + len(mod.PARAMS)
+        common = len(gd.COMMON_STATE.names)
+        assert mod.STATE.names[:common] == gd.COMMON_STATE.names
+        assert mod.N_STATE == mod.STATE.size
+        assert mod.PARAMS.names[: len(gd.COMMON_PARAMS.names)] == gd.COMMON_PARAMS.names
+        assert mod.N_PARAMS == mod.PARAMS.size
     g = GekfEsc(stop_mode="latch")
     assert g.p.size == gekf_esc.N_PARAMS and g.s.size == gekf_esc.N_STATE
     assert g.p[gd.P_STOPMODE] == gd.STOP_LATCH
@@ -148,3 +154,60 @@ def test_gekf_designs_share_one_layout_and_one_stop_code_table():
     si = SingleIntegrator(stop_mode="latch")
     assert si.p[gd.P_STOPMODE] == gd.STOP_LATCH  # latch is the same code in both designs
     assert si.p[gd.P_EPS] == si.params.stop_threshold and g.p[gd.P_DT] == g.params.sample_time
+
+
+# an integer offset written into a kernel: s[3], row[25], s[S_SPIKE + 3], work[36:72]
+_PACKED = {"s", "p", "row", "xc", "work"}
+
+
+def _literal_offsets(path: Path) -> list[str]:
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name)):
+            continue
+        if node.value.id not in _PACKED:
+            continue
+        parts = node.slice.elts if isinstance(node.slice, ast.Tuple) else [node.slice]
+        ends = [
+            e for p in parts for e in ((p.lower, p.upper) if isinstance(p, ast.Slice) else (p,))
+        ]
+        consts = [n for e in ends if e is not None for n in ast.walk(e)]
+        if any(isinstance(n, ast.Constant) and isinstance(n.value, int) for n in consts):
+            out.append(f"{path.name}:{node.lineno}: {ast.unparse(node)}")
+    return out
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((PKG / "designs").rglob("*.py")) + [PKG / "kernels.py"],
+    ids=lambda p: p.name,
+)
+def test_no_literal_offset_into_a_packed_array(path):
+    assert _literal_offsets(path) == []
+
+
+def test_a_literal_offset_is_found(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("def f(s, row, work):\n    row[25] = s[S + 3]\n    x = work[36:72]\n")
+    assert len(_literal_offsets(bad)) == 3
+
+
+def test_the_numba_cache_is_loaded_by_a_second_process(tmp_path):
+    """A kernel compiled in one process is loaded from the cache by the next, not compiled."""
+    code = (
+        "from sourceseek import GekfEsc, QuadraticField, Unicycle, simulate\n"
+        "from sourceseek.designs import robust\n"
+        "from sourceseek.sim.runners import runner_for\n"
+        "simulate(GekfEsc(), QuadraticField(), Unicycle((2.0, 2.0)), 0.05)\n"
+        "r = runner_for(GekfEsc)\n"
+        "print(sum(r.stats.cache_hits.values()), sum(r.stats.cache_misses.values()))\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+        ).stdout.split()
+        for _ in range(2)
+    ]
+    assert runs[0] == ["0", "1"]  # the first process compiles it
+    assert runs[1] == ["1", "0"]  # the second loads it

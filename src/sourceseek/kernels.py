@@ -1,6 +1,6 @@
 """The kernel contract: what every design's compiled core provides, and what the loop may rely
-on. A leaf module: the designs (``controllers/``) and the simulator (``loop.py``,
-``runners.py``) both import it, and it imports neither.
+on. A leaf module: the designs (``designs/``) and the simulator (``sim/loop.py``,
+``sim/runners.py``) both import it, and it imports neither.
 
 A design is a set of numba kernels on plain arrays (``p`` packed parameters, ``s`` discrete
 state, ``xc`` continuous state):
@@ -37,10 +37,13 @@ import math
 from typing import Any, NamedTuple
 
 from ._jit import inline_kernel
+from .layout import Layout
 
-# The held command lives at the front of every design's discrete state.
-S_V = 0
-S_OMEGA = 1
+# The held command lives at the front of every design's discrete state: a design's state
+# layout starts after this one (``Layout(after=COMMAND)``).
+COMMAND = Layout()
+S_V = COMMAND.slot("v")
+S_OMEGA = COMMAND.slot("omega")
 XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
 
 
@@ -61,8 +64,13 @@ def accept_measurement(s, y, i_last, i_dropouts):
     return True, y
 
 
-# The spike gate (gate_spike): its state slots from a design's offset, in this order.
-SPIKE_SLOTS = ("spike_scale", "spike_run", "spike_count", "spikes", "spike_level")
+# The spike gate (gate_spike): its block of a design's state, offsets from the block's start.
+SPIKE = Layout()
+SPK_SCALE = SPIKE.slot("spike_scale")  # the mean jump of recent readings
+SPK_RUN = SPIKE.slot("spike_run")  # gated readings in a row at one level
+SPK_COUNT = SPIKE.slot("spike_count")  # readings the scale has seen
+SPK_SPIKES = SPIKE.slot("spikes")  # readings gated so far
+SPK_LEVEL = SPIKE.slot("spike_level")  # the level the gated run is at
 SPIKE_WARMUP = 10  # accepted readings that set the scale before the gate acts
 SPIKE_MEMORY = 20.0  # readings the scale averages over
 SPIKE_RUN = 3  # gated readings in a row at one new level are a real change: the next is taken
@@ -71,8 +79,8 @@ SPIKE_RUN = 3  # gated readings in a row at one new level are a real change: the
 @inline_kernel
 def gate_spike(s, y, gate, i_last, i_slots):
     """A reading that jumps from the last valid one, ``s[i_last]``, by more than ``gate`` times
-    the mean jump of recent readings is a spike: counted in ``s[i_slots + 3]`` and returned as
-    NaN (a dropout for ``accept_measurement``). A spike of 1e30 would otherwise sit in a
+    the mean jump of recent readings is a spike: counted in ``s[i_slots + SPK_SPIKES]`` and returned
+    as NaN (a dropout for ``accept_measurement``). A spike of 1e30 would otherwise sit in a
     high-pass filter's state for many filter time constants, driving the robot at full
     speed. ``SPIKE_RUN`` gated readings in a row that agree with each other are a real change
     of level (a light switched on, a source that moved): the next one at that level is taken;
@@ -84,22 +92,22 @@ def gate_spike(s, y, gate, i_last, i_slots):
     if last != last:  # the first valid reading
         return y
     jump = abs(y - last)
-    scale, run, count = s[i_slots], s[i_slots + 1], s[i_slots + 2]
+    scale, run, count = s[i_slots + SPK_SCALE], s[i_slots + SPK_RUN], s[i_slots + SPK_COUNT]
     if count >= SPIKE_WARMUP and jump > gate * scale:
-        if run > 0.0 and abs(y - s[i_slots + 4]) <= gate * scale:
+        if run > 0.0 and abs(y - s[i_slots + SPK_LEVEL]) <= gate * scale:
             run += 1.0  # at the level the gated readings before it were
         else:
             run = 1.0
-            s[i_slots + 4] = y
+            s[i_slots + SPK_LEVEL] = y
         if run <= SPIKE_RUN:
-            s[i_slots + 1] = run
-            s[i_slots + 3] += 1.0
+            s[i_slots + SPK_RUN] = run
+            s[i_slots + SPK_SPIKES] += 1.0
             return math.nan
-    s[i_slots + 1] = 0.0
+    s[i_slots + SPK_RUN] = 0.0
     if jump > 0.0:  # a robot standing still with an ideal sensor must not shrink the scale
         count += 1.0
-        s[i_slots + 2] = count
-        s[i_slots] = scale + (jump - scale) / min(count, SPIKE_MEMORY)
+        s[i_slots + SPK_COUNT] = count
+        s[i_slots + SPK_SCALE] = scale + (jump - scale) / min(count, SPIKE_MEMORY)
     return y
 
 

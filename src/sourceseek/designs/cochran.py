@@ -22,6 +22,7 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import inline_kernel, kernel
+from ..layout import Layout
 from .base import (
     Controller,
     ControllerKernels,
@@ -32,7 +33,6 @@ from .base import (
 from .hpf_design import (
     N_CONT,
     N_STATE,
-    P_LAW,
     SIGNALS,
     HpfParams,
     command_hpf,
@@ -42,6 +42,7 @@ from .hpf_design import (
     pack_hpf,
     sample_hpf,
 )
+from .hpf_design import PARAMS as HPF_PARAMS
 
 
 class CochranParams(HpfParams):
@@ -63,7 +64,11 @@ class CochranParams(HpfParams):
     objective_gain: float = objective_gain_field(200.0, "demodulation gain", 1.0, 1e4)
 
 
-P_V, P_W, P_A, P_C = range(P_LAW, P_LAW + 4)
+PARAMS = Layout(after=HPF_PARAMS)
+P_V = PARAMS.slot("v")
+P_W = PARAMS.slot("w")
+P_A = PARAMS.slot("a")
+P_C = PARAMS.slot("c")
 
 
 @inline_kernel
@@ -97,10 +102,9 @@ class Cochran(Controller):
     def pack(cls, params: CochranParams) -> np.ndarray:
         return pack_hpf(
             params,
-            [
-                params.forward_speed,
-                params.dither_frequency,
-                params.dither_amplitude,
-                params.objective_gain,
-            ],
+            PARAMS,
+            v=params.forward_speed,
+            w=params.dither_frequency,
+            a=params.dither_amplitude,
+            c=params.objective_gain,
         )

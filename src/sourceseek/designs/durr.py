@@ -18,6 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import inline_kernel, kernel
+from ..layout import Layout
 from .base import (
     Controller,
     ControllerKernels,
@@ -28,7 +29,6 @@ from .base import (
 from .hpf_design import (
     N_CONT,
     N_STATE,
-    P_LAW,
     SIGNALS,
     HpfParams,
     command_hpf,
@@ -38,6 +38,7 @@ from .hpf_design import (
     pack_hpf,
     sample_hpf,
 )
+from .hpf_design import PARAMS as HPF_PARAMS
 from .unicycle_law import esc_forward_speed
 
 
@@ -59,7 +60,11 @@ class DurrParams(HpfParams):
     )
 
 
-P_W, P_C, P_A, P_OMEGA = range(P_LAW, P_LAW + 4)
+PARAMS = Layout(after=HPF_PARAMS)
+P_W = PARAMS.slot("w")
+P_C = PARAMS.slot("c")
+P_A = PARAMS.slot("a")
+P_OMEGA = PARAMS.slot("Omega")
 
 
 @inline_kernel
@@ -86,7 +91,7 @@ def pack_forward_speed_law(params, c: float, a: float) -> np.ndarray:
     """Packed parameters of the forward-speed law with objective gain ``c`` and amplitude ``a``
     (in the paper's sqrt(w) scaling), for this design and the ones that are it in other units.
     """
-    return pack_hpf(params, [params.dither_frequency, c, a, params.turn_rate])
+    return pack_hpf(params, PARAMS, w=params.dither_frequency, c=c, a=a, Omega=params.turn_rate)
 
 
 class Durr(Controller):

@@ -14,13 +14,14 @@ rule watches.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, field_validator
 
 from .._jit import inline_kernel, kernel
-from ..kernels import SPIKE_SLOTS
+from ..kernels import COMMAND, SPIKE, SPK_SPIKES
+from ..layout import Layout
 from .base import (
     ParamsModel,
     SpikeGatedParams,
@@ -30,7 +31,14 @@ from .base import (
     objective_gain_field,
     tune_range,
 )
-from .estimators.gekf import N_GEKF, gekf_predict, gekf_update, reset_output_state
+from .estimators.gekf import (
+    N_GEKF,
+    N_UPDATE_WORK,
+    X5,
+    gekf_predict,
+    gekf_update,
+    reset_output_state,
+)
 from .unicycle_law import start_hpf
 
 Positive5 = float | list[float]
@@ -39,89 +47,72 @@ Positive5 = float | list[float]
 STOP_MODES = ("rearm", "latch", "never")
 STOP_REARM, STOP_LATCH, STOP_NEVER = range(3)
 
-# The filter's block in a design's state, from its offset: X, P (row-major), C, scratch.
-B_XI = 0
-B_P = B_XI + N_GEKF
-B_C = B_P + N_GEKF * N_GEKF
-B_WORK = B_C + N_GEKF
-GEKF_BLOCK = B_WORK + 2 * N_GEKF
+# The filter's block in a design's state, offsets from the block's start.
+BLOCK = Layout()
+B_XI = BLOCK.block("X", N_GEKF)
+B_P = BLOCK.block("P", N_GEKF * N_GEKF)  # row-major
+B_C = BLOCK.block("C", N_GEKF)
+B_WORK = BLOCK.block("work", N_UPDATE_WORK)
+GEKF_BLOCK = BLOCK.size
 
 # Every GEKF design's state starts with these slots and the filter's block; its own follow
-# from S_OWN. Its packed parameters start with these; its own follow from P_OWN.
-COMMON_STATE = (
-    "v",
-    "omega",
-    "stopped",
-    "stop_time",
-    "dropouts",
-    "y_last",
-    "ready",
-    "have_prev",
-    "prev_t",
-    "y_out",
-    "updates",
-    "gate",
-    "rate",
-    "outliers",
-    "filter_resets",
-    *SPIKE_SLOTS,
-)
-(
-    _,
-    _,
-    S_STOPPED,
-    S_STOP_TIME,
-    S_DROPOUTS,
-    S_YLAST,
-    S_READY,
-    S_HAVE_PREV,
-    S_PREV_T,
-    S_YOUT,
-    S_UPDATES,
-    S_GATE,
-    S_RATE,
-    S_OUTLIERS,
-    S_RESETS,
-) = range(len(COMMON_STATE) - len(SPIKE_SLOTS))
-S_SPIKE = COMMON_STATE.index(SPIKE_SLOTS[0])  # the first of the spike gate's slots
-S_GEKF = len(COMMON_STATE)
-S_OWN = S_GEKF + GEKF_BLOCK
-COMMON_PARAMS = (
-    "dt",
-    "h",
-    "hpf_init",
-    "N",
-    "R",
-    "a0",
-    "c",
-    "lambda",
-    "eps",
-    "kappa",
-    "stop_mode",
-    "innovation_gate",
-    "a_max",
-    "spike_gate",
-)
-(
-    P_DT,
-    P_H,
-    P_HPFINIT,
-    P_N,
-    P_R,
-    P_A0,
-    P_C,
-    P_LAM,
-    P_EPS,
-    P_KAPPA,
-    P_STOPMODE,
-    P_GATE,
-    P_AMAX,
-    P_SPIKE,
-) = range(len(COMMON_PARAMS))
-P_Q = len(COMMON_PARAMS)  # 5 entries
-P_P0 = P_Q + N_GEKF  # 5 entries
-P_OWN = P_P0 + N_GEKF
-X_E = 0  # the HPF state is every design's first continuous state
+# (``Layout(after=COMMON_STATE)``). Its packed parameters start with COMMON_PARAMS likewise.
+COMMON_STATE = Layout(after=COMMAND)
+S_STOPPED = COMMON_STATE.slot("stopped")
+S_STOP_TIME = COMMON_STATE.slot("stop_time")
+S_DROPOUTS = COMMON_STATE.slot("dropouts")
+S_YLAST = COMMON_STATE.slot("y_last")
+S_READY = COMMON_STATE.slot("ready")
+S_HAVE_PREV = COMMON_STATE.slot("have_prev")
+S_PREV_T = COMMON_STATE.slot("prev_t")
+S_YOUT = COMMON_STATE.slot("y_out")
+S_UPDATES = COMMON_STATE.slot("updates")
+S_GATE = COMMON_STATE.slot("gate")
+S_RATE = COMMON_STATE.slot("rate")
+S_OUTLIERS = COMMON_STATE.slot("outliers")
+S_RESETS = COMMON_STATE.slot("filter_resets")
+S_SPIKE = COMMON_STATE.block("spike_gate", SPIKE.size)  # kernels.SPIKE's slots
+S_GEKF = COMMON_STATE.block("gekf", GEKF_BLOCK)
+
+COMMON_PARAMS = Layout()
+P_DT = COMMON_PARAMS.slot("dt")
+P_H = COMMON_PARAMS.slot("h")
+P_HPFINIT = COMMON_PARAMS.slot("hpf_init")
+P_N = COMMON_PARAMS.slot("N")
+P_R = COMMON_PARAMS.slot("R")
+P_A0 = COMMON_PARAMS.slot("a0")
+P_C = COMMON_PARAMS.slot("c")
+P_LAM = COMMON_PARAMS.slot("lambda")
+P_EPS = COMMON_PARAMS.slot("eps")
+P_KAPPA = COMMON_PARAMS.slot("kappa")
+P_STOPMODE = COMMON_PARAMS.slot("stop_mode")
+P_GATE = COMMON_PARAMS.slot("innovation_gate")
+P_AMAX = COMMON_PARAMS.slot("a_max")
+P_SPIKE = COMMON_PARAMS.slot("spike_gate")
+P_Q = COMMON_PARAMS.block("Q", N_GEKF)  # the diagonal
+P_P0 = COMMON_PARAMS.block("P0", N_GEKF)  # the diagonal
+
+CONT = Layout()  # the continuous states every GEKF design starts with
+X_E = CONT.slot("e")  # the HPF state
+
+# Every GEKF design's log starts with LOG_HEAD (its own signals follow: Layout(after=LOG_HEAD))
+# and ends with LOG_TAIL (declared on its log by log_tail); log_common writes both.
+LOG_HEAD = Layout()
+L_MEASUREMENT = LOG_HEAD.slot("measurement")
+L_YOUT = LOG_HEAD.slot("y_out")
+L_E = LOG_HEAD.slot("e")
+L_A = LOG_HEAD.slot("a")  # the amplitude (the larger one, in a design with two)
+LOG_TAIL = Layout()  # offsets from the tail's start
+T_GX = LOG_TAIL.slot("grad_x")
+T_GY = LOG_TAIL.slot("grad_y")
+T_OUTLIERS = LOG_TAIL.slot("outliers")
+T_RESETS = LOG_TAIL.slot("filter_resets")
+T_SPIKES = LOG_TAIL.slot("spikes")
+
+
+def log_tail(log: Layout) -> int:
+    """Declare ``LOG_TAIL``'s signals at the end of a design's log; where they start."""
+    return log.slots(*LOG_TAIL.names)
 
 
 class GekfParams(ParamsModel):
@@ -235,26 +226,30 @@ def five(v: Positive5) -> list[float]:
     return [float(v)] * 5 if isinstance(v, float | int) else [float(x) for x in v]
 
 
-def pack_common(params: GekfDesignParams, n_params: int, stop_mode: str) -> np.ndarray:
-    """A design's packed parameters (``n_params`` long) with the common ones filled in."""
-    p = np.zeros(n_params)
-    p[P_DT] = params.sample_time
-    p[P_H] = params.hpf_gain
-    p[P_HPFINIT] = 0.0 if params.hpf_init == "rest" else 1.0
-    p[P_N] = params.substeps
-    p[P_R] = params.measurement_noise
-    p[P_A0] = params.initial_amplitude
-    p[P_C] = params.objective_gain
-    p[P_LAM] = params.adaptation_rate
-    p[P_EPS] = params.stop_threshold
-    p[P_KAPPA] = params.objective_gain_exponent
-    p[P_STOPMODE] = STOP_MODES.index(stop_mode)
-    p[P_GATE] = params.innovation_gate
-    p[P_AMAX] = params.amplitude_limit * params.initial_amplitude
-    p[P_SPIKE] = params.spike_gate
-    p[P_Q : P_Q + N_GEKF] = five(params.process_noise)
-    p[P_P0 : P_P0 + N_GEKF] = five(params.initial_covariance)
-    return p
+def pack_common(params: GekfDesignParams, layout: Layout, stop_mode: str, **own: Any) -> np.ndarray:
+    """A design's packed parameters: the common ones (``COMMON_PARAMS``) from ``params``, then
+    the design's own (``own``, by name; ``layout`` is the design's, continuing
+    ``COMMON_PARAMS``).
+    """
+    return layout.pack(
+        dt=params.sample_time,
+        h=params.hpf_gain,
+        hpf_init=0.0 if params.hpf_init == "rest" else 1.0,
+        N=params.substeps,
+        R=params.measurement_noise,
+        a0=params.initial_amplitude,
+        c=params.objective_gain,
+        **{"lambda": params.adaptation_rate},
+        eps=params.stop_threshold,
+        kappa=params.objective_gain_exponent,
+        stop_mode=STOP_MODES.index(stop_mode),
+        innovation_gate=params.innovation_gate,
+        a_max=params.amplitude_limit * params.initial_amplitude,
+        spike_gate=params.spike_gate,
+        Q=five(params.process_noise),
+        P0=five(params.initial_covariance),
+        **own,
+    )
 
 
 @inline_kernel
@@ -266,7 +261,7 @@ def views(s, o):
         s[o + B_XI : o + B_XI + N_GEKF],
         s[o + B_P : o + B_P + N_GEKF * N_GEKF].reshape((N_GEKF, N_GEKF)),
         s[o + B_C : o + B_C + N_GEKF],
-        s[o + B_WORK : o + B_WORK + 2 * N_GEKF],
+        s[o + B_WORK : o + B_WORK + N_UPDATE_WORK],
     )
 
 
@@ -305,7 +300,7 @@ def open_sample(p, s, xc, y):
     first = valid and s[S_READY] == 0.0
     ready = start_hpf(s, xc, y, valid, h, int(p[P_HPFINIT]) == 0, S_READY, X_E)
     if first:
-        xi[4] = y - h * xc[X_E]
+        xi[X5] = y - h * xc[X_E]
     e = xc[X_E]
     yout = y - h * e if ready else 0.0
     s[S_YOUT] = yout
@@ -341,6 +336,22 @@ def correct(p, s, xi, P, C, work, innovation, y_out, reset_output):
         init_covariance(s, p)
         reset_output_state(xi, P, y_out, R)
     return var
+
+
+@inline_kernel
+def log_common(s, xc, row, a, tail, gx, gy):
+    """The signals every GEKF design logs: ``LOG_HEAD`` with the amplitude ``a``, and
+    ``LOG_TAIL`` from ``tail`` with the gradient estimate ``(gx, gy)``.
+    """
+    row[L_MEASUREMENT] = s[S_YLAST]
+    row[L_YOUT] = s[S_YOUT]
+    row[L_E] = xc[X_E]
+    row[L_A] = a
+    row[tail + T_GX] = gx
+    row[tail + T_GY] = gy
+    row[tail + T_OUTLIERS] = s[S_OUTLIERS]
+    row[tail + T_RESETS] = s[S_RESETS]
+    row[tail + T_SPIKES] = s[S_SPIKE + SPK_SPIKES]
 
 
 @kernel

@@ -35,34 +35,31 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
+from ..layout import Layout
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, option_code, tune_range
-from .estimators.gekf import N_GEKF, reset_output_state
+from .estimators.gekf import N_GEKF, X1, X2, X3, X4, X5, reset_output_state
 from .gekf_design import (
     B_P,
+    COMMON_PARAMS,
+    COMMON_STATE,
+    LOG_HEAD,
     P_A0,
     P_AMAX,
     P_DT,
     P_EPS,
     P_H,
     P_LAM,
-    P_OWN,
     P_R,
     P_STOPMODE,
     S_DROPOUTS,
     S_GATE,
     S_GEKF,
     S_HAVE_PREV,
-    S_OUTLIERS,
-    S_OWN,
     S_PREV_T,
     S_RATE,
-    S_RESETS,
-    S_SPIKE,
     S_STOP_TIME,
     S_STOPPED,
     S_UPDATES,
-    S_YLAST,
-    S_YOUT,
     STOP_NEVER,
     STOP_REARM,
     X_E,
@@ -72,10 +69,13 @@ from .gekf_design import (
     correct,
     init_common,
     init_covariance,
+    log_common,
+    log_tail,
     objective_gain,
     open_sample,
     pack_common,
 )
+from .gekf_design import CONT as COMMON_CONT
 from .unicycle_law import dither_weight, esc_forward_speed, hpf_rate
 
 
@@ -154,110 +154,59 @@ class GekfEscParams(GekfDesignParams):
 
 
 # -- packed parameters: the common ones (gekf_design.COMMON_PARAMS), then these ----------------
-PARAMS = (
-    "w",
-    "Omega",
-    "j_mode",
-    "pairing",
-    "parametrisation",
-    "innovation",
-    "hpf_drift",
-    "adaptation_units",
-    "output_state",
-    "dither_integral",
-    "stop_turning",
-    "singularity_guard",
-    "amplitude_floor",
-    "rearm_threshold",
-    "rearm_time_constant",
-    "rearm_amplitude",
-    "dither_gain",
-)
-(
-    P_W,
-    P_OMEGA,
-    P_JMODE,
-    P_PAIRING,
-    P_PARAM,
-    P_INNOV,
-    P_DRIFT,
-    P_LAMUNITS,
-    P_OUTSTATE,
-    P_DITHER,
-    P_STOPTURN,
-    P_GUARD,
-    P_AMIN,
-    P_REARM_TH,
-    P_REARM_TAU,
-    P_REARM_A,
-    P_K,
-) = range(P_OWN, P_OWN + len(PARAMS))
-N_PARAMS = P_OWN + len(PARAMS)
+PARAMS = Layout(after=COMMON_PARAMS)
+P_W = PARAMS.slot("w")
+P_OMEGA = PARAMS.slot("Omega")
+P_JMODE = PARAMS.slot("j_mode")
+P_PAIRING = PARAMS.slot("pairing")
+P_PARAM = PARAMS.slot("parametrisation")
+P_INNOV = PARAMS.slot("innovation")
+P_DRIFT = PARAMS.slot("hpf_drift")
+P_LAMUNITS = PARAMS.slot("adaptation_units")
+P_OUTSTATE = PARAMS.slot("output_state")
+P_DITHER = PARAMS.slot("dither_integral")
+P_STOPTURN = PARAMS.slot("stop_turning")
+P_GUARD = PARAMS.slot("singularity_guard")
+P_AMIN = PARAMS.slot("amplitude_floor")
+P_REARM_TH = PARAMS.slot("rearm_threshold")
+P_REARM_TAU = PARAMS.slot("rearm_time_constant")
+P_REARM_A = PARAMS.slot("rearm_amplitude")
+P_K = PARAMS.slot("dither_gain")
+N_PARAMS = PARAMS.size
 
 # -- state: the common slots and the filter's block (gekf_design.COMMON_STATE), then these -----
-STATE = (
-    "J",
-    "prev_a",
-    "prev_v",
-    "heading",
-    "innovation",
-    "innovation_var",
-    "c_eff",
-    "ema",
-    "y_stop",
-    "rearms",
-    "y_max",
-    "prev_cos",
-    "prev_sin",
-)
-(
-    S_J,
-    S_PREV_A,
-    S_PREV_V,
-    S_HEADING,
-    S_INNOV,
-    S_INNOV_VAR,
-    S_CEFF,
-    S_EMA,
-    S_YSTOP,
-    S_REARMS,
-    S_YMAX,
-    S_PREV_COS,
-    S_PREV_SIN,
-) = range(S_OWN, S_OWN + len(STATE))
-N_STATE = S_OWN + len(STATE)
+STATE = Layout(after=COMMON_STATE)
+S_J = STATE.slot("J")
+S_PREV_A = STATE.slot("prev_a")
+S_PREV_V = STATE.slot("prev_v")
+S_HEADING = STATE.slot("heading")
+S_INNOV = STATE.slot("innovation")
+S_INNOV_VAR = STATE.slot("innovation_var")
+S_CEFF = STATE.slot("c_eff")
+S_EMA = STATE.slot("ema")
+S_YSTOP = STATE.slot("y_stop")
+S_REARMS = STATE.slot("rearms")
+S_YMAX = STATE.slot("y_max")
+S_PREV_COS = STATE.slot("prev_cos")
+S_PREV_SIN = STATE.slot("prev_sin")
+N_STATE = STATE.size
 
-X_A = 1  # after the HPF state X_E
-N_CONT = 2
+CONT = Layout(after=COMMON_CONT)
+X_A = CONT.slot("a")  # the amplitude
+N_CONT = CONT.size
 
-SIGNALS = (
-    "measurement",
-    "y_out",
-    "e",
-    "a",
-    "J",
-    "stopped",
-    "stop_time",
-    "dropouts",
-    "updates",
-    "rearms",
-    "innovation",
-    "x1",
-    "x2",
-    "x3",
-    "x4",
-    "x5",
-    "P11",
-    "P22",
-    "P33",
-    "P44",
-    "P55",
-    "grad_x",
-    "grad_y",
-    "outliers",
-    "filter_resets",
-    "spikes",
-)
+LOG = Layout(after=LOG_HEAD)
+L_J = LOG.slot("J")
+L_STOPPED = LOG.slot("stopped")
+L_STOP_TIME = LOG.slot("stop_time")
+L_DROPOUTS = LOG.slot("dropouts")
+L_UPDATES = LOG.slot("updates")
+L_REARMS = LOG.slot("rearms")
+L_INNOV = LOG.slot("innovation")
+L_X = LOG.slots("x1", "x2", "x3", "x4", "x5")  # x1, x2 always as the paper's LBS entries
+L_PDIAG = LOG.slots("P11", "P22", "P33", "P44", "P55")
+L_TAIL = log_tail(LOG)
+SIGNALS = LOG.names
 
 
 @kernel
@@ -284,22 +233,22 @@ def _lbs_entries(p, xi, ct, st, a):
     heading whose cosine and sine are ``ct``, ``st``.
     """
     if int(p[P_PARAM]) == 1:
-        return xi[0], xi[1]
+        return xi[X1], xi[X2]
     k = 0.5 * objective_gain(p, a) * a
-    return k * xi[0] * ct * ct, k * xi[1] * st * st
+    return k * xi[X1] * ct * ct, k * xi[X2] * st * st
 
 
 @kernel
 def _gradient_estimate(p, xi, theta, a):
     """World-frame gradient estimate (from the LBS entries in the paper parametrisation)."""
     if int(p[P_PARAM]) == 0:
-        return xi[0], xi[1]
+        return xi[X1], xi[X2]
     d = p[P_GUARD]
     ct = _guarded(math.cos(theta), d)
     st = _guarded(math.sin(theta), d)
     a = max(a, p[P_AMIN])
     k = 0.5 * objective_gain(p, a) * a
-    return xi[0] / (k * ct * ct), xi[1] / (k * st * st)
+    return xi[X1] / (k * ct * ct), xi[X2] / (k * st * st)
 
 
 @kernel
@@ -319,7 +268,7 @@ def _measurement_model(p, xi, dt, t1, ct, st, a1, v1, held, C):
     started at ``t1`` with heading ``(cos, sin) = (ct, st)``, amplitude ``a1`` and speed ``v1``.
     """
     w, c, h = p[P_W], objective_gain(p, a1), p[P_H]
-    y1 = xi[4]
+    y1 = xi[X5]
     drift = 1.0 - h * dt if int(p[P_DRIFT]) == 0 else 1.0
     if held and int(p[P_DITHER]) == 0:
         phi = v1 * dt  # the displacement actually commanded (a known number)
@@ -340,12 +289,12 @@ def _measurement_model(p, xi, dt, t1, ct, st, a1, v1, held, C):
         k = 2.0 / (objective_gain(p, am) * am)
         dd0 = k / _guarded(ct, g)
         dd1 = k / _guarded(st, g)
-    D = dd0 * xi[0] + dd1 * xi[1]
-    C[0] = dd0 * phi
-    C[1] = dd1 * phi
-    C[2] = 0.0
-    C[3] = 0.0
-    C[4] = drift + D * dphi
+    D = dd0 * xi[X1] + dd1 * xi[X2]
+    C[X1] = dd0 * phi
+    C[X2] = dd1 * phi
+    C[X3] = 0.0
+    C[X4] = 0.0
+    C[X5] = drift + D * dphi
     return y1 * drift + D * phi
 
 
@@ -467,32 +416,23 @@ def _deriv(p, s, xc, t, y):
 @kernel
 def _log(p, s, xc, row):
     xi = s[S_GEKF : S_GEKF + N_GEKF]
-    row[0] = s[S_YLAST]
-    row[1] = s[S_YOUT]
-    row[2] = xc[X_E]
-    row[3] = xc[X_A]
-    row[4] = s[S_J]
-    row[5] = s[S_STOPPED]
-    row[6] = s[S_STOP_TIME]
-    row[7] = s[S_DROPOUTS]
-    row[8] = s[S_UPDATES]
-    row[9] = s[S_REARMS]
-    row[10] = s[S_INNOV]
+    row[L_J] = s[S_J]
+    row[L_STOPPED] = s[S_STOPPED]
+    row[L_STOP_TIME] = s[S_STOP_TIME]
+    row[L_DROPOUTS] = s[S_DROPOUTS]
+    row[L_UPDATES] = s[S_UPDATES]
+    row[L_REARMS] = s[S_REARMS]
+    row[L_INNOV] = s[S_INNOV]
     th = s[S_HEADING]
     x1, x2 = _lbs_entries(p, xi, math.cos(th), math.sin(th), xc[X_A])
-    row[11] = x1
-    row[12] = x2
-    row[13] = xi[2]
-    row[14] = xi[3]
-    row[15] = xi[4]
+    row[L_X + X1] = x1
+    row[L_X + X2] = x2
+    for i in range(X3, N_GEKF):
+        row[L_X + i] = xi[i]
     for i in range(N_GEKF):
-        row[16 + i] = s[S_GEKF + B_P + N_GEKF * i + i]
+        row[L_PDIAG + i] = s[S_GEKF + B_P + N_GEKF * i + i]
     gx, gy = _gradient_estimate(p, xi, s[S_HEADING], xc[X_A])
-    row[21] = gx
-    row[22] = gy
-    row[23] = s[S_OUTLIERS]
-    row[24] = s[S_RESETS]
-    row[25] = s[S_SPIKE + 3]
+    log_common(s, xc, row, xc[X_A], L_TAIL, gx, gy)
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, N_CONT, len(SIGNALS))
@@ -519,29 +459,32 @@ class GekfEsc(Controller):
 
     @classmethod
     def pack(cls, params: GekfEscParams) -> np.ndarray:
-        p = pack_common(params, N_PARAMS, params.stop_mode)
-        p[P_W] = params.dither_frequency
-        p[P_OMEGA] = params.turn_rate
-        for idx, name in (
-            (P_JMODE, "j_mode"),
-            (P_PAIRING, "pairing"),
-            (P_PARAM, "parametrisation"),
-            (P_INNOV, "innovation"),
-            (P_DRIFT, "hpf_drift"),
-            (P_LAMUNITS, "adaptation_units"),
-            (P_OUTSTATE, "output_state"),
-            (P_DITHER, "dither_integral"),
-            (P_STOPTURN, "stop_turning"),
-        ):
-            p[idx] = option_code(params, name)
-        p[P_REARM_TH] = params.rearm_threshold
-        p[P_REARM_TAU] = params.rearm_time_constant
-        p[P_REARM_A] = params.rearm_amplitude or params.initial_amplitude
-        p[P_GUARD] = params.singularity_guard
-        p[P_AMIN] = params.amplitude_floor
-        # a constant of the run: computed here once (the plain Python of the same kernel)
-        p[P_K] = dither_weight.py_func(params.dither_frequency, params.sample_time)
-        return p
+        options = (
+            "j_mode",
+            "pairing",
+            "parametrisation",
+            "innovation",
+            "hpf_drift",
+            "adaptation_units",
+            "output_state",
+            "dither_integral",
+            "stop_turning",
+        )
+        return pack_common(
+            params,
+            PARAMS,
+            params.stop_mode,
+            w=params.dither_frequency,
+            Omega=params.turn_rate,
+            **{name: option_code(params, name) for name in options},
+            rearm_threshold=params.rearm_threshold,
+            rearm_time_constant=params.rearm_time_constant,
+            rearm_amplitude=params.rearm_amplitude or params.initial_amplitude,
+            singularity_guard=params.singularity_guard,
+            amplitude_floor=params.amplitude_floor,
+            # a constant of the run: computed here once (the plain Python of the same kernel)
+            dither_gain=dither_weight.py_func(params.dither_frequency, params.sample_time),
+        )
 
     @property
     def gekf_state(self) -> np.ndarray:

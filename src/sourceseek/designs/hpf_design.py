@@ -10,8 +10,8 @@ sampled and continuous clocks, logging. A design module writes its ``_law`` and 
 ``init_hpf``, ``deriv_hpf`` and ``log_hpf`` do not depend on the law and serve every such
 design as they are.
 
-Packed parameters start with ``[h, sample_time, hpf_init, spike_gate]``; the law's own follow
-from index ``P_LAW``.
+Packed parameters start with ``PARAMS`` (``h``, ``dt``, ``hpf_init``, ``spike_gate``); a law's
+own follow in the design's layout, declared after them (``Layout(after=PARAMS)``).
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import inline_kernel, kernel
-from ..kernels import SPIKE_SLOTS
+from ..kernels import COMMAND, SPIKE, SPK_SPIKES
+from ..layout import Layout
 from .base import (
     S_OMEGA,
     S_V,
@@ -56,14 +57,33 @@ class HpfParams(SpikeGatedParams):
     )
 
 
-P_H, P_DT, P_HPFINIT, P_SPIKE = 0, 1, 2, 3
-P_LAW = 4
-_, _, S_DROPOUTS, S_YLAST, S_READY, S_YOUT, S_GATE = range(7)
-S_SPIKE = 7  # the spike gate's slots (kernels.SPIKE_SLOTS)
-N_STATE = S_SPIKE + len(SPIKE_SLOTS)
-X_E = 0
-N_CONT = 1
-SIGNALS = ("measurement", "y_out", "e", "dropouts", "spikes")
+# packed parameters: these, then the law's own (each design's PARAMS = Layout(after=PARAMS))
+PARAMS = Layout()
+P_H = PARAMS.slot("h")
+P_DT = PARAMS.slot("dt")
+P_HPFINIT = PARAMS.slot("hpf_init")
+P_SPIKE = PARAMS.slot("spike_gate")
+
+STATE = Layout(after=COMMAND)
+S_DROPOUTS = STATE.slot("dropouts")
+S_YLAST = STATE.slot("y_last")
+S_READY = STATE.slot("ready")
+S_YOUT = STATE.slot("y_out")
+S_GATE = STATE.slot("gate")
+S_SPIKE = STATE.block("spike_gate", SPIKE.size)  # kernels.SPIKE's slots
+N_STATE = STATE.size
+
+CONT = Layout()
+X_E = CONT.slot("e")
+N_CONT = CONT.size
+
+LOG = Layout()
+L_MEASUREMENT = LOG.slot("measurement")
+L_YOUT = LOG.slot("y_out")
+L_E = LOG.slot("e")
+L_DROPOUTS = LOG.slot("dropouts")
+L_SPIKES = LOG.slot("spikes")
+SIGNALS = LOG.names
 
 
 @kernel
@@ -110,22 +130,21 @@ def deriv_hpf(p, s, xc, t, y):
 @kernel
 def log_hpf(p, s, xc, row):
     """The logged signals (``SIGNALS``) into ``row``."""
-    row[0] = s[S_YLAST]
-    row[1] = s[S_YOUT]
-    row[2] = xc[X_E]
-    row[3] = s[S_DROPOUTS]
-    row[4] = s[S_SPIKE + 3]
+    row[L_MEASUREMENT] = s[S_YLAST]
+    row[L_YOUT] = s[S_YOUT]
+    row[L_E] = xc[X_E]
+    row[L_DROPOUTS] = s[S_DROPOUTS]
+    row[L_SPIKES] = s[S_SPIKE + SPK_SPIKES]
 
 
-def pack_hpf(params: HpfParams, law_values: list[float]) -> np.ndarray:
-    """``[h, sample_time, hpf_init code, spike_gate, *law_values]``."""
-    return np.array(
-        [
-            params.hpf_gain,
-            params.sample_time,
-            option_code(params, "hpf_init"),
-            params.spike_gate,
-            *law_values,
-        ],
-        dtype=float,
+def pack_hpf(params: HpfParams, layout: Layout, **law: float) -> np.ndarray:
+    """The packed parameters: the HPF's (``PARAMS``), then the law's, by name (``layout`` is the
+    design's, continuing ``PARAMS``).
+    """
+    return layout.pack(
+        h=params.hpf_gain,
+        dt=params.sample_time,
+        hpf_init=option_code(params, "hpf_init"),
+        spike_gate=params.spike_gate,
+        **law,
     )

@@ -46,6 +46,8 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
+from ..kernels import COMMAND
+from ..layout import Layout
 from ..world.robots import drive_command
 from .base import (
     S_OMEGA,
@@ -61,13 +63,21 @@ from .estimators.local_quadratic import (
     LQ_N,
     LQ_SIZE,
     LQ_THETA,
+    LQ_WORK,
     N_LQ,
+    TH_F,
+    TH_GX,
+    TH_GY,
+    TH_HXX,
+    TH_HXY,
+    TH_HYY,
     lq_add,
     lq_move,
     lq_reset,
     residual_variance,
     solve,
 )
+from .gekf_design import STOP_MODES, STOP_NEVER, STOP_REARM
 
 # the minimum turning radius a robot without a turn-rate limit is given (m)
 TURN_RADIUS = 0.08
@@ -245,30 +255,29 @@ class RobustParams(ParamsModel):
         }
 
 
-(
-    P_DT,
-    P_VMAX,
-    P_WMAX,
-    P_SEP,
-    P_QUANT,
-    P_OFFSET,
-    P_CRUISE,
-    P_REXP,
-    P_TAU,
-    P_ELL,
-    P_CONF,
-    P_BETA,
-    P_WWEAVE,
-    P_KH,
-    P_TAPP,
-    P_TRUST,
-    P_RSTOP,
-    P_CONFIRM,
-    P_REARM,
-    P_OUTLIER,
-    P_STOPMODE,
-) = range(21)
-N_PARAMS = 21
+PARAMS = Layout()
+P_DT = PARAMS.slot("dt")
+P_VMAX = PARAMS.slot("max_speed")
+P_WMAX = PARAMS.slot("max_turn_rate")
+P_SEP = PARAMS.slot("wheel_separation")
+P_QUANT = PARAMS.slot("command_quantisation")
+P_OFFSET = PARAMS.slot("sensor_offset")
+P_CRUISE = PARAMS.slot("cruise_fraction")
+P_REXP = PARAMS.slot("explore_radius")
+P_TAU = PARAMS.slot("memory_time")
+P_ELL = PARAMS.slot("memory_length")
+P_CONF = PARAMS.slot("confidence")
+P_BETA = PARAMS.slot("weave_amplitude")
+P_WWEAVE = PARAMS.slot("weave_frequency")
+P_KH = PARAMS.slot("heading_gain")
+P_TAPP = PARAMS.slot("approach_time")
+P_TRUST = PARAMS.slot("trust_radius")
+P_RSTOP = PARAMS.slot("stop_radius")
+P_CONFIRM = PARAMS.slot("confirm_samples")
+P_REARM = PARAMS.slot("rearm_sigmas")
+P_OUTLIER = PARAMS.slot("outlier_sigmas")
+P_STOPMODE = PARAMS.slot("stop_mode")
+N_PARAMS = PARAMS.size
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
 FINAL_TOLERANCE = 0.005  # m: the last move ends this close to the estimated peak
@@ -277,127 +286,77 @@ EXPLORE_SPEED = 0.66  # explore loops at this fraction of cruise (x 1.5 at their
 CIRCLING_MEMORY = 5.0  # memory_time is this many times longer while circling a peak
 ORBIT = 2.0  # the peak is circled at this many stop radii
 FINAL_ALIGN = 0.05  # rad: it turns on the spot until the peak is this close to ahead
-STATE = (
-    "v",
-    "omega",
-    "dropouts",
-    "y_last",
-    "ready",
-    "y_ref",
-    "y_min",
-    "y_max",
-    "pos_x",
-    "pos_y",
-    "heading",
-    "prev_t",
-    "have_prev",
-    "mode",
-    "stopped",
-    "stop_time",
-    "sigma",
-    "t_value",
-    "newton_distance",
-    "newton_sigma",
-    "hess_max",
-    "level",
-    "best_level",
-    "stop_level",
-    "ema",
-    "stop_sigma",
-    "rearms",
-    "outliers",
-    "outlier_run",
-    "confirm",
-    "grad_x",
-    "grad_y",
-    "explore_phase",
-    "y_prev",
-    "y_prev2",
-    "d2_mean",
-    "noise",
-    "stop_level_sd",
-    "fit_ok",
-    "target_x",
-    "target_y",
-    "target_distance",
-    "newton_path",
-    "curvature_t",
-    "active_fit",
-)
-(
-    _,
-    _,
-    S_DROPOUTS,
-    S_YLAST,
-    S_READY,
-    S_YREF,
-    S_YMIN,
-    S_YMAX,
-    S_PX,
-    S_PY,
-    S_HEADING,
-    S_PREV_T,
-    S_HAVE_PREV,
-    S_MODE,
-    S_STOPPED,
-    S_STOP_TIME,
-    S_SIGMA,
-    S_TVAL,
-    S_NDIST,
-    S_NSIG,
-    S_HMAX,
-    S_LEVEL,
-    S_BEST,
-    S_YSTOP,
-    S_EMA,
-    S_STOP_SIGMA,
-    S_REARMS,
-    S_OUTLIERS,
-    S_ORUN,
-    S_CONFIRM,
-    S_GX,
-    S_GY,
-    S_EPHASE,
-    S_Y1,
-    S_Y2,
-    S_D2,
-    S_NOISE,
-    S_YSTOP_SD,
-    S_FIT,
-    S_TX,
-    S_TY,
-    S_TDIST,
-    S_NPATH,
-    S_HT,
-    S_ACTIVE,
-) = range(len(STATE))
-S_LQ = len(STATE)  # the fit over memory_length
-S_LQ_LOCAL = S_LQ + LQ_SIZE  # the same fit over LOCAL_MEMORY of it
-S_WORK = S_LQ_LOCAL + LQ_SIZE
-N_STATE = S_WORK + 72
-SIGNALS = (
-    "measurement",
-    "level",
-    "sigma",
-    "t_value",
-    "grad_x",
-    "grad_y",
-    "hess_max",
-    "newton_distance",
-    "newton_sigma",
-    "mode",
-    "stopped",
-    "stop_time",
-    "dropouts",
-    "outliers",
-    "rearms",
-    "pos_x",
-    "pos_y",
-    "best_level",
-    "noise",
-    "curvature_t",
-    "local_fit",
-)
+STATE = Layout(after=COMMAND)
+S_DROPOUTS = STATE.slot("dropouts")
+S_YLAST = STATE.slot("y_last")
+S_READY = STATE.slot("ready")
+S_YREF = STATE.slot("y_ref")
+S_YMIN = STATE.slot("y_min")
+S_YMAX = STATE.slot("y_max")
+S_PX = STATE.slot("pos_x")
+S_PY = STATE.slot("pos_y")
+S_HEADING = STATE.slot("heading")
+S_PREV_T = STATE.slot("prev_t")
+S_HAVE_PREV = STATE.slot("have_prev")
+S_MODE = STATE.slot("mode")
+S_STOPPED = STATE.slot("stopped")
+S_STOP_TIME = STATE.slot("stop_time")
+S_SIGMA = STATE.slot("sigma")
+S_TVAL = STATE.slot("t_value")
+S_NDIST = STATE.slot("newton_distance")
+S_NSIG = STATE.slot("newton_sigma")
+S_HMAX = STATE.slot("hess_max")
+S_LEVEL = STATE.slot("level")
+S_BEST = STATE.slot("best_level")
+S_YSTOP = STATE.slot("stop_level")
+S_EMA = STATE.slot("ema")
+S_STOP_SIGMA = STATE.slot("stop_sigma")
+S_REARMS = STATE.slot("rearms")
+S_OUTLIERS = STATE.slot("outliers")
+S_ORUN = STATE.slot("outlier_run")
+S_CONFIRM = STATE.slot("confirm")
+S_GX = STATE.slot("grad_x")
+S_GY = STATE.slot("grad_y")
+S_EPHASE = STATE.slot("explore_phase")
+S_Y1 = STATE.slot("y_prev")
+S_Y2 = STATE.slot("y_prev2")
+S_D2 = STATE.slot("d2_mean")
+S_NOISE = STATE.slot("noise")
+S_YSTOP_SD = STATE.slot("stop_level_sd")
+S_FIT = STATE.slot("fit_ok")
+S_TX = STATE.slot("target_x")
+S_TY = STATE.slot("target_y")
+S_TDIST = STATE.slot("target_distance")
+S_NPATH = STATE.slot("newton_path")
+S_HT = STATE.slot("curvature_t")
+S_ACTIVE = STATE.slot("active_fit")
+S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
+S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over LOCAL_MEMORY of it
+S_WORK = STATE.block("work", LQ_WORK)
+N_STATE = STATE.size
+LOG = Layout()
+L_MEASUREMENT = LOG.slot("measurement")
+L_LEVEL = LOG.slot("level")
+L_SIGMA = LOG.slot("sigma")
+L_TVAL = LOG.slot("t_value")
+L_GX = LOG.slot("grad_x")
+L_GY = LOG.slot("grad_y")
+L_HMAX = LOG.slot("hess_max")
+L_NDIST = LOG.slot("newton_distance")
+L_NSIG = LOG.slot("newton_sigma")
+L_MODE = LOG.slot("mode")
+L_STOPPED = LOG.slot("stopped")
+L_STOP_TIME = LOG.slot("stop_time")
+L_DROPOUTS = LOG.slot("dropouts")
+L_OUTLIERS = LOG.slot("outliers")
+L_REARMS = LOG.slot("rearms")
+L_PX = LOG.slot("pos_x")
+L_PY = LOG.slot("pos_y")
+L_BEST = LOG.slot("best_level")
+L_NOISE = LOG.slot("noise")
+L_HT = LOG.slot("curvature_t")
+L_LOCAL = LOG.slot("local_fit")
+SIGNALS = LOG.names
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
 # the fit's prior, relative to the data in each direction: "no gradient, no curvature" (enough
@@ -496,7 +455,7 @@ def _evidence(p, s):
     """Fit the model; set sigma, the gradient's t-value, the largest curvature and the Newton
     step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``.
     """
-    work = s[S_WORK : S_WORK + 72]
+    work = s[S_WORK : S_WORK + LQ_WORK]
     s[S_FIT] = 0.0
     # the long fit, unless it misfits (residual well above the sensor's noise) where the
     # local one does not: near a peak narrower than the memory, a quadratic fits only locally
@@ -521,8 +480,8 @@ def _evidence(p, s):
     s[S_SIGMA] = sig
     th = s[o + LQ_THETA : o + LQ_THETA + N_LQ]
     cov = s[o + LQ_COV : o + LQ_COV + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
-    s[S_LEVEL] = th[0] + s[S_YREF]
-    gx, gy = th[1], th[2]
+    s[S_LEVEL] = th[TH_F] + s[S_YREF]
+    gx, gy = th[TH_GX], th[TH_GY]
     s[S_GX], s[S_GY] = gx, gy
     # gradient t-value: sqrt(g^T Sigma_g^-1 g)
     a, b, c = var * cov[1, 1], var * cov[1, 2], var * cov[2, 2]
@@ -530,7 +489,7 @@ def _evidence(p, s):
     t2 = (c * gx * gx - 2.0 * b * gx * gy + a * gy * gy) / det if det > 0.0 else 0.0
     s[S_TVAL] = math.sqrt(max(t2, 0.0))
     # the largest curvature and its standard deviation (along its eigenvector)
-    hxx, hxy, hyy = th[3], th[4], th[5]
+    hxx, hxy, hyy = th[TH_HXX], th[TH_HXY], th[TH_HYY]
     m = 0.5 * (hxx + hyy)
     r = math.sqrt(0.25 * (hxx - hyy) ** 2 + hxy * hxy)
     lmax = m + r
@@ -606,6 +565,185 @@ def _stop(p, s, t):
 
 
 @kernel
+def _move(p, s, t, heading):
+    """Dead reckoning since the last sample: the sensor's position, and both fits re-expressed
+    about it and faded.
+    """
+    dx, dy = _dead_reckon(p, s, t, heading)
+    # readings fade with age, and with the distance travelled unless the robot is circling
+    # a peak (there the readings all lie within the orbit, local however long the path)
+    # (circling a peak, the memory in time lengthens too: a flat, noisy peak needs minutes of
+    # readings to be located, and a source that moves shows as misfit, where the local fit
+    # takes over)
+    circling = s[S_MODE] == MODE_NEWTON
+    step = math.hypot(dx, dy)
+    travel = 0.0 if circling else step / p[P_ELL]
+    tau = p[P_TAU] * (CIRCLING_MEMORY if circling else 1.0)
+    forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
+    lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + LQ_WORK])
+    # the local fit forgets by distance even while circling: its readings stay within
+    # LOCAL_MEMORY of the long fit's memory length around the sensor
+    local = math.exp(-(t - s[S_PREV_T]) / tau - step / (LOCAL_MEMORY * p[P_ELL]))
+    lq_move(s, S_LQ_LOCAL, dx, dy, local, s[S_WORK : S_WORK + LQ_WORK])
+    s[S_PX] += dx
+    s[S_PY] += dy
+    if s[S_MODE] == MODE_NEWTON:  # the path travelled while approaching and circling
+        s[S_NPATH] += step
+
+
+@kernel
+def _read(p, s, y):
+    """A valid reading into the fits, the noise estimate and the smoothed reading."""
+    if s[S_READY] == 0.0:
+        s[S_READY] = 1.0
+        s[S_YREF] = y
+    _take_reading(p, s, y - s[S_YREF])
+    _track_noise(p, s, y)
+    alpha = min(1.0, p[P_DT] / 1.0)  # the smoothed reading watched while stopped
+    if s[S_EMA] != s[S_EMA]:
+        s[S_EMA] = y
+    else:
+        s[S_EMA] += alpha * (y - s[S_EMA])
+
+
+@kernel
+def _rearm(p, s, y):
+    """Stopped with a valid reading (stop mode ``rearm``): start afresh if the smoothed reading
+    has left the level at the stop by more than ``rearm_sigmas`` of its standard error.
+    Returns whether it re-armed.
+    """
+    # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
+    # fitted level's at the stop
+    alpha = min(1.0, p[P_DT] / 1.0)
+    se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
+    se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
+    if not abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM] * se:
+        return False
+    s[S_STOPPED] = 0.0
+    s[S_REARMS] += 1.0
+    lq_reset(s, S_LQ)
+    lq_reset(s, S_LQ_LOCAL)
+    s[S_YREF] = y
+    s[S_YMIN], s[S_YMAX] = 0.0, 0.0
+    s[S_BEST] = -np.inf
+    s[S_SIGMA] = np.nan
+    return True
+
+
+@kernel
+def _final_move(p, s, t, heading, newton, nx, ny, cruise):
+    """The last move: turn on the spot towards the estimated peak, drive the robot's centre (the
+    sensor is sensor_offset ahead of it) onto it, stop. On the way the estimate keeps improving
+    (its error from the curvature's shrinks with the distance): the target follows it, within
+    the certified radius. Returns ``(v, w)``.
+    """
+    v, w = 0.0, 0.0
+    if newton and math.hypot(s[S_PX] + nx - s[S_TX], s[S_PY] + ny - s[S_TY]) < p[P_RSTOP]:
+        s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
+    off = p[P_OFFSET]
+    tx = s[S_TX] - (s[S_PX] - off * math.cos(heading))
+    ty = s[S_TY] - (s[S_PY] - off * math.sin(heading))
+    dist = math.hypot(tx, ty)
+    err = _wrap(math.atan2(ty, tx) - heading)
+    aligned = abs(err) < FINAL_ALIGN
+    if dist < FINAL_TOLERANCE or (aligned and dist > s[S_TDIST] + FINAL_TOLERANCE):
+        _stop(p, s, t)
+    else:
+        if aligned:
+            s[S_TDIST] = dist
+            v = min(0.25 * cruise, dist / p[P_DT])
+        w = p[P_KH] * err
+    return v, w
+
+
+@kernel
+def _approach(p, s, t, heading, nx, ny, cruise):
+    """Towards the estimated peak, slowing as it nears, then circling it at the orbit radius
+    (readings all round the peak pin it down). Returns ``(v, w)``.
+    """
+    s[S_MODE] = MODE_NEWTON
+    d = s[S_NDIST]
+    orbit = ORBIT * p[P_RSTOP]
+    if d > orbit:  # approach the estimated peak, slowing as it nears
+        speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
+        return _steer(p, s, t, heading, nx, ny, speed, p[P_BETA])
+    # circle it at the orbit radius
+    if d > 1e-9:
+        rx, ry = -nx / d, -ny / d
+    else:
+        rx, ry = math.cos(heading), math.sin(heading)
+    k = (orbit - d) / orbit
+    return _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, 0.5 * cruise, 0.0)
+
+
+@kernel
+def _certify(p, s, gx, gy, nx, ny):
+    """While approaching: count the samples in a row with the evidence to stop, and after
+    ``confirm_samples`` of them (unless the stop mode is ``never``) begin the final move.
+    """
+    d = s[S_NDIST]
+    orbit = ORBIT * p[P_RSTOP]
+    # the evidence to stop: the peak is located within stop_radius with 95 %
+    # confidence, and the level it predicts there, f + g.N / 2, is as high as the best
+    # smoothed reading seen (within the noise): the reading can no longer improve
+    lev_sd = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
+    peak = s[S_LEVEL] + 0.5 * (gx * nx + gy * ny)
+    # (and the readings go all round it: at least one orbit's length travelled, so that
+    # no fit of a short arc, however exact, can stop the robot)
+    here = (
+        d < orbit * 1.5
+        and 2.0 * s[S_NSIG] < p[P_RSTOP]
+        and s[S_NPATH] >= 2.0 * math.pi * orbit
+        and peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
+    )
+    s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
+    if int(p[P_STOPMODE]) != STOP_NEVER and s[S_CONFIRM] >= p[P_CONFIRM]:
+        s[S_MODE] = MODE_FINAL
+        s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
+        s[S_TDIST] = math.inf
+        s[S_YSTOP_SD] = lev_sd
+
+
+@kernel
+def _follow(p, s, t, heading, gx, gy, cruise):
+    """Up the fitted gradient, as fast as its t-value allows. Returns ``(v, w)``."""
+    s[S_MODE] = MODE_GRADIENT
+    s[S_CONFIRM] = 0.0
+    s[S_NPATH] = 0.0
+    speed = cruise * min(1.0, s[S_TVAL] / (1.2 * p[P_CONF]))
+    # the curvature along the gradient, if negative, says where the reading peaks on
+    # this line (|g| / |k|): slow down before it rather than overshoot at cruise speed
+    oa = int(s[S_ACTIVE])
+    th = s[oa + LQ_THETA : oa + LQ_THETA + N_LQ]
+    gn = math.hypot(gx, gy)
+    ux, uy = gx / gn, gy / gn
+    k = th[TH_HXX] * ux * ux + 2.0 * th[TH_HXY] * ux * uy + th[TH_HYY] * uy * uy
+    if k < 0.0:
+        speed = min(speed, max(gn / -k / p[P_TAPP], 0.25 * cruise))
+    # a gradient known well needs less weave to keep its cross component observable
+    # (and a weave costs speed on a wide robot, whose wheels share the speed limit)
+    beta = p[P_BETA] * min(1.0, 2.0 * p[P_CONF] / s[S_TVAL])
+    return _steer(p, s, t, heading, gx, gy, speed, beta)
+
+
+@kernel
+def _explore(p, s, usable, cruise):
+    """Loops of radius explore_radius whose speed varies, so that they precess and excite every
+    direction (a pure circle cannot tell curvature from gradient). Returns ``(v, w)``.
+    """
+    s[S_MODE] = MODE_EXPLORE
+    s[S_CONFIRM] = 0.0
+    s[S_NPATH] = 0.0
+    ve = EXPLORE_SPEED * cruise
+    s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
+    v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
+    # where the curvature is already negative the robot is near a peak: small loops,
+    # at the orbit radius, keep it there while the evidence builds up
+    w = ve / (ORBIT * p[P_RSTOP] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
+    return v, w
+
+
+@kernel
 def _sample(p, s, xc, t, y, heading, held):
     valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     if valid and abs(y) > HUGE:
@@ -616,60 +754,16 @@ def _sample(p, s, xc, t, y, heading, held):
             s[S_HEADING] + s[S_OMEGA] * (t - s[S_PREV_T]) if s[S_HAVE_PREV] > 0.0 else s[S_HEADING]
         )
     if s[S_HAVE_PREV] > 0.0 and s[S_READY] > 0.0:
-        dx, dy = _dead_reckon(p, s, t, heading)
-        # readings fade with age, and with the distance travelled unless the robot is circling
-        # a peak (there the readings all lie within the orbit, local however long the path)
-        # (circling a peak, the memory in time lengthens too: a flat, noisy peak needs minutes of
-        # readings to be located, and a source that moves shows as misfit, where the local fit
-        # takes over)
-        circling = s[S_MODE] == MODE_NEWTON
-        step = math.hypot(dx, dy)
-        travel = 0.0 if circling else step / p[P_ELL]
-        tau = p[P_TAU] * (CIRCLING_MEMORY if circling else 1.0)
-        forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
-        lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + 72])
-        # the local fit forgets by distance even while circling: its readings stay within
-        # LOCAL_MEMORY of the long fit's memory length around the sensor
-        local = math.exp(-(t - s[S_PREV_T]) / tau - step / (LOCAL_MEMORY * p[P_ELL]))
-        lq_move(s, S_LQ_LOCAL, dx, dy, local, s[S_WORK : S_WORK + 72])
-        s[S_PX] += dx
-        s[S_PY] += dy
-        if s[S_MODE] == MODE_NEWTON:  # the path travelled while approaching and circling
-            s[S_NPATH] += step
+        _move(p, s, t, heading)
     s[S_HEADING] = heading
     if valid:
-        if s[S_READY] == 0.0:
-            s[S_READY] = 1.0
-            s[S_YREF] = y
-        _take_reading(p, s, y - s[S_YREF])
-        _track_noise(p, s, y)
-        alpha = min(1.0, p[P_DT] / 1.0)  # the smoothed reading watched while stopped
-        if s[S_EMA] != s[S_EMA]:
-            s[S_EMA] = y
-        else:
-            s[S_EMA] += alpha * (y - s[S_EMA])
+        _read(p, s, y)
     else:
         s[S_Y1], s[S_Y2] = np.nan, np.nan
     usable, gx, gy, newton, nx, ny = _evidence(p, s)
     stopped = s[S_STOPPED] > 0.0
-    mode = int(p[P_STOPMODE])  # 0 rearm, 1 latch, 2 never
-    if stopped and mode == 0 and valid:
-        # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
-        # fitted level's at the stop
-        alpha = min(1.0, p[P_DT] / 1.0)
-        se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
-        se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
-        if abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM] * se:
-            stopped = False
-            s[S_STOPPED] = 0.0
-            s[S_REARMS] += 1.0
-            lq_reset(s, S_LQ)
-            lq_reset(s, S_LQ_LOCAL)
-            s[S_YREF] = y
-            s[S_YMIN], s[S_YMAX] = 0.0, 0.0
-            s[S_BEST] = -np.inf
-            s[S_SIGMA] = np.nan
-            usable, newton = False, False
+    if stopped and int(p[P_STOPMODE]) == STOP_REARM and valid and _rearm(p, s, y):
+        stopped, usable, newton = False, False, False
     v, w = 0.0, 0.0
     if stopped:
         s[S_MODE] = MODE_STOPPED
@@ -678,89 +772,14 @@ def _sample(p, s, xc, t, y, heading, held):
         if valid:  # the best smoothed reading seen (readings, not fits: a misfit is no peak)
             s[S_BEST] = max(s[S_BEST], s[S_EMA])
         if s[S_MODE] == MODE_FINAL:
-            # the last move: turn on the spot towards the estimated peak, drive the robot's
-            # centre (the sensor is sensor_offset ahead of it) onto it, stop. On the way the
-            # estimate keeps improving (its error from the curvature's shrinks with the
-            # distance): the target follows it, within the certified radius
-            if newton and math.hypot(s[S_PX] + nx - s[S_TX], s[S_PY] + ny - s[S_TY]) < p[P_RSTOP]:
-                s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
-            off = p[P_OFFSET]
-            tx = s[S_TX] - (s[S_PX] - off * math.cos(heading))
-            ty = s[S_TY] - (s[S_PY] - off * math.sin(heading))
-            dist = math.hypot(tx, ty)
-            err = _wrap(math.atan2(ty, tx) - heading)
-            aligned = abs(err) < FINAL_ALIGN
-            if dist < FINAL_TOLERANCE or (aligned and dist > s[S_TDIST] + FINAL_TOLERANCE):
-                stopped = _stop(p, s, t)
-            else:
-                if aligned:
-                    s[S_TDIST] = dist
-                    v = min(0.25 * cruise, dist / p[P_DT])
-                w = p[P_KH] * err
+            v, w = _final_move(p, s, t, heading, newton, nx, ny, cruise)
         elif newton:
-            s[S_MODE] = MODE_NEWTON
-            d = s[S_NDIST]
-            orbit = ORBIT * p[P_RSTOP]
-            if d > orbit:  # approach the estimated peak, slowing as it nears
-                speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
-                v, w = _steer(p, s, t, heading, nx, ny, speed, p[P_BETA])
-            else:
-                # circle it at the orbit radius: readings all round the peak pin it down
-                if d > 1e-9:
-                    rx, ry = -nx / d, -ny / d
-                else:
-                    rx, ry = math.cos(heading), math.sin(heading)
-                k = (orbit - d) / orbit
-                v, w = _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, 0.5 * cruise, 0.0)
-            # the evidence to stop: the peak is located within stop_radius with 95 %
-            # confidence, and the level it predicts there, f + g.N / 2, is as high as the best
-            # smoothed reading seen (within the noise): the reading can no longer improve
-            lev_sd = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
-            peak = s[S_LEVEL] + 0.5 * (gx * nx + gy * ny)
-            # (and the readings go all round it: at least one orbit's length travelled, so that
-            # no fit of a short arc, however exact, can stop the robot)
-            here = (
-                d < orbit * 1.5
-                and 2.0 * s[S_NSIG] < p[P_RSTOP]
-                and s[S_NPATH] >= 2.0 * math.pi * orbit
-                and peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
-            )
-            s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
-            if mode != 2 and s[S_CONFIRM] >= p[P_CONFIRM]:
-                s[S_MODE] = MODE_FINAL
-                s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
-                s[S_TDIST] = math.inf
-                s[S_YSTOP_SD] = lev_sd
+            v, w = _approach(p, s, t, heading, nx, ny, cruise)
+            _certify(p, s, gx, gy, nx, ny)
         elif usable and s[S_TVAL] >= p[P_CONF]:
-            s[S_MODE] = MODE_GRADIENT
-            s[S_CONFIRM] = 0.0
-            s[S_NPATH] = 0.0
-            speed = cruise * min(1.0, s[S_TVAL] / (1.2 * p[P_CONF]))
-            # the curvature along the gradient, if negative, says where the reading peaks on
-            # this line (|g| / |k|): slow down before it rather than overshoot at cruise speed
-            oa = int(s[S_ACTIVE])
-            th = s[oa + LQ_THETA : oa + LQ_THETA + N_LQ]
-            gn = math.hypot(gx, gy)
-            ux, uy = gx / gn, gy / gn
-            k = th[3] * ux * ux + 2.0 * th[4] * ux * uy + th[5] * uy * uy
-            if k < 0.0:
-                speed = min(speed, max(gn / -k / p[P_TAPP], 0.25 * cruise))
-            # a gradient known well needs less weave to keep its cross component observable
-            # (and a weave costs speed on a wide robot, whose wheels share the speed limit)
-            beta = p[P_BETA] * min(1.0, 2.0 * p[P_CONF] / s[S_TVAL])
-            v, w = _steer(p, s, t, heading, gx, gy, speed, beta)
+            v, w = _follow(p, s, t, heading, gx, gy, cruise)
         else:
-            # explore: loops of radius explore_radius whose speed varies, so that they precess
-            # and excite every direction (a pure circle cannot tell curvature from gradient)
-            s[S_MODE] = MODE_EXPLORE
-            s[S_CONFIRM] = 0.0
-            s[S_NPATH] = 0.0
-            ve = EXPLORE_SPEED * cruise
-            s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
-            v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
-            # where the curvature is already negative the robot is near a peak: small loops,
-            # at the orbit radius, keep it there while the evidence builds up
-            w = ve / (ORBIT * p[P_RSTOP] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
+            v, w = _explore(p, s, usable, cruise)
     v, w, _, _, _, _ = drive_command(v, w, 1.0, p[P_SEP], p[P_VMAX], p[P_WMAX], p[P_QUANT])
     if not (abs(v) < math.inf and abs(w) < math.inf):  # never a non-finite command
         v, w = 0.0, 0.0
@@ -782,27 +801,27 @@ def _deriv(p, s, xc, t, y):
 
 @kernel
 def _log(p, s, xc, row):
-    row[0] = s[S_YLAST]
-    row[1] = s[S_LEVEL]
-    row[2] = s[S_SIGMA]
-    row[3] = s[S_TVAL]
-    row[4] = s[S_GX]
-    row[5] = s[S_GY]
-    row[6] = s[S_HMAX]
-    row[7] = s[S_NDIST]
-    row[8] = s[S_NSIG]
-    row[9] = s[S_MODE]
-    row[10] = s[S_STOPPED]
-    row[11] = s[S_STOP_TIME]
-    row[12] = s[S_DROPOUTS]
-    row[13] = s[S_OUTLIERS]
-    row[14] = s[S_REARMS]
-    row[15] = s[S_PX]
-    row[16] = s[S_PY]
-    row[17] = s[S_BEST]
-    row[18] = s[S_NOISE]
-    row[19] = s[S_HT]
-    row[20] = 1.0 if s[S_ACTIVE] == S_LQ_LOCAL else 0.0
+    row[L_MEASUREMENT] = s[S_YLAST]
+    row[L_LEVEL] = s[S_LEVEL]
+    row[L_SIGMA] = s[S_SIGMA]
+    row[L_TVAL] = s[S_TVAL]
+    row[L_GX] = s[S_GX]
+    row[L_GY] = s[S_GY]
+    row[L_HMAX] = s[S_HMAX]
+    row[L_NDIST] = s[S_NDIST]
+    row[L_NSIG] = s[S_NSIG]
+    row[L_MODE] = s[S_MODE]
+    row[L_STOPPED] = s[S_STOPPED]
+    row[L_STOP_TIME] = s[S_STOP_TIME]
+    row[L_DROPOUTS] = s[S_DROPOUTS]
+    row[L_OUTLIERS] = s[S_OUTLIERS]
+    row[L_REARMS] = s[S_REARMS]
+    row[L_PX] = s[S_PX]
+    row[L_PY] = s[S_PY]
+    row[L_BEST] = s[S_BEST]
+    row[L_NOISE] = s[S_NOISE]
+    row[L_HT] = s[S_HT]
+    row[L_LOCAL] = 1.0 if s[S_ACTIVE] == S_LQ_LOCAL else 0.0
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0, len(SIGNALS))
@@ -847,31 +866,30 @@ class Robust(Controller):
     @classmethod
     def pack(cls, params: RobustParams) -> np.ndarray:
         r = params.resolved()
-        p = np.zeros(N_PARAMS)
-        p[P_DT] = params.sample_time
-        p[P_VMAX], p[P_WMAX] = r["max_speed"], r["max_turn_rate"]
-        p[P_SEP], p[P_QUANT], p[P_OFFSET] = (
-            r["wheel_separation"],
-            r["command_quantisation"],
-            r["sensor_offset"],
-        )
-        p[P_CRUISE] = params.cruise_fraction
-        p[P_REXP] = params.explore_radius
-        p[P_TAU], p[P_ELL] = params.memory_time, params.memory_length
-        p[P_CONF] = params.confidence
         beta = params.weave_amplitude
         if r["wheel_separation"] > 0.0:
             # the weave turns at about beta * w_weave, which a wheeled robot pays for in forward
             # speed (its wheels share max_speed): keep that cost under WEAVE_COST
             turn_cost = r["weave_frequency"] * 0.5 * r["wheel_separation"] / r["max_speed"]
             beta = min(beta, WEAVE_COST / turn_cost)
-        p[P_BETA], p[P_WWEAVE] = beta, r["weave_frequency"]
-        p[P_KH], p[P_TAPP] = params.heading_gain, params.approach_time
-        p[P_TRUST], p[P_RSTOP] = params.trust_radius, params.stop_radius
-        p[P_CONFIRM] = params.confirm_samples
-        p[P_REARM], p[P_OUTLIER] = params.rearm_sigmas, params.outlier_sigmas
-        p[P_STOPMODE] = ("rearm", "latch", "never").index(params.stop_mode)
-        return p
+        return PARAMS.pack(
+            dt=params.sample_time,
+            **r,
+            cruise_fraction=params.cruise_fraction,
+            explore_radius=params.explore_radius,
+            memory_time=params.memory_time,
+            memory_length=params.memory_length,
+            confidence=params.confidence,
+            weave_amplitude=beta,
+            heading_gain=params.heading_gain,
+            approach_time=params.approach_time,
+            trust_radius=params.trust_radius,
+            stop_radius=params.stop_radius,
+            confirm_samples=params.confirm_samples,
+            rearm_sigmas=params.rearm_sigmas,
+            outlier_sigmas=params.outlier_sigmas,
+            stop_mode=STOP_MODES.index(params.stop_mode),
+        )
 
     @property
     def stopped(self) -> bool:

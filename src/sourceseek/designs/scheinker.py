@@ -24,6 +24,7 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import inline_kernel, kernel
+from ..layout import Layout
 from .base import (
     Controller,
     ControllerKernels,
@@ -33,7 +34,6 @@ from .base import (
 from .hpf_design import (
     N_CONT,
     N_STATE,
-    P_LAW,
     SIGNALS,
     HpfParams,
     command_hpf,
@@ -43,6 +43,7 @@ from .hpf_design import (
     pack_hpf,
     sample_hpf,
 )
+from .hpf_design import PARAMS as HPF_PARAMS
 
 
 class ScheinkerParams(HpfParams):
@@ -68,7 +69,11 @@ class ScheinkerParams(HpfParams):
     )
 
 
-P_W, P_VMAX, P_K, P_OMEGA = range(P_LAW, P_LAW + 4)
+PARAMS = Layout(after=HPF_PARAMS)
+P_W = PARAMS.slot("w")
+P_VMAX = PARAMS.slot("vmax")
+P_K = PARAMS.slot("k")
+P_OMEGA = PARAMS.slot("Omega")
 
 
 @inline_kernel
@@ -100,4 +105,11 @@ class Scheinker(Controller):
     @classmethod
     def pack(cls, params: ScheinkerParams) -> np.ndarray:
         vmax = math.sqrt(params.amplitude * params.dither_frequency)
-        return pack_hpf(params, [params.dither_frequency, vmax, params.gain, params.turn_rate])
+        return pack_hpf(
+            params,
+            PARAMS,
+            w=params.dither_frequency,
+            vmax=vmax,
+            k=params.gain,
+            Omega=params.turn_rate,
+        )

@@ -31,28 +31,27 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from .._jit import kernel
+from ..layout import Layout
 from .base import S_OMEGA, S_V, Controller, ControllerKernels, PointCommand, tune_range
+from .estimators.gekf import X1, X2, X3, X4, X5
 from .gekf_design import (
+    B_XI,
+    COMMON_PARAMS,
+    COMMON_STATE,
+    LOG_HEAD,
     P_A0,
     P_AMAX,
     P_DT,
     P_H,
     P_LAM,
-    P_OWN,
     S_DROPOUTS,
     S_GATE,
     S_GEKF,
-    S_OUTLIERS,
-    S_OWN,
     S_PREV_T,
     S_RATE,
-    S_RESETS,
-    S_SPIKE,
     S_STOP_TIME,
     S_STOPPED,
     S_UPDATES,
-    S_YLAST,
-    S_YOUT,
     X_E,
     GekfDesignParams,
     bounded_amplitude,
@@ -60,10 +59,13 @@ from .gekf_design import (
     correct,
     init_common,
     latch_stop,
+    log_common,
+    log_tail,
     objective_gain,
     open_sample,
     pack_common,
 )
+from .gekf_design import CONT as COMMON_CONT
 from .unicycle_law import dither_weight, esc_forward_speed, hpf_rate
 
 
@@ -88,39 +90,39 @@ class SingleIntegratorParams(GekfDesignParams):
         return v
 
 
-# after the common slots and the filter's block (gekf_design.COMMON_STATE, S_OWN)
-STATE = ("J_x", "J_y", "prev_a_x", "prev_a_y", "prev_u_x", "prev_u_y", "c_x", "c_y")
-(S_JX, S_JY, S_PREV_AX, S_PREV_AY, S_PREV_UX, S_PREV_UY, S_CX, S_CY) = range(
-    S_OWN, S_OWN + len(STATE)
-)
-N_STATE = S_OWN + len(STATE)
+# after the common slots and the filter's block (gekf_design.COMMON_STATE)
+STATE = Layout(after=COMMON_STATE)
+S_JX = STATE.slot("J_x")
+S_JY = STATE.slot("J_y")
+S_PREV_AX = STATE.slot("prev_a_x")
+S_PREV_AY = STATE.slot("prev_a_y")
+S_PREV_UX = STATE.slot("prev_u_x")
+S_PREV_UY = STATE.slot("prev_u_y")
+S_CX = STATE.slot("c_x")
+S_CY = STATE.slot("c_y")
+N_STATE = STATE.size
 
-# after the common parameters (gekf_design.COMMON_PARAMS, P_OWN)
-PARAMS = ("w_x", "w_y")
-P_WX, P_WY = range(P_OWN, P_OWN + len(PARAMS))
-N_PARAMS = P_OWN + len(PARAMS)
+# after the common parameters (gekf_design.COMMON_PARAMS)
+PARAMS = Layout(after=COMMON_PARAMS)
+P_WX = PARAMS.slot("w_x")
+P_WY = PARAMS.slot("w_y")
+N_PARAMS = PARAMS.size
 
-X_AX, X_AY = 1, 2  # after the HPF state X_E
-N_CONT = 3
-SIGNALS = (
-    "measurement",
-    "y_out",
-    "e",
-    "a",
-    "a_x",
-    "a_y",
-    "J_x",
-    "J_y",
-    "stopped",
-    "stop_time",
-    "dropouts",
-    "updates",
-    "grad_x",
-    "grad_y",
-    "outliers",
-    "filter_resets",
-    "spikes",
-)
+CONT = Layout(after=COMMON_CONT)
+X_AX = CONT.slot("a_x")
+X_AY = CONT.slot("a_y")
+N_CONT = CONT.size
+LOG = Layout(after=LOG_HEAD)
+L_AX = LOG.slot("a_x")
+L_AY = LOG.slot("a_y")
+L_JX = LOG.slot("J_x")
+L_JY = LOG.slot("J_y")
+L_STOPPED = LOG.slot("stopped")
+L_STOP_TIME = LOG.slot("stop_time")
+L_DROPOUTS = LOG.slot("dropouts")
+L_UPDATES = LOG.slot("updates")
+L_TAIL = log_tail(LOG)
+SIGNALS = LOG.names
 
 
 @kernel
@@ -150,7 +152,7 @@ def _sample(p, s, xc, t, y, heading, held):
     if predicted:
         if valid:
             # y_out(t2) = y_out(t1) (1 - h dt) + g_x phi_x + g_y phi_y
-            y1, t1 = xi[4], s[S_PREV_T]
+            y1, t1 = xi[X5], s[S_PREV_T]
             pax, pay = s[S_PREV_AX], s[S_PREV_AY]
             phx, dphx = _regressor(
                 p[P_WX], objective_gain(p, pax), pax, y1, t1, dt, s[S_PREV_UX], held
@@ -159,13 +161,13 @@ def _sample(p, s, xc, t, y, heading, held):
                 p[P_WY], objective_gain(p, pay), pay, y1, t1, dt, s[S_PREV_UY], held
             )
             drift = 1.0 - h * dt
-            C[0], C[1], C[2], C[3] = phx, phy, 0.0, 0.0
-            C[4] = drift + xi[0] * dphx + xi[1] * dphy
-            hx = y1 * drift + xi[0] * phx + xi[1] * phy
+            C[X1], C[X2], C[X3], C[X4] = phx, phy, 0.0, 0.0
+            C[X5] = drift + xi[X1] * dphx + xi[X2] * dphy
+            hx = y1 * drift + xi[X1] * phx + xi[X2] * phy
             correct(p, s, xi, P, C, work, yout - hx, yout, True)
     cx, cy = objective_gain(p, ax), objective_gain(p, ay)
-    s[S_JX] = min(0.5 * cx * ax * abs(xi[0]), p[P_AMAX])
-    s[S_JY] = min(0.5 * cy * ay * abs(xi[1]), p[P_AMAX])
+    s[S_JX] = min(0.5 * cx * ax * abs(xi[X1]), p[P_AMAX])
+    s[S_JY] = min(0.5 * cy * ay * abs(xi[X2]), p[P_AMAX])
     stopped = latch_stop(s, p, max(ax, ay), t)
     s[S_GATE] = 1.0 if (ready and not stopped) else 0.0
     s[S_RATE] = 0.0 if stopped else p[P_LAM]
@@ -201,23 +203,17 @@ def _deriv(p, s, xc, t, y):
 
 @kernel
 def _log(p, s, xc, row):
-    row[0] = s[S_YLAST]
-    row[1] = s[S_YOUT]
-    row[2] = xc[X_E]
-    row[3] = max(xc[X_AX], xc[X_AY])
-    row[4] = xc[X_AX]
-    row[5] = xc[X_AY]
-    row[6] = s[S_JX]
-    row[7] = s[S_JY]
-    row[8] = s[S_STOPPED]
-    row[9] = s[S_STOP_TIME]
-    row[10] = s[S_DROPOUTS]
-    row[11] = s[S_UPDATES]
-    row[12] = s[S_GEKF]  # X's first two entries: the gradient
-    row[13] = s[S_GEKF + 1]
-    row[14] = s[S_OUTLIERS]
-    row[15] = s[S_RESETS]
-    row[16] = s[S_SPIKE + 3]
+    row[L_AX] = xc[X_AX]
+    row[L_AY] = xc[X_AY]
+    row[L_JX] = s[S_JX]
+    row[L_JY] = s[S_JY]
+    row[L_STOPPED] = s[S_STOPPED]
+    row[L_STOP_TIME] = s[S_STOP_TIME]
+    row[L_DROPOUTS] = s[S_DROPOUTS]
+    row[L_UPDATES] = s[S_UPDATES]
+    a = max(xc[X_AX], xc[X_AY])
+    # this design's X1, X2 are the gradient
+    log_common(s, xc, row, a, L_TAIL, s[S_GEKF + B_XI + X1], s[S_GEKF + B_XI + X2])
 
 
 class SingleIntegrator(Controller):
@@ -237,10 +233,13 @@ class SingleIntegrator(Controller):
 
     @classmethod
     def pack(cls, params: SingleIntegratorParams) -> np.ndarray:
-        p = pack_common(params, N_PARAMS, params.stop_mode)
-        p[P_WX] = params.dither_frequency
-        p[P_WY] = params.dither_frequency * params.frequency_ratio
-        return p
+        return pack_common(
+            params,
+            PARAMS,
+            params.stop_mode,
+            w_x=params.dither_frequency,
+            w_y=params.dither_frequency * params.frequency_ratio,
+        )
 
     def step(  # type: ignore[override]
         self, t: float, measurement: float | None, heading: float | None = None

@@ -16,8 +16,21 @@ from __future__ import annotations
 from numpy.typing import NDArray
 
 from ..._jit import kernel
+from ...layout import Layout
 
-N_GEKF = 5
+# The filter's state X
+X = Layout()
+X1 = X.slot("x1")  # the first LBS entry (or gradient component)
+X2 = X.slot("x2")  # the second
+X3 = X.slot("x3")  # the rate of x1
+X4 = X.slot("x4")  # the rate of x2
+X5 = X.slot("x5")  # the last filtered output
+N_GEKF = X.size
+# gekf_update's scratch: P C^T and the gain L
+UPDATE_WORK = Layout()
+W_PC = UPDATE_WORK.block("PC", N_GEKF)
+W_L = UPDATE_WORK.block("L", N_GEKF)
+N_UPDATE_WORK = UPDATE_WORK.size
 
 
 @kernel
@@ -39,8 +52,8 @@ def gekf_predict(xi: NDArray, P: NDArray, dt: float, substeps: int, q: NDArray) 
     h = dt / n
     alpha = 0.5 * n * (n - 1.0) * h * h
     beta = n * (n - 1.0) * (n - 2.0) / 6.0 * h * h * h
-    xi[0] += dt * xi[2]
-    xi[1] += dt * xi[3]
+    xi[X1] += dt * xi[X3]
+    xi[X2] += dt * xi[X4]
     # (A M)[i, j] = M[i + 2, j] for i < 2 and (A M A^T)[i, j] = M[i + 2, j + 2] for i, j < 2.
     # Each block reads only the blocks updated after it, so P is updated in place:
     # first rows and columns 0-1, then their coupling to 2-4, then the block 2-4.
@@ -74,13 +87,14 @@ def gekf_update(
 ) -> float:
     """Scalar EKF update ``L = P C^T / (C P C^T + R)``, ``X += L e``, ``P = (I - L C) P``.
 
-    Returns the innovation variance ``C P C^T + R``. ``work`` is length-10 scratch. The update is
+    Returns the innovation variance ``C P C^T + R``. ``work`` is ``N_UPDATE_WORK``-long
+    scratch. The update is
     skipped (and 0 returned) if the innovation or the variance is not finite, so a bad sample can
     never poison the filter, and skipped (-1 returned) if the innovation lies more than ``gate``
     standard deviations out (an outlier; ``gate <= 0``: no gate).
     """
-    pc = work[0:N_GEKF]
-    L = work[N_GEKF : 2 * N_GEKF]
+    pc = work[W_PC : W_PC + N_GEKF]
+    L = work[W_L : W_L + N_GEKF]
     s = R
     for i in range(N_GEKF):
         acc = 0.0
@@ -114,8 +128,8 @@ def reset_output_state(xi: NDArray, P: NDArray, y_out: float, R: float) -> None:
     """After an update, make x5 the latest output (the start of the next interval), known to
     within the measurement variance and uncorrelated with the rest.
     """
-    xi[4] = y_out
+    xi[X5] = y_out
     for i in range(N_GEKF):
-        P[4, i] = 0.0
-        P[i, 4] = 0.0
-    P[4, 4] = R
+        P[X5, i] = 0.0
+        P[i, X5] = 0.0
+    P[X5, X5] = R

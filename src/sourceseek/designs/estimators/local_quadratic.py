@@ -30,17 +30,31 @@ import math
 from numpy.typing import NDArray
 
 from ..._jit import kernel
+from ...layout import Layout
 
-N_LQ = 6  # parameters
-# the layout of the estimator's slice of the design state: A (36), z (6), sum w y^2, sum w,
-# then the solution (6) and its unscaled covariance (A + prior)^-1 (36)
-LQ_A = 0
-LQ_Z = LQ_A + N_LQ * N_LQ
-LQ_YY = LQ_Z + N_LQ
-LQ_N = LQ_YY + 1
-LQ_THETA = LQ_N + 1
-LQ_COV = LQ_THETA + N_LQ
-LQ_SIZE = LQ_COV + N_LQ * N_LQ
+# the fitted quadratic's parameters: f + g.d + d^T H d / 2 about the sensor
+THETA = Layout()
+TH_F = THETA.slot("f")
+TH_GX = THETA.slot("g_x")
+TH_GY = THETA.slot("g_y")
+TH_HXX = THETA.slot("H_xx")
+TH_HXY = THETA.slot("H_xy")
+TH_HYY = THETA.slot("H_yy")
+N_LQ = THETA.size
+# the estimator's slice of a design's state, offsets from the slice's start
+LQ = Layout()
+LQ_A = LQ.block("A", N_LQ * N_LQ)  # the weighted normal matrix
+LQ_Z = LQ.block("z", N_LQ)  # the weighted regressor-times-reading sums
+LQ_YY = LQ.slot("yy")  # sum w y^2
+LQ_N = LQ.slot("n")  # sum w
+LQ_THETA = LQ.block("theta", N_LQ)  # the solution
+LQ_COV = LQ.block("cov", N_LQ * N_LQ)  # its unscaled covariance (A + prior)^-1
+LQ_SIZE = LQ.size
+# scratch: two 6x6 matrices for lq_move (solve uses them for its Cholesky factor and a column)
+WORK = Layout()
+W_M = WORK.block("M", N_LQ * N_LQ)
+W_T = WORK.block("T", N_LQ * N_LQ)
+LQ_WORK = WORK.size
 
 
 @kernel
@@ -68,13 +82,13 @@ def shift_matrix(dx: float, dy: float, M: NDArray) -> None:
 @kernel
 def lq_move(s: NDArray, o: int, dx: float, dy: float, forget: float, work: NDArray) -> None:
     """The sensor moved by ``(dx, dy)``: re-express the stored fit (and the last solution) about
-    the new position and fade the fit by ``forget`` (in (0, 1]). ``work`` is 72-long
+    the new position and fade the fit by ``forget`` (in (0, 1]). ``work`` is ``LQ_WORK``-long
     scratch.
     """
-    M = work[0:36].reshape((N_LQ, N_LQ))
-    T = work[36:72].reshape((N_LQ, N_LQ))
+    M = work[W_M : W_M + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
+    T = work[W_T : W_T + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
     shift_matrix(-dx, -dy, M)
-    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    A = s[o + LQ_A : o + LQ_A + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
     z = s[o + LQ_Z : o + LQ_Z + N_LQ]
     # T = A M, then A = M^T T; M is unit upper triangular, so most products vanish (kept plain)
     for i in range(N_LQ):
@@ -129,8 +143,8 @@ def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
     path has left unexcited without biasing the others, at any scale of the path. Returns False
     (and leaves the last solution) if the system is not positive definite.
     """
-    L = work[0:36].reshape((N_LQ, N_LQ))
-    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    L = work[W_M : W_M + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
+    A = s[o + LQ_A : o + LQ_A + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
     for i in range(N_LQ):
         for j in range(N_LQ):
             L[i, j] = 0.0
@@ -147,8 +161,8 @@ def solve(s: NDArray, o: int, loading: float, work: NDArray) -> bool:
                 acc -= L[i, k] * L[j, k]
             L[i, j] = acc / L[j, j]
     # the inverse, column by column: L L^T x = e_c
-    cov = s[o + LQ_COV : o + LQ_COV + 36].reshape((N_LQ, N_LQ))
-    col = work[36:42]
+    cov = s[o + LQ_COV : o + LQ_COV + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
+    col = work[W_T : W_T + N_LQ]
     for c in range(N_LQ):
         for i in range(N_LQ):
             acc = 1.0 if i == c else 0.0
@@ -179,7 +193,7 @@ def residual_variance(s: NDArray, o: int) -> float:
     n = s[o + LQ_N]
     if n <= N_LQ + 1.0:
         return math.nan
-    A = s[o + LQ_A : o + LQ_A + 36].reshape((N_LQ, N_LQ))
+    A = s[o + LQ_A : o + LQ_A + N_LQ * N_LQ].reshape((N_LQ, N_LQ))
     th = s[o + LQ_THETA : o + LQ_THETA + N_LQ]
     z = s[o + LQ_Z : o + LQ_Z + N_LQ]
     rss = s[o + LQ_YY]
