@@ -231,3 +231,14 @@ def test_a_fence_needs_the_pose_topic_and_a_valid_shape():
         parse_seek_config({"fence": {"box": [0, 0, 2, 2]}, "pose": {"topic": None}})
     with pytest.raises(ConfigError, match="xmin < xmax"):
         parse_seek_config({"fence": {"box": [2, 0, 0, 2]}})
+
+
+def test_robust_needs_only_its_sample_time_and_the_robot():
+    cfg = load_seek_config(EXAMPLES / "robust.yaml")
+    assert set(cfg.design.params) == {"sample_time"} and cfg.measurement.scale == 1.0
+    ctrl = cfg.make_controller()
+    assert ctrl.name == "robust" and ctrl.sample_time == 0.1
+    # the preset's limits are the design's own
+    assert (ctrl.params.max_speed, ctrl.params.max_turn_rate) == (0.22, 2.84)
+    waffle = cfg.model_copy(update={"robot": cfg.robot.model_copy(update={"preset": "waffle_pi"})})
+    assert waffle.make_controller().params.max_speed == waffle.robot.limits()[2] == 0.26

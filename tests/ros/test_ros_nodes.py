@@ -235,16 +235,16 @@ def test_a_resent_stamped_reading_is_not_new_data(ros_context):
         assert spin_for(r.ex, 5.0, lambda: pub.get_subscription_count() > 0)
         msg = Illuminance(illuminance=0.3)
         msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 500
-        assert math.isnan(r.node._reading_wall)  # nothing received yet
+        assert math.isnan(r.node.timing.reading_wall)  # nothing received yet
         pub.publish(msg)
-        assert spin_for(r.ex, 2.0, lambda: not math.isnan(r.node._reading_wall))
-        taken = r.node._reading_wall
+        assert spin_for(r.ex, 2.0, lambda: not math.isnan(r.node.timing.reading_wall))
+        taken = r.node.timing.reading_wall
         pub.publish(msg)  # the simulator's re-send of the same sample
         spin_for(r.ex, 0.3)
-        assert r.node._reading_wall == taken  # ignored
+        assert r.node.timing.reading_wall == taken  # ignored
         msg.header.stamp.nanosec = 600  # the next sample
         pub.publish(msg)
-        assert spin_for(r.ex, 2.0, lambda: r.node._reading_wall != taken)
+        assert spin_for(r.ex, 2.0, lambda: r.node.timing.reading_wall != taken)
     finally:
         r.close()
 
@@ -290,3 +290,21 @@ def test_a_huge_reading_through_the_node_does_not_disable_the_design(ros_context
         ex.shutdown()
         node.destroy_node()
         driver.destroy_node()
+
+
+def test_the_node_says_which_limits_it_drives_within(ros_context):
+    from pathlib import Path
+
+    from sourceseek.ros.config import load_seek_config
+
+    example = Path(__file__).parents[2] / "examples" / "ros" / "robust.yaml"
+    cfg = load_seek_config(example).model_copy(update={"use_sim_time": False})
+    node = SeekNode(cfg, context=ros_context)
+    try:
+        text = node.limits_text()
+    finally:
+        node.destroy_node()
+    assert text == (
+        "robot burger: |v| <= 0.22 m/s, |omega| <= 2.84 rad/s, wheels 0.16 m apart of radius "
+        "0.033 m; robust drives within max_speed 0.22, max_turn_rate 2.84"
+    )

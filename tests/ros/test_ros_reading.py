@@ -79,7 +79,7 @@ class Bench:
         )
 
     def reading(self, value, stamp=None, wait=True):
-        before = self.node._reading_wall
+        before = self.node.timing.reading_wall
         if isinstance(self.light.msg_type(), Illuminance):
             msg = Illuminance(illuminance=value)
             if stamp is not None:
@@ -88,7 +88,7 @@ class Bench:
             msg = Float32(data=value)
         self.light.publish(msg)
         if wait:
-            assert spin_for(self.ex, 5.0, lambda: self.node._reading_wall != before)
+            assert spin_for(self.ex, 5.0, lambda: self.node.timing.reading_wall != before)
 
     def pose(self, stamp, yaw=0.0):
         msg = Odometry()
@@ -96,7 +96,9 @@ class Bench:
         set_pose(msg.pose.pose, 0.0, 0.0, yaw)
         self.odom.publish(msg)
         n = len(self.node._last_stamp)
-        spin_for(self.ex, 5.0, lambda: self.node._fresh_pose or len(self.node._last_stamp) > n)
+        spin_for(
+            self.ex, 5.0, lambda: self.node.timing.fresh_pose or len(self.node._last_stamp) > n
+        )
 
     def new_states(self, n):
         spin_for(self.ex, 5.0, lambda: len(self.states) >= n)
@@ -119,7 +121,7 @@ def bench(ros_context, request):
 
 
 def test_each_reading_steps_at_its_stamp_and_gaps_become_dropouts(bench):
-    assert bench.node.tick == "reading"  # a stamped sensor: the default
+    assert bench.node.timing.tick == "reading"  # a stamped sensor: the default
     bench.clock(1.0)
     bench.reading(0.30, stamp=1.0)
     assert bench.new_states(1) == [(0.0, pytest.approx(0.30), 0.0)]
@@ -138,7 +140,7 @@ def test_each_reading_steps_at_its_stamp_and_gaps_become_dropouts(bench):
     bench.clock(1.55)
     assert bench.new_states(1) == [(0.5, pytest.approx(math.nan, nan_ok=True), 1.0)]
     bench.reading(0.35, stamp=1.5)  # ... it came after its dropout: not stepped twice
-    assert bench.new_states(0) == [] and bench.node.late_readings == 1
+    assert bench.new_states(0) == [] and bench.node.timing.late_readings == 1
     bench.reading(0.36, stamp=1.6)
     assert bench.new_states(1) == [(0.6, pytest.approx(0.36), 0.0)]
     assert bench.node.dropout_steps == 3
@@ -151,7 +153,7 @@ def test_jitter_and_jumping_stamps_are_warned_about_and_survived(bench):
     for k, stamp in enumerate((1.0, 1.1, 1.2, 1.26, 1.4)):
         bench.reading(0.3 + 0.01 * k, stamp=stamp)
     bench.new_states(5)
-    assert bench.node.jitter_events == 2  # 60 ms and 140 ms apart against 100 ms
+    assert bench.node.timing.jitter_events == 2  # 60 ms and 140 ms apart against 100 ms
     assert any("60.0 ms apart against a sample time of 100 ms" in w for w in bench.node.warnings)
     bench.reading(0.4, stamp=1000.0)  # a sensor clock that jumped: timed by arrival from here
     assert any("reading stamps jumped by +999.000 s" in w for w in bench.node.warnings)
@@ -194,7 +196,7 @@ def test_a_pose_published_with_the_reading_is_waited_for_odometry_at_its_rate_is
     assert bench.new_states(0) == []
     bench.clock(1.25)
     assert [x[0] for x in bench.new_states(1)] == [0.2]
-    assert not bench.node._pose_follows
+    assert not bench.node.timing.pose_follows
     bench.reading(0.33, stamp=1.3)  # from here on each reading steps at once
     assert [x[0] for x in bench.new_states(1)] == [0.3]
 
@@ -205,11 +207,11 @@ def test_a_pose_published_with_the_reading_is_waited_for_odometry_at_its_rate_is
     indirect=True,
 )
 def test_auto_lets_a_steady_unstamped_sensor_clock_the_design(bench):
-    assert bench.node.tick == "timer" and bench.node._deciding
+    assert bench.node.timing.tick == "timer" and bench.node.timing.deciding
     for k in range(12):  # readings every 0.1 s of node time, between the timer's ticks
         bench.clock(1.02 + 0.1 * k)
         bench.reading(0.3 + 0.001 * k)
-    assert bench.node.tick == "reading" and not bench.node._deciding
+    assert bench.node.timing.tick == "reading" and not bench.node.timing.deciding
     s = bench.new_states(11)  # one step per reading, the switch losing none
     assert [x[1] for x in s[-3:]] == [pytest.approx(0.3 + 0.001 * k) for k in (9, 10, 11)]
     assert not any(x[2] for x in s[1:])
@@ -228,7 +230,7 @@ def test_auto_keeps_the_timer_for_a_sensor_slower_than_the_sample_time(bench):
     for k in range(12):  # every 0.3 s: three samples per reading
         bench.clock(1.02 + 0.3 * k)
         bench.reading(0.3)
-    assert bench.node.tick == "timer" and not bench.node._deciding
+    assert bench.node.timing.tick == "timer" and not bench.node.timing.deciding
 
 
 def test_a_sensor_faster_than_the_sample_time_is_used_once_a_sample(bench):
@@ -241,6 +243,6 @@ def test_a_sensor_faster_than_the_sample_time_is_used_once_a_sample(bench):
     # the first reading, then one every 0.1 s: the design keeps its own sample time
     assert times == pytest.approx([0.1 * k for k in range(13)], abs=1e-6)
     assert not any(x[2] for x in s)  # no dropouts
-    assert bench.node.skipped_readings == 61 - 13 and bench.node.late_readings == 0
-    assert bench.node.jitter_events == 0  # decimation is not jitter
+    assert bench.node.timing.skipped_readings == 61 - 13 and bench.node.timing.late_readings == 0
+    assert bench.node.timing.jitter_events == 0  # decimation is not jitter
     assert not any("design.sample_time" in w for w in bench.node.warnings)

@@ -68,10 +68,14 @@ def test_each_step_uses_its_own_tick_reading_or_is_a_dropout(ros_context):
             )
 
         def reading(v):
-            before = node._reading_wall
+            before = node.timing.reading_wall
             light.publish(Float32(data=v))
             assert spin_for(
-                ex, 5.0, lambda: not math.isnan(node._reading_wall) and node._reading_wall != before
+                ex,
+                5.0,
+                lambda: (
+                    not math.isnan(node.timing.reading_wall) and node.timing.reading_wall != before
+                ),
             )
 
         def new_states(n):

@@ -109,7 +109,7 @@ def test_the_foxglove_layout_shows_what_the_node_publishes_by_default(ros_contex
     import re
     from pathlib import Path
 
-    from sourceseek.ros.seek_node import NODE_SIGNALS
+    from sourceseek.ros.telemetry import NODE_SIGNALS
 
     layout = json.loads(
         (Path(__file__).parents[2] / "docs" / "assets" / "foxglove-layout.json").read_text()
