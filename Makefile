@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 OUT    ?= out
 
-.PHONY: run test test-fast bench lint docs clean install
+.PHONY: run test test-fast test-bare bench lint docs clean install
 
 $(BIN)/sourceseek: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,11 +24,22 @@ docs: install
 	$(BIN)/python tools/gen_docs.py $(OUT)
 	$(BIN)/mkdocs build --strict --quiet
 
+# the whole suite with its coverage (the floor is [tool.coverage.report] fail_under)
 test: install lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --cov=sourceseek --cov-report=term:skip-covered
 
 test-fast: install
 	$(BIN)/python -m pytest -q -x -m "not slow and not ros"
+
+# the package as a user installs it, no extras (`pip install .`), in an environment of its own:
+# the tests that need no extra, among them the errors that say which extra to install
+BARE ?= .venv-bare
+test-bare:
+	$(PYTHON) -m venv $(BARE)
+	$(BARE)/bin/pip install --quiet --upgrade pip
+	$(BARE)/bin/pip install --quiet . pytest hypothesis
+	$(BARE)/bin/python -c "import sourceseek, sys; assert 'site-packages' in sourceseek.__file__"
+	$(BARE)/bin/python -m pytest -q -p no:cacheprovider -m "not slow and not ros"
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py
@@ -40,4 +51,4 @@ lint: install
 	$(BIN)/mypy src/sourceseek
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache site docs/reference docs/results
+	rm -rf $(VENV) $(BARE) build $(OUT) .pytest_cache .coverage site docs/reference docs/results

@@ -5,6 +5,7 @@ lacks; the README stays a short front page.
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import shlex
 from pathlib import Path
@@ -31,6 +32,11 @@ def _blocks(lang: set[str]):
 )
 def test_python_blocks_run(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # what an example writes lands here, never in the repository
+    text = page.read_text()
+    for module, extra in (("optuna", "tune"), ("distributed", "dask"), ("rclpy", "ros")):
+        if f"import {module}" in text or (extra == "tune" and "studies.tuning" in text):
+            if importlib.util.find_spec(module) is None:
+                pytest.skip(f"an example of {page.name} needs the [{extra}] extra")
     namespace: dict = {}
     for m in BLOCK.finditer(page.read_text()):
         if m.group(1) == "python":

@@ -74,7 +74,11 @@ def cluster():
     for p in [*workers, scheduler]:
         p.terminate()
     for p in [*workers, scheduler]:
-        p.wait(timeout=30)
+        try:
+            p.wait(timeout=30)
+        except subprocess.TimeoutExpired:  # a worker still busy (a cold compile) is killed
+            p.kill()
+            p.wait(timeout=30)
 
 
 def test_compare_on_the_cluster_equals_local(cluster):

@@ -66,6 +66,17 @@ class SearchParam:
         return f"{self.low:g}:{self.high:g}" + (":log" if self.log else "")
 
 
+def require_optuna() -> Any:
+    """optuna, or an error that says how to get it (the ``tune`` extra)."""
+    try:
+        import optuna
+    except ImportError:
+        raise SourceseekError(
+            'sourceseek tune needs optuna: pip install "sourceseek[tune]"'
+        ) from None
+    return optuna
+
+
 def declared_space(design: str, sample_time: float) -> list[SearchParam]:
     """The ranges ``design`` declares beside its parameters, per-sample ones divided by
     ``sample_time``.
@@ -188,7 +199,7 @@ def open_study(
     space: Sequence[SearchParam],
 ) -> Any:
     """Create the study, or load it from ``storage`` and check that it tunes the same thing."""
-    import optuna
+    optuna = require_optuna()
 
     smp: Any
     if sampler == "tpe":
@@ -299,8 +310,7 @@ def tune(
     kept in the storage, and no validation is run). A KeyboardInterrupt drops the trial under
     way (optuna marks it failed; a restart runs it again).
     """
-    import optuna
-
+    optuna = require_optuna()
     controller_class(design)  # an unknown design fails here, naming the known ones
     if objective not in OBJECTIVES:
         raise SourceseekError(f"--objective {objective!r}: one of {', '.join(OBJECTIVES)}")
@@ -382,7 +392,7 @@ def result_of(
     """The study's best trial so far, its parameters' importances and (``validate`` > 0) the
     best parameters run on that many fresh seeds.
     """
-    import optuna
+    optuna = require_optuna()
 
     try:
         best = study.best_trial
@@ -501,7 +511,7 @@ def write_outputs(result: TuneResult, out: Path, prefix: str, plots: bool = True
 
 
 def _figures(result: TuneResult, out: Path, prefix: str) -> list[Path]:
-    import optuna
+    optuna = require_optuna()
 
     from ..figures import plotting  # noqa: F401  (sets the headless backend)
     from ..figures.plotting import save
