@@ -82,28 +82,33 @@ def fenced(
     return fence.command(x, y, heading, v, omega, dt)
 
 
+# the numbers of a stop's reason (0.51, 1e308, nan, -inf): "no valid measurement for 0.51 s"
+# and "... 0.62 s" are one kind of stop, and so are a NaN and an inf reading
+_NUMBER = re.compile(r"[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?|nan|inf)", re.IGNORECASE)
+
+
 class SafetyStop:
-    """Whether the robot is held stopped, and why; warned about once per kind of stop (its
-    numbers aside: "no valid measurement for 0.51 s" and "... 0.62 s" are one state), then as a
-    reminder every ``WARN_EVERY`` s.
+    """Whether the robot is held stopped, and why; each kind of stop (its reason, numbers
+    aside) is said once, then as a reminder every ``WARN_EVERY`` s, however often the data
+    comes and goes (a sensor that sends NaN between good readings is said once, not per
+    reading).
     """
 
     def __init__(self) -> None:
         self.reason: str | None = None
-        self._kind: str | None = None
-        self._last_warn = -math.inf
+        self._said: dict[str, float] = {}  # kind -> node time it was last said
 
     def stop(self, reason: str, now: float) -> bool:
         """Hold the robot stopped for ``reason`` at node time ``now``; True if it is to be said."""
-        kind = re.sub(r"[0-9.]+", "#", reason)
-        say = kind != self._kind or now - self._last_warn >= WARN_EVERY
+        kind = _NUMBER.sub("#", reason)
+        say = now - self._said.get(kind, -math.inf) >= WARN_EVERY
         if say:
-            self._last_warn = now
-        self.reason, self._kind = reason, kind
+            self._said[kind] = now
+        self.reason = reason
         return say
 
     def clear(self) -> bool:
         """Valid data again; True if the robot was held stopped."""
         was = self.reason is not None
-        self.reason = self._kind = None
+        self.reason = None
         return was
