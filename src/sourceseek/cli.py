@@ -25,6 +25,8 @@ from .output import check_file, check_folder, check_new_folder, write_text
 from .scenarios.running import run_scenario
 from .scenarios.scenario import builtin_names, load_scenario
 
+MAX_SEED = 2**32 - 1  # what every seeded generator here takes (numpy's legacy, optuna's)
+
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
@@ -95,7 +97,9 @@ def run(
         list[str] | None,
         typer.Option("--controller", "-c", help="controller (repeatable); default: the scenario's"),
     ] = None,
-    seed: Annotated[int | None, typer.Option(help="noise seed (default: the scenario's)")] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="noise seed (default: the scenario's)", min=0, max=MAX_SEED)
+    ] = None,
     duration: Annotated[float | None, typer.Option(help="run length in s")] = None,
     out: Annotated[Path, typer.Option(help="folder for figures and CSV")] = Path("out"),
     json_file: Annotated[Path | None, typer.Option("--json", help="write metrics as JSON")] = None,
@@ -312,7 +316,10 @@ def tune(
     ] = None,
     study: Annotated[str | None, typer.Option(help="study name (default: TARGET-DESIGN)")] = None,
     seed: Annotated[
-        int | None, typer.Option(help="sampler seed (give each process sharing a study its own)")
+        int | None,
+        typer.Option(
+            help="sampler seed (give each process sharing a study its own)", min=0, max=MAX_SEED
+        ),
     ] = 0,
     validate: Annotated[
         int, typer.Option(help="run the best parameters on this many fresh seeds")
@@ -586,7 +593,9 @@ def ros_sim(
         str | None,
         typer.Option(help="whose sample time sets the simulator's (default: the scenario's first)"),
     ] = None,
-    seed: Annotated[int | None, typer.Option(help="noise seed (default: the scenario's)")] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="noise seed (default: the scenario's)", min=0, max=MAX_SEED)
+    ] = None,
     duration: Annotated[float | None, typer.Option(help="run length in s (sim time)")] = None,
     rate: Annotated[
         float | None,

@@ -161,3 +161,17 @@ def test_a_long_run_draws_its_figure(tmp_path):
     )
     assert res.exit_code == 0, res.output
     assert (tmp_path / "paper-sim.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "paper-sim", "--seed", "-1"],
+        ["tune", "paper-sim", "-c", "durr", "--seed", "-1"],
+        ["ros", "sim", "tb3-light", "--seed", "-1"],
+        ["run", "paper-sim", "--seed", str(2**32)],
+    ],
+)
+def test_a_seed_out_of_range_is_refused_by_its_option(args):
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 2 and "Invalid value for '--seed'" in res.output

@@ -202,6 +202,7 @@ def test_binary_and_deeply_nested_scenario_files_are_exit_2(tmp_path):
         ({"qos_depth": 2**70}, "qos_depth"),
         ({1: 2}, "key 1 is not text"),
         ({"node_name": "bad name!"}, "not a valid ROS 2 node name"),
+        ({"node_name": "n" * 256}, "node name of 256 characters: at most 255"),
         ({"command": {"topic": "no spaces"}}, "not a valid ROS 2 topic name"),
         ({"measurement": {"topic": "//x"}}, "not a valid ROS 2 topic name"),
         ({"measurement_timeout": float("inf")}, "measurement_timeout"),

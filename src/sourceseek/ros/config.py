@@ -91,7 +91,12 @@ _NODE_RE = re.compile(rf"{_TOKEN}")
 _TOPIC_RE = re.compile(rf"(~/|/)?{_TOKEN}(/{_TOKEN})*")
 
 
+NODE_NAME_MAX = 255  # rcl refuses a longer node name
+
+
 def _ros_name(value: str, pattern: re.Pattern, what: str) -> str:
+    if what == "node name" and len(value) > NODE_NAME_MAX:
+        raise ValueError(f"a ROS 2 node name of {len(value)} characters: at most {NODE_NAME_MAX}")
     if not pattern.fullmatch(value):
         raise ValueError(
             f"{value!r} is not a valid ROS 2 {what} (letters, digits and '_', not starting "

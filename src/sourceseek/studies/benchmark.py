@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..designs import controller_class
 from ..errors import ParameterError, ScenarioError, UnknownNameError
 from ..scenarios.scenario import Scenario, parse_scenario, read_toml
 from .batch import RunSummary, make_specs, run_batch
@@ -74,16 +75,35 @@ def load_suite(name_or_path: str | Path) -> Suite:
     name = str(data.get("name", path.stem))
     base = data.get("base", {})
     families = {}
+    if not isinstance(base, dict):
+        raise ScenarioError(f"suite {source}: [base] must be a table of scenario keys")
     for fam, over in fams.items():
+        if not isinstance(over, dict):
+            raise ScenarioError(
+                f"suite {source}: families.{fam} must be a table ([families.{fam}]) of "
+                f"scenario keys, not {type(over).__name__} {over!r}"
+            )
         merged = _merge(base, over)
         merged["name"] = f"{name}-{fam}"
         families[fam] = parse_scenario(merged, f"{source}, family {fam}")
     runs = data.get("runs", 100)
     if not isinstance(runs, int) or isinstance(runs, bool) or runs < 1:
         raise ScenarioError(f"suite {source}: runs must be an integer >= 1 (got {runs!r})")
-    designs = tuple(data.get("designs", ("robust", "gekf", "durr")))
+    designs = data.get("designs", ["robust", "gekf", "durr"])
+    if not isinstance(designs, list) or not designs or not all(isinstance(d, str) for d in designs):
+        raise ScenarioError(
+            f'suite {source}: designs must be a list of design names (designs = ["gekf"]), '
+            f"got {designs!r}"
+        )
+    for d in designs:
+        controller_class(d)  # an unknown design fails here, naming the known ones
     return Suite(
-        name, str(data.get("description", "")), runs, designs, families, str(data.get("notes", ""))
+        name,
+        str(data.get("description", "")),
+        runs,
+        tuple(designs),
+        families,
+        str(data.get("notes", "")),
     )
 
 
