@@ -22,7 +22,8 @@ time can such a function be cached, and for small helpers used in one place.
 numba invalidates a cached function only when *its own* file changes, yet each design's cached
 closed loop has the shared loop and the kernels of other modules compiled into it. So the cache
 lives in a folder named after a hash of every source file of the package: any change to any of
-them starts a fresh cache (and the stale folders are removed). ``NUMBA_CACHE_DIR``, if set, wins.
+them starts a fresh cache (and the stale folders are removed). ``NUMBA_CACHE_DIR``, if set, wins;
+a folder that cannot be written gives way to a temporary one, with a warning.
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import tempfile
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -38,24 +41,48 @@ import numba as nb
 
 def _source_hash() -> str:
     h = hashlib.sha256(nb.__version__.encode())
-    for path in sorted(Path(__file__).parent.rglob("*.py")):
-        h.update(path.name.encode())
+    here = Path(__file__).parent
+    for path in sorted(here.rglob("*.py")):
+        h.update(path.relative_to(here).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
 
-def _use_versioned_cache() -> None:
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
-    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sourceseek"
-    here = root / f"numba-{_source_hash()}"
+def _writable(folder: Path) -> bool:
     try:
-        here.mkdir(parents=True, exist_ok=True)
-        for old in root.glob("numba-*"):
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
+
+
+def _use_versioned_cache() -> None:
+    """The cache folder: ``NUMBA_CACHE_DIR`` if set, else one named after the sources' hash
+    (stale ones removed). One that cannot be written (a read-only home, another user's folder)
+    would make numba refuse to import the kernels: a temporary folder is used instead, for
+    this process only, with one warning.
+    """
+    chosen = os.environ.get("NUMBA_CACHE_DIR")
+    if chosen:
+        here = Path(chosen)
+    else:
+        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sourceseek"
+        here = root / f"numba-{_source_hash()}"
+    if not _writable(here):
+        temporary = tempfile.mkdtemp(prefix="sourceseek-numba-")
+        warnings.warn(
+            f"the numba cache folder {str(here)!r} cannot be written: compiling into "
+            f"{temporary} for this process only (set NUMBA_CACHE_DIR to a writable folder "
+            "to keep the compiled code)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        here = Path(temporary)
+    elif not chosen:
+        for old in here.parent.glob("numba-*"):
             if old != here:
                 shutil.rmtree(old, ignore_errors=True)
-    except OSError:  # read-only home: fall back to numba's default (next to the sources)
-        return
     nb.config.CACHE_DIR = str(here)  # type: ignore[attr-defined]  # set at run time
 
 
