@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -243,3 +244,18 @@ def test_robust_needs_only_its_sample_time_and_the_robot():
     assert (ctrl.params.max_speed, ctrl.params.max_turn_rate) == (0.22, 2.84)
     waffle = cfg.model_copy(update={"robot": cfg.robot.model_copy(update={"preset": "waffle_pi"})})
     assert waffle.make_controller().params.max_speed == waffle.robot.limits()[2] == 0.26
+
+
+def test_a_robot_without_a_preset_round_trips_through_its_parameters():
+    from sourceseek.ros.params import config_with
+
+    cfg = parse_seek_config({"robot": {"preset": None}})
+    again = config_with(cfg, {})  # what the node does at start with no override
+    assert again.robot == cfg.robot and again.robot.limits() == (1.0, 0.0, math.inf, math.inf)
+    assert config_with(cfg, {"robot.max_linear": 0.3}).robot.limits()[2] == 0.3
+    burger = parse_seek_config({})
+    slow = config_with(burger, {"robot.max_linear": 0.1})
+    assert slow.robot.limits() == (0.033, 0.16, 0.1, 2.84)
+    # a later change elsewhere keeps the limit set before, and leaves the preset's unset
+    later = config_with(slow, {"design.adaptation_rate": 0.02})
+    assert later.robot.max_linear == 0.1 and later.robot.max_angular is None

@@ -58,6 +58,10 @@ class ParamSpec:
     high: float | None = None
 
 
+# the robot section's limits, in the order RobotSection.limits gives them
+ROBOT_LIMITS = ("wheel_radius", "wheel_separation", "max_linear", "max_angular")
+
+
 def _choices(ann: Any) -> tuple[str, ...] | None:
     if typing.get_origin(ann) is Literal:
         return tuple(str(c) for c in typing.get_args(ann))
@@ -165,13 +169,7 @@ def parameter_specs(cfg: SeekConfig) -> dict[str, ParamSpec]:
     for pname, field in type(params).model_fields.items():
         value = getattr(params, pname)
         add(_spec(f"design.{pname}", field, value, pname in STRUCTURAL_DESIGN))
-    limits = dict(
-        zip(
-            ("wheel_radius", "wheel_separation", "max_linear", "max_angular"),
-            cfg.robot.limits(),
-            strict=True,
-        )
-    )
+    limits = dict(zip(ROBOT_LIMITS, cfg.robot.limits(), strict=True))
     for section in ("robot", "measurement", "pose", "command"):
         model: BaseModel = getattr(cfg, section)
         for fname, field in type(model).model_fields.items():
@@ -262,6 +260,9 @@ def config_with(cfg: SeekConfig, changes: Mapping[str, Any], what: str = "parame
                 "docs/ros.md, lists them)"
             )
         values[name] = value
+    for fname in ROBOT_LIMITS:  # a limit left as the preset (or no preset) gives stays unset
+        if f"robot.{fname}" not in changes:
+            values[f"robot.{fname}"] = getattr(cfg.robot, fname)
     data: dict[str, Any] = {"node_name": cfg.node_name, "use_sim_time": cfg.use_sim_time}
     fence: dict[str, Any] = {}
     for name, value in values.items():
