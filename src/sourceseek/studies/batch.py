@@ -84,9 +84,15 @@ def run_batch(
         return run_on_cluster(
             scheduler, scenario, specs, noise, duration, tuple(keep), keep_every, progress
         )
-    for name in dict.fromkeys(s.controller for s in specs):
-        warm = scenario.make_controller(name)
-        scenario.simulate(warm, duration=warm.sample_time, noise=noise)
+    first_seed: dict[str, int] = {}
+    for s in specs:
+        first_seed.setdefault(s.controller, s.seed)
+    for name, seed in first_seed.items():
+        # a run just long enough to compile (a delayed sensor needs its delay's samples)
+        world = scenario.world(seed) if scenario.family else scenario
+        warm = world.make_controller(name)
+        warm_up = warm.sample_time * (1 + world.sensor.delay)
+        world.simulate(warm, seed=seed, duration=warm_up, noise=noise)
 
     def one(spec: RunSpec) -> RunSummary:
         summary = run_one(scenario, spec, noise, duration, keep, keep_every)
