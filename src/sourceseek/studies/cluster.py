@@ -56,11 +56,7 @@ def connect(address: str, timeout: float = CONNECT_TIMEOUT) -> Any:
     """
     if address in _clients:
         return _clients[address]
-    if "://" not in address:
-        raise SourceseekError(
-            f"--scheduler {address!r} is not a scheduler address; expected tcp://HOST:PORT "
-            "(what `dask scheduler` prints)"
-        )
+    host, port = scheduler_address(address)
     try:
         from distributed import Client
     except ImportError:
@@ -70,7 +66,7 @@ def connect(address: str, timeout: float = CONNECT_TIMEOUT) -> Any:
         ) from None
     try:
         _probe(address, timeout)
-        client = Client(address, timeout=timeout, set_as_default=False)
+        client = Client(f"tcp://{host}:{port}", timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         raise SourceseekError(
             f"cannot reach the dask scheduler at {address} within {timeout:g} s ({exc}); start "
@@ -81,25 +77,62 @@ def connect(address: str, timeout: float = CONNECT_TIMEOUT) -> Any:
     return client
 
 
-def _probe(address: str, timeout: float) -> None:
-    """Check a ``tcp://`` address before dask's client does: a refused connection fails at
-    once (the client retries it until its timeout), and a port that accepts but stays silent
-    (not a scheduler) fails after ``timeout`` (the client would wait for its handshake for
-    ever). A scheduler speaks first on a new connection, so one byte peeked is the answer.
-    Other protocols are left to dask.
+def scheduler_address(address: str) -> tuple[str, int]:
+    """``(host, port)`` of a ``tcp://HOST:PORT`` address, the one form supported (what
+    ``dask scheduler`` prints); anything else is refused naming the form.
     """
     url = urlsplit(address)
-    if url.scheme != "tcp" or not url.hostname or not url.port:
-        return
-    with socket.create_connection((url.hostname, url.port), timeout=timeout) as sock:
+    try:
+        port = url.port
+    except ValueError:
+        port = None
+    if url.scheme != "tcp" or not url.hostname or port is None or port == 0:
+        what = (
+            f"the {url.scheme}:// protocol is not supported"
+            if url.scheme and url.scheme != "tcp"
+            else "not a scheduler address"
+        )
+        raise SourceseekError(
+            f"--scheduler {address!r}: {what}; give tcp://HOST:PORT (what `dask scheduler` prints)"
+        )
+    if url.path not in ("", "/") or url.query or url.fragment or url.username:
+        raise SourceseekError(
+            f"--scheduler {address!r}: tcp://HOST:PORT and nothing more (what `dask scheduler` "
+            "prints)"
+        )
+    return url.hostname, port
+
+
+# the first thing a dask scheduler sends on a connection is a message's length (8 bytes, little
+# endian), and its handshake is small: anything else there is not a scheduler
+_HANDSHAKE_MAX = 1 << 20
+
+
+def _probe(address: str, timeout: float) -> None:
+    """Check the address before dask's client does: a refused connection fails at once (the
+    client retries it until its timeout); a port that accepts but stays silent fails after
+    ``timeout`` (the client would wait for its handshake for ever); and a port that speaks
+    but not as a scheduler fails at once (dask would read its first bytes as a length and try
+    to allocate it).
+    """
+    host, port = scheduler_address(address)
+    with socket.create_connection((host, port), timeout=timeout) as sock:
+        first = b""
         try:
-            answered = sock.recv(1, socket.MSG_PEEK)
+            while len(first) < 8:
+                chunk = sock.recv(8 - len(first))
+                if not chunk:
+                    break
+                first += chunk
         except TimeoutError:
-            raise TimeoutError(
-                "a connection is accepted there but nothing answers as a dask scheduler"
-            ) from None
-        if not answered:
+            if not first:
+                raise TimeoutError(
+                    "a connection is accepted there but nothing answers as a dask scheduler"
+                ) from None
+        if not first:
             raise ConnectionError("the connection is closed at once: not a dask scheduler")
+        if len(first) < 8 or int.from_bytes(first, "little") > _HANDSHAKE_MAX:
+            raise ConnectionError("something answers there, but not as a dask scheduler")
 
 
 def close_all() -> None:
