@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -28,3 +29,21 @@ def test_an_unwritable_cache_folder_falls_back_to_a_temporary_one(tmp_path, vari
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["6"]
     assert res.stderr.count("cannot be written: compiling into") == 1, res.stderr
+
+
+def test_another_versions_cache_goes_once_unused_for_a_day_not_at_once(tmp_path):
+    root = tmp_path / "sourceseek"
+    old, recent = root / "numba-0ld", root / "numba-recent"
+    for folder in (old, recent):
+        folder.mkdir(parents=True)
+    two_days_ago = time.time() - 2 * 86400
+    os.utime(old, (two_days_ago, two_days_ago))
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    code = "import numba, sourceseek._jit; print(numba.config.CACHE_DIR)"
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert res.returncode == 0, res.stderr
+    here = res.stdout.strip()
+    assert here.startswith(str(root / "numba-")) and os.path.isdir(here)
+    assert not old.exists()  # unused for two days
+    assert recent.exists()  # perhaps another checkout's, in use

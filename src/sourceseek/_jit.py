@@ -22,8 +22,9 @@ time can such a function be cached, and for small helpers used in one place.
 numba invalidates a cached function only when *its own* file changes, yet each design's cached
 closed loop has the shared loop and the kernels of other modules compiled into it. So the cache
 lives in a folder named after a hash of every source file of the package: any change to any of
-them starts a fresh cache (and the stale folders are removed). ``NUMBA_CACHE_DIR``, if set, wins;
-a folder that cannot be written gives way to a temporary one, with a warning.
+them starts a fresh cache (and another version's folder is removed once unused for a day).
+``NUMBA_CACHE_DIR``, if set, wins; a folder that cannot be written gives way to a temporary one,
+with a warning.
 """
 
 from __future__ import annotations
@@ -32,11 +33,14 @@ import hashlib
 import os
 import shutil
 import tempfile
+import time
 import warnings
 from pathlib import Path
 from typing import Any
 
 import numba as nb
+
+STALE_AFTER = 86400.0  # s: another version's cache folder unused this long is removed
 
 
 def _source_hash() -> str:
@@ -80,8 +84,15 @@ def _use_versioned_cache() -> None:
         )
         here = Path(temporary)
     elif not chosen:
+        # another version's folder goes once unused for a day, not at once: two checkouts in
+        # use side by side (a CI clone, a worktree) would delete each other's cache mid-write
+        now = time.time()
         for old in here.parent.glob("numba-*"):
-            if old != here:
+            try:
+                idle = now - old.stat().st_mtime
+            except OSError:
+                continue
+            if old != here and idle > STALE_AFTER:
                 shutil.rmtree(old, ignore_errors=True)
     nb.config.CACHE_DIR = str(here)  # type: ignore[attr-defined]  # set at run time
 
