@@ -4,6 +4,7 @@ run, one sample long, used to refuse it: "at most the run's 1 samples").
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import tomllib
 
@@ -45,7 +46,12 @@ def test_a_batch_runs_a_delayed_sensor_as_single_runs_do():
     "command",
     [
         ["compare", "{file}", "-c", "durr", "--runs", "2"],
-        ["tune", "{file}", "-c", "durr", "--trials", "2", "--runs-per-trial", "1"],
+        pytest.param(
+            ["tune", "{file}", "-c", "durr", "--trials", "2", "--runs-per-trial", "1"],
+            marks=pytest.mark.skipif(
+                importlib.util.find_spec("optuna") is None, reason="needs the [tune] extra"
+            ),
+        ),
         ["sweep", "{file}", "-c", "durr", "--grid", "turn_rate=0.5,1.0", "--runs", "1"],
         ["benchmark", "{suite}", "-c", "durr", "--runs", "1"],
     ],
