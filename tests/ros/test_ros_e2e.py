@@ -114,12 +114,13 @@ def _notes(log: str) -> list[str]:
 
 def test_ros_loop_and_plain_simulator_agree(ros_run):
     # Same kernels on both paths (tests/sim/test_plant.py holds the stepwise world to the compiled
-    # loop bit for bit); the ROS path adds only the heading's round trip through a quaternion
-    # and its unwrapping (~1e-16 rad per sample). A driver's 0.01 m/s truncation can turn such a
-    # difference into one quantum for one sample (1 mm), so: time to source within one
-    # sample, final distance within 1 mm. A ROS loop that lost or delayed a sample would
-    # differ by far more: a one-sample shift of the first command moves the time to source by
-    # 0.3 s and the final distance by 2.3 mm on this scenario (measured when it happened).
+    # loop bit for bit); the ROS path adds the heading's round trip through a quaternion and its
+    # unwrapping (~1e-16 rad per sample), which the driver's 0.01 m/s truncation can turn into
+    # a quantum here and there. The loop is not bit-reproducible from run to run: in about one
+    # full run in three the final distance differs by 1-3 mm and the path by up to 15 mm
+    # (8.96 vs 7.66 mm, 7.201 vs 7.186 m, measured), with every sample answered and none
+    # resent. What tells a lost or delayed sample is the time to source: a one-sample shift of
+    # the first command moves it by 0.3 s on this scenario, against a tolerance of one sample.
     sc = load_scenario("tb3-light")
     # the second run restarted the simulator under the same controller process: the clock
     # jumped back and the design started afresh, as a new process would
@@ -131,8 +132,8 @@ def test_ros_loop_and_plain_simulator_agree(ros_run):
         assert summary["missed_commands"] == 0, why
         assert plain.time_to_source_s is not None
         assert abs(ros["time_to_source_s"] - plain.time_to_source_s) <= 0.1 + 1e-9, why
-        assert ros["final_distance_m"] == pytest.approx(plain.final_distance_m, abs=1e-3), why
-        assert ros["path_length_m"] == pytest.approx(plain.path_length_m, abs=0.01), why
+        assert ros["final_distance_m"] == pytest.approx(plain.final_distance_m, abs=5e-3), why
+        assert ros["path_length_m"] == pytest.approx(plain.path_length_m, abs=0.05), why
     assert "clock jumped back" in ros_run["seek_out"]
 
 
