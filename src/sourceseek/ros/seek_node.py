@@ -261,7 +261,7 @@ class SeekNode(Node):
             self._apply(new)
         except (ConfigError, ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self._note(
+        self.note(
             "parameters set: " + ", ".join(f"{n} = {v!r}" for n, v in changes.items()),
             warn=False,
         )
@@ -368,17 +368,11 @@ class SeekNode(Node):
     # -- the timing policy's requests (TimingSink) ----------
     def resume(self) -> None:
         if self.safety_stop.clear():
-            self._note(f"valid data again: {self.controller.name} resumes", warn=False)
+            self.note(f"valid data again: {self.controller.name} resumes", warn=False)
 
     def retimed(self) -> None:
         self._timer.cancel()
         self._timer = self._make_timer()
-
-    def note(self, text: str, warn: bool = True) -> None:
-        self._note(text, warn)
-
-    def due(self, kind: str) -> bool:
-        return self._due(kind)
 
     def _on_supervise(self) -> None:
         self._ticked()
@@ -386,7 +380,7 @@ class SeekNode(Node):
 
     def _ticked(self) -> None:
         if self.watchdog.ticked(time.monotonic()):
-            self._note("the clock moves again", warn=False)
+            self.note("the clock moves again", warn=False)
 
     # -- the control step ----------
     def _on_watchdog(self) -> None:
@@ -396,7 +390,7 @@ class SeekNode(Node):
         idle = self.watchdog.check(time.monotonic(), self.enabled)
         if idle is not None:
             self.publish_zero()
-            self._note(
+            self.note(
                 f"no clock progress for {idle:.2f} s of wall time (the simulator or the clock "
                 "source is gone?): robot stopped until the clock moves again"
             )
@@ -408,7 +402,7 @@ class SeekNode(Node):
     def _on_clock_jump(self, jump: Any) -> None:
         if jump.delta.nanoseconds >= 0:
             return
-        self._note(
+        self.note(
             f"clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s (a "
             "restarted simulator or bag): the design starts afresh"
         )
@@ -420,10 +414,10 @@ class SeekNode(Node):
             path = self._bag_base.with_name(f"{self._bag_base.name}-{self._runs}")
             try:
                 self._bag = BagWriter(path)
-                self._note(f"logging run {self._runs} to {path}", warn=False)
+                self.note(f"logging run {self._runs} to {path}", warn=False)
             except SourceseekError as exc:
                 self._bag = None
-                self._note(f"not logging run {self._runs}: {exc}")
+                self.note(f"not logging run {self._runs}: {exc}")
 
     def _new_run(self) -> None:
         """Forget the run: the next reading (and pose) start the design afresh."""
@@ -466,8 +460,8 @@ class SeekNode(Node):
         v2, w2, hit = safety.fenced(self.fence, self._position, self._heading, v, omega, self.dt)
         if hit and self.fence is not None:
             self.fence_replaced += 1
-            if self._due("fence"):  # not once per sample
-                self._note(
+            if self.due("fence"):  # not once per sample
+                self.note(
                     f"fence: a command that would leave the workspace was "
                     f"{'stopped' if self.fence.action == 'stop' else 'turned back inside'} "
                     f"({self.fence_replaced} so far)"
@@ -479,7 +473,7 @@ class SeekNode(Node):
         non-finite command is a zero, said.
         """
         if not (math.isfinite(v) and math.isfinite(omega)):
-            self._note(f"non-finite command ({v!r}, {omega!r}) replaced by zero")
+            self.note(f"non-finite command ({v!r}, {omega!r}) replaced by zero")
             return 0.0, 0.0
         out = safety.clamp(v, omega, self.limits)
         if out != (v, omega):
@@ -609,7 +603,7 @@ class SeekNode(Node):
             self._path_pub.publish(path)
             self._record(self._path_pub.topic_name, "nav_msgs/msg/Path", path)
 
-    def _due(self, kind: str) -> bool:
+    def due(self, kind: str) -> bool:
         """Whether a warning of ``kind`` is due (none in the last ``WARN_EVERY`` s); if so, it
         counts as given now. Repeated conditions warn once, then as reminders, not per sample.
         """
@@ -619,7 +613,7 @@ class SeekNode(Node):
         self._warned[kind] = now
         return True
 
-    def _note(self, text: str, warn: bool = True) -> None:
+    def note(self, text: str, warn: bool = True) -> None:
         if warn:  # (rclpy wants one severity per call site)
             self.warnings.append(text)
             self.get_logger().warning(text)
@@ -631,7 +625,7 @@ class SeekNode(Node):
         self.publish_zero()
         now = self._now()
         if self.safety_stop.stop(reason, now):
-            self._note(reason)
+            self.note(reason)
         t_start = self.timing.t_start
         t = math.nan if t_start is None else now - t_start
         self._publish_state(t, None, 0.0, 0.0, dropout=True, latency=math.nan)
