@@ -21,7 +21,7 @@ from rich.table import Table
 from .designs import REGISTRY
 from .errors import SourceseekError
 from .figures.tables import benchmark_table, metrics_table, stats_table, sweep_table, tune_table
-from .output import check_file, check_folder, check_new_folder, write_text
+from .output import check_file, check_folder, check_name, check_new_folder, file_in, write_text
 from .scenarios.running import run_scenario
 from .scenarios.scenario import builtin_names, load_scenario
 
@@ -126,7 +126,7 @@ def run(
         if bag is not None:
             check_folder(bag, "--bag")
             for name in controller or list(sc.controllers):
-                check_new_folder(bag / f"{sc.name}-{name}", "the bag folder")
+                check_new_folder(file_in(bag, sc.name, name, suffix=""), "the bag folder")
         runs = run_scenario(sc, controller, seed=seed, duration=duration)
     except SourceseekError as exc:
         _fail(exc)
@@ -140,12 +140,15 @@ def run(
     if csv:
         out.mkdir(parents=True, exist_ok=True)
         for r in runs:
-            console.print(f"signals: {r.to_csv(out / f'{sc.name}-{r.controller}.csv')}")
+            console.print(
+                f"signals: {r.to_csv(file_in(out, sc.name, r.controller, suffix='.csv'))}"
+            )
     if not no_plot:
         from .figures import plotting
 
         path = plotting.save(
-            plotting.paper_figure(runs, sc.built_field(), sc.name), out / f"{sc.name}.png"
+            plotting.paper_figure(runs, sc.built_field(), sc.name),
+            file_in(out, sc.name, suffix=".png"),
         )
         console.print(f"figure: {path}")
     if bag is not None:
@@ -153,17 +156,18 @@ def run(
 
         for r in runs:
             try:
-                counts = write_run_bag(r, bag / f"{sc.name}-{r.controller}")
+                folder = file_in(bag, sc.name, r.controller, suffix="")
+                counts = write_run_bag(r, folder)
             except SourceseekError as exc:
                 _fail(exc)
-            console.print(
-                f"bag: {bag / f'{sc.name}-{r.controller}'} ({sum(counts.values())} messages)"
-            )
+            console.print(f"bag: {folder} ({sum(counts.values())} messages)")
     if animate:
         from .figures import plotting
 
         for r in runs:
-            gif = plotting.animate(r, sc.built_field(), out / f"{sc.name}-{r.controller}.gif")
+            gif = plotting.animate(
+                r, sc.built_field(), file_in(out, sc.name, r.controller, suffix=".gif")
+            )
             console.print(f"animation: {gif}")
 
 
@@ -284,7 +288,9 @@ def benchmark(
         from .studies.benchmark import reach_figure
 
         for r in results:
-            path = plotting.save(reach_figure(r), out / f"benchmark-{r.suite.name}.png")
+            path = plotting.save(
+                reach_figure(r), file_in(out, "benchmark", r.suite.name, suffix=".png")
+            )
             console.print(f"figure: {path}")
 
 
@@ -344,10 +350,10 @@ def tune(
         tgt = load_target(target)
         space = [parse_param(p, controller) for p in params or []]
         check_folder(out, "--out")
+        name = check_name(study or f"{tgt.name}-{controller}", "--study")
         scheduler = _connect(scheduler)
     except SourceseekError as exc:
         _fail(exc)
-    name = study or f"{tgt.name}-{controller}"
     prefix = f"tune-{name}"
     # The first Ctrl-C ends the study after the trial under way (a study stopped between trials
     # leaves its storage consistent); a second one drops that trial too.
@@ -472,7 +478,9 @@ def sweep(
     if not no_plot:
         from .figures import plotting
 
-        path = plotting.save(sweep_figure(res), out / f"sweep-{tgt.name}-{controller}.png")
+        path = plotting.save(
+            sweep_figure(res), file_in(out, "sweep", tgt.name, controller, suffix=".png")
+        )
         console.print(f"figure: {path}")
 
 

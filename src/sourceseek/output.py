@@ -5,12 +5,48 @@ output paths before it starts work, so that a refusal writes nothing.
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import SourceseekError
+
+# Every name that becomes part of a file name (scenario, family, suite, study, design label):
+# letters, digits, '.', '_', '-', starting with a letter or digit, no '..', so no path.
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+NAME_RULE = (
+    "must be 1-100 letters, digits, '.', '_' or '-', starting with a letter or digit, "
+    "without '..' (it names the files written under --out)"
+)
+
+
+def name_problem(name: object) -> str | None:
+    """Why ``name`` cannot name a file under ``--out``, or None when it can."""
+    if not isinstance(name, str) or not SAFE_NAME.fullmatch(name) or ".." in name:
+        return NAME_RULE
+    return None
+
+
+def check_name(name: object, what: str) -> str:
+    """``name`` itself, when it can be part of a file name under ``--out``; else an error."""
+    problem = name_problem(name)
+    if problem:
+        raise SourceseekError(f"{what} {name!r} {problem}")
+    return str(name)
+
+
+def file_in(folder: str | Path, *parts: str, suffix: str) -> Path:
+    """``folder/part1-part2...suffix``, each part checked by the name rule: a file that cannot
+    land anywhere but directly in ``folder``.
+    """
+    for part in parts:
+        check_name(part, "a name in the file name")
+    path = Path(folder) / ("-".join(parts) + suffix)
+    if path.resolve().parent != Path(folder).resolve():  # defence in depth
+        raise SourceseekError(f"{path} would be written outside {folder}")
+    return path
 
 
 @contextmanager

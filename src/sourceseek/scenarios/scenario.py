@@ -9,7 +9,6 @@ for, a built-in name or a path to a file will do.
 from __future__ import annotations
 
 import math
-import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -26,6 +25,7 @@ from pydantic import (
 
 from ..designs import REGISTRY, Controller, controller_class
 from ..errors import ParameterError, ScenarioError, UnknownNameError
+from ..output import name_problem
 from ..sim.metrics import DEFAULT_RADIUS
 from ..sim.results import RunResult
 from ..strict import StrictModel
@@ -239,10 +239,6 @@ class FenceConfig(_Strict):
         return Fence(self.polygon, box=self.box, action=self.action, turn_rate=self.turn_rate)
 
 
-# names become file names under --out: letters, digits, '.', '_', '-', no path, no '..'
-SAFE_NAME = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$"
-
-
 class Scenario(_Strict):
     """A complete, runnable scenario."""
 
@@ -285,12 +281,9 @@ class Scenario(_Strict):
     @field_validator("name")
     @classmethod
     def _safe_name(cls, v: str) -> str:
-        if not re.fullmatch(SAFE_NAME, v) or ".." in v:
-            raise ValueError(
-                "must be 1-100 letters, digits, '.', '_' or '-', starting with a "
-                "letter or digit, without '..' (it names the files written under "
-                "--out)"
-            )
+        problem = name_problem(v)
+        if problem:
+            raise ValueError(problem)
         return v
 
     @field_validator("controllers")

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..designs import controller_class
 from ..errors import ParameterError, ScenarioError, UnknownNameError
+from ..output import name_problem
 from ..scenarios.scenario import Scenario, parse_scenario, read_toml
 from .batch import RunSummary, make_specs, run_batch
 
@@ -72,7 +73,10 @@ def load_suite(name_or_path: str | Path) -> Suite:
     fams = data.get("families")
     if not isinstance(fams, dict) or not fams:
         raise ScenarioError(f"suite {source}: needs at least one [families.NAME] table")
-    name = str(data.get("name", path.stem))
+    name = data.get("name", path.stem)
+    problem = name_problem(name)
+    if problem:
+        raise ScenarioError(f"suite {source}: name {name!r} {problem}")
     base = data.get("base", {})
     families = {}
     if not isinstance(base, dict):
@@ -84,6 +88,8 @@ def load_suite(name_or_path: str | Path) -> Suite:
                 f"scenario keys, not {type(over).__name__} {over!r}"
             )
         merged = _merge(base, over)
+        if name_problem(fam):
+            raise ScenarioError(f"suite {source}: family name {fam!r} {name_problem(fam)}")
         merged["name"] = f"{name}-{fam}"
         families[fam] = parse_scenario(merged, f"{source}, family {fam}")
     runs = data.get("runs", 100)

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ParameterError
+from ..output import file_in
 from ..scenarios.scenario import Scenario
 from ..world.sensors import MeasurementNoise
 from .batch import RunSummary, make_specs, run_batch, summarise
@@ -86,10 +87,12 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
     n_runs = {k: len(v) for k, v in groups.items()}
     paths = [
         plotting.save(
-            plotting.distance_band_figure(groups, sc.metric_radius), out / f"{name}-distance.png"
+            plotting.distance_band_figure(groups, sc.metric_radius),
+            file_in(out, name, "distance", suffix=".png"),
         ),
         plotting.save(
-            plotting.time_to_source_boxplot(tts, n_runs), out / f"{name}-time-to-source.png"
+            plotting.time_to_source_boxplot(tts, n_runs),
+            file_in(out, name, "time-to-source", suffix=".png"),
         ),
     ]
     field = sc.world(cmp.runs[0].spec.seed).built_field()  # a family's: the first world's
@@ -106,7 +109,7 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
     paths.append(
         plotting.save(
             plotting.trajectories_figure(trajs, field, field.source_position()),
-            out / f"{name}-trajectories.png",
+            file_in(out, name, "trajectories", suffix=".png"),
         )
     )
     return paths

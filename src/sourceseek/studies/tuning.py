@@ -29,6 +29,7 @@ import numpy as np
 
 from ..designs import controller_class
 from ..errors import ParameterError, SourceseekError
+from ..output import check_name
 from .batch import RunSummary
 from .scoring import OBJECTIVES, Score, Target, run_params, scalar, score
 
@@ -323,7 +324,7 @@ def tune(
     sample_time = first.make_controller(design).sample_time
     space = list(space) if space else declared_space(design, sample_time)
     check_space(space, design, target)
-    name = study_name or f"{target.name}-{design}"
+    name = check_name(study_name or f"{target.name}-{design}", "--study")
     study = open_study(
         target,
         design,
@@ -476,11 +477,11 @@ def write_outputs(result: TuneResult, out: Path, prefix: str, plots: bool = True
     """
     import json
 
-    from ..output import write_text
+    from ..output import file_in, write_text
 
     paths = [
-        write_text(out / f"{prefix}-best.toml", best_toml(result)),
-        write_text(out / f"{prefix}-best.yaml", best_yaml(result)),
+        write_text(file_in(out, prefix, "best", suffix=".toml"), best_toml(result)),
+        write_text(file_in(out, prefix, "best", suffix=".yaml"), best_yaml(result)),
     ]
     trials = [
         {
@@ -504,7 +505,7 @@ def write_outputs(result: TuneResult, out: Path, prefix: str, plots: bool = True
         "importances": result.importances,
         "trials": trials,
     }
-    paths.append(write_text(out / f"{prefix}.json", json.dumps(summary, indent=2)))
+    paths.append(write_text(file_in(out, prefix, suffix=".json"), json.dumps(summary, indent=2)))
     if plots:
         paths += _figures(result, out, prefix)
     return paths
@@ -515,14 +516,15 @@ def _figures(result: TuneResult, out: Path, prefix: str) -> list[Path]:
 
     from ..figures import plotting  # noqa: F401  (sets the headless backend)
     from ..figures.plotting import save
+    from ..output import file_in
 
     vis = optuna.visualization.matplotlib
     paths = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # optuna marks its matplotlib plots experimental
         fig: Any = vis.plot_optimization_history(result.study).figure
-        paths.append(save(fig, out / f"{prefix}-history.png"))
+        paths.append(save(fig, file_in(out, prefix, "history", suffix=".png")))
         if result.importances:
             fig = vis.plot_param_importances(result.study).figure
-            paths.append(save(fig, out / f"{prefix}-importance.png"))
+            paths.append(save(fig, file_in(out, prefix, "importance", suffix=".png")))
     return paths
