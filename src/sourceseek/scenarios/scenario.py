@@ -239,6 +239,27 @@ class FenceConfig(_Strict):
         return Fence(self.polygon, box=self.box, action=self.action, turn_rate=self.turn_rate)
 
 
+def _first_error(exc: ValidationError) -> str:
+    err = exc.errors()[0]
+    where = _key(err["loc"])
+    return f"{where}: {err['msg']}" if where else err["msg"]
+
+
+def _draw_problem(base: dict[str, Any], values: dict[str, Any]) -> str | None:
+    """Why the fixed scenario ``base`` with ``values`` drawn is invalid, or None."""
+    drawn = " with ".join(f"vary.{k} = {v!r}" for k, v in values.items())
+    try:
+        Scenario(**variation.apply(base, values))
+    except KeyError as exc:
+        return f"vary.{next(iter(values))}: no such setting ({exc.args[0]})"
+    except ValidationError as exc:
+        hint = ""
+        if exc.errors()[0]["type"] == "int_from_float":
+            hint = " (a range draws real numbers: give an integer key {choices = [...]})"
+        return f"{drawn} gives an invalid scenario: {_first_error(exc)}{hint}"
+    return None
+
+
 class Scenario(_Strict):
     """A complete, runnable scenario."""
 
@@ -322,22 +343,16 @@ class Scenario(_Strict):
                 raise ValueError(f"vary.{key}: {exc}") from None
         if "start_bearing" in self.vary and "start_distance" not in self.vary:
             raise ValueError("vary.start_bearing: needs vary.start_distance")
+        if "start_distance" in self.vary:
+            d = variation.describe("start_distance", self.vary["start_distance"])
+            for value in d[1] if d[0] == "choices" else d[1:2]:
+                if not (variation.is_number(value) and value > 0):
+                    raise ValueError(f"vary.start_distance: {value!r} must be > 0 m")
         base = self._fixed_data()
-        for values in variation.ends(self.vary):
-            for key, value in values.items():
-                try:
-                    data = variation.apply(base, {key: value})
-                    Scenario(**data)
-                except KeyError as exc:
-                    raise ValueError(f"vary.{key}: no such setting ({exc.args[0]})") from None
-                except ValidationError as exc:
-                    err = exc.errors()[0]
-                    raise ValueError(
-                        f"vary.{key} = {value!r} gives an invalid scenario: "
-                        f"{_key(err['loc'])}: {err['msg']}"
-                    ) from None
-                if key == "start_distance" and not value > 0:
-                    raise ValueError(f"vary.start_distance: {value} must be > 0 m")
+        for values in variation.trial_draws(self.vary):
+            problem = _draw_problem(base, values)
+            if problem:
+                raise ValueError(problem)
 
     def _fixed_data(self) -> dict[str, Any]:
         data = self.model_dump(mode="json", exclude_none=True)
@@ -357,11 +372,18 @@ class Scenario(_Strict):
             return self
         values = variation.draw_values(self.vary, seed)
         data = variation.apply(self._fixed_data(), values)
-        world = Scenario(**data)
-        start = variation.start_from_source(world.source_at_start(), values)
-        if start is not None:
-            data["robot"]["start"] = list(start)
+        try:
             world = Scenario(**data)
+            start = variation.start_from_source(world.source_at_start(), values)
+            if start is not None:
+                data["robot"]["start"] = list(start)
+                world = Scenario(**data)
+        except ValidationError as exc:
+            drawn = ", ".join(f"vary.{k} = {v!r}" for k, v in sorted(values.items()))
+            raise ScenarioError(
+                f"scenario {self.name!r}, seed {seed}: the draw {drawn} gives an invalid "
+                f"scenario: {_first_error(exc)}; narrow the [vary] ranges so they cannot clash"
+            ) from None
         return world
 
     def start_distance(self) -> float:

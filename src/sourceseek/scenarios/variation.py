@@ -14,8 +14,10 @@ direction from the source to the start; default any) and ``heading`` (rad, the r
 
 The draw for seed ``k`` comes from its own generator (not the measurement noise's), so the same
 seed gives the same world and the same noise, bit for bit, and adding a key does not change the
-noise. A range is checked when the scenario loads: both ends must give a valid scenario, and
-``low < high``.
+noise. The table is checked when the scenario loads: every choice, both ends of every range and a
+point inside it, and every pair of keys at their corners must give a valid scenario, and
+``low < high``. A draw that is still invalid (three keys that clash together) is an error naming
+the seed and the drawn values, never a traceback.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ def describe(key: str, spec: Any) -> tuple[Any, ...]:
     """``("range", low, high, log)`` or ``("choices", values)`` for a ``[vary]`` entry; raise
     ValueError with the reason if it is not one.
     """
-    if isinstance(spec, list) and len(spec) == 2 and all(_number(v) for v in spec):
+    if isinstance(spec, list) and len(spec) == 2 and all(is_number(v) for v in spec):
         low, high, log = float(spec[0]), float(spec[1]), False
     elif isinstance(spec, dict) and set(spec) == {"choices"}:
         values = spec["choices"]
@@ -42,7 +44,7 @@ def describe(key: str, spec: Any) -> tuple[Any, ...]:
             raise ValueError("choices must be a non-empty list")
         return ("choices", list(values))
     elif isinstance(spec, dict) and {"low", "high"} <= set(spec) <= {"low", "high", "log"}:
-        if not (_number(spec["low"]) and _number(spec["high"])):
+        if not (is_number(spec["low"]) and is_number(spec["high"])):
             raise ValueError("low and high must be numbers")
         if not isinstance(spec.get("log", False), bool):
             raise ValueError("log must be true or false")
@@ -58,7 +60,8 @@ def describe(key: str, spec: Any) -> tuple[Any, ...]:
     return ("range", low, high, log)
 
 
-def _number(v: Any) -> bool:
+def is_number(v: Any) -> bool:
+    """A TOML number (an int or a float, not a bool)."""
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
@@ -87,18 +90,36 @@ def draw_values(vary: dict[str, Any], seed: int) -> dict[str, Any]:
     return out
 
 
-def ends(vary: dict[str, Any]) -> list[dict[str, Any]]:
-    """Two assignments that put every range at its low and then its high end (every choice at
-    each value in turn): the draws a load-time check builds.
+def trial_draws(vary: dict[str, Any], budget: int = 1000) -> list[dict[str, Any]]:
+    """The draws a load-time check builds: every key alone at each of its choices, or at its
+    range's ends and a point inside (a float range into an integer key fails there); then every
+    pair of keys at their corners, so two ranges that clash in some draws (a low end that can
+    pass a high end) fail at load. Past ``budget`` draws only pairs within one table are tried.
     """
-    lows, highs = {}, {}
+    points = {}
     for key, spec in vary.items():
         d = describe(key, spec)
         if d[0] == "choices":
-            lows[key], highs[key] = d[1][0], d[1][-1]
+            points[key] = (d[1], d[1])
         else:
-            lows[key], highs[key] = d[1], d[2]
-    return [lows, highs]
+            _, low, high, log = d
+            inside = (
+                math.exp(math.log(low) + INSIDE * (math.log(high) - math.log(low)))
+                if log
+                else low + INSIDE * (high - low)
+            )
+            points[key] = ([low, inside, high], [low, high])
+    draws = [{key: v} for key, (alone, _) in points.items() for v in alone]
+    keys = sorted(points)
+    pairs = [(a, b) for i, a in enumerate(keys) for b in keys[i + 1 :]]
+    if sum(len(points[a][1]) * len(points[b][1]) for a, b in pairs) > budget:
+        pairs = [(a, b) for a, b in pairs if a.split(".")[0] == b.split(".")[0]]
+    for a, b in pairs:
+        draws += [{a: u, b: v} for u in points[a][1] for v in points[b][1]]
+    return draws
+
+
+INSIDE = 0.6180339887  # a point inside a range that is no round number
 
 
 def set_path(data: dict[str, Any], key: str, value: Any) -> None:
