@@ -25,7 +25,11 @@ from sourceseek import (
         ("dither_frequency", 0.0, "> 0"),
         ("objective_gain", 0.0, "> 0"),
         ("hpf_gain", -0.5, ">= 0"),
-        ("sample_time", 0.0, "> 0"),
+        ("sample_time", 0.0, ">= 0.0001"),
+        ("sample_time", 1e-9, ">= 0.0001"),
+        ("dither_frequency", 1e300, "<= 10000"),
+        ("objective_gain", 1e308, "<= 1000000"),
+        ("turn_rate", -1e3, ">= -100"),
     ],
 )
 def test_invalid_parameter_names_parameter_and_range(cls, name, value, allowed):

@@ -129,6 +129,7 @@ def dither_frequency_field(default: float, note: str = "") -> Any:
     return Field(
         default,
         gt=0,
+        le=1e4,
         description=f"[w] dither frequency{note}, rad/s",
         json_schema_extra={"symbol": "w", "tune": tune_range(0.1, 1.5, log=True, per_sample=True)},
     )
@@ -141,6 +142,7 @@ def objective_gain_field(default: float, description: str, low: float, high: flo
     return Field(
         default,
         gt=0,
+        le=1e6,
         description=f"[c] {description}",
         json_schema_extra={"symbol": "c", "tune": tune_range(low, high, log=True)},
     )

@@ -50,6 +50,7 @@ class CochranParams(HpfParams):
 
     forward_speed: float = Field(
         0.05,
+        le=10.0,
         gt=0,
         description="[V_c] constant forward speed, m/s",
         json_schema_extra={"symbol": "Vc", "tune": tune_range(0.01, 0.5, log=True)},
@@ -57,6 +58,7 @@ class CochranParams(HpfParams):
     dither_frequency: float = dither_frequency_field(40.0)
     dither_amplitude: float = Field(
         0.5,
+        le=3.2,
         gt=0,
         description="[a] heading dither amplitude, rad",
         json_schema_extra={"symbol": "a", "tune": tune_range(0.05, 1.5)},

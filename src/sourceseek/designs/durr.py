@@ -49,11 +49,14 @@ class DurrParams(HpfParams):
     objective_gain: float = objective_gain_field(0.3, "gain on the filtered objective", 0.01, 100.0)
     turn_rate: float = Field(
         3.0,
+        ge=-100.0,
+        le=100.0,
         description="[Omega] fixed turn rate, rad/s",
         json_schema_extra={"symbol": "Omega", "tune": tune_range(0.1, 5.0)},
     )
     amplitude: float = Field(
         1.0,
+        le=1e3,
         gt=0,
         description="[a] constant dither amplitude",
         json_schema_extra={"symbol": "a", "tune": tune_range(0.01, 2.0, log=True)},

@@ -132,6 +132,7 @@ class GekfParams(ParamsModel):
     )
     measurement_noise: float = Field(
         0.00999,
+        le=1e6,
         gt=0,
         description="[R] measurement noise variance",
         json_schema_extra={"symbol": "R", "tune": tune_range(1e-5, 1.0, log=True)},
@@ -146,8 +147,8 @@ class GekfParams(ParamsModel):
     @classmethod
     def _positive5(cls, v: Positive5) -> Positive5:
         vals = [v] if isinstance(v, float | int) else list(v)
-        if len(vals) not in (1, 5) or not all(math.isfinite(x) and x > 0 for x in vals):
-            raise ValueError("must be one positive number or five positive numbers")
+        if len(vals) not in (1, 5) or not all(math.isfinite(x) and 0 < x <= 1e6 for x in vals):
+            raise ValueError("must be one number or five numbers, each > 0 and <= 1e6")
         return v
 
 
@@ -160,31 +161,35 @@ class GekfDesignParams(SpikeGatedParams, GekfParams):
     objective_gain: float = objective_gain_field(0.3, "gain on the filtered objective", 0.01, 100.0)
     hpf_gain: float = Field(
         1.0,
+        le=1e4,
         ge=0,
         description="[h] high-pass filter gain, 1/s (0 = no HPF)",
         json_schema_extra={"symbol": "h", "tune": tune_range(0.1, 10.0, log=True)},
     )
     initial_amplitude: float = Field(
         1.0,
+        le=1e3,
         gt=0,
         description="[a(0)] initial dither amplitude (each axis')",
         json_schema_extra={"symbol": "a0", "tune": tune_range(0.01, 2.0, log=True)},
     )
     adaptation_rate: float = Field(
         0.0105,
+        le=1e3,
         gt=0,
         description="[lambda] amplitude adaptation rate",
         json_schema_extra={"symbol": "lambda", "tune": tune_range(0.001, 0.3, log=True)},
     )
     stop_threshold: float = Field(
         0.01,
+        le=1e3,
         ge=0,
         description="[eps] stop when the amplitude (every axis') is <= eps",
         json_schema_extra={"symbol": "eps", "tune": tune_range(1e-4, 0.05, log=True)},
     )
     sample_time: float = Field(
         0.01,
-        gt=0,
+        ge=1e-4,
         le=10.0,
         description="[dt] GEKF/controller sample time, s",
         json_schema_extra={"symbol": "dt"},

@@ -84,6 +84,8 @@ class GekfEscParams(GekfDesignParams):
 
     turn_rate: float = Field(
         3.0,
+        ge=-100.0,
+        le=100.0,
         description="[Omega] fixed turn rate, rad/s",
         json_schema_extra={"symbol": "Omega", "tune": tune_range(0.1, 5.0)},
     )
@@ -126,6 +128,7 @@ class GekfEscParams(GekfDesignParams):
     )
     rearm_threshold: float = Field(
         0.05,
+        le=1e6,
         gt=0,
         description="[#8] departure of the smoothed "
         "measurement from its value at the stop that restarts, in "
@@ -133,10 +136,13 @@ class GekfEscParams(GekfDesignParams):
         json_schema_extra={"tune": tune_range(0.005, 0.5, log=True)},
     )
     rearm_time_constant: float = Field(
-        1.0, gt=0, description="[#8] smoothing of the measurement watched while stopped, s"
+        1.0, le=1e4, gt=0, description="[#8] smoothing of the measurement watched while stopped, s"
     )
     rearm_amplitude: float | None = Field(
-        None, gt=0, description="[#8] amplitude a restarts with (default: initial_amplitude)"
+        None,
+        le=1e3,
+        gt=0,
+        description="[#8] amplitude a restarts with (default: initial_amplitude)",
     )
     stop_turning: Literal["halt", "paper"] = Field(
         "halt", description="after the stop also zero the turn rate (paper: keep turning)"
@@ -149,7 +155,7 @@ class GekfEscParams(GekfDesignParams):
         "the paper parametrisation (0.05 diverges on paper-sim)",
     )
     amplitude_floor: float = Field(
-        1e-3, gt=0, description="[#3] a clamp for the paper parametrisation's division by a"
+        1e-3, le=1.0, gt=0, description="[#3] a clamp for the paper parametrisation's division by a"
     )
 
 

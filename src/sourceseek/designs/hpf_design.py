@@ -41,13 +41,14 @@ class HpfParams(SpikeGatedParams):
 
     hpf_gain: float = Field(
         1.0,
+        le=1e4,
         ge=0,
         description="[h] high-pass filter gain, 1/s (0 = no HPF)",
         json_schema_extra={"symbol": "h", "tune": tune_range(0.1, 10.0, log=True)},
     )
     sample_time: float = Field(
         0.01,
-        gt=0,
+        ge=1e-4,
         le=10.0,
         description="[dt] controller sample time, s",
         json_schema_extra={"symbol": "dt"},

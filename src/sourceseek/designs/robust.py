@@ -93,7 +93,7 @@ class RobustParams(ParamsModel):
 
     sample_time: float = Field(
         0.1,
-        gt=0,
+        ge=1e-4,
         le=1.0,
         description="[dt] controller sample time, s",
         json_schema_extra={"symbol": "dt"},

@@ -52,18 +52,22 @@ class ScheinkerParams(HpfParams):
     dither_frequency: float = dither_frequency_field(120.0)
     amplitude: float = Field(
         0.05,
+        le=1e3,
         gt=0,
         description="[alpha] speed bound is sqrt(alpha w), m^2/s",
         json_schema_extra={"symbol": "alpha", "tune": tune_range(0.001, 1.0, log=True)},
     )
     gain: float = Field(
         6.0,
+        le=1e6,
         gt=0,
         description="[k] phase gain on the filtered objective",
         json_schema_extra={"symbol": "k", "tune": tune_range(0.1, 100.0, log=True)},
     )
     turn_rate: float = Field(
         3.0,
+        ge=-100.0,
+        le=100.0,
         description="[Omega] fixed turn rate, rad/s",
         json_schema_extra={"symbol": "Omega", "tune": tune_range(0.1, 5.0)},
     )

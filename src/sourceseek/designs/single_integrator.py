@@ -76,6 +76,7 @@ class SingleIntegratorParams(GekfDesignParams):
 
     frequency_ratio: float = Field(
         1.3,
+        le=100.0,
         gt=0,
         description="[r] y-axis dither frequency / w (not 1: the axes must not share a frequency)",
         json_schema_extra={"symbol": "r", "tune": tune_range(1.1, 2.0)},

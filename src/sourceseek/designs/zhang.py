@@ -32,6 +32,7 @@ class ZhangParams(HpfParams):
     dither_frequency: float = dither_frequency_field(120.0)
     dither_amplitude: float = Field(
         0.05,
+        le=10.0,
         gt=0,
         description="[a] position dither amplitude, m",
         json_schema_extra={"symbol": "a", "tune": tune_range(0.005, 0.5, log=True)},
@@ -39,6 +40,8 @@ class ZhangParams(HpfParams):
     objective_gain: float = objective_gain_field(6.0, "demodulation gain", 0.1, 1000.0)
     turn_rate: float = Field(
         3.0,
+        ge=-100.0,
+        le=100.0,
         description="[Omega] fixed turn rate, rad/s",
         json_schema_extra={"symbol": "Omega", "tune": tune_range(0.1, 5.0)},
     )
