@@ -1,6 +1,7 @@
 """One base for every validated settings model (scenarios, design parameters, the ROS node's
-file): unknown keys fail, numbers must be finite, and a number is never made out of a string
-or a boolean (``sample_time = "0.1"`` and ``duration = true`` fail, naming the key).
+file): unknown keys fail, numbers must be finite, a number is never made out of a string or a
+boolean and a boolean never out of a number or a string (``sample_time = "0.1"``, ``duration =
+true`` and ``use_sim_time: 1`` fail, naming the key).
 """
 
 from __future__ import annotations
@@ -55,5 +56,13 @@ class StrictModel(BaseModel):
                 if value is not None and numeric(field.annotation) and _has_text_or_bool(value):
                     raise ValueError(
                         f"{name}: must be a number, not {type(value).__name__} {value!r}"
+                    )
+                if (
+                    value is not None
+                    and _leaf_types(field.annotation) - {types.NoneType} == {bool}
+                    and not isinstance(value, bool)
+                ):
+                    raise ValueError(
+                        f"{name}: must be true or false, not {type(value).__name__} {value!r}"
                     )
         return data

@@ -29,6 +29,7 @@ from pydantic import (
     BeforeValidator,
     Field,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -37,7 +38,7 @@ from ..designs import REGISTRY, Controller, controller_class
 from ..errors import ParameterError, SourceseekError
 from ..scenarios.scenario import FenceConfig, FieldConfig, format_validation, load_scenario
 from ..strict import StrictModel
-from ..world.robots import PRESETS
+from ..world.robots import PRESETS, check_setting
 
 # The message types each input and output takes; short forms (std_msgs/Float32) are accepted.
 MEASUREMENT_TYPES = (
@@ -153,23 +154,32 @@ class RobotSection(_Strict):
         "burger", description="TurtleBot3 limits to start from"
     )
     max_linear: float | None = Field(
-        None, gt=0, description="top forward speed, m/s", json_schema_extra={"live": True}
+        None, description="top forward speed, m/s", json_schema_extra={"live": True}
     )
     max_angular: float | None = Field(
-        None, gt=0, description="top turn rate, rad/s", json_schema_extra={"live": True}
+        None, description="top turn rate, rad/s", json_schema_extra={"live": True}
     )
-    wheel_radius: float | None = Field(
-        None, gt=0, description="m", json_schema_extra={"live": True}
-    )
-    wheel_separation: float | None = Field(
-        None, gt=0, description="m", json_schema_extra={"live": True}
-    )
+    wheel_radius: float | None = Field(None, description="m", json_schema_extra={"live": True})
+    wheel_separation: float | None = Field(None, description="m", json_schema_extra={"live": True})
     sensor_offset: float = Field(
         0.0,
         description="sensor ahead of the axle centre, m "
         "(for a known objective evaluated at the pose)",
         json_schema_extra={"live": True},
     )
+
+    @field_validator(
+        "max_linear", "max_angular", "wheel_radius", "wheel_separation", "sensor_offset"
+    )
+    @classmethod
+    def _in_range(cls, v: float | None, info: ValidationInfo) -> float | None:
+        # the robot's own ranges, as a scenario's [robot] checks them (one declaration)
+        if v is not None:
+            try:
+                check_setting("robot", str(info.field_name), v)
+            except ParameterError as exc:
+                raise ValueError(f"invalid {exc.name} = {v!r}; allowed: {exc.allowed}") from None
+        return v
 
     def limits(self) -> tuple[float, float, float, float]:
         """``(wheel_radius, wheel_separation, max_linear, max_angular)``; without a preset the
@@ -336,6 +346,12 @@ class SeekConfig(_Strict):
             except ParameterError as exc:
                 raise ValueError(f"fence: {exc}") from None
         self.make_controller()  # the design's own validation, naming the parameter
+        if self.measurement_timeout < self.sample_time:
+            raise ValueError(
+                f"measurement_timeout = {self.measurement_timeout:g} s is shorter than one "
+                f"sample ({self.sample_time:g} s): every sample would time out; give at least "
+                "the sample time"
+            )
         return self
 
     def _scenario_values(self) -> tuple[dict[str, Any], dict[str, Any]]:

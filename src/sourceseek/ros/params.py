@@ -132,7 +132,7 @@ def _decode(value: Any, ann: Any) -> Any:
     """A ROS 2 parameter value back as the setting's (NaN, '' and [] as None where allowed)."""
     _, optional = _strip_none(ann)
     if optional and (
-        (isinstance(value, float) and not math.isfinite(value))
+        (isinstance(value, float) and math.isnan(value))  # +-inf is a value, and refused
         or (isinstance(value, str | list | tuple) and len(value) == 0)
     ):
         return None
@@ -260,6 +260,11 @@ def config_with(cfg: SeekConfig, changes: Mapping[str, Any], what: str = "parame
                 "docs/ros.md, lists them)"
             )
         values[name] = value
+    # a fence set to the other shape replaces the one in place (box and polygon exclude each
+    # other); both set to [] removes it
+    for shape, other in (("fence.box", "fence.polygon"), ("fence.polygon", "fence.box")):
+        if changes.get(shape) is not None and len(changes[shape]) and other not in changes:
+            values[other] = []
     for fname in ROBOT_LIMITS:  # a limit left as the preset (or no preset) gives stays unset
         if f"robot.{fname}" not in changes:
             values[f"robot.{fname}"] = getattr(cfg.robot, fname)

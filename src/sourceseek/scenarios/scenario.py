@@ -326,9 +326,13 @@ class Scenario(_Strict):
         # build every part once, so a bad map file, schedule, robot or sensor fails at load
         for name in ("field", "robot", "sensor"):
             try:
-                getattr(self, name).build()
+                part = getattr(self, name).build()
             except ParameterError as exc:
                 raise ValueError(f"{name}: {exc}") from None
+            if name == "field" and not part.varies():
+                raise ValueError(
+                    "field: every value is the same (a constant map?): there is no source to seek"
+                )
         self._check_vary()
         return self
 

@@ -119,6 +119,13 @@ def simulate(
         raise ParameterError("simulate", "log_every", log_every, "an integer >= 1")
     dt = controller.sample_time
     n_samples = int(round(duration / dt))
+    if n_samples < 1:
+        raise ParameterError(
+            "simulate",
+            "duration",
+            duration,
+            f"at least one sample time ({dt:g} s): a run with no samples measures nothing",
+        )
     n_sub = fine_substeps(dt, plant_step)
     continuous = clock == "continuous"
     noise = noise or MeasurementNoise()

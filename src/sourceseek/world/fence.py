@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from .._jit import inline_kernel, kernel
@@ -101,6 +102,14 @@ class Fence:
         area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
         if abs(area) < 1e-6:
             raise ParameterError("Fence", "polygon", polygon, "a polygon with an area (m^2)")
+        if np.any(np.abs(p) > 1e4):
+            raise ParameterError("Fence", "polygon", polygon, "vertices within 1e4 m")
+        outline = shapely.Polygon(p)
+        if not outline.is_valid:  # a pentagram, a crossed quadrilateral: no inside to keep to
+            why = shapely.is_valid_reason(outline)
+            raise ParameterError(
+                "Fence", "polygon", polygon, f"a simple polygon, its edges crossing nowhere ({why})"
+            )
         if action not in ACTIONS:
             raise ParameterError("Fence", "action", action, "one of 'turn', 'stop'")
         if not (math.isfinite(turn_rate) and turn_rate > 0):

@@ -140,16 +140,28 @@ def _as_points(points: ArrayLike) -> NDArray[np.float64]:
     return p
 
 
+# The ranges that keep a world physical (and every reading far from overflow): positions
+# within 10 km, levels and gains within 1e6 of the sensor's unit.
+EXTENT = 1e4  # m
+LEVEL = 1e6
+
+
 def _point(owner: str, name: str, value: ArrayLike) -> NDArray[np.float64]:
     p = np.asarray(value, dtype=float)
-    if p.shape != (2,) or not np.all(np.isfinite(p)):
-        raise ParameterError(owner, name, value, "two finite numbers (m)")
+    if p.shape != (2,) or not np.all(np.isfinite(p)) or np.any(np.abs(p) > EXTENT):
+        raise ParameterError(owner, name, value, f"two finite numbers within {EXTENT:g} m")
     return p
 
 
-def _positive(owner: str, name: str, value: float, unit: str = "") -> float:
-    if not (math.isfinite(value) and value > 0):
-        raise ParameterError(owner, name, value, f"a finite number > 0{unit}")
+def _positive(owner: str, name: str, value: float, unit: str = "", high: float = LEVEL) -> float:
+    if not (math.isfinite(value) and 0 < value <= high):
+        raise ParameterError(owner, name, value, f"a finite number > 0 and <= {high:g}{unit}")
+    return float(value)
+
+
+def _level(owner: str, name: str, value: float, low: float = -LEVEL) -> float:
+    if not (math.isfinite(value) and low <= value <= LEVEL):
+        raise ParameterError(owner, name, value, f"a finite number from {low:g} to {LEVEL:g}")
     return float(value)
 
 
@@ -230,6 +242,10 @@ class Field(ABC):
     def moving(self) -> bool:
         return False
 
+    def varies(self) -> bool:
+        """Whether the field has a source to seek (a map of one value has none)."""
+        return True
+
     def kernel_spec(self) -> NDArray[np.float64]:
         """Flat spec array for :func:`field_value_kernel` (built once: a field does not change,
         and a large map's spec is millions of numbers).
@@ -279,12 +295,18 @@ class QuadraticField(Field):
         h = np.asarray(curvature, dtype=float)
         if h.shape == (2,):
             h = np.diag(h)
-        if h.shape != (2, 2) or not np.all(np.isfinite(h)) or not np.allclose(h, h.T):
+        if (
+            h.shape != (2, 2)
+            or not np.all(np.isfinite(h))
+            or np.any(np.abs(h) > LEVEL)
+            or not np.allclose(h, h.T)
+        ):
             raise ParameterError(
                 "QuadraticField",
                 "curvature",
                 curvature,
-                "two positive numbers or a symmetric positive-definite 2x2 matrix",
+                f"two positive numbers or a symmetric positive-definite 2x2 matrix, entries "
+                f"within {LEVEL:g}",
             )
         if np.any(np.linalg.eigvalsh(h) <= 0):
             raise ParameterError(
@@ -293,9 +315,7 @@ class QuadraticField(Field):
                 curvature,
                 "positive definite (the peak must be a strict maximum)",
             )
-        if not np.isfinite(peak):
-            raise ParameterError("QuadraticField", "peak", peak, "a finite number")
-        self.peak = float(peak)
+        self.peak = _level("QuadraticField", "peak", peak)
         self.center = c
         self.hessian = h  # Hessian of -f
 
@@ -332,9 +352,8 @@ class GaussianField(Field):
     ) -> None:
         s = np.broadcast_to(np.asarray(sigma, dtype=float), (2,)).copy()
         for v in s:
-            _positive("GaussianField", "sigma", float(v), " m")
-        if not (math.isfinite(peak) and peak > 0):
-            raise ParameterError("GaussianField", "peak", peak, "a finite number > 0")
+            _positive("GaussianField", "sigma", float(v), " m", EXTENT)
+        _positive("GaussianField", "peak", peak)
         self.peak, self.center, self.sigma = (
             float(peak),
             _point("GaussianField", "center", center),
@@ -371,10 +390,16 @@ class LightField(Field):
     ) -> None:
         self.intensity = _positive("LightField", "intensity", intensity)
         self.center = _point("LightField", "center", center)
-        self.height = _positive("LightField", "height", height, " m")
-        if not (math.isfinite(ambient) and ambient >= 0):
-            raise ParameterError("LightField", "ambient", ambient, "a finite number >= 0")
-        self.ambient = float(ambient)
+        self.height = _positive("LightField", "height", height, " m", 100.0)
+        if self.intensity / self.height**2 > LEVEL:
+            raise ParameterError(
+                "LightField",
+                "intensity",
+                intensity,
+                f"a peak intensity / height^2 of at most {LEVEL:g} (this light gives "
+                f"{self.intensity / self.height**2:g} under it)",
+            )
+        self.ambient = _level("LightField", "ambient", ambient, 0.0)
 
     @property
     def peak(self) -> float:
@@ -431,9 +456,17 @@ class MapField(Field):
                 f"{source}: cell row {iy}, column {ix} is {v[iy, ix]}",
                 f"finite numbers in every cell (fill the {len(bad)} missing cells)",
             )
+        if np.any(np.abs(v) > 1e12):
+            raise ParameterError(
+                "MapField",
+                "values",
+                f"{source}: a cell of {np.max(np.abs(v)):g}",
+                "cells within 1e12",
+            )
+
         sp = np.broadcast_to(np.asarray(spacing, dtype=float), (2,)).copy()
         for s in sp:
-            _positive("MapField", "spacing", float(s), " m")
+            _positive("MapField", "spacing", float(s), " m", 1e3)
         self.values, self.origin, self.spacing = v, _point("MapField", "origin", origin), sp
         self.source = source
 
@@ -461,6 +494,9 @@ class MapField(Field):
             raise ParameterError("MapField", "path", str(path), "a .csv or .npy file")
         return cls(data, origin, spacing, source=str(path))
 
+    def varies(self) -> bool:
+        return float(np.ptp(self.values)) > 1e-12 * max(1.0, float(np.max(np.abs(self.values))))
+
     def candidates(self, t: float = 0.0) -> NDArray[np.float64]:
         iy, ix = np.unravel_index(int(np.argmax(self.values)), self.values.shape)
         return (self.origin + self.spacing * np.array([ix, iy]))[None, :]
@@ -487,6 +523,9 @@ class SumField(Field):
     def moving(self) -> bool:
         return any(f.moving for f in self.fields)
 
+    def varies(self) -> bool:
+        return any(f.varies() for f in self.fields)
+
     def source_track(self, times: NDArray) -> NDArray[np.float64]:
         if not self.moving:
             return self.source_position(float(times[0]) if len(times) else 0.0)
@@ -507,13 +546,14 @@ class ScaledField(Field):
     def __init__(self, field: Field, scale: float = 1.0, offset: float = 0.0) -> None:
         self.field = field
         self.scale = _positive("ScaledField", "scale", scale)
-        if not math.isfinite(offset):
-            raise ParameterError("ScaledField", "offset", offset, "a finite number")
-        self.offset = float(offset)
+        self.offset = _level("ScaledField", "offset", offset)
 
     @property
     def moving(self) -> bool:
         return self.field.moving
+
+    def varies(self) -> bool:
+        return self.field.varies()
 
     def source_position(self, t: float = 0.0) -> NDArray[np.float64]:
         return self.field.source_position(t)
@@ -545,8 +585,10 @@ class MovingSource(Field):
     ) -> None:
         t = np.asarray(times, dtype=float)
         pos = np.asarray(positions, dtype=float)
-        if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)):
-            raise ParameterError("MovingSource", "times", times, "one or more finite times (s)")
+        if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(t < 0):
+            raise ParameterError(
+                "MovingSource", "times", times, "one or more finite times >= 0 (s)"
+            )
         if np.any(np.diff(t) <= 0):
             k = int(np.argmax(np.diff(t) <= 0))
             raise ParameterError(
@@ -556,12 +598,12 @@ class MovingSource(Field):
                 f"strictly increasing times (entry {k + 1} = {t[k + 1]} does "
                 f"not come after entry {k} = {t[k]})",
             )
-        if pos.shape != (t.size, 2) or not np.all(np.isfinite(pos)):
+        if pos.shape != (t.size, 2) or not np.all(np.isfinite(pos)) or np.any(abs(pos) > EXTENT):
             raise ParameterError(
                 "MovingSource",
                 "positions",
                 positions,
-                f"{t.size} finite (x, y) pairs, one per time",
+                f"{t.size} finite (x, y) pairs within {EXTENT:g} m, one per time",
             )
         if mode not in ("jump", "linear"):
             raise ParameterError("MovingSource", "mode", mode, "'jump' or 'linear'")
@@ -578,6 +620,9 @@ class MovingSource(Field):
     @property
     def moving(self) -> bool:
         return True
+
+    def varies(self) -> bool:
+        return self.field.varies()
 
     def shift(self, t: float) -> NDArray[np.float64]:
         """How far the field has moved by time ``t`` (m)."""

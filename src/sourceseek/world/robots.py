@@ -216,18 +216,15 @@ class Unicycle:
         rated_speed: float | None = None,
     ) -> None:
         s = np.asarray(start, dtype=float)
-        if s.shape != (2,) or not np.all(np.isfinite(s)):
-            raise ParameterError("Unicycle", "start", start, "two finite numbers (m)")
-        if not math.isfinite(heading):
-            raise ParameterError("Unicycle", "heading", heading, "a finite angle (rad)")
-        if not math.isfinite(sensor_offset):
-            raise ParameterError(
-                "Unicycle", "sensor_offset", sensor_offset, "a finite distance (m)"
-            )
-        if rated_speed is not None and not (math.isfinite(rated_speed) and rated_speed > 0):
-            raise ParameterError(
-                "Unicycle", "rated_speed", rated_speed, "a finite speed > 0 (m/s) or None"
-            )
+        if s.shape != (2,):
+            raise ParameterError("Unicycle", "start", start, "two numbers (m)")
+        for c in s:
+            check_setting("Unicycle", "start", c)
+        if not (math.isfinite(heading) and abs(heading) <= 1e3):
+            raise ParameterError("Unicycle", "heading", heading, "a finite angle within 1000 rad")
+        check_setting("Unicycle", "sensor_offset", sensor_offset)
+        if rated_speed is not None:
+            check_setting("Unicycle", "rated_speed", rated_speed)
         self.start = s
         self.heading = float(heading)
         self.sensor_offset = float(sensor_offset)
@@ -262,6 +259,43 @@ class Unicycle:
     def top_speed(self) -> float | None:
         """The robot's top speed (m/s), if it has one: the straight-line bound's speed."""
         return self.rated_speed
+
+
+# Every robot setting's physically meaningful range (inclusive, SI units), declared once: the
+# scenario's [robot], the ROS node's robot section and its live parameters all check with it.
+RANGES: dict[str, tuple[float, float, str]] = {
+    "start": (-1e4, 1e4, "m, each coordinate"),
+    "sensor_offset": (-2.0, 2.0, "m"),
+    "wheel_radius": (0.005, 1.0, "m"),
+    "wheel_separation": (0.02, 5.0, "m"),
+    "max_linear": (0.001, 10.0, "m/s"),
+    "max_angular": (0.01, 100.0, "rad/s"),
+    "rated_speed": (0.001, 10.0, "m/s"),
+    "quantisation": (0.0, 1.0, "m/s and rad/s"),
+    "actuator_lag": (0.0, 10.0, "s"),
+    "heading_noise": (0.0, 1.0, "rad"),
+    "odometry_drift": (-1.0, 1.0, "rad/s"),
+}
+
+
+def allowed(name: str) -> str:
+    """The range of robot setting ``name`` as an error message says it."""
+    low, high, unit = RANGES[name]
+    return f"a finite number from {low:g} to {high:g} ({unit})"
+
+
+def check_setting(owner: str, name: str, value: float) -> float:
+    """``value`` as a float when it lies in robot setting ``name``'s range; else a
+    :class:`ParameterError` naming the setting and its range.
+    """
+    low, high, _ = RANGES[name]
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(owner, name, value, allowed(name)) from None
+    if isinstance(value, bool) or not (math.isfinite(v) and low <= v <= high):
+        raise ParameterError(owner, name, value, allowed(name))
+    return v
 
 
 # TurtleBot3 facts (ROBOTIS e-manual and turtlebot3_node parameters).
@@ -343,25 +377,19 @@ class DifferentialDrive(Unicycle):
         }
         for name, value in given.items():
             value = base.get(name) if value is None else value
-            if value is None or not (math.isfinite(value) and value > 0):
+            if value is None:
                 raise ParameterError(
-                    "DifferentialDrive", name, value, "a finite number > 0 (or a preset)"
+                    "DifferentialDrive", name, value, f"{allowed(name)}, or a preset"
                 )
-            setattr(self, name, float(value))
+            setattr(self, name, check_setting("DifferentialDrive", name, value))
         for name, value in (
             ("quantisation", quantisation),
             ("actuator_lag", actuator_lag),
             ("heading_noise", heading_noise),
+            ("odometry_drift", odometry_drift),
         ):
-            if not (math.isfinite(value) and value >= 0):
-                raise ParameterError("DifferentialDrive", name, value, "a finite number >= 0")
-            setattr(self, name, float(value))
-        if not math.isfinite(odometry_drift):
-            raise ParameterError(
-                "DifferentialDrive", "odometry_drift", odometry_drift, "a finite rate (rad/s)"
-            )
+            setattr(self, name, check_setting("DifferentialDrive", name, value))
         self.preset = preset
-        self.odometry_drift = float(odometry_drift)
 
     @property
     def ideal(self) -> bool:
