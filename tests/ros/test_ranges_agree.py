@@ -1,6 +1,6 @@
 """One range per parameter, declared once beside it: a scenario, the node's file and a live
 ``ros2 param set`` accept and refuse each parameter's boundary values alike, with the same
-reason. (The live set is :func:`config_with`, the function the node's callback calls; no rclpy.)
+reason. The live set is :func:`config_with`, the function the node's callback calls (no rclpy).
 """
 
 import math
@@ -111,7 +111,7 @@ def test_the_edges_really_are_edges():
     for design, name, v in cases:
         outcomes.setdefault((design, name), set()).add(
             _outcome(
-                lambda: parse_seek_config(
+                lambda design=design, name=name, v=v: parse_seek_config(
                     {**NODE, "design": {"name": design, **_base(design), name: v}}
                 )
             )

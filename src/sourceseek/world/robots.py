@@ -347,6 +347,7 @@ class DifferentialDrive(Unicycle):
     quantisation: float
     actuator_lag: float
     heading_noise: float
+    odometry_drift: float
 
     def __init__(
         self,
