@@ -211,6 +211,7 @@ def compare(
                 noise_std=noise,
                 progress=lambda n: bar.advance(task, n),
                 scheduler=scheduler,
+                keep_runs=not no_plot or json_file is not None,  # else statistics only
             )
     except SourceseekError as exc:
         _fail(exc)

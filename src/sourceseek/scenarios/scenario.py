@@ -512,6 +512,19 @@ def parse_scenario(data: dict[str, Any], source: str = "<data>") -> Scenario:
         ) from None
 
 
+# checked before a file is parsed: the parser's time and memory grow with both
+MAX_TOML_BYTES = 4 * 2**20
+MAX_KEY_PARTS = 32
+
+
+def _key_parts(line: str) -> int:
+    """How many dotted parts the key on ``line`` has, at most (quoted dots count too: an upper
+    bound is enough to refuse a key tens of thousands of parts long before parsing it).
+    """
+    head = line.split("=", 1)[0] if "=" in line else line
+    return head.count(".") + 1 if head.strip() else 0
+
+
 def read_toml(
     name_or_path: str | Path, what: str, folder: str, builtin: list[str]
 ) -> tuple[dict[str, Any], str, Path]:
@@ -527,6 +540,13 @@ def read_toml(
                 f"{what} file {str(path)!r} does not exist; built-in {what}s: {', '.join(builtin)}"
             )
         try:
+            size = path.stat().st_size
+            if size > MAX_TOML_BYTES:
+                raise ScenarioError(
+                    f"{what} file {str(path)!r} is {size / 2**20:.1f} MiB; a {what} file is at "
+                    f"most {MAX_TOML_BYTES / 2**20:.0f} MiB (a map belongs in a .npy or .csv "
+                    "file that the field names)"
+                )
             text, source = path.read_bytes().decode("utf-8"), str(path)
         except UnicodeDecodeError:
             raise ScenarioError(f"{what} file {str(path)!r} is not UTF-8 text") from None
@@ -540,6 +560,11 @@ def read_toml(
             raise UnknownNameError(what, name, builtin)
         text = (resources.files("sourceseek") / folder / f"{name}.toml").read_text()
         source = name
+    deepest = max((_key_parts(line) for line in text.splitlines()), default=0)
+    if deepest > MAX_KEY_PARTS:
+        raise ScenarioError(
+            f"{what} {source} has a key of {deepest} dotted parts; at most {MAX_KEY_PARTS}"
+        )
     try:
         return tomllib.loads(text), source, path
     except tomllib.TOMLDecodeError as exc:

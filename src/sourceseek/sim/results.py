@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import shutil
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -11,7 +12,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import SourceseekError
 from .metrics import DEFAULT_RADIUS, Metrics, distance_to_source, metrics_of_distance
+
+CSV_CHUNK = 10_000  # rows turned into text at once: memory stays flat however long the run
+CSV_BYTES_PER_VALUE = 22  # a float64 as the shortest text that reads back exactly, and a comma
 
 
 @dataclass
@@ -72,9 +77,20 @@ class RunResult:
 
         path = Path(path)
         names = list(self.signals)
+        rows = len(self.signals[names[0]]) if names else 0
+        need = rows * len(names) * CSV_BYTES_PER_VALUE
+        path.parent.mkdir(parents=True, exist_ok=True)
+        free = shutil.disk_usage(path.parent).free
+        if need > free:
+            raise SourceseekError(
+                f"the CSV of {rows} rows x {len(names)} signals would take about "
+                f"{need / 2**30:.2f} GiB and {path.parent} has {free / 2**30:.2f} GiB free: "
+                "shorten the run or leave out --csv"
+            )
         with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(names)
-            cols = np.column_stack([self.signals[n] for n in names])
-            w.writerows(cols.tolist())
+            for start in range(0, rows, CSV_CHUNK):  # rows as text a chunk at a time
+                chunk = [self.signals[n][start : start + CSV_CHUNK] for n in names]
+                w.writerows(np.column_stack(chunk).tolist())
         return path

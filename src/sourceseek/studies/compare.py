@@ -11,7 +11,7 @@ from ..errors import ParameterError
 from ..output import file_in
 from ..scenarios.scenario import Scenario
 from ..world.sensors import MeasurementNoise
-from .batch import RunSummary, make_specs, run_batch, summarise
+from .batch import RunSummary, Tally, make_specs, run_batch, summarise
 
 
 @dataclass
@@ -42,9 +42,12 @@ def compare(
     progress: Callable[[int], None] | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
+    keep_runs: bool = True,
 ) -> Comparison:
     """``runs`` seeds of every controller (default: the scenario's) on ``scenario``, on this
-    machine's threads or on the dask cluster at ``scheduler``.
+    machine's threads or on the dask cluster at ``scheduler``. ``keep_runs=False`` keeps only
+    the statistics (no per-run records, for figures or JSON): memory does not grow with
+    ``runs``.
     """
     if not isinstance(runs, int) or runs < 1:
         raise ParameterError("compare", "runs", runs, "an integer >= 1")
@@ -56,18 +59,21 @@ def compare(
         else MeasurementNoise(noise_std, scenario.noise.dropout_probability)
     )
     names = list(controllers or scenario.controllers)
-    specs = make_specs(names, range(first_seed, first_seed + runs))
+    specs = make_specs(names, range(first_seed, first_seed + runs), kept=keep_runs)
+    tally = Tally()
     res = run_batch(
         scenario,
         specs,
         noise=noise if noise_std is not None else None,
-        keep=("distance",),
+        keep=("distance",) if keep_runs else (),
         keep_every=1.0,
         progress=progress,
         workers=workers,
         scheduler=scheduler,
+        on_run=None if keep_runs else tally.add,
     )
-    return Comparison(scenario, noise, res, summarise(res), noise_std is not None)
+    stats = summarise(res) if keep_runs else tally.rows()
+    return Comparison(scenario, noise, res, stats, noise_std is not None)
 
 
 def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:

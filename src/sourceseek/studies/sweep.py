@@ -16,7 +16,7 @@ import numpy as np
 
 from ..designs import controller_class
 from ..errors import ParameterError, SourceseekError
-from .batch import make_specs, run_batch
+from .batch import check_batch_size, make_specs, run_batch
 from .scoring import Score, Target, scalar, score
 
 MAX_POINTS = 10_000  # grid points per sweep: beyond this, tune instead
@@ -93,6 +93,8 @@ def sweep(
             f"the grid has {n_points} points (at most {MAX_POINTS}); use fewer values or "
             "`sourceseek tune`"
         )
+    # the grid's size before it is built or any run made
+    check_batch_size(math.prod(len(a.values) for a in axes) * runs * len(target.families))
     points = [
         dict(zip(names, combo, strict=True))
         for combo in itertools.product(*(a.values for a in axes))

@@ -30,7 +30,7 @@ import numpy as np
 from ..designs import controller_class
 from ..errors import ParameterError, SourceseekError
 from ..output import check_name
-from .batch import RunSummary
+from .batch import RunSummary, check_batch_size
 from .scoring import OBJECTIVES, Score, Target, run_params, scalar, score
 
 SAMPLERS = ("tpe", "cmaes", "random")
@@ -320,6 +320,8 @@ def tune(
             raise SourceseekError(f"{name} must be an integer >= 1; got {v!r}")
     if validate < 0:
         raise SourceseekError(f"--validate must be >= 0 runs; got {validate}")
+    for runs in (runs_per_trial, validate):  # each trial, and the validation, is one batch
+        check_batch_size(runs * len(target.families))
     first = next(iter(target.families.values()))
     sample_time = first.make_controller(design).sample_time
     space = list(space) if space else declared_space(design, sample_time)

@@ -418,6 +418,44 @@ class LightField(Field):
         return comps
 
 
+MAX_MAP_CELLS = 10**8  # 800 MB of float64: a map of a room at 1 mm is 10^7
+
+
+def _read_npy(path: Path) -> NDArray:
+    """A ``.npy`` file's array, its header checked before any data is allocated (a header can
+    claim any shape).
+    """
+    size = path.stat().st_size
+    try:
+        with path.open("rb") as fh:
+            version = np.lib.format.read_magic(fh)
+            read = (
+                np.lib.format.read_array_header_1_0
+                if version == (1, 0)
+                else np.lib.format.read_array_header_2_0
+            )
+            shape, _, dtype = read(fh)
+            offset = fh.tell()
+    except (ValueError, OSError, SyntaxError) as exc:
+        raise ParameterError(
+            "MapField", "path", str(path), f"a .npy file with a valid header ({exc})"
+        ) from None
+    cells = int(np.prod(shape, dtype=object))
+    if cells > MAX_MAP_CELLS:
+        raise ParameterError(
+            "MapField", "path", f"{path} of shape {shape}", f"at most {MAX_MAP_CELLS:.0e} cells"
+        )
+    if offset + cells * dtype.itemsize > size:
+        raise ParameterError(
+            "MapField",
+            "path",
+            f"{path}: its header claims {shape} of {dtype}, {cells * dtype.itemsize} bytes, "
+            f"but the file has {size - offset}",
+            "a complete .npy file",
+        )
+    return np.load(path, allow_pickle=False)
+
+
 class MapField(Field):
     """A measured map: values on a regular grid, bilinear in between, clamped at the edges.
 
@@ -482,7 +520,7 @@ class MapField(Field):
         if not path.is_file():
             raise ParameterError("MapField", "path", str(path), "an existing .csv or .npy file")
         if path.suffix == ".npy":
-            data = np.load(path, allow_pickle=False)
+            data = _read_npy(path)
         elif path.suffix == ".csv":
             try:
                 data = np.genfromtxt(path, delimiter=",", dtype=float)
@@ -511,6 +549,9 @@ class MapField(Field):
         ]
 
 
+MAX_COMPONENTS = 256
+
+
 class SumField(Field):
     """The sum of several fields (several sources, a source plus a background...)."""
 
@@ -518,6 +559,14 @@ class SumField(Field):
         if not fields:
             raise ParameterError("SumField", "fields", fields, "at least one field")
         self.fields = list(fields)
+        parts = len(self.components())
+        if parts > MAX_COMPONENTS:  # each sample evaluates every part: the run would crawl
+            raise ParameterError(
+                "SumField",
+                "fields",
+                f"a sum of {parts} parts",
+                f"at most {MAX_COMPONENTS} (a field of many parts belongs in a map file)",
+            )
 
     @property
     def moving(self) -> bool:
