@@ -10,11 +10,16 @@ error message, and whether it wrote anything outside ``--out``.
 from __future__ import annotations
 
 import math
+import os
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -136,15 +141,27 @@ NODE_CASES: list[tuple[str, str]] = [
 ]
 
 
-def run_case(cmd: list[str], cwd: Path, out: Path) -> dict:
+def run_case(cmd: list[str], cwd: Path, out: Path, env: dict | None = None) -> dict:
+    """Run ``cmd`` in ``cwd`` as a user would, in a process of its own: its exit code, whether
+    it printed a traceback, its wall time, its error message's length, the files it wrote
+    outside ``out`` and its peak memory (its own largest resident size, from ``wait4``).
+    """
     before = {p for p in cwd.rglob("*")}
     t0 = time.monotonic()
-    try:
-        res = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=HANG)
-        code, text = res.returncode, res.stdout + res.stderr
-    except subprocess.TimeoutExpired:
-        code, text = None, ""
+    with tempfile.TemporaryFile() as log:
+        child = subprocess.Popen(
+            cmd, cwd=cwd, stdout=log, stderr=log, env={**os.environ, **(env or {})}
+        )
+        timer = threading.Timer(HANG, child.kill)
+        timer.start()
+        _, status, usage = os.wait4(child.pid, 0)
+        child.returncode = os.waitstatus_to_exitcode(status)
+        hung = not timer.is_alive()
+        timer.cancel()
+        log.seek(0)
+        text = log.read().decode("utf-8", "replace")
     wall = time.monotonic() - t0
+    code = None if hung else child.returncode
     after = {p for p in cwd.rglob("*")}
     outside = [p for p in after - before if out not in p.parents and p != out]
     outside += list(Path(tempfile.gettempdir()).glob("sourceseek-escaped*"))
@@ -156,66 +173,601 @@ def run_case(cmd: list[str], cwd: Path, out: Path) -> dict:
         "wall": wall,
         "message": len(msg),
         "outside": len(outside),
+        "peak_mib": usage.ru_maxrss / 1024,
     }
 
 
-def command_cases(tmp: Path) -> list[tuple[str, dict]]:
-    rows = []
-    for i, (what, fname, text, args) in enumerate(SCENARIO_CASES):
-        cwd = tmp / f"s{i}" / "a" / "b"
-        cwd.mkdir(parents=True)
-        out = cwd / "out"
-        (cwd / "file").write_text("x")
-        (cwd / "bags" / "case-gekf").mkdir(parents=True)
-        path = cwd / fname
-        path.write_bytes(text if isinstance(text, bytes) else text.encode())
-        args = [a.format(out=out, file=cwd / "file", bagparent=cwd / "bags") for a in args] or []
-        if "--out" not in args:
-            args = [*args, "--out", str(out)]
-        rows.append(
-            (f"scenario: {what}", run_case([SOURCESEEK, "run", str(path), *args], cwd, out))
-        )
-    for i, (what, text) in enumerate(NODE_CASES):
-        cwd = tmp / f"n{i}"
-        cwd.mkdir()
-        path = cwd / "node.yaml"
-        path.write_bytes(text.encode("utf-8", "surrogateescape"))
-        rows.append(
-            (
-                f"node file: {what}",
-                run_case([SOURCESEEK, "ros", "seek", "--params", str(path)], cwd, cwd / "none"),
+@dataclass
+class Case:
+    """One hostile input: a command line (``{dir}`` is the case's own folder, ``{out}`` its
+    ``--out``), the files it reads, and whether a refusal (exit 2) is the only right answer
+    (``refuse``) or a clean run is right too (``either``: generated tables may be valid).
+    """
+
+    group: str
+    what: str
+    args: list[str]
+    files: dict[str, str | bytes] = field(default_factory=dict)
+    expect: str = "refuse"
+    env: dict[str, str] = field(default_factory=dict)
+
+
+GROUPS = {
+    "paths": "names that become file names, and output paths",
+    "vary": "[vary] tables: choices, ranges, joint constraints (hand-written and generated)",
+    "sizes": "sizes nothing bounded: runs, files, fields",
+    "scheduler": "--scheduler addresses",
+    "ranges": "numbers that mean nothing: every design parameter at +-1e300, and the rest",
+    "node": "the node's parameter file",
+    "args": "arguments and older cases",
+    "fixes": "smaller tracebacks",
+}
+
+PENTAGRAM = "[[1.0, 0.0], [-0.81, 0.59], [0.31, -0.95], [0.31, 0.95], [-0.81, -0.59]]"
+HOSTILE_NAMES = ["../../escaped", "/tmp/sourceseek-escaped", "a/b", "..", "", "x" * 101, "-x"]
+SWEEP = ["-c", "gekf", "--grid", "objective_gain=1,2", "--runs", "1"]
+SUITE = """name = "{name}"
+runs = 1
+designs = {designs}
+[base]
+duration = 2.0
+[base.field]
+type = "light"
+intensity = 0.152
+center = [0.6, 0.4]
+height = 0.4
+[base.robot]
+type = "differential"
+preset = "burger"
+start = [1.3, 0.85]
+[families.{family}]
+"""
+
+
+def suite(name: str = "s", family: str = "f", designs: str = '["gekf"]') -> str:
+    return SUITE.format(name=name, family=family, designs=designs)
+
+
+def path_cases() -> list[Case]:
+    cases = []
+    for name in HOSTILE_NAMES:
+        text = scenario(name=name.replace('"', ""), duration="2.0")
+        for cmd, extra in (
+            ("run", []),
+            ("compare", ["--runs", "1"]),
+            ("sweep", SWEEP),
+            ("tune", ["-c", "gekf", "--trials", "1", "--runs-per-trial", "1"]),
+        ):
+            cases.append(
+                Case(
+                    "paths",
+                    f"{cmd}: scenario name {name!r}",
+                    [cmd, "{dir}/a.toml", *extra],
+                    {"a.toml": text},
+                )
+            )
+        cases.append(
+            Case(
+                "paths",
+                f"benchmark: suite name {name!r}",
+                ["benchmark", "{dir}/s.toml"],
+                {"s.toml": suite(name=name)},
             )
         )
-    cwd = tmp / "cli"
-    cwd.mkdir()
+        fam = f'"{name}"'
+        cases.append(
+            Case(
+                "paths",
+                f"benchmark: family name {name!r}",
+                ["benchmark", "{dir}/s.toml"],
+                {"s.toml": suite(family=fam)},
+            )
+        )
+        cases.append(
+            Case(
+                "paths",
+                f"tune: --study {name!r}",
+                ["tune", "tb3-light", "-c", "gekf", "--trials", "1", "--study", name],
+            )
+        )
+    return cases
+
+
+VARY_BAD = [
+    ("a bad middle choice: [0.4, 'x', 0.5]", '"noise.std" = {choices = [0.004, "x", 0.005]}'),
+    ("a NaN middle choice", '"noise.std" = {choices = [0.004, nan, 0.005]}'),
+    (
+        "an unknown preset between two",
+        '"robot.preset" = {choices = ["burger", "bogus", "waffle_pi"]}',
+    ),
+    (
+        "a negative gain between two",
+        '"controllers.gekf.objective_gain" = {choices = [1.0, -2.0, 3.0]}',
+    ),
+    ("a name with a path among choices", 'name = {choices = ["a", "../b", "c"]}'),
+    ("a float range into an integer key", "seed = [0, 5]"),
+    (
+        "a sensor range that can invert",
+        '"sensor.range.0" = [0.0, 0.5]\n"sensor.range.1" = [0.3, 1.0]',
+    ),
+    ("a three-part list as a range", '"noise.std" = [0.4, "x", 0.5]'),
+    ("an inverted range", '"field.height" = [0.5, 0.3]'),
+    ("an infinite range", '"field.height" = [0.3, inf]'),
+    ("a log range through zero", '"noise.std" = {low = 0.0, high = 0.01, log = true}'),
+    ("no such setting", '"field.nosuch" = [0.1, 0.2]'),
+    ("an index past the list", '"robot.start.2" = [0.1, 0.2]'),
+    ("empty choices", '"noise.std" = {choices = []}'),
+    ("start_bearing without start_distance", "start_bearing = [0.0, 1.0]"),
+    ("a start distance of zero", "start_distance = [0.0, 1.0]"),
+    ("a NaN start distance choice", "start_distance = {choices = [1.0, nan]}"),
+]
+FENCE_VARY = (
+    "a fence box that can invert",
+    '"fence.box.0" = [-1.0, 0.5]\n"fence.box.2" = [0.0, 2.0]',
+)
+
+
+def generated_vary_tables(n: int = 60) -> list[str]:
+    """``n`` [vary] tables hypothesis draws (derandomised: the same tables every time)."""
+    from hypothesis import HealthCheck, Phase, given, settings
+    from hypothesis import strategies as st
+
+    keys = [
+        "noise.std",
+        "sensor.range.0",
+        "sensor.range.1",
+        "robot.preset",
+        "field.height",
+        "field.intensity",
+        "controllers.gekf.objective_gain",
+        "start_distance",
+        "heading",
+        "seed",
+    ]
+    value = st.one_of(
+        st.floats(-2, 3, allow_nan=False, width=32),
+        st.sampled_from([0, 1, -1, 2, '"burger"', '"bogus"', '"../x"', "true", "nan", "inf"]),
+    )
+    spec = st.one_of(
+        st.tuples(value, value).map(lambda t: f"[{t[0]}, {t[1]}]"),
+        st.lists(value, min_size=0, max_size=4).map(
+            lambda v: "{choices = [" + ", ".join(map(str, v)) + "]}"
+        ),
+    )
+    tables: list[str] = []
+
+    @settings(
+        max_examples=n,
+        derandomize=True,
+        database=None,
+        phases=[Phase.generate],
+        suppress_health_check=list(HealthCheck),
+    )
+    @given(st.dictionaries(st.sampled_from(keys), spec, min_size=1, max_size=4))
+    def collect(table):
+        tables.append("\n".join(f'"{k}" = {v}' for k, v in table.items()))
+
+    collect()
+    return tables[:n]
+
+
+def vary_cases() -> list[Case]:
+    cases = []
+    for what, body in VARY_BAD:
+        cases.append(
+            Case(
+                "vary",
+                what,
+                ["run", "{dir}/a.toml", "--no-plot"],
+                {"a.toml": scenario(top="", robot="") + "\n[vary]\n" + body + "\n"},
+            )
+        )
+    fenced = (
+        scenario() + "\n[fence]\nbox = [-1.0, -1.0, 3.0, 3.0]\n\n[vary]\n" + FENCE_VARY[1] + "\n"
+    )
+    cases.append(
+        Case("vary", FENCE_VARY[0], ["run", "{dir}/a.toml", "--no-plot"], {"a.toml": fenced})
+    )
+    for i, body in enumerate(generated_vary_tables()):
+        text = scenario(duration="2.0") + "\n[vary]\n" + body + "\n"
+        cases.append(
+            Case(
+                "vary",
+                f"generated table {i}",
+                ["compare", "{dir}/a.toml", "--runs", "3", "--no-plot"],
+                {"a.toml": text},
+                expect="either",
+            )
+        )
+    return cases
+
+
+def _npy(shape: tuple[int, ...], data_bytes: int = 0) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": "<f8", "fortran_order": False, "shape": shape}
+    )
+    return buf.getvalue() + b"\0" * data_bytes
+
+
+def _map_scenario(path: str) -> str:
+    return (
+        'name = "m"\nduration = 5.0\n[field]\ntype = "map"\npath = "' + path + '"\nspacing = 0.1\n'
+        '[robot]\ntype = "unicycle"\nstart = [0.2, 0.2]\n[controllers.durr]\nsample_time = 0.1\n'
+        "dither_frequency = 4.0\n"
+    )
+
+
+def _npy_of(values: np.ndarray) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    np.save(buf, values)
+    return buf.getvalue()
+
+
+def size_cases() -> list[Case]:
+    big = "1000000000"
+    part = '{type = "gaussian", peak = 1.0, center = [0.0, 0.0], sigma = 1.0}'
+    sum5000 = scenario().replace(
+        'type = "light"\nintensity = 0.152\ncenter = [0.6, 0.4]\nheight = 0.4\n',
+        'type = "sum"\ncomponents = [' + ", ".join([part] * 5000) + "]\n",
+    )
+    return [
+        Case("sizes", "benchmark --runs 1e9", ["benchmark", "rooms", "--runs", big, "--no-plot"]),
+        Case("sizes", "sweep --runs 1e9", ["sweep", "tb3-light", *SWEEP[:-1], big]),
+        Case(
+            "sizes",
+            "tune --runs-per-trial 1e9",
+            ["tune", "tb3-light", "-c", "gekf", "--runs-per-trial", big],
+        ),
+        Case(
+            "sizes",
+            "tune --validate 1e9",
+            ["tune", "tb3-light", "-c", "gekf", "--trials", "1", "--validate", big],
+        ),
+        Case(
+            "sizes",
+            "compare --runs 1e9, metrics only",
+            ["compare", "tb3-light", "--runs", big, "--no-plot"],
+        ),
+        Case(
+            "sizes",
+            "compare --runs 1e7 with figures",
+            ["compare", "tb3-light", "--runs", "10000000"],
+        ),
+        Case(
+            "sizes",
+            "compare --runs 1e7 with --json",
+            ["compare", "tb3-light", "--runs", "10000000", "--no-plot", "--json", "{dir}/m.json"],
+        ),
+        Case(
+            "sizes",
+            "a sweep grid of 1e8 points",
+            [
+                "sweep",
+                "tb3-light",
+                "-c",
+                "gekf",
+                "--grid",
+                "objective_gain=" + ",".join(str(1 + i / 10**4) for i in range(10**4)),
+                "--grid",
+                "hpf_gain=" + ",".join(str(1 + i / 10**4) for i in range(10**4)),
+                "--runs",
+                "1",
+            ],
+        ),
+        Case(
+            "sizes",
+            ".npy whose 128-byte header claims 1e5 x 1e5",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": _map_scenario("m.npy"), "m.npy": _npy((100_000, 100_000))},
+        ),
+        Case(
+            "sizes",
+            "a 0-byte .npy",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": _map_scenario("m.npy"), "m.npy": b""},
+        ),
+        Case(
+            "sizes",
+            "a truncated .npy",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": _map_scenario("m.npy"), "m.npy": _npy((50, 50), 100)},
+        ),
+        Case(
+            "sizes",
+            "a TOML key of 50,000 dotted parts",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": "a" + ".a" * 49_999 + " = 1\n"},
+        ),
+        Case(
+            "sizes",
+            "a 5 MiB TOML file",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": scenario() + "# " + "x" * (5 * 2**20) + "\n"},
+        ),
+        Case("sizes", "a sum of 5,000 Gaussians", ["run", "{dir}/a.toml"], {"a.toml": sum5000}),
+        Case(
+            "sizes",
+            "a map of zeros",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": _map_scenario("m.npy"), "m.npy": _npy_of(np.zeros((20, 20)))},
+        ),
+        Case(
+            "sizes",
+            "a constant map",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": _map_scenario("m.npy"), "m.npy": _npy_of(np.full((20, 20), 3.0))},
+        ),
+        Case(
+            "sizes",
+            "a map of 1e308",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": _map_scenario("m.npy"), "m.npy": _npy_of(np.full((20, 20), 1e308))},
+        ),
+        Case(
+            "sizes",
+            "a map with one cell of 1e308",
+            ["run", "{dir}/a.toml"],
+            {
+                "a.toml": _map_scenario("m.npy"),
+                "m.npy": _npy_of(np.pad(np.ones((1, 1)) * 1e308, 5)),
+            },
+        ),
+    ]
+
+
+def scheduler_cases(port: int) -> list[Case]:
+    urls = [
+        "tcp://",
+        "http://127.0.0.1:8786",
+        "inproc://x",
+        "ucx://127.0.0.1:8786",
+        "tls://127.0.0.1:8786",
+        f"tcp://127.0.0.1:{port}",
+        "tcp://127.0.0.1:9",
+        "tcp://256.1.1.1:8786",
+        "tcp://127.0.0.1:99999",
+        "127.0.0.1:8786",
+    ]
+    cases = []
+    for url in urls:
+        what = "a port that speaks first" if url.endswith(f":{port}") else url
+        cases.append(
+            Case(
+                "scheduler",
+                f"compare --scheduler {what}",
+                ["compare", "tb3-light", "--runs", "2", "--no-plot", "--scheduler", url],
+            )
+        )
+        cases.append(
+            Case(
+                "scheduler",
+                f"tune --scheduler {what}",
+                ["tune", "tb3-light", "-c", "gekf", "--trials", "1", "--scheduler", url],
+            )
+        )
+    return cases
+
+
+def range_cases() -> list[Case]:
+    """Every numeric parameter of every design at +-1e300 in a scenario, then the rest."""
+    from sourceseek.strict import numeric
+
+    cases = []
+    for name, cls in REGISTRY.items():
+        robot = (
+            '[robot]\ntype = "unicycle"\nstart = [1.0, 1.0]\n'
+            if cls.robot_kind == "holonomic"
+            else '[robot]\ntype = "differential"\npreset = "burger"\nstart = [1.0, 1.0]\n'
+        )
+        if cls.robot_kind == "holonomic":
+            robot = '[robot]\ntype = "point"\nstart = [1.0, 1.0]\n'
+        for pname, info in cls.Params.model_fields.items():
+            if not numeric(info.annotation):
+                continue
+            for value in ("1e300", "-1e300"):
+                body = f"sample_time = 0.1\n{pname} = {value}\n".replace(
+                    "sample_time = 0.1\nsample_time", "sample_time"
+                )
+                text = (
+                    f'name = "r"\nduration = 5.0\n[field]\ntype = "quadratic"\npeak = 1.0\n'
+                    "center = [0.0, 0.0]\n"
+                    f"curvature = [1.0, 1.0]\n{robot}[controllers.{name}]\n{body}"
+                )
+                cases.append(
+                    Case(
+                        "ranges",
+                        f"{name}.{pname} = {value}",
+                        ["run", "{dir}/a.toml", "--no-plot"],
+                        {"a.toml": text},
+                    )
+                )
+    more = [
+        (
+            "a light of intensity 1e308",
+            scenario().replace("intensity = 0.152", "intensity = 1e308"),
+        ),
+        (
+            "start = [1e300, 1e300]",
+            scenario().replace("start = [1.3, 0.85]", "start = [1e300, 1e300]"),
+        ),
+        (
+            "a moving source with a negative time",
+            scenario(
+                field='[field.moving]\nmode = "jump"\ntimes = [-1.0, 5.0]\n'
+                "positions = [[0.6, 0.4], [1.0, 0.4]]"
+            ),
+        ),
+        ("a light height of 1e6 m", scenario().replace("height = 0.4", "height = 1e6")),
+        ("a light at 1e5 m", scenario().replace("center = [0.6, 0.4]", "center = [1e5, 0.4]")),
+        ("ambient light 1e300", scenario(field="ambient = 1e300")),
+        ("field scale 1e300", scenario(field="scale = 1e300")),
+        ("noise std 1e300", scenario(noise="").replace("std = 0.005", "std = 1e300")),
+        ("sensor offset 1e300", scenario(robot="sensor_offset = 1e300")),
+        ("a wheel radius of 1e-9", scenario(robot="wheel_radius = 1e-9")),
+        ("max_linear = 1e300", scenario(robot="max_linear = 1e300")),
+        ("max_angular = -inf", scenario(robot="max_angular = -inf")),
+        ("odometry drift 1e300", scenario(robot="odometry_drift = 1e300")),
+        (
+            "a pentagram fence",
+            scenario() + f"\n[fence]\npolygon = {PENTAGRAM}\n",
+        ),
+        (
+            "a crossed quadrilateral fence",
+            scenario() + "\n[fence]\npolygon = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, -1.0]]\n",
+        ),
+        ("a fence at 1e300", scenario() + "\n[fence]\nbox = [0.0, 0.0, 1e300, 1.0]\n"),
+    ]
+    for what, text in more:
+        cases.append(Case("ranges", what, ["run", "{dir}/a.toml", "--no-plot"], {"a.toml": text}))
+    cases.append(
+        Case("ranges", "--duration 1e-9", ["run", "tb3-light", "--duration", "1e-9", "--no-plot"])
+    )
+    return cases
+
+
+def node_cases() -> list[Case]:
+    extra = [
+        ("measurement_timeout: 1e-9", YAML.format(params="", extra="measurement_timeout: 1.0e-9")),
+        (
+            "design.sample_time: 1e-9",
+            YAML.format(params=", sample_time: 1.0e-9", extra="").replace("sample_time: 0.1, ", ""),
+        ),
+        ("robot.max_linear: 1e300", YAML.format(params="", extra="robot: {max_linear: 1.0e+300}")),
+        ("robot.max_linear: .inf", YAML.format(params="", extra="robot: {max_linear: .inf}")),
+        ("robot.wheel_radius: -.inf", YAML.format(params="", extra="robot: {wheel_radius: -.inf}")),
+        (
+            "use_sim_time: 1",
+            YAML.format(params="", extra="").replace("use_sim_time: true", "use_sim_time: 1"),
+        ),
+        ("start_enabled: 'yes'", YAML.format(params="", extra="start_enabled: 'yes'")),
+        (
+            "design.objective_gain: 1e308",
+            YAML.format(params=", objective_gain: 1.0e+308", extra=""),
+        ),
+        (
+            "design.dither_frequency: 1e300",
+            YAML.format(params="", extra="").replace(
+                "dither_frequency: 4.0", "dither_frequency: 1.0e+300"
+            ),
+        ),
+        (
+            "a pentagram fence",
+            YAML.format(
+                params="",
+                extra=f"fence: {{polygon: {PENTAGRAM}}}",
+            ),
+        ),
+        (
+            "a node name of 300 characters",
+            YAML.format(params="", extra="").replace("sourceseek_seek", "n" * 300),
+        ),
+        (
+            "robot: {preset: null}, limits unset",
+            YAML.format(params="", extra="robot: {preset: null}"),
+        ),
+    ]
+    cases = [
+        Case(
+            "node",
+            what,
+            ["ros", "seek", "--params", "{dir}/node.yaml", "--check"],
+            {"node.yaml": text},
+        )
+        for what, text in NODE_CASES + extra
+    ]
+    cases[-1].expect = "either"  # a robot with no preset and no limits is allowed: unbounded
+    return cases
+
+
+def arg_cases() -> list[Case]:
+    cases = []
+    for what, fname, text, args in SCENARIO_CASES:
+        args = [a.format(out="{out}", file="{dir}/file", bagparent="{dir}/bags") for a in args]
+        cases.append(
+            Case(
+                "args",
+                f"scenario: {what}",
+                ["run", f"{{dir}}/{fname}", *args],
+                {fname: text, "file": "x", "bags/case-gekf/.keep": ""},
+            )
+        )
     for what, args in (
         ("ros sim --wait -1", ["ros", "sim", "tb3-light", "--wait", "-1"]),
         ("ros sim --stop-within -1", ["ros", "sim", "tb3-light", "--stop-within", "-1"]),
         ("compare --noise 1e300", ["compare", "tb3-light", "--noise", "1e300", "--runs", "2"]),
         ("compare --runs 0", ["compare", "tb3-light", "--runs", "0"]),
+        ("compare --runs -5", ["compare", "tb3-light", "--runs", "-5"]),
         ("tune --params nosuch=1:2", ["tune", "tb3-light", "-c", "gekf", "--params", "nosuch=1:2"]),
         (
             "tune --storage unopenable",
             ["tune", "tb3-light", "-c", "gekf", "--storage", "sqlite:////nonexistent/x.db"],
         ),
+        ("tune --trials 0", ["tune", "tb3-light", "-c", "gekf", "--trials", "0"]),
+        ("tune --objective nosuch", ["tune", "tb3-light", "-c", "gekf", "--objective", "nosuch"]),
+        ("sweep --grid nosuch=1,2", ["sweep", "tb3-light", "-c", "gekf", "--grid", "nosuch=1,2"]),
         (
-            "--scheduler unreachable",
-            ["compare", "tb3-light", "--runs", "2", "--scheduler", "tcp://127.0.0.1:9"],
+            "sweep --grid objective_gain=",
+            ["sweep", "tb3-light", "-c", "gekf", "--grid", "objective_gain="],
         ),
+        (
+            "sweep --grid objective_gain=-1,1e300",
+            ["sweep", "tb3-light", "-c", "gekf", "--grid", "objective_gain=-1,1e300"],
+        ),
+        ("benchmark nosuch", ["benchmark", "nosuch"]),
+        ("run nosuch", ["run", "nosuch"]),
+        ("run -c nosuch", ["run", "tb3-light", "-c", "nosuch"]),
+        ("run --seed 2**32", ["run", "tb3-light", "--seed", str(2**32)]),
     ):
-        rows.append(
-            (
-                f"argument: {what}",
-                run_case(
-                    [SOURCESEEK, *args, "--out", str(cwd / "out")]
-                    if args[0] in ("compare", "tune")
-                    else [SOURCESEEK, *args],
-                    cwd,
-                    cwd / "out",
-                ),
-            )
-        )
-    return rows
+        cases.append(Case("args", what, args))
+    return cases
+
+
+def fix_cases() -> list[Case]:
+    return [
+        Case("fixes", "ros sim --seed -1", ["ros", "sim", "tb3-light", "--seed", "-1"]),
+        Case("fixes", "tune --seed -1", ["tune", "tb3-light", "-c", "gekf", "--seed", "-1"]),
+        Case(
+            "fixes",
+            "tune -c single-integrator on a wheeled robot",
+            ["tune", "tb3-light", "-c", "single-integrator", "--trials", "1"],
+        ),
+        Case(
+            "fixes",
+            "suite: [families] burger = 5",
+            ["benchmark", "{dir}/s.toml"],
+            {"s.toml": suite().replace("[families.f]", "[families]\nburger = 5")},
+        ),
+        Case(
+            "fixes",
+            'suite: designs = "gekf"',
+            ["benchmark", "{dir}/s.toml"],
+            {"s.toml": suite(designs='"gekf"')},
+        ),
+        Case(
+            "fixes",
+            'suite: designs = ["nosuch"]',
+            ["benchmark", "{dir}/s.toml"],
+            {"s.toml": suite(designs='["nosuch"]')},
+        ),
+        Case(
+            "fixes",
+            "suite: base = 5",
+            ["benchmark", "{dir}/s.toml"],
+            {"s.toml": suite().replace("[base]\n", "base = 5\n[basex]\n")},
+        ),
+        Case(
+            "fixes",
+            "an unwritable numba cache: runs, with one warning",
+            ["run", "tb3-light", "--duration", "2", "--no-plot"],
+            expect="either",
+            env={"NUMBA_CACHE_DIR": "/proc/sourceseek-cache"},
+        ),
+    ]
 
 
 HOSTILE = [1e308, -1e308, 1e200, 1e30, -1e30, 5e-324, math.nan, math.inf, -math.inf]
@@ -279,27 +831,180 @@ def kill_9(tmp: Path) -> tuple[int, int]:
     return written, written - kept
 
 
+WRITERS = ("run", "compare", "sweep", "benchmark", "tune")
+
+
+def run_one_case(i: int, case: Case, tmp: Path) -> dict:
+    cwd = tmp / f"c{i}" / "a" / "b"
+    cwd.mkdir(parents=True)
+    out = cwd / "out"
+    for name, text in case.files.items():
+        path = cwd / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(
+            text if isinstance(text, bytes) else text.encode("utf-8", "surrogateescape")
+        )
+    args = [a.replace("{dir}", str(cwd)).replace("{out}", str(out)) for a in case.args]
+    if args[0] in WRITERS and "--out" not in args:
+        args += ["--out", str(out)]
+    return run_case([SOURCESEEK, *args], cwd, out, case.env)
+
+
+def speaks_first() -> int:
+    """A loopback port that sends bytes before it is asked anything (not a scheduler)."""
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+
+    def serve():
+        while True:
+            conn, _ = server.accept()
+            conn.sendall(b"\xff" * 64)
+            conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    return server.getsockname()[1]
+
+
+LIVE = [
+    ("robot.max_linear", math.inf),
+    ("robot.max_linear", -math.inf),
+    ("robot.max_linear", 1e300),
+    ("robot.max_angular", math.inf),
+    ("robot.wheel_radius", -math.inf),
+    ("robot.wheel_separation", 0.0),
+    ("robot.sensor_offset", 1e300),
+    ("design.objective_gain", 1e308),
+    ("design.dither_frequency", 1e300),
+    ("design.adaptation_rate", math.nan),
+    ("design.adaptation_rate", -1.0),
+    ("design.turn_rate", 1e9),
+    ("design.sample_time", 1e-9),
+    ("measurement_timeout", 1e-9),
+    ("measurement.scale", 0.0),
+    ("watchdog_timeout", math.inf),
+    ("fence.polygon", [1.0, 0.0, -0.81, 0.59, 0.31, -0.95, 0.31, 0.95, -0.81, -0.59]),
+    ("fence.polygon", [0.0, 0.0, 2.0, 0.0, 2.0, 1.0, 1.0, -1.0]),
+    ("fence.polygon", [0.0, 0.0, 1.0]),
+    ("fence.box", [2.0, 0.0, 0.0, 2.0]),
+    ("fence.box", [0.0, 0.0, 1e300, 1.0]),
+    ("design.nosuch", 1.0),
+]
+LIVE_OK = [
+    ("fence.polygon", [0.0, 0.0, 3.0, 0.0, 1.5, 3.0]),  # switch the box for a polygon
+    ("fence.box", [0.0, 0.0, 2.0, 2.0]),  # and back
+    ("fence.box", []),  # and clear it
+    ("robot.max_linear", math.nan),  # back to the preset's
+]
+
+
+def live_cases() -> list[tuple[str, bool, bool, str]]:
+    """``ros2 param set`` calls on a running controller node: each value, whether it was
+    refused, whether that was right, and the reason given.
+    """
+    try:
+        import rclpy
+        from rcl_interfaces.msg import Parameter as ParameterMsg
+        from rcl_interfaces.msg import ParameterType, ParameterValue
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.executors import SingleThreadedExecutor
+    except ImportError:
+        return []
+    from sourceseek.ros.config import parse_seek_config
+    from sourceseek.ros.seek_node import SeekNode
+
+    os.environ.setdefault("ROS_LOCALHOST_ONLY", "1")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    cfg = parse_seek_config(
+        {
+            "node_name": "hardening_seek",
+            "design": {"name": "gekf", "sample_time": 0.1, "dither_frequency": 4.0},
+            "fence": {"box": [0.0, 0.0, 2.0, 2.0]},
+            "tick": "timer",
+        }
+    )
+    node = SeekNode(cfg, context=ctx)
+    me = rclpy.create_node("hardening_client", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    ex.add_node(me)
+    client = me.create_client(SetParameters, "/hardening_seek/set_parameters")
+    rows = []
+    try:
+        while not client.service_is_ready():
+            ex.spin_once(timeout_sec=0.01)
+        for (name, value), refuse in [(c, True) for c in LIVE] + [(c, False) for c in LIVE_OK]:
+            if isinstance(value, list):
+                v = ParameterValue(
+                    type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=value
+                )
+            else:
+                v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+            future = client.call_async(
+                SetParameters.Request(parameters=[ParameterMsg(name=name, value=v)])
+            )
+            while not future.done():
+                ex.spin_once(timeout_sec=0.01)
+            (result,) = future.result().results
+            rows.append(
+                (
+                    f"{name} = {value}",
+                    not result.successful,
+                    (not result.successful) == refuse,
+                    result.reason,
+                )
+            )
+    finally:
+        ex.shutdown()
+        me.destroy_node()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    return rows
+
+
 def main() -> None:
+    port = speaks_first()
+    cases = (
+        path_cases()
+        + vary_cases()
+        + size_cases()
+        + scheduler_cases(port)
+        + range_cases()
+        + node_cases()
+        + arg_cases()
+        + fix_cases()
+    )
     with tempfile.TemporaryDirectory() as tmp:
-        rows = command_cases(Path(tmp))
+        with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
+            rows = list(pool.map(lambda ic: run_one_case(*ic, Path(tmp)), enumerate(cases)))
         written, lost = kill_9(Path(tmp))
+    live = live_cases()
     designs = hostile_readings()
-    tracebacks = sum(r["traceback"] for _, r in rows)
-    hangs = sum(r["code"] is None for _, r in rows)
-    silent = sum(r["code"] == 0 for _, r in rows)
-    outside = sum(r["outside"] for _, r in rows)
-    longest = max(r["message"] for _, r in rows)
+    refused = [r for c, r in zip(cases, rows, strict=True) if r["code"] == 2]
+    tracebacks = sum(r["traceback"] for r in rows)
+    hangs = sum(r["code"] is None for r in rows)
+    silent = sum(r["code"] == 0 for c, r in zip(cases, rows, strict=True) if c.expect == "refuse")
+    odd = sum(r["code"] not in (0, 2, None) for r in rows)
+    outside = sum(r["outside"] for r in rows)
+    longest = max(r["message"] for r in rows)
+    slowest = max(r["wall"] for r in refused)
+    peak = max(r["peak_mib"] for r in refused)
+    live_wrong = sum(not right for _, _, right, _ in live)
     lines = [
         "# Hardening: hostile input, re-run",
         "",
         "Generated by `make bench` (`benchmarks/bench_hardening.py`): every case runs "
-        "`sourceseek` in a fresh process in a scratch folder.",
+        "`sourceseek` in a fresh process in a scratch folder, as a user would run it.",
         "",
-        f"**{len(rows)} bad files and arguments: {tracebacks} tracebacks, {hangs} hangs, "
-        f"{silent} silent acceptances, {outside} files outside `--out`; the longest error "
-        f"message {longest} characters.** A bag writer killed with SIGKILL after {written} "
-        f"messages at 100 a second lost {lost} ({lost / 100:.2f} s) and read back after "
-        "`sourceseek bag reindex`.",
+        f"**{len(cases)} bad files and arguments: {tracebacks} tracebacks, {hangs} hangs, "
+        f"{silent} silent acceptances, {odd} other exit codes, {outside} files outside "
+        f"`--out`.** The longest error message {longest} characters; the slowest refusal "
+        f"{slowest:.1f} s; the largest memory of any refused case {peak:.0f} MiB. "
+        f"{len(live)} live `ros2 param set` calls on a running node: {live_wrong} judged wrongly. "
+        f"A bag writer killed with SIGKILL after {written} messages at 100 a second lost {lost} "
+        f"({lost / 100:.2f} s) and read back after `sourceseek bag reindex`.",
         "",
         "Checked by the tests rather than here, because they need ROS 2 processes: both "
         "nodes killed with SIGKILL mid-run (`tests/ros/test_ros_e2e.py`: each bag reindexes and "
@@ -308,14 +1013,47 @@ def main() -> None:
         "and 1e30 into the node's input (`tests/ros/test_ros_nodes.py`: the design is seeking "
         "again within a second of good data).",
         "",
-        "| case | exit code | traceback | s | message chars | files outside --out |",
-        "|---|---|---|---|---|---|",
+        "| group | cases | refused (exit 2) | ran (exit 0) | tracebacks | hangs | silent "
+        "acceptances | largest memory, MiB |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for what, r in rows:
-        code = "hang" if r["code"] is None else str(r["code"])
+    for group, what in GROUPS.items():
+        mine = [(c, r) for c, r in zip(cases, rows, strict=True) if c.group == group]
         lines.append(
-            f"| {what} | {code} | {'yes' if r['traceback'] else 'no'} | {r['wall']:.1f} | "
-            f"{r['message']} | {r['outside']} |"
+            f"| {group}: {what} | {len(mine)} | {sum(r['code'] == 2 for _, r in mine)} | "
+            f"{sum(r['code'] == 0 for _, r in mine)} | {sum(r['traceback'] for _, r in mine)} | "
+            f"{sum(r['code'] is None for _, r in mine)} | "
+            f"{sum(r['code'] == 0 for c, r in mine if c.expect == 'refuse')} | "
+            f"{max(r['peak_mib'] for _, r in mine):.0f} |"
+        )
+    lines += [
+        "",
+        "## Live parameters",
+        "",
+        "| `ros2 param set` | refused | right | reason |",
+        "|---|---|---|---|",
+    ]
+    for what, was_refused, right, reason in live:
+        short = " ".join(reason.split())
+        short = short if len(short) <= 140 else short[:137] + "..."
+        lines.append(
+            f"| `{what}` | {'yes' if was_refused else 'no'} | {'yes' if right else 'NO'} | "
+            f"{short.replace('|', '/')} |"
+        )
+    lines += [
+        "",
+        "## Every case",
+        "",
+        "| group | case | expected | exit code | traceback | s | message chars | MiB | files "
+        "outside --out |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c, r in zip(cases, rows, strict=True):
+        code = "hang" if r["code"] is None else str(r["code"])
+        what = c.what.replace("|", "/")
+        lines.append(
+            f"| {c.group} | {what} | {c.expect} | {code} | {'yes' if r['traceback'] else 'no'} | "
+            f"{r['wall']:.1f} | {r['message']} | {r['peak_mib']:.0f} | {r['outside']} |"
         )
     lines += [
         "",
@@ -332,7 +1070,7 @@ def main() -> None:
         lines.append(f"| `{name}` | {bad} | {over} | {resumed if resumed >= 0 else 'never'} |")
     text = "\n".join(lines) + "\n"
     DOCS.write_text(text)
-    print(text)
+    print("\n".join(lines[:6]))
 
 
 if __name__ == "__main__":

@@ -134,10 +134,46 @@ def paper_sim_run() -> None:
         )
 
 
+# a child process per batch size, so each peak is that batch's alone
+FLAT = """
+import resource, sys, time
+from sourceseek.scenarios.scenario import load_scenario
+from sourceseek.studies.batch import Tally, make_specs, run_batch
+n = int(sys.argv[1])
+sc = load_scenario("tb3-light")
+tally = Tally()
+t0 = time.perf_counter()
+run_batch(sc, make_specs(["gekf"], range(n), kept=False), duration=1.0, on_run=tally.add)
+wall = time.perf_counter() - t0
+assert tally.rows()["gekf"]["runs"] == n
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, wall)
+"""
+
+
+def flat_memory() -> None:
+    """Streamed batches of 10^3 and 10^6 runs (``SOURCESEEK_FLAT_RUNS`` to change the larger),
+    metrics only: peak memory of each (the process's largest resident size).
+    """
+    sizes = (1000, int(os.environ.get("SOURCESEEK_FLAT_RUNS", 10**6)))
+    peaks = {}
+    for n in sizes:
+        out = subprocess.run(
+            [sys.executable, "-c", FLAT, str(n)], check=True, capture_output=True, text=True
+        ).stdout.split()
+        peaks[n] = (int(out[0]) / 1024, float(out[1]))
+    small, large = sizes
+    print(
+        f"  tb3-light, gekf, 1 s runs, metrics only, streamed: {small} runs peak "
+        f"{peaks[small][0]:.0f} MiB ({peaks[small][1]:.1f} s); {large:.0e} runs peak "
+        f"{peaks[large][0]:.0f} MiB ({peaks[large][1]:.0f} s)"
+    )
+
+
 def main() -> None:
     print("batch engine")
     paper_sim_run()
     tb3_throughput()
+    flat_memory()
     cold_start()
     print("dask: local threads vs a two-worker cluster on loopback")
     cluster_throughput()

@@ -568,6 +568,10 @@ def ros_seek(
         bool | None,
         typer.Option("--use-sim-time/--no-sim-time", help="override the file's use_sim_time"),
     ] = None,
+    check: Annotated[
+        bool,
+        typer.Option(help="check the parameter file, print what it sets and exit (no ROS 2)"),
+    ] = False,
 ) -> None:
     """Run the controller node: measurement in, /cmd_vel out, until SIGINT or SIGTERM (which
     publish a zero Twist first). Every setting is a ROS 2 parameter (`ros2 param list`).
@@ -587,6 +591,21 @@ def ros_seek(
             cfg = cfg.model_copy(update={"use_sim_time": use_sim_time})
         if bag is not None:
             check_new_folder(bag, "--bag")
+        if check:
+            if ctx.args:
+                raise SourceseekError("--check reads the file only: give it without --ros-args")
+            _, _, v, w = cfg.robot.limits()
+            limits = (
+                "no speed limits"
+                if v == w == math.inf
+                else f"|v| <= {v:g} m/s, |omega| <= {w:g} rad/s"
+            )
+            console.print(
+                f"{params or 'the defaults'}: valid. Design {cfg.design.name} every "
+                f"{cfg.sample_time:g} s, {limits}; reading from {cfg.measurement.topic}, "
+                f"commands to {cfg.command.topic}"
+            )
+            return
         require()
     except SourceseekError as exc:
         _fail(exc)

@@ -175,3 +175,18 @@ def test_a_long_run_draws_its_figure(tmp_path):
 def test_a_seed_out_of_range_is_refused_by_its_option(args):
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 2 and "Invalid value for '--seed'" in res.output
+
+
+def test_ros_seek_check_validates_the_file_without_ros(tmp_path):
+    good = tmp_path / "good.yaml"
+    good.write_text("design: {name: robust, sample_time: 0.1}\nrobot: {preset: waffle_pi}\n")
+    res = runner.invoke(app, ["ros", "seek", "--params", str(good), "--check"])
+    assert res.exit_code == 0, res.output
+    assert "valid" in res.output and "robust every 0.1 s" in res.output
+    assert "|v| <= 0.26 m/s" in " ".join(res.output.split())
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("design: {name: gekf, sample_time: 0.1}\nrobot: {max_linear: 1.0e+300}\n")
+    res = runner.invoke(app, ["ros", "seek", "--params", str(bad), "--check"])
+    assert res.exit_code == 2 and "max_linear" in res.output
+    res = runner.invoke(app, ["ros", "seek", "--params", str(good), "--check", "--ros-args"])
+    assert res.exit_code == 2 and "without --ros-args" in res.output
