@@ -28,7 +28,9 @@ from sourceseek.scenarios.scenario import (
     SumFieldConfig,
     UnicycleConfig,
 )
+from sourceseek.world.robots import RANGES
 
+ROBOT_MODELS = (UnicycleConfig, DifferentialConfig)
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 REF = DOCS / "reference"
 
@@ -68,7 +70,11 @@ def model_table(model: type[BaseModel], search: bool = False) -> list[str]:
     for name, f in model.model_fields.items():
         default = "required" if f.is_required() else f"`{f.default!r}`"
         desc = (f.description or "").replace("|", "\\|")
-        row = f"| `{name}` | {_type(f.annotation)} | {default} | {_range(f)} | {desc} |"
+        allowed = _range(f)
+        if name in RANGES and model in ROBOT_MODELS:  # the robot's ranges, declared once
+            low, high, unit = RANGES[name]
+            allowed = f"{low:g} to {high:g} ({unit})"
+        row = f"| `{name}` | {_type(f.annotation)} | {default} | {allowed} | {desc} |"
         out.append(row + (f" {_search(f)} |" if search else ""))
     return out
 

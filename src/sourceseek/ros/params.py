@@ -29,6 +29,7 @@ from pydantic import BaseModel
 
 from ..designs import controller_class
 from ..scenarios.scenario import FenceConfig
+from ..world.robots import RANGES
 from .config import ConfigError, SeekConfig, parse_seek_config
 
 Kind = Literal["bool", "integer", "double", "string", "double_array", "any"]
@@ -142,6 +143,12 @@ def _decode(value: Any, ann: Any) -> Any:
 def _spec(name: str, field: Any, value: Any, read_only: bool) -> ParamSpec:
     kind = _kind(field.annotation)
     text, low, high = _bounds(field)
+    section, _, key = name.partition(".")
+    if section == "robot" and key in RANGES:  # the robot's own ranges, declared once
+        lo, hi, _ = RANGES[key]
+        text = f">= {lo:g} and <= {hi:g}"
+        # an optional limit is NaN when unset (and inf with no preset): no ROS 2 range then
+        low, high = (None, None) if _strip_none(field.annotation)[1] else (lo, hi)
     _, optional = _strip_none(field.annotation)
     unset = {"double": "NaN", "string": "''", "double_array": "[]"}.get(kind)
     desc = (field.description or "").strip()
