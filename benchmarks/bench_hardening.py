@@ -976,6 +976,12 @@ def main() -> None:
         + arg_cases()
         + fix_cases()
     )
+    # one run first, so that no case's time is the numba cache's first compilation
+    subprocess.run(
+        [SOURCESEEK, "run", "tb3-light", "--duration", "2", "--no-plot"],
+        check=True,
+        capture_output=True,
+    )
     with tempfile.TemporaryDirectory() as tmp:
         with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
             rows = list(pool.map(lambda ic: run_one_case(*ic, Path(tmp)), enumerate(cases)))
@@ -1035,7 +1041,7 @@ def main() -> None:
     ]
     for what, was_refused, right, reason in live:
         short = " ".join(reason.split())
-        short = short if len(short) <= 140 else short[:137] + "..."
+        short = short if len(short) <= 140 else short[:137].rsplit(" ", 1)[0] + " ..."
         lines.append(
             f"| `{what}` | {'yes' if was_refused else 'no'} | {'yes' if right else 'NO'} | "
             f"{short.replace('|', '/')} |"

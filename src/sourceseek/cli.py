@@ -351,7 +351,7 @@ def tune(
         tgt = load_target(target)
         space = [parse_param(p, controller) for p in params or []]
         check_folder(out, "--out")
-        name = check_name(study or f"{tgt.name}-{controller}", "--study")
+        name = check_name(f"{tgt.name}-{controller}" if study is None else study, "--study")
         scheduler = _connect(scheduler)
     except SourceseekError as exc:
         _fail(exc)

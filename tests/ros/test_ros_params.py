@@ -285,3 +285,25 @@ def test_the_command_line_takes_ros_args_and_refuses_a_bad_one_with_exit_2(ros_c
     finally:
         proc.send_signal(2)
         proc.wait(timeout=20)
+
+
+def test_a_live_fence_is_set_switched_and_cleared_through_the_service(ros_context):
+    node = SeekNode(_config(pose={"topic": "/param_odom"}), context=ros_context)
+    client = Client(ros_context, node)
+    assert node.fence is None
+    assert client.set("fence.box", [0.0, 0.0, 2.0, 2.0]).successful
+    assert node.fence is not None and len(node.fence.polygon) == 4
+    switched = client.set("fence.polygon", [0.0, 0.0, 3.0, 0.0, 1.5, 3.0])
+    assert switched.successful, switched.reason
+    assert len(node.fence.polygon) == 3 and client.get("fence.box") == [[]]
+    star = [1.0, 0.0, -0.81, 0.59, 0.31, -0.95, 0.31, 0.95, -0.81, -0.59]
+    crossed = client.set("fence.polygon", star)
+    assert not crossed.successful and "edges crossing nowhere" in crossed.reason
+    assert len(node.fence.polygon) == 3  # unchanged
+    cleared = client.set("fence.polygon", [])
+    assert cleared.successful, cleared.reason
+    assert node.fence is None
+    for bad in (math.inf, -math.inf, 1e300):
+        refused = client.set("robot.max_linear", bad)
+        assert not refused.successful and "max_linear" in refused.reason
+    client.close()

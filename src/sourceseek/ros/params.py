@@ -16,6 +16,7 @@ is refused with the reason whenever it comes.
 
 from __future__ import annotations
 
+import array
 import difflib
 import json
 import math
@@ -131,6 +132,8 @@ def _encode(value: Any, kind: Kind) -> Any:
 
 def _decode(value: Any, ann: Any) -> Any:
     """A ROS 2 parameter value back as the setting's (NaN, '' and [] as None where allowed)."""
+    if isinstance(value, array.array):  # rclpy hands over double arrays as array('d')
+        value = value.tolist()
     _, optional = _strip_none(ann)
     if optional and (
         (isinstance(value, float) and math.isnan(value))  # +-inf is a value, and refused

@@ -249,7 +249,22 @@ class SeekNode(Node):
             else:
                 typed = Parameter(spec.name, _TYPES[spec.kind], spec.value)
                 self.declare_parameter(spec.name, typed.value, d, ignore_override=True)
+        if hasattr(self, "add_pre_set_parameters_callback"):  # Iron and newer
+            self.add_pre_set_parameters_callback(self._with_other_shape_cleared)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    @staticmethod
+    def _with_other_shape_cleared(params: list[Parameter]) -> list[Parameter]:
+        """A fence set to a box clears the polygon and the other way round, in the parameters
+        too (so ``ros2 param get`` reads back the fence in effect).
+        """
+        names = {p.name for p in params}
+        extra: list[Parameter] = []
+        for shape, other in (("fence.box", "fence.polygon"), ("fence.polygon", "fence.box")):
+            given = [p for p in params if p.name == shape]
+            if given and len(given[0].value or []) and other not in names:
+                extra.append(Parameter(other, Parameter.Type.DOUBLE_ARRAY, []))
+        return params + extra
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         """``ros2 param set``: validated as at start; applied from the next sample on."""

@@ -323,10 +323,14 @@ def tune(
     for runs in (runs_per_trial, validate):  # each trial, and the validation, is one batch
         check_batch_size(runs * len(target.families))
     first = next(iter(target.families.values()))
+    for family in target.families.values():  # a design that cannot run here fails before the study
+        world = family.world(0) if family.family else family
+        probe = world.make_controller(design)
+        world.simulate(probe, duration=probe.sample_time * (1 + world.sensor.delay))
     sample_time = first.make_controller(design).sample_time
     space = list(space) if space else declared_space(design, sample_time)
     check_space(space, design, target)
-    name = check_name(study_name or f"{target.name}-{design}", "--study")
+    name = check_name(f"{target.name}-{design}" if study_name is None else study_name, "--study")
     study = open_study(
         target,
         design,
