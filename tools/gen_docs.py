@@ -15,6 +15,8 @@ from pydantic import BaseModel
 
 from sourceseek.designs import REGISTRY
 from sourceseek.scenarios.scenario import (
+    BoxObstacle,
+    CircleObstacle,
     DifferentialConfig,
     FenceConfig,
     GaussianFieldConfig,
@@ -22,11 +24,13 @@ from sourceseek.scenarios.scenario import (
     MapFieldConfig,
     MovingConfig,
     NoiseConfig,
+    PolygonObstacle,
     QuadraticFieldConfig,
     Scenario,
     SensorConfig,
     SumFieldConfig,
     UnicycleConfig,
+    WallObstacle,
 )
 from sourceseek.world.robots import RANGES
 
@@ -101,6 +105,10 @@ def scenario_keys() -> str:
         ("[noise]", NoiseConfig),
         ("[sensor]", SensorConfig),
         ("[fence]", FenceConfig),
+        ('[[obstacles]], type = "box"', BoxObstacle),
+        ('[[obstacles]], type = "circle"', CircleObstacle),
+        ('[[obstacles]], type = "polygon"', PolygonObstacle),
+        ('[[obstacles]], type = "wall"', WallObstacle),
     ):
         lines += [f"## {title}", "", *model_table(model), ""]
     lines += [

@@ -147,7 +147,7 @@ def run(
         from .figures import plotting
 
         path = plotting.save(
-            plotting.paper_figure(runs, sc.built_field(), sc.name),
+            plotting.paper_figure(runs, sc.built_field(), sc.name, sc.built_obstacles()),
             file_in(out, sc.name, suffix=".png"),
         )
         console.print(f"figure: {path}")
@@ -166,7 +166,10 @@ def run(
 
         for r in runs:
             gif = plotting.animate(
-                r, sc.built_field(), file_in(out, sc.name, r.controller, suffix=".gif")
+                r,
+                sc.built_field(),
+                file_in(out, sc.name, r.controller, suffix=".gif"),
+                obstacles=sc.built_obstacles(),
             )
             console.print(f"animation: {gif}")
 

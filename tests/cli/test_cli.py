@@ -40,6 +40,9 @@ def test_run_writes_json_csv_and_figure(tmp_path):
         "path_length_m",
         "reached",
         "stopped",
+        "collisions",
+        "collision_time_s",
+        "min_clearance_m",
     }
     assert set(data["runs"][0]["metrics"]) == keys
     assert data["runs"][0]["metrics"]["stop_time_s"] is None  # 3 s: not stopped yet

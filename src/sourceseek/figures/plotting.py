@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from ..sim.results import RunResult  # noqa: E402
 from ..world.fields import Field  # noqa: E402
+from ..world.obstacles import Obstacles  # noqa: E402
 
 # The paper's colours: proposed design red, literature baseline blue.
 COLOURS = {"gekf": "tab:red", "durr": "tab:blue"}
@@ -40,14 +42,40 @@ def style(name: str, index: int = 0) -> tuple[str, str]:
     return COLOURS.get(name, _CYCLE[index % len(_CYCLE)]), LABELS.get(name, name)
 
 
-def paper_figure(runs: Sequence[RunResult], field: Field | None = None, title: str = "") -> Figure:
-    """The paper's simulation figure: x(t), y(t) and the planar trajectory, one line per run."""
+def draw_obstacles(ax, obstacles: Obstacles | None) -> None:
+    """Each obstacle's footprint, filled: solid to the ceiling, hatched when it is lower (a
+    lamp above it lights what lies beyond).
+    """
+    for o in obstacles.items if obstacles is not None else ():
+        xs, ys = o.shape.exterior.xy
+        low = math.isfinite(o.height)
+        ax.fill(
+            xs,
+            ys,
+            facecolor="0.55" if not low else "0.8",
+            edgecolor="0.3",
+            lw=0.6,
+            hatch="//" if low else None,
+            zorder=2,
+        )
+
+
+def paper_figure(
+    runs: Sequence[RunResult],
+    field: Field | None = None,
+    title: str = "",
+    obstacles: Obstacles | None = None,
+) -> Figure:
+    """The paper's simulation figure: x(t), y(t) and the planar trajectory, one line per run
+    (with the world's obstacles, if it has any).
+    """
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2), layout="constrained")
     ax_x, ax_y, ax_xy = axes
     src = runs[0].source
     if field is not None:
         pts = np.vstack([r.position for r in runs] + [np.atleast_2d(src)])
         _contour(ax_xy, field, pts[np.all(np.abs(_shown(pts, 1e3)) >= 0, axis=1)])
+    draw_obstacles(ax_xy, obstacles)
     # draw the first run (the proposed design) last, on top of the baseline's wide oscillation
     for i, run in reversed(list(enumerate(runs))):
         colour, label = style(run.controller, i)
@@ -137,7 +165,12 @@ def signals_figure(runs: Sequence[RunResult], limits: tuple[float, float] | None
 
 
 def animate(
-    run: RunResult, field: Field, path: str | Path, frames: int = 120, fps: int = 20
+    run: RunResult,
+    field: Field,
+    path: str | Path,
+    frames: int = 120,
+    fps: int = 20,
+    obstacles: Obstacles | None = None,
 ) -> Path:
     """An animated GIF of one run over the field's contour: the path so far, the robot, the
     source (moving, if it moves).
@@ -151,6 +184,7 @@ def animate(
     fig, ax = plt.subplots(figsize=(5.5, 5.5), layout="constrained")
     pts = np.column_stack([x, y])
     _contour(ax, field, np.vstack([pts[np.isfinite(pts).all(axis=1)], src]))
+    draw_obstacles(ax, obstacles)
     colour, label = style(run.controller)
     (trail,) = ax.plot([], [], color=colour, lw=0.7)
     (robot,) = ax.plot([], [], "o", color=colour, ms=7)
@@ -231,14 +265,17 @@ def time_to_source_boxplot(values: dict[str, list[float]], n_runs: dict[str, int
     return fig
 
 
-def trajectories_figure(trajs: dict[str, dict], field: Field, source: np.ndarray) -> Figure:
-    """One trajectory per controller over the field's contour."""
+def trajectories_figure(
+    trajs: dict[str, dict], field: Field, source: np.ndarray, obstacles: Obstacles | None = None
+) -> Figure:
+    """One trajectory per controller over the field's contour (and the world's obstacles)."""
     fig, ax = plt.subplots(figsize=(6.5, 6), layout="constrained")
     _contour(
         ax,
         field,
         np.vstack([np.column_stack([s["x"], s["y"]]) for s in trajs.values()] + [source[None]]),
     )
+    draw_obstacles(ax, obstacles)
     for i, (name, s) in enumerate(trajs.items()):
         colour, label = style(name.split("[")[0], i)
         ax.plot(s["x"], s["y"], color=colour, lw=0.6, label=name)

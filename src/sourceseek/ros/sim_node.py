@@ -140,6 +140,7 @@ class SimNode(Node):
             noise=scenario.noise.build(),
             sensor=scenario.sensor.build(),
             seed=scenario.seed if seed is None else seed,
+            obstacles=scenario.built_obstacles(),
         )
         self.seed = scenario.seed if seed is None else seed
         self.lockstep, self.rate, self.lockstep_timeout = lockstep, rate, lockstep_timeout

@@ -57,6 +57,7 @@ def simulate_scenario(
         scenario=scenario.name,
         controller_signals=controller_signals,
         fence=None if scenario.fence is None else scenario.fence.build(),
+        obstacles=scenario.built_obstacles(),
     )
 
 

@@ -16,6 +16,7 @@ from typing import Annotated, Any, Literal
 
 import tomli_w
 from pydantic import (
+    ConfigDict,
     Field,
     PrivateAttr,
     ValidationError,
@@ -29,6 +30,7 @@ from ..output import name_problem
 from ..sim.metrics import DEFAULT_RADIUS
 from ..sim.results import RunResult
 from ..strict import StrictModel
+from ..world import obstacles
 from ..world.fence import Fence
 from ..world.fields import Field as ScalarField
 from ..world.fields import (
@@ -40,6 +42,7 @@ from ..world.fields import (
     ScaledField,
     SumField,
 )
+from ..world.obstacles import Obstacle, Obstacles
 from ..world.robots import DifferentialDrive, Unicycle
 from ..world.sensors import MeasurementNoise, SensorModel
 from . import variation
@@ -160,9 +163,12 @@ class UnicycleConfig(_Strict):
         "bound and for designs that take the robot's limits, m/s "
         "(not enforced: the unicycle is ideal)",
     )
+    radius: float = Field(0.0, description="footprint about the axle's centre, m (0: a point)")
 
     def build(self) -> Unicycle:
-        return Unicycle(self.start, self.heading, self.sensor_offset, self.rated_speed)
+        return Unicycle(
+            self.start, self.heading, self.sensor_offset, self.rated_speed, radius=self.radius
+        )
 
 
 class DifferentialConfig(_Strict):
@@ -181,6 +187,9 @@ class DifferentialConfig(_Strict):
     actuator_lag: float = 0.0
     heading_noise: float = 0.0
     odometry_drift: float = 0.0
+    radius: float | None = Field(
+        None, description="footprint about the axle's centre, m (default: the preset's)"
+    )
 
     def build(self) -> DifferentialDrive:
         return DifferentialDrive(**self.model_dump(exclude={"type"}))
@@ -260,6 +269,69 @@ def _draw_problem(base: dict[str, Any], values: dict[str, Any]) -> str | None:
     return None
 
 
+class _ObstacleConfig(_Strict):
+    height: float | None = Field(
+        None,
+        gt=0,
+        description="m, for shadows (a lamp above it lights what is beyond); "
+        "default: floor to ceiling",
+    )
+
+    def _height(self) -> float:
+        return math.inf if self.height is None else self.height
+
+
+class BoxObstacle(_ObstacleConfig):
+    """``type = "box"``: a rectangle (a box, a cabinet, a table top that reaches the floor)."""
+
+    type: Literal["box"]
+    center: tuple[float, float]
+    size: tuple[float, float] = Field(description="length along yaw and width, m")
+    yaw: float = Field(0.0, description="rad, counter-clockwise from the x axis")
+
+    def build(self) -> Obstacle:
+        return obstacles.box(self.center, self.size, self.yaw, self._height())
+
+
+class CircleObstacle(_ObstacleConfig):
+    """``type = "circle"``: a disc (a table leg, a bin, a person standing)."""
+
+    type: Literal["circle"]
+    center: tuple[float, float]
+    radius: float
+
+    def build(self) -> Obstacle:
+        return obstacles.circle(self.center, self.radius, self._height())
+
+
+class PolygonObstacle(_ObstacleConfig):
+    """``type = "polygon"``: any simple polygon, 3 to 256 vertices."""
+
+    type: Literal["polygon"]
+    points: list[tuple[float, float]]
+
+    def build(self) -> Obstacle:
+        return obstacles.polygon(self.points, self._height())
+
+
+class WallObstacle(_ObstacleConfig):
+    """``type = "wall"``: a straight wall along its centre line from ``from`` to ``to``."""
+
+    model_config = ConfigDict(serialize_by_alias=True)
+    type: Literal["wall"]
+    start: tuple[float, float] = Field(alias="from")
+    end: tuple[float, float] = Field(alias="to")
+    thickness: float = Field(0.05, description="m")
+
+    def build(self) -> Obstacle:
+        return obstacles.wall(self.start, self.end, self.thickness, self._height())
+
+
+ObstacleConfig = Annotated[
+    BoxObstacle | CircleObstacle | PolygonObstacle | WallObstacle, Field(discriminator="type")
+]
+
+
 class Scenario(_Strict):
     """A complete, runnable scenario."""
 
@@ -280,6 +352,12 @@ class Scenario(_Strict):
     fence: FenceConfig | None = Field(
         None, description="a workspace fence the robot must not leave (sampled clock)"
     )
+    obstacles: list[ObstacleConfig] = Field(
+        default_factory=list,
+        description="walls and furniture ([[obstacles]] tables): the robot, a disc of its "
+        "radius, never moves into one (sampled clock)",
+        max_length=1000,
+    )
     controllers: dict[str, dict[str, Any]] = Field(min_length=1)
     vary: dict[str, Any] = Field(
         default_factory=dict,
@@ -292,6 +370,21 @@ class Scenario(_Strict):
         if "field" not in self._built:
             self._built["field"] = self.field.build()
         return self._built["field"]
+
+    def built_obstacles(self) -> Obstacles:
+        """The scenario's obstacles (built once)."""
+        if "obstacles" not in self._built:
+            self._built["obstacles"] = self._obstacles()
+        return self._built["obstacles"]
+
+    def _obstacles(self) -> Obstacles:
+        items: list[Obstacle] = []
+        for i, o in enumerate(self.obstacles):
+            try:
+                items.append(o.build())
+            except ParameterError as exc:
+                raise ValueError(f"obstacles.{i}: {exc}") from None
+        return Obstacles(items)
 
     def source_at_start(self) -> Any:
         """The source's position at time 0 (found once: for a sum it is a numerical search)."""
@@ -332,6 +425,19 @@ class Scenario(_Strict):
             if name == "field" and not part.varies():
                 raise ValueError(
                     "field: every value is the same (a constant map?): there is no source to seek"
+                )
+        walls = self._obstacles()  # (not cached here: a cache would make equal scenarios differ)
+        if len(walls):
+            robot = self.robot.build()
+            gap = walls.clearance(*robot.start)
+            if gap < robot.radius:
+                raise ValueError(
+                    f"robot.start {tuple(robot.start)} is {gap:.3g} m from an obstacle: give a "
+                    f"start clear of every obstacle by the robot's radius ({robot.radius:.3g} m)"
+                )
+            if self.clock == "continuous":
+                raise ValueError(
+                    'obstacles need clock = "sampled" (they stop the robot between samples)'
                 )
         self._check_vary()
         return self

@@ -16,10 +16,12 @@ from .._jit import inline_kernel, kernel
 from ..kernels import S_OMEGA, S_V, XC_SIZE
 from ..world.fence import FENCE_CONFIG, NO_FENCE, fence_command
 from ..world.fields import field_value_kernel
+from ..world.obstacles import NO_OBSTACLES
 from ..world.robots import (
     PATH,
     R_DIFF,
     R_DRIFT,
+    R_FOOT,
     R_HEAD_STD,
     R_LAG,
     R_OFFSET,
@@ -41,7 +43,8 @@ from ..world.sensors import S_MAX, S_MIN, S_PERIOD, S_POS_STD, S_QUANT, SENSOR_C
 # Logged by the loop for every design: time, plant state, applied command (after the fence and
 # the robot's limits), true field value; then what only a wheeled robot has: the controller's
 # command, how many samples each limit of the robot's driver (and the fence) was active
-# (cumulative), and the heading the controller was given.
+# (cumulative), the heading the controller was given, and among obstacles the contacts begun so
+# far, the time of the first (NaN: none yet) and the least clearance so far (m; inf: none).
 BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f")
 WHEELED_SIGNALS = (
     "v_cmd",
@@ -52,6 +55,9 @@ WHEELED_SIGNALS = (
     "truncated",
     "heading_measured",
     "fence",
+    "contacts",
+    "first_contact_t",
+    "min_clearance",
 )
 LOGGED = BASE_SIGNALS + WHEELED_SIGNALS
 N_BASE = len(LOGGED)
@@ -96,7 +102,8 @@ def _axpy(a, x, y):
 C_ROBOT = 8  # Robot.kernel_config(): robots.ROBOT_CONFIG
 C_SENSOR = C_ROBOT + len(ROBOT_CONFIG)  # SensorModel.kernel_config(): sensors.SENSOR_CONFIG
 C_FENCE = C_SENSOR + len(SENSOR_CONFIG)  # Fence.kernel_config(): fence.FENCE_CONFIG
-N_CFG = C_FENCE + FENCE_CONFIG
+C_OBSTACLES = C_FENCE + FENCE_CONFIG  # Obstacles.kernel_config() (its length varies): last
+N_CFG = C_OBSTACLES
 
 
 # Inlined (at numba IR level) into each design's wrapper: a real call would pass the design's
@@ -129,6 +136,8 @@ def closed_loop(
     lag = math.exp(-h / tau) if tau > 0.0 else 0.0
     v_act, w_act = 0.0, 0.0  # the wheels' actual body speeds (first-order lag)
     n_lim_v, n_lim_w, n_lim_wheel, n_trunc, n_fence = 0.0, 0.0, 0.0, 0.0, 0.0
+    foot = cfg[rb + R_FOOT]
+    touching, n_contacts, t_contact, least = False, 0.0, np.nan, np.inf
     # The continuous-time law between samples sees the last valid reading; before the first one
     # the controllers gate their command off, so the 0 here never moves the robot.
     hold = 0.0
@@ -201,6 +210,9 @@ def closed_loop(
             out[r, 13] = n_trunc
             out[r, 14] = th_meas
             out[r, 15] = n_fence
+            out[r, 16] = n_contacts
+            out[r, 17] = t_contact
+            out[r, 18] = least
             if n_log > 0:
                 log(cp, s, xc_arr, row)
                 for i in range(n_log):
@@ -212,9 +224,28 @@ def closed_loop(
             if holo:  # constant velocity: exact
                 x, y, path = x + dt * v, y + dt * w, path + dt * math.sqrt(v * v + w * w)
                 continue
-            x, y, th, path, v_act, w_act = advance_held(
-                x, y, th, path, v_act, w_act, v, w, h, n_sub, lag, tau > 0.0
+            x, y, th, path, v_act, w_act, touching, begun, first, gap = advance_held(
+                x,
+                y,
+                th,
+                path,
+                v_act,
+                w_act,
+                v,
+                w,
+                h,
+                n_sub,
+                lag,
+                tau > 0.0,
+                cfg,
+                C_OBSTACLES,
+                foot,
+                touching,
             )
+            if begun > 0 and n_contacts == 0.0:
+                t_contact = t + (first + 1) * h
+            n_contacts += begun
+            least = min(least, gap)
             continue
         # the heading's cosine and sine once per sample, then rotated by each stage's and
         # step's small turn (robots.rotate): no library sine or cosine in the fine steps
@@ -283,10 +314,11 @@ def loop_config(
     holonomic: bool = False,
     log_controller: bool = True,
     fence: np.ndarray | None = None,
+    obstacles: np.ndarray | None = None,
 ) -> np.ndarray:
     """The settings of :func:`closed_loop` in one array (indices ``C_*``), so that every design's
-    wrapper keeps one short, stable signature. ``robot`` and ``sensor`` are the models'
-    ``kernel_config()``.
+    wrapper keeps one short, stable signature. ``robot``, ``sensor``, ``fence`` and
+    ``obstacles`` are the models' ``kernel_config()``.
     """
     head = [
         t0,
@@ -298,6 +330,7 @@ def loop_config(
         1.0 if holonomic else 0.0,
         1.0 if log_controller else 0.0,
     ]
-    cfg = np.concatenate([head, robot, sensor, NO_FENCE if fence is None else fence]).astype(float)
-    assert cfg.size == N_CFG
-    return cfg
+    walls = NO_OBSTACLES if obstacles is None else obstacles
+    cfg = np.concatenate([head, robot, sensor, NO_FENCE if fence is None else fence, walls])
+    assert cfg.size == N_CFG + walls.size
+    return cfg.astype(float)

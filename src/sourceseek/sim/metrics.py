@@ -30,6 +30,13 @@ class Metrics:
         Distance travelled, the integral of ``|v|`` (m).
     reached, stopped
         Whether ``time_to_source_s`` and ``stop_time_s`` exist.
+    collisions
+        Contacts with an obstacle begun during the run (the robot stopped against one).
+    collision_time_s
+        The first contact's time (s), or None.
+    min_clearance_m
+        The least distance between the robot's footprint and an obstacle (m); None without
+        obstacles.
     """
 
     time_to_source_s: float | None
@@ -39,6 +46,9 @@ class Metrics:
     path_length_m: float
     reached: bool
     stopped: bool
+    collisions: int = 0
+    collision_time_s: float | None = None
+    min_clearance_m: float | None = None
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -17,9 +17,11 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..world.fields import Field
+from ..world.obstacles import Obstacles
 from ..world.robots import (
     PATH,
     R_DRIFT,
+    R_FOOT,
     R_HEAD_STD,
     R_LAG,
     R_OFFSET,
@@ -67,6 +69,9 @@ class SteppedPlant:
         ``simulate`` draws it.
     plant_step
         Largest plant integration step (s).
+    obstacles
+        Walls and furniture the robot never moves into (its contacts are counted as
+        ``simulate`` counts them).
     """
 
     def __init__(
@@ -80,6 +85,7 @@ class SteppedPlant:
         noise: MeasurementNoise | None = None,
         sensor: SensorModel | None = None,
         seed: int = 0,
+        obstacles: Obstacles | None = None,
     ) -> None:
         if not (math.isfinite(sample_time) and sample_time > 0):
             raise ParameterError("SteppedPlant", "sample_time", sample_time, "a number > 0 (s)")
@@ -92,6 +98,8 @@ class SteppedPlant:
         self.n_sub = fine_substeps(self.dt, plant_step)
         self._spec = field.kernel_spec()
         self._cfg = robot.kernel_config()
+        self.obstacles = obstacles or Obstacles()
+        self._walls = self.obstacles.kernel_config()
         self._sensor_cfg = self.sensor.kernel_config(self.dt)
         self._noise = draw_noise(
             noise or MeasurementNoise(), self.sensor, robot, self.n_samples + 1, seed
@@ -108,6 +116,10 @@ class SteppedPlant:
         self.applied = (0.0, 0.0)  # the command the driver let through, last sample
         self._ring = np.full(int(self._sensor_cfg[S_DELAY]) + 1, np.nan)
         self._n_read = 0
+        self.touching = False
+        self.contacts = 0  # begun so far
+        self.first_contact_t = math.nan
+        self.min_clearance = math.inf
 
     @property
     def t(self) -> float:
@@ -167,7 +179,8 @@ class SteppedPlant:
             v, omega = drive_command(v, omega, r, sep, vmax, wmax, quant)[:2]
         self.applied = (v, omega)
         x, y, th, path = self.state
-        x, y, th, path, va, wa = advance_held(
+        h = self.dt / self.n_sub
+        x, y, th, path, va, wa, self.touching, begun, first, gap = advance_held(
             x,
             y,
             th,
@@ -176,11 +189,19 @@ class SteppedPlant:
             self.wheels[1],
             v,
             omega,
-            self.dt / self.n_sub,
+            h,
             self.n_sub,
             self._lag,
             self._cfg[R_LAG] > 0.0,
+            self._walls,
+            0,
+            self._cfg[R_FOOT],
+            self.touching,
         )
+        if begun and not self.contacts:
+            self.first_contact_t = self.t + (first + 1) * h
+        self.contacts += begun
+        self.min_clearance = min(self.min_clearance, gap)
         self.state[:] = (x, y, th, path)
         self.wheels = (va, wa)
         self.k += 1

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import shutil
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -58,13 +59,22 @@ class RunResult:
     @property
     def metrics(self) -> Metrics:
         if self._metrics is None:
-            self._metrics = metrics_of_distance(
+            m = metrics_of_distance(
                 self.time,
                 self.distance,
                 self.signals["v"],
                 float(self.signals["path_length"][-1]),
                 self.metric_radius,
             )
+            if "contacts" in self.signals and np.isfinite(self.signals["min_clearance"][-1]):
+                first = float(self.signals["first_contact_t"][-1])
+                m = dataclasses.replace(
+                    m,
+                    collisions=int(self.signals["contacts"][-1]),
+                    collision_time_s=first if np.isfinite(first) else None,
+                    min_clearance_m=max(0.0, float(self.signals["min_clearance"][-1])),
+                )
+            self._metrics = m
         return self._metrics
 
     def to_json_dict(self) -> dict[str, Any]:

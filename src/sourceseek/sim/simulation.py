@@ -28,6 +28,7 @@ from ..designs.base import Controller
 from ..errors import ParameterError
 from ..world.fence import Fence
 from ..world.fields import Field
+from ..world.obstacles import Obstacles
 from ..world.robots import R_HEAD_STD, R_OFFSET, Unicycle
 from ..world.sensors import MeasurementNoise, SensorModel
 from .loop import LOGGED, N_BASE, WHEELED_SIGNALS, loop_config, loop_work
@@ -79,6 +80,7 @@ def simulate(
     scenario: str = "",
     controller_signals: bool = True,
     fence: Fence | None = None,
+    obstacles: Obstacles | None = None,
 ) -> RunResult:
     """Simulate one closed-loop run and return every signal.
 
@@ -106,6 +108,9 @@ def simulate(
         Log the design's internal signals too (a batch that keeps only metrics turns it off).
     fence
         A workspace fence the held commands must respect (sampled clock, wheeled robots).
+    obstacles
+        Walls and furniture the robot (a disc of ``robot.radius``) never moves into (sampled
+        clock, wheeled robots); every run then counts its contacts and its least clearance.
     """
     if clock not in CLOCKS:
         raise ParameterError("simulate", "clock", clock, "one of 'continuous', 'sampled'")
@@ -147,6 +152,24 @@ def simulate(
             "a fence",
             "the sampled clock and a unicycle or differential-drive design (a fence acts on "
             "held commands)",
+        )
+    obstacles = obstacles if obstacles is not None else Obstacles()
+    walls = len(obstacles) > 0
+    if walls and (continuous or holonomic):
+        raise ParameterError(
+            "simulate",
+            "obstacles",
+            f"{len(obstacles)} obstacles",
+            "the sampled clock and a unicycle or differential-drive design (the robot is "
+            "stopped where it touches one, between samples)",
+        )
+    if walls and obstacles.clearance(*robot.start) < robot.radius:
+        raise ParameterError(
+            "simulate",
+            "robot.start",
+            tuple(robot.start),
+            f"a start clear of every obstacle by the robot's radius {robot.radius:g} m (it is "
+            f"{obstacles.clearance(*robot.start):.3g} m from the nearest)",
         )
     if holonomic and not robot.ideal:
         raise ParameterError(
@@ -198,6 +221,7 @@ def simulate(
         holonomic,
         controller_signals,
         None if fence is None else fence.kernel_config(),
+        obstacles.kernel_config() if walls else None,
     )
     run = runner_for(type(controller))
     work = loop_work(k.n_state, k.n_log, sensor.delay)

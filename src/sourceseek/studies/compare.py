@@ -101,7 +101,8 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
             file_in(out, name, "time-to-source", suffix=".png"),
         ),
     ]
-    field = sc.world(cmp.runs[0].spec.seed).built_field()  # a family's: the first world's
+    first = sc.world(cmp.runs[0].spec.seed)  # a family's: the first world's
+    field = first.built_field()
     trajs = {}
     for r in cmp.runs:
         if r.name in trajs:
@@ -114,7 +115,9 @@ def write_figures(cmp: Comparison, out: str | Path) -> list[Path]:
         trajs[r.name] = {"x": run["x"], "y": run["y"]}
     paths.append(
         plotting.save(
-            plotting.trajectories_figure(trajs, field, field.source_position()),
+            plotting.trajectories_figure(
+                trajs, field, field.source_position(), first.built_obstacles()
+            ),
             file_in(out, name, "trajectories", suffix=".png"),
         )
     )

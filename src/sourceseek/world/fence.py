@@ -86,9 +86,17 @@ class Fence:
             raise ParameterError("Fence", "polygon", polygon, "either a polygon or a box")
         if box is not None:
             b = np.asarray(box, dtype=float)
-            if b.shape != (4,) or not np.all(np.isfinite(b)) or not (b[0] < b[2] and b[1] < b[3]):
+            if (
+                b.shape != (4,)
+                or not np.all(np.isfinite(b))
+                or np.any(np.abs(b) > 1e4)
+                or not (b[0] < b[2] and b[1] < b[3])
+            ):
                 raise ParameterError(
-                    "Fence", "box", box, "[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax"
+                    "Fence",
+                    "box",
+                    box,
+                    "[xmin, ymin, xmax, ymax] within 1e4 m, with xmin < xmax, ymin < ymax",
                 )
             polygon = [(b[0], b[1]), (b[2], b[1]), (b[2], b[3]), (b[0], b[3])]
         p = np.asarray(polygon, dtype=float)

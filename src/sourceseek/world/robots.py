@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from .._jit import inline_kernel, kernel
 from ..errors import ParameterError
+from .obstacles import NO_OBSTACLES, TOUCH, blocked_move
 
 N_PLANT = 4
 X, Y, THETA, PATH = range(N_PLANT)
@@ -29,10 +30,21 @@ ROBOT_CONFIG = (
     "actuator_lag",
     "heading_noise",
     "odometry_drift",
+    "footprint_radius",
 )
-(R_OFFSET, R_DIFF, R_RADIUS, R_SEP, R_VMAX, R_WMAX, R_QUANT, R_LAG, R_HEAD_STD, R_DRIFT) = range(
-    len(ROBOT_CONFIG)
-)
+(
+    R_OFFSET,
+    R_DIFF,
+    R_RADIUS,
+    R_SEP,
+    R_VMAX,
+    R_WMAX,
+    R_QUANT,
+    R_LAG,
+    R_HEAD_STD,
+    R_DRIFT,
+    R_FOOT,
+) = range(len(ROBOT_CONFIG))
 
 
 @inline_kernel
@@ -160,34 +172,55 @@ def advance_held(
     n: int,
     lag: float,
     lagged: bool,
+    obs: NDArray,
+    base: int,
+    radius: float,
+    touching: bool,
 ):
     """One controller sample of a robot whose command ``(v, w)`` is held: ``n`` exact arc steps
     of ``h``. With ``lagged`` the wheels' actual body speeds ``(v_act, w_act)`` follow the
     command through an exact first-order lag (factor ``lag = exp(-h / tau)`` per step) and the
-    pose sees each step's mean speed. Returns ``(x, y, θ, path, v_act, w_act)``; the compiled
-    loop and the stepwise plant (``plant.py``) both advance the robot through this one
-    function.
+    pose sees each step's mean speed. Among the obstacles at ``obs[base:]`` the robot, a disc of
+    ``radius``, never moves into one: a step that would is cut where it touches (it can still
+    turn, and back away). Returns ``(x, y, θ, path, v_act, w_act, touching, contacts begun,
+    the step the first of them began in (-1: none), the least clearance)``; the compiled loop
+    and the stepwise plant (``plant.py``) both advance the robot through this one function.
     """
     c, s = math.cos(th), math.sin(th)  # once per sample; each step rotates them
-    if lagged:
-        for _ in range(n):
+    walls = obs[base] + obs[base + 1] > 0.0
+    begun, first, least = 0, -1, math.inf
+    for j in range(n):
+        if lagged:
             v0, w0 = v_act, w_act
             v_act = v + (v_act - v) * lag
             w_act = w + (w_act - w) * lag
-            x, y, th, c, s, path = unicycle_arc(
-                x, y, th, c, s, path, 0.5 * (v0 + v_act), 0.5 * (w0 + w_act), h
-            )
-    else:
-        for _ in range(n):
-            x, y, th, c, s, path = unicycle_arc(x, y, th, c, s, path, v, w, h)
-    return x, y, th, path, v_act, w_act
+            vs, ws = 0.5 * (v0 + v_act), 0.5 * (w0 + w_act)
+        else:
+            vs, ws = v, w
+        xn, yn, th, c, s, pn = unicycle_arc(x, y, th, c, s, path, vs, ws, h)
+        if walls:
+            xb, yb, blocked, gap = blocked_move(obs, base, radius, x, y, xn, yn)
+            least = min(least, gap)
+            now = gap <= TOUCH or blocked
+            if now and not touching:
+                begun += 1
+                if first < 0:
+                    first = j
+            touching = now
+            if blocked:
+                pn = path + math.hypot(xb - x, yb - y)
+            xn, yn = xb, yb
+        x, y, path = xn, yn, pn
+    return x, y, th, path, v_act, w_act, touching, begun, first, least
 
 
 @kernel
 def unicycle_hold(state: NDArray, v: float, omega: float, h: float, n: int) -> None:
     """Advance ``state = [x, y, θ, path]`` in place: ``n`` steps of ``h``, command held."""
     x, y, th, path = state[X], state[Y], state[THETA], state[PATH]
-    x, y, th, path, _, _ = advance_held(x, y, th, path, 0.0, 0.0, v, omega, h, n, 0.0, False)
+    x, y, th, path = advance_held(
+        x, y, th, path, 0.0, 0.0, v, omega, h, n, 0.0, False, NO_OBSTACLES, 0, 0.0, False
+    )[:4]
     state[X], state[Y], state[THETA], state[PATH] = x, y, th, path
 
 
@@ -206,6 +239,8 @@ class Unicycle:
     rated_speed
         A top speed (m/s) for the straight-line bound and for designs that take the robot's
         limits; not enforced (None: no top speed).
+    radius
+        The footprint, a disc about the axle's centre (m) that obstacles stop (0: a point).
     """
 
     def __init__(
@@ -214,6 +249,7 @@ class Unicycle:
         heading: float = 0.0,
         sensor_offset: float = 0.0,
         rated_speed: float | None = None,
+        radius: float = 0.0,
     ) -> None:
         s = np.asarray(start, dtype=float)
         if s.shape != (2,):
@@ -225,6 +261,7 @@ class Unicycle:
         check_setting("Unicycle", "sensor_offset", sensor_offset)
         if rated_speed is not None:
             check_setting("Unicycle", "rated_speed", rated_speed)
+        self.radius = check_setting(type(self).__name__, "radius", radius)
         self.start = s
         self.heading = float(heading)
         self.sensor_offset = float(sensor_offset)
@@ -253,7 +290,9 @@ class Unicycle:
 
     def kernel_config(self) -> NDArray[np.float64]:
         """The settings named by ``ROBOT_CONFIG``, in its order, for the compiled loop."""
-        return np.array([self.sensor_offset, 0.0, 1.0, 1.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
+        return np.array(
+            [self.sensor_offset, 0.0, 1.0, 1.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0, self.radius]
+        )
 
     @property
     def top_speed(self) -> float | None:
@@ -275,6 +314,7 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "actuator_lag": (0.0, 10.0, "s"),
     "heading_noise": (0.0, 1.0, "rad"),
     "odometry_drift": (-1.0, 1.0, "rad/s"),
+    "radius": (0.0, 2.0, "m"),
 }
 
 
@@ -298,19 +338,29 @@ def check_setting(owner: str, name: str, value: float) -> float:
     return v
 
 
-# TurtleBot3 facts (ROBOTIS e-manual and turtlebot3_node parameters).
+def _circle_about_axle(side: float, behind: float) -> float:
+    """The radius of the circle about ``base_link`` that holds a square collision box of
+    ``side`` (m) centred ``behind`` m behind it: the distance to its farthest corners.
+    """
+    return math.hypot(behind + side / 2, side / 2)
+
+
+# TurtleBot3 facts (ROBOTIS e-manual, turtlebot3_node parameters, the URDF collision boxes:
+# Burger 0.140 m square 0.032 m behind base_link, Waffle Pi 0.266 m square 0.064 m behind).
 PRESETS: dict[str, dict[str, float]] = {
     "burger": {
         "wheel_radius": 0.033,
         "wheel_separation": 0.160,
         "max_linear": 0.22,
         "max_angular": 2.84,
+        "radius": _circle_about_axle(0.140, 0.032),
     },
     "waffle_pi": {
         "wheel_radius": 0.033,
         "wheel_separation": 0.287,
         "max_linear": 0.26,
         "max_angular": 1.82,
+        "radius": _circle_about_axle(0.266, 0.064),
     },
 }
 
@@ -338,6 +388,9 @@ class DifferentialDrive(Unicycle):
     heading_noise, odometry_drift
         The heading the controller is given is the true one plus white noise of this standard
         deviation (rad) and a drift growing at this rate (rad/s).
+    radius
+        The footprint's radius about the axle's centre (m); default: the circle that holds the
+        preset's collision box (Burger 0.124 m, Waffle Pi 0.238 m), else 0.
     """
 
     wheel_radius: float
@@ -363,13 +416,15 @@ class DifferentialDrive(Unicycle):
         actuator_lag: float = 0.0,
         heading_noise: float = 0.0,
         odometry_drift: float = 0.0,
+        radius: float | None = None,
     ) -> None:
-        super().__init__(start, heading, sensor_offset)
         if preset is not None and preset not in PRESETS:
             raise ParameterError(
                 "DifferentialDrive", "preset", preset, f"one of {', '.join(PRESETS)} or None"
             )
         base = PRESETS.get(preset or "", {})
+        footprint = base.get("radius", 0.0) if radius is None else radius
+        super().__init__(start, heading, sensor_offset, radius=footprint)
         given = {
             "wheel_radius": wheel_radius,
             "wheel_separation": wheel_separation,
@@ -436,5 +491,6 @@ class DifferentialDrive(Unicycle):
                 self.actuator_lag,
                 self.heading_noise,
                 self.odometry_drift,
+                self.radius,
             ]
         )
