@@ -118,11 +118,19 @@ def test_a_straight_drive_into_a_wall_stops_at_it_within_one_plant_step():
     assert plant.pose[0] < contact_x - 0.3 and plant.contacts == 1
 
 
-def _room(**robot):
+def _room(wall_height=0.05):
+    """tb3-light with a wall between the start and the lamp (by default a 5 cm kerb: its
+    shadow ends 5 cm behind it) and three other obstacles.
+    """
     data = tomllib.loads(load_scenario("tb3-light").to_toml())
-    data["robot"].update(robot)
     data["obstacles"] = [
-        {"type": "wall", "from": [0.9, -1.0], "to": [0.9, 2.0], "thickness": 0.05, "height": 0.5},
+        {
+            "type": "wall",
+            "from": [0.9, -1.0],
+            "to": [0.9, 2.0],
+            "thickness": 0.05,
+            "height": wall_height,
+        },
         {"type": "circle", "center": [2.0, 2.0], "radius": 0.1},
         {"type": "box", "center": [0.0, 2.0], "size": [0.3, 0.2], "yaw": 0.3},
         {"type": "polygon", "points": [[2.5, 0.0], [3.0, 0.0], [2.8, 0.5]]},
@@ -189,3 +197,44 @@ def test_bad_obstacles_in_a_scenario_name_the_key(change, needle):
     data["obstacles"] = [change]
     with pytest.raises(ScenarioError, match=needle):
         parse_scenario(data, "case")
+
+
+def test_a_box_between_the_lamp_and_a_point_leaves_only_the_ambient_light():
+    from sourceseek.world.fields import LightField, ShadowedField
+
+    light = LightField(1.0, (0.0, 0.0), 1.0, ambient=0.1)
+    tall = ShadowedField(light, Obstacles([box((1.0, 0.0), (0.2, 0.2))]))
+    direct = lambda x, y: 1.0 * 1.0 / (x * x + y * y + 1.0) ** 1.5  # noqa: E731  I H / d^3
+    assert tall.value([1.5, 0.0]) == pytest.approx(0.1)  # behind the box: ambient only
+    assert tall.value([0.5, 0.0]) == pytest.approx(direct(0.5, 0.0) + 0.1)  # in front
+    assert tall.value([1.5, 1.0]) == pytest.approx(direct(1.5, 1.0) + 0.1)  # beside it
+    # a box 0.3 m high: the line from the lamp (1 m up) to (1.5, 0) passes x = 1.1 at
+    # 0.4 / 1.5 = 0.27 m (below the top: shadow); to (2, 0) it passes x = 1.1 at 0.45 m (lit)
+    low = ShadowedField(light, Obstacles([box((1.0, 0.0), (0.2, 0.2), height=0.3)]))
+    assert low.value([1.5, 0.0]) == pytest.approx(0.1)
+    assert low.value([2.0, 0.0]) == pytest.approx(direct(2.0, 0.0) + 0.1)
+    leg = ShadowedField(light, Obstacles([circle((1.0, 0.0), 0.05)]))
+    assert leg.value([2.0, 0.0]) == pytest.approx(0.1)
+    assert leg.value([2.0, 0.2]) == pytest.approx(direct(2.0, 0.2) + 0.1)  # misses the leg
+    assert tall.source_position().tolist() == [0.0, 0.0]  # the source is still the lamp's
+
+
+def test_other_fields_cast_no_shadow():
+    from sourceseek.world.fields import GaussianField, ShadowedField
+
+    g = GaussianField(1.0, (0.0, 0.0), 1.0)
+    shaded = ShadowedField(g, Obstacles([box((1.0, 0.0), (0.2, 0.2))]))
+    assert shaded.value([1.5, 0.0]) == g.value([1.5, 0.0])
+
+
+def test_a_scenario_with_obstacles_casts_its_lamps_shadow():
+    sc = parse_scenario(_room(wall_height=0.2), "room")
+    field = sc.built_field()
+    # the wall, 0.2 m high with its far face at x = 0.925, between the lamp (0.4 m up above
+    # (0.6, 0.4)) and the floor beyond: the line to (x, 0.4) passes the face at 0.4 (x - 0.925)
+    # / (x - 0.6) m, below 0.2 m for x < 1.25: a shadow from the wall to x = 1.25
+    plain = load_scenario("tb3-light").built_field()
+    assert field.value([1.0, 0.4]) == pytest.approx(0.05)  # ambient only
+    assert field.value([1.24, 0.4]) == pytest.approx(0.05)
+    assert field.value([1.26, 0.4]) == pytest.approx(plain.value([1.26, 0.4]))
+    assert field.value([0.7, 0.4]) == pytest.approx(plain.value([0.7, 0.4]))  # the lamp's side

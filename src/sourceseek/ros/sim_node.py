@@ -129,7 +129,7 @@ class SimNode(Node):
         super().__init__(node_name, context=context)
         self.scenario = scenario
         self.robot = scenario.robot.build()
-        self.field = scenario.field.build()
+        self.field = scenario.built_field()  # with the obstacles' shadows
         self.dt = ctrl.sample_time
         self.plant = SteppedPlant(
             self.field,

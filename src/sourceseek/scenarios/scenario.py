@@ -40,6 +40,7 @@ from ..world.fields import (
     MovingSource,
     QuadraticField,
     ScaledField,
+    ShadowedField,
     SumField,
 )
 from ..world.obstacles import Obstacle, Obstacles
@@ -366,9 +367,13 @@ class Scenario(_Strict):
     _built: dict[str, Any] = PrivateAttr(default_factory=dict)  # the field, built once
 
     def built_field(self) -> ScalarField:
-        """The field, built once per scenario (a map is read from its file once, not per run)."""
+        """The field, built once per scenario (a map is read from its file once, not per run),
+        casting the obstacles' shadows.
+        """
         if "field" not in self._built:
-            self._built["field"] = self.field.build()
+            field = self.field.build()
+            walls = self.built_obstacles()
+            self._built["field"] = ShadowedField(field, walls) if len(walls) else field
         return self._built["field"]
 
     def built_obstacles(self) -> Obstacles:

@@ -29,6 +29,7 @@ from scipy.optimize import minimize
 
 from .._jit import alloc_kernel, inline_kernel, kernel
 from ..errors import ParameterError
+from .obstacles import Obstacles, occluded
 
 # Primitive kinds understood by the compiled evaluator.
 KIND_QUADRATIC, KIND_GAUSSIAN, KIND_LIGHT, KIND_CONSTANT, KIND_MAP = 1, 2, 3, 4, 5
@@ -87,15 +88,15 @@ def _schedule_shift(spec: NDArray, j: int, n: int, mode: int, t: float) -> tuple
 @kernel
 def field_value_kernel(spec: NDArray, x: float, y: float, t: float) -> float:
     """Value of the field described by ``spec`` at ``(x, y)`` and time ``t``."""
-    n = int(spec[0])
-    i = 1
+    n, shade = int(spec[0]), int(spec[1])  # shade: where the obstacles that cast shadows are
+    i = 2
     total = 0.0
     for _ in range(n):
         kind = int(spec[i])
         scale = spec[i + 1]
         n_way = int(spec[i + 3])
         j = i + 4
-        px, py = x, y
+        px, py, sx, sy = x, y, 0.0, 0.0
         if n_way > 0:
             sx, sy = _schedule_shift(spec, j, n_way, int(spec[i + 2]), t)
             px, py = x - sx, y - sy
@@ -108,6 +109,8 @@ def field_value_kernel(spec: NDArray, x: float, y: float, t: float) -> float:
             dx, dy, hh = px - spec[j + 1], py - spec[j + 2], spec[j + 3]
             d2 = dx * dx + dy * dy + hh * hh
             v = spec[j] * hh / (d2 * math.sqrt(d2))
+            if shade > 0 and occluded(spec, shade, spec[j + 1] + sx, spec[j + 2] + sy, hh, x, y):
+                v = 0.0  # the direct light is blocked; ambient (a constant part) is not
         elif kind == KIND_GAUSSIAN:
             ux = (px - spec[j + 1]) / spec[j + 3]
             uy = (py - spec[j + 2]) / spec[j + 4]
@@ -253,11 +256,19 @@ class Field(ABC):
         spec = self.__dict__.get("_spec")
         if spec is None:
             comps = self.components()
-            out = [float(len(comps))]
+            out = [float(len(comps)), 0.0]
             for c in comps:
                 out.extend(c.flat())
+            shade = self.shadows()
+            if shade is not None:
+                out[1] = float(len(out))
+                out.extend(shade.tolist())
             spec = self.__dict__["_spec"] = np.array(out)
         return spec
+
+    def shadows(self) -> NDArray[np.float64] | None:
+        """The obstacles (their kernel array) whose shadows the field's lights cast; none."""
+        return None
 
     @abstractmethod
     def components(self) -> list[Component]:
@@ -701,3 +712,36 @@ class MovingSource(Field):
             Component(c.kind, c.params, c.scale, (mode, self._shift))
             for c in self.field.components()
         ]
+
+
+class ShadowedField(Field):
+    """``field`` among ``obstacles``: each light's direct part is blocked where the line from
+    the lamp to the floor point passes through an obstacle below its height (the occlusion of
+    Webots' light sensor); ambient light, and every field that is not a light, is not blocked.
+    The source is still the lamp's own floor point.
+    """
+
+    def __init__(self, field: Field, obstacles: Obstacles) -> None:
+        self.field, self.obstacles = field, obstacles
+
+    @property
+    def moving(self) -> bool:
+        return self.field.moving
+
+    def varies(self) -> bool:
+        return self.field.varies()
+
+    def shadows(self) -> NDArray[np.float64] | None:
+        return self.obstacles.kernel_config() if len(self.obstacles) else None
+
+    def source_position(self, t: float = 0.0) -> NDArray[np.float64]:
+        return self.field.source_position(t)
+
+    def source_track(self, times: NDArray) -> NDArray[np.float64]:
+        return self.field.source_track(times)
+
+    def candidates(self, t: float = 0.0) -> NDArray[np.float64]:
+        return self.field.candidates(t)
+
+    def components(self) -> list[Component]:
+        return self.field.components()

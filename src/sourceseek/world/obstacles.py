@@ -175,6 +175,32 @@ class Obstacles:
 
 
 @kernel
+def _inside(obs: NDArray, v: int, n: int, x: float, y: float) -> bool:
+    inside = False
+    for k in range(n):
+        ax, ay = obs[v + 2 * k], obs[v + 2 * k + 1]
+        j = (k + 1) % n
+        bx, by = obs[v + 2 * j], obs[v + 2 * j + 1]
+        if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+            inside = not inside
+    return inside
+
+
+@kernel
+def _cross(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@kernel
+def _segments_meet(
+    px: float, py: float, qx: float, qy: float, ax: float, ay: float, bx: float, by: float
+) -> bool:
+    d1, d2 = _cross(ax, ay, bx, by, px, py), _cross(ax, ay, bx, by, qx, qy)
+    d3, d4 = _cross(px, py, qx, qy, ax, ay), _cross(px, py, qx, qy, bx, by)
+    return ((d1 > 0.0) != (d2 > 0.0)) and ((d3 > 0.0) != (d4 > 0.0))
+
+
+@kernel
 def _segment_distance(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
     dx, dy = bx - ax, by - ay
     den = dx * dx + dy * dy
@@ -196,15 +222,15 @@ def clearance(obs: NDArray, base: int, x: float, y: float) -> float:
         n = int(obs[i])
         v = i + 2
         d = math.inf
-        inside = False
         for k in range(n):
-            ax, ay = obs[v + 2 * k], obs[v + 2 * k + 1]
             j = (k + 1) % n
-            bx, by = obs[v + 2 * j], obs[v + 2 * j + 1]
-            d = min(d, _segment_distance(x, y, ax, ay, bx, by))
-            if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
-                inside = not inside
-        best = min(best, -d if inside else d)
+            d = min(
+                d,
+                _segment_distance(
+                    x, y, obs[v + 2 * k], obs[v + 2 * k + 1], obs[v + 2 * j], obs[v + 2 * j + 1]
+                ),
+            )
+        best = min(best, -d if _inside(obs, v, n, x, y) else d)
         i = v + 2 * n
     for _ in range(n_circ):
         cx, cy, r = obs[i], obs[i + 1], obs[i + 2]
@@ -245,3 +271,44 @@ def blocked_move(
 
 CONTACT = 1e-9  # m: a disc this close to an obstacle is stopped against it
 TOUCH = 1e-6  # m: a disc this close touches it (a contact begins when it comes this close)
+
+
+@kernel
+def occluded(
+    obs: NDArray, base: int, lx: float, ly: float, lh: float, px: float, py: float
+) -> bool:
+    """Whether the straight line from a lamp at ``(lx, ly)``, ``lh`` m up, to the floor point
+    ``(px, py)`` passes through an obstacle of ``obs[base:]`` below the obstacle's height: the
+    part of the line that is lower than an obstacle of height ``h`` is the floor segment from
+    ``p`` to ``p + min(1, h / lh) (l - p)``, blocked where it meets the footprint.
+    """
+    n_poly, n_circ = int(obs[base]), int(obs[base + 1])
+    i = base + 2
+    for _ in range(n_poly):
+        n, h = int(obs[i]), obs[i + 1]
+        v = i + 2
+        s = 1.0 if h >= lh else h / lh
+        qx, qy = px + s * (lx - px), py + s * (ly - py)
+        if _inside(obs, v, n, px, py) or _inside(obs, v, n, qx, qy):
+            return True
+        for k in range(n):
+            j = (k + 1) % n
+            if _segments_meet(
+                px,
+                py,
+                qx,
+                qy,
+                obs[v + 2 * k],
+                obs[v + 2 * k + 1],
+                obs[v + 2 * j],
+                obs[v + 2 * j + 1],
+            ):
+                return True
+        i = v + 2 * n
+    for _ in range(n_circ):
+        cx, cy, r, h = obs[i], obs[i + 1], obs[i + 2], obs[i + 3]
+        s = 1.0 if h >= lh else h / lh
+        if _segment_distance(cx, cy, px, py, px + s * (lx - px), py + s * (ly - py)) < r:
+            return True
+        i += 4
+    return False
