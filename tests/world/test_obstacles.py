@@ -238,3 +238,30 @@ def test_a_scenario_with_obstacles_casts_its_lamps_shadow():
     assert field.value([1.24, 0.4]) == pytest.approx(0.05)
     assert field.value([1.26, 0.4]) == pytest.approx(plain.value([1.26, 0.4]))
     assert field.value([0.7, 0.4]) == pytest.approx(plain.value([0.7, 0.4]))  # the lamp's side
+
+
+def test_the_tables_show_collisions_only_where_there_are_obstacles():
+    from rich.console import Console
+
+    from sourceseek.figures.tables import stats_table
+    from sourceseek.studies.benchmark import family_stats
+    from sourceseek.studies.compare import compare
+
+    def text(table):
+        console = Console(width=250, record=True)
+        console.print(table)
+        return console.export_text()
+
+    room = compare(parse_scenario(_room(), "room"), ["gekf"], 3, keep_runs=True)
+    row = room.stats["gekf"]
+    counts = [r.metrics.collisions for r in room.runs]
+    assert row["collisions_per_run"] == pytest.approx(np.mean(counts))
+    assert row["collision_rate"] == pytest.approx(np.mean([c > 0 for c in counts]))
+    assert "collided" in text(stats_table(room, "room"))
+    plain = compare(load_scenario("tb3-light"), ["gekf"], 2, keep_runs=False)
+    assert "collided" not in text(stats_table(plain, "plain"))
+    st = family_stats("f", "gekf", room.runs, 0.1)
+    assert st.collisions_per_run == pytest.approx(np.mean(counts))
+    assert st.median_min_clearance_m == pytest.approx(
+        np.median([r.metrics.min_clearance_m for r in room.runs])
+    )

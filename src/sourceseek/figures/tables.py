@@ -31,6 +31,10 @@ def metrics_table(runs: list[RunResult], title: str) -> Table:
     def f(x: float | None, d: int = 2) -> str:
         return "-" if x is None else f"{x:.{d}f}"
 
+    walls = any(r.metrics.min_clearance_m is not None for r in runs)
+    if walls:
+        t.add_column("collisions", justify="right")
+        t.add_column("min clear (m)", justify="right")
     for r in runs:
         m = r.metrics
         t.add_row(
@@ -42,6 +46,7 @@ def metrics_table(runs: list[RunResult], title: str) -> Table:
             f(m.path_length_m, 1),
             "yes" if m.reached else "no",
             "yes" if m.stopped else "no",
+            *((str(m.collisions), f(m.min_clearance_m, 3)) if walls else ()),
         )
     return t
 
@@ -58,18 +63,26 @@ def stats_table(cmp: Any, title: str) -> Table:
         "stop_time_s": "stop (s)",
         "residual_oscillation_m": "residual (m)",
         "path_length_m": "path (m)",
+        "min_clearance_m": "min clear (m)",
     }
-    for m in METRIC_FIELDS:
+    walls = any(row["min_clearance_m"].count for row in cmp.stats.values())
+    shown = [m for m in METRIC_FIELDS if walls or m != "min_clearance_m"]
+    for m in shown:
         t.add_column(f"{heads.get(m, m)}\nmedian [IQR]", justify="right")
+    if walls:
+        t.add_column("collided", justify="right")
+        t.add_column("collisions\nper run", justify="right")
     for name, row in cmp.stats.items():
         cells = []
-        for m in METRIC_FIELDS:
+        for m in shown:
             st = row[m]
             if st.median is None:
                 cells.append("-")
             else:
                 d = 1 if m in ("time_to_source_s", "stop_time_s", "path_length_m") else 4
                 cells.append(f"{st.median:.{d}f} [{st.q1:.{d}f}, {st.q3:.{d}f}]")
+        if walls:
+            cells += [f"{row['collision_rate']:.0%}", f"{row['collisions_per_run']:.2f}"]
         t.add_row(name, f"{row['reach_rate']:.0%}", f"{row['stop_rate']:.0%}", *cells)
     return t
 
@@ -89,6 +102,11 @@ def benchmark_table(stats: Any, title: str) -> Table:
         "final dist\n(median, m)",
     ):
         t.add_column(col, justify="left" if col in ("family", "design") else "right")
+    walls = any(st.median_min_clearance_m is not None for st in stats)
+    if walls:
+        t.add_column("collided", justify="right")
+        t.add_column("collisions\nper run", justify="right")
+        t.add_column("min clear\n(median, m)", justify="right")
 
     def f(x: float | None) -> str:
         return "-" if x is None else f"{x:.1f}"
@@ -104,6 +122,17 @@ def benchmark_table(stats: Any, title: str) -> Table:
             f(st.median_time_ratio),
             f(st.median_time_to_source_s),
             f"{st.median_final_distance_m:.3f}",
+            *(
+                (
+                    f"{st.collision_rate:.0%}",
+                    f"{st.collisions_per_run:.2f}",
+                    "-"
+                    if st.median_min_clearance_m is None
+                    else f"{st.median_min_clearance_m:.3f}",
+                )
+                if walls
+                else ()
+            ),
         )
     return t
 

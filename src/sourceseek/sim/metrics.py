@@ -138,4 +138,5 @@ METRIC_FIELDS = (
     "stop_time_s",
     "residual_oscillation_m",
     "path_length_m",
+    "min_clearance_m",  # (shown only where a world has obstacles)
 )

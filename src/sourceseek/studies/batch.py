@@ -236,6 +236,8 @@ class Tally:
                 "runs": 0,
                 "reached": 0,
                 "stopped": 0,
+                "collided": 0,
+                "collisions": 0,
                 "values": {m: [] for m in METRIC_FIELDS},
                 "seen": dict.fromkeys(METRIC_FIELDS, 0),
             },
@@ -243,6 +245,8 @@ class Tally:
         g["runs"] += 1
         g["reached"] += bool(run.metrics.reached)
         g["stopped"] += bool(run.metrics.stopped)
+        g["collided"] += run.metrics.collisions > 0
+        g["collisions"] += run.metrics.collisions
         for m in METRIC_FIELDS:
             v = getattr(run.metrics, m)
             if v is None or not np.isfinite(v):
@@ -264,6 +268,8 @@ class Tally:
                 "runs": g["runs"],
                 "reach_rate": g["reached"] / g["runs"],
                 "stop_rate": g["stopped"] / g["runs"],
+                "collision_rate": g["collided"] / g["runs"],
+                "collisions_per_run": g["collisions"] / g["runs"],
             }
             for m in METRIC_FIELDS:
                 vals = np.asarray(g["values"][m], dtype=float)

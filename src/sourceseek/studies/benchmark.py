@@ -126,6 +126,9 @@ class FamilyStats:
     median_time_ratio: float | None
     median_time_to_source_s: float | None
     median_final_distance_m: float
+    collision_rate: float = 0.0  # runs with a contact
+    collisions_per_run: float = 0.0
+    median_min_clearance_m: float | None = None  # None: no obstacles
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -161,6 +164,9 @@ def family_stats(
         med(ratios),
         med(tts),
         float(np.median([r.metrics.final_distance_m for r in runs])),
+        float(np.mean([r.metrics.collisions > 0 for r in runs])),
+        float(np.mean([r.metrics.collisions for r in runs])),
+        med([r.metrics.min_clearance_m for r in runs if r.metrics.min_clearance_m is not None]),
     )
 
 
