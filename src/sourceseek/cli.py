@@ -81,13 +81,38 @@ def list_cmd() -> None:
 
 
 @app.command()
-def show(scenario: Annotated[str, typer.Argument(help="built-in name or TOML path")]) -> None:
+def show(
+    scenario: Annotated[str, typer.Argument(help="built-in name or TOML path")],
+    plot: Annotated[
+        bool, typer.Option(help="also draw the world before a run: OUT/<scenario>-world.png")
+    ] = False,
+    out: Annotated[Path, typer.Option(help="folder for the figure")] = Path("out"),
+) -> None:
     """Print the resolved scenario (every parameter explicit) as TOML, to copy and edit."""
     try:
         sc = load_scenario(scenario)
+        if plot:
+            check_folder(out, "--out")
     except SourceseekError as exc:
         _fail(exc)
     typer.echo(sc.to_toml(), nl=False)
+    if plot:
+        from .figures import plotting
+
+        world = sc.world(sc.seed) if sc.family else sc  # a family: the world of its seed
+        robot = world.robot.build()
+        fence = world.fence.build().polygon if world.fence is not None else None
+        fig = plotting.world_figure(
+            world.built_field(),
+            (float(robot.start[0]), float(robot.start[1])),
+            robot.heading,
+            world.built_obstacles(),
+            fence,
+            robot.radius,
+            title=world.name,
+        )
+        path = plotting.save(fig, file_in(out, sc.name, "world", suffix=".png"))
+        err_console.print(f"figure: {path}")
 
 
 @app.command()

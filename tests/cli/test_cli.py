@@ -193,3 +193,17 @@ def test_ros_seek_check_validates_the_file_without_ros(tmp_path):
     assert res.exit_code == 2 and "max_linear" in res.output
     res = runner.invoke(app, ["ros", "seek", "--params", str(good), "--check", "--ros-args"])
     assert res.exit_code == 2 and "without --ros-args" in res.output
+
+
+def test_show_plot_draws_the_world_and_files_get_the_usual_mode(tmp_path):
+    import os
+    import stat
+
+    res = runner.invoke(app, ["show", "tb3-light-anywhere", "--plot", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    png = tmp_path / "tb3-light-anywhere-world.png"
+    assert png.stat().st_size > 10_000
+    assert tomllib.loads(res.stdout)["name"] == "tb3-light-anywhere"  # stdout stays TOML
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert stat.S_IMODE(png.stat().st_mode) == 0o666 & ~mask

@@ -131,6 +131,52 @@ def _contour(ax, field: Field, pts: np.ndarray) -> None:
     ax.contour(gx, gy, vals, levels=15, colors="0.75", linewidths=0.6)
 
 
+def world_figure(
+    field: Field,
+    start: Sequence[float],
+    heading: float,
+    obstacles: Obstacles | None = None,
+    fence: np.ndarray | None = None,
+    radius: float = 0.0,
+    title: str = "",
+) -> Figure:
+    """The world before a run: the field's contour (with the obstacles' shadows, where they
+    cast any), the obstacles, the fence, the robot's footprint at its start and its heading,
+    and the source.
+    """
+    fig, ax = plt.subplots(figsize=(6.5, 6), layout="constrained")
+    src = np.asarray(field.source_position(0.0))
+    pts = [np.atleast_2d(src), np.atleast_2d(start)]
+    if obstacles is not None and len(obstacles):
+        lo_x, lo_y, hi_x, hi_y = obstacles.union().bounds
+        pts.append(np.array([[lo_x, lo_y], [hi_x, hi_y]]))
+    if fence is not None:
+        pts.append(fence)
+    _contour(ax, field, np.vstack(pts))
+    draw_obstacles(ax, obstacles)
+    if fence is not None:
+        loop = np.vstack([fence, fence[:1]])
+        ax.plot(loop[:, 0], loop[:, 1], color="tab:red", ls="--", lw=0.8, label="fence")
+    x, y = start
+    if radius > 0:
+        ax.add_patch(plt.Circle((x, y), radius, fill=False, color="tab:blue", lw=0.8))
+    ax.annotate(
+        "",
+        (x + 0.2 * math.cos(heading), y + 0.2 * math.sin(heading)),
+        (x, y),
+        arrowprops={"arrowstyle": "->", "color": "tab:blue"},
+    )
+    ax.plot(x, y, "o", color="tab:blue", ms=5, label="start")
+    ax.plot(*src, marker="*", color="gold", mec="k", ms=14, ls="", label="source")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return fig
+
+
 def signals_figure(runs: Sequence[RunResult], limits: tuple[float, float] | None = None) -> Figure:
     """Distance to the source, dither amplitude a(t), forward speed v(t) and turn rate omega(t),
     one line per run; ``limits = (v_max, omega_max)`` draws the robot's bands.
