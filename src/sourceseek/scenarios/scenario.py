@@ -43,6 +43,7 @@ from ..world.fields import (
     ShadowedField,
     SumField,
 )
+from ..world.maps import load_map
 from ..world.obstacles import Obstacle, Obstacles
 from ..world.robots import DifferentialDrive, Unicycle
 from ..world.sensors import MeasurementNoise, SensorModel
@@ -328,6 +329,20 @@ class WallObstacle(_ObstacleConfig):
         return obstacles.wall(self.start, self.end, self.thickness, self._height())
 
 
+class OccupancyMapConfig(_Strict):
+    """``[map]``: an occupancy map as map_server saves it (a YAML naming its image; the path
+    relative to the scenario file); its occupied cells are obstacles, floor to ceiling.
+    """
+
+    path: str = Field(description="the map's YAML (image, resolution, origin, thresholds)")
+    unknown: Literal["occupied", "free"] = Field(
+        "occupied", description="what cells neither free nor occupied are"
+    )
+
+    def build(self) -> list[Obstacle]:
+        return load_map(self.path, self.unknown).obstacles()
+
+
 ObstacleConfig = Annotated[
     BoxObstacle | CircleObstacle | PolygonObstacle | WallObstacle, Field(discriminator="type")
 ]
@@ -352,6 +367,9 @@ class Scenario(_Strict):
     sensor: SensorConfig = SensorConfig()
     fence: FenceConfig | None = Field(
         None, description="a workspace fence the robot must not leave (sampled clock)"
+    )
+    map: OccupancyMapConfig | None = Field(
+        None, description="an occupancy map (map_server YAML) whose walls are obstacles"
     )
     obstacles: list[ObstacleConfig] = Field(
         default_factory=list,
@@ -384,6 +402,11 @@ class Scenario(_Strict):
 
     def _obstacles(self) -> Obstacles:
         items: list[Obstacle] = []
+        if self.map is not None:
+            try:
+                items += self.map.build()
+            except ParameterError as exc:
+                raise ValueError(f"map: {exc}") from None
         for i, o in enumerate(self.obstacles):
             try:
                 items.append(o.build())
@@ -689,6 +712,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     data, source, path = read_toml(name_or_path, "scenario", "scenarios", builtin_names())
     if path.is_file():
         _resolve_map_paths(data.get("field"), path.parent)
+        occupancy = data.get("map")
+        if isinstance(occupancy, dict) and isinstance(occupancy.get("path"), str):
+            if not Path(occupancy["path"]).is_absolute():
+                occupancy["path"] = str(path.parent / occupancy["path"])
     return parse_scenario(data, source)
 
 

@@ -108,14 +108,18 @@ def circle(center: Sequence[float], radius: float, height: float = math.inf) -> 
     )
 
 
-def polygon(points: Sequence[Sequence[float]], height: float = math.inf) -> Obstacle:
-    """A simple polygon of 3 to 256 vertices (either winding)."""
+def polygon(
+    points: Sequence[Sequence[float]] | NDArray[np.float64],
+    height: float = math.inf,
+    max_vertices: int = MAX_VERTICES,
+) -> Obstacle:
+    """A simple polygon of 3 to ``max_vertices`` vertices (either winding)."""
     try:
         p = np.asarray(points, dtype=float)
     except (TypeError, ValueError):
         raise ParameterError("polygon", "points", points, "[[x, y], ...] numbers") from None
-    if p.ndim != 2 or p.shape[1] != 2 or not 3 <= len(p) <= MAX_VERTICES:
-        raise ParameterError("polygon", "points", points, f"3 to {MAX_VERTICES} [x, y] pairs")
+    if p.ndim != 2 or p.shape[1] != 2 or not 3 <= len(p) <= max_vertices:
+        raise ParameterError("polygon", "points", points, f"3 to {max_vertices} [x, y] pairs")
     if not np.all(np.isfinite(p)) or np.any(np.abs(p) > EXTENT):
         raise ParameterError("polygon", "points", points, f"finite vertices within {EXTENT:g} m")
     return _polygon("polygon", p, height, "polygon")
