@@ -265,3 +265,20 @@ def test_the_tables_show_collisions_only_where_there_are_obstacles():
     assert st.median_min_clearance_m == pytest.approx(
         np.median([r.metrics.min_clearance_m for r in room.runs])
     )
+
+
+def test_tb3_room_has_its_furniture_and_the_box_casts_the_shadow_its_comment_says():
+    sc = load_scenario("tb3-room")
+    assert [o.type for o in sc.obstacles].count("wall") == 4 and len(sc.obstacles) == 9
+    field = sc.built_field()
+    # lamp 0.4 m above (1, 2); box 0.3 m high, x 1.45-1.75: from (2.5, 2) the line passes the
+    # far face at 0.4 x 0.75 / 1.5 = 0.2 m (shadow); from (3.9, 2) at 0.4 x 2.15 / 2.9 = 0.297 m
+    assert field.value([2.5, 2.0]) == pytest.approx(0.05)
+    assert field.value([3.9, 2.0]) == pytest.approx(0.05)
+    lit = field.value([2.5, 1.0])
+    assert lit > 0.05 and lit == pytest.approx(
+        0.05 + 0.152 * 0.4 / ((1.5**2 + 1.0**2 + 0.4**2) ** 1.5), rel=1e-6
+    )
+    run = sc.simulate(sc.make_controller("durr"), duration=60.0)
+    r = sc.robot.build().radius
+    assert np.all((run["x"] >= 0.05 + r - 1e-9) & (run["x"] <= 3.95 - r + 1e-9))
