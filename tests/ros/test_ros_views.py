@@ -6,6 +6,7 @@ the path, and ``/diagnostics`` (state, reading rate, latency, counters), publish
 from __future__ import annotations
 
 import math
+import time
 
 from ros_helpers import rclpy, spin_for
 
@@ -49,6 +50,7 @@ def test_markers_path_and_diagnostics_are_published_and_bagged(ros_context, tmp_
     ex.add_node(driver)
     try:
         assert spin_for(ex, 10.0, lambda: light.get_subscription_count() > 0)
+        sent: list[float] = []
         for k in range(25):  # a robot driving along x at 0.1 m/s, readings at 10 Hz
             msg = PoseStamped()
             msg.header.frame_id = "map"
@@ -57,6 +59,7 @@ def test_markers_path_and_diagnostics_are_published_and_bagged(ros_context, tmp_
             pose.publish(msg)
             spin_for(ex, 0.005)
             light.publish(Float32(data=0.3 + 0.01 * k))
+            sent.append(time.monotonic())
             spin_for(ex, 0.1)
         assert spin_for(ex, 5.0, lambda: len(got["diag"]) >= 2 and got["markers"] and got["path"])
         by_id = {m.id: m for m in got["markers"][-1].markers}
@@ -86,7 +89,9 @@ def test_markers_path_and_diagnostics_are_published_and_bagged(ros_context, tmp_
         values = {kv.key: kv.value for kv in status.values}
         assert status.level == DiagnosticStatus.OK and status.message == "seeking"
         assert values["design"] == "gekf" and values["tick"] == "reading"
-        assert 5.0 < float(values["reading_rate_hz"]) < 12.0
+        # the rate the readings really came at (a loaded machine publishes slower than 10 Hz)
+        actual = (len(sent) - 1) / (sent[-1] - sent[0])
+        assert 0.5 * actual < float(values["reading_rate_hz"]) < 1.5 * actual
         assert float(values["latency_p99_ms"]) < 100.0
         # (the readings come on wall time: a loaded machine may hold one past its sample)
         assert int(values["readings"]) >= 5 and int(values["dropout_steps"]) <= 3
