@@ -14,6 +14,7 @@ from typer.testing import CliRunner
 from sourceseek.cli import app
 from sourceseek.errors import ParameterError, SourceseekError
 from sourceseek.scenarios.scenario import load_scenario, parse_scenario
+from sourceseek.sim.metrics import Metrics
 from sourceseek.studies.batch import (
     MAX_KEPT_RUNS,
     MAX_RUNS,
@@ -72,10 +73,7 @@ def test_the_tally_is_exact_within_its_capacity_and_close_beyond():
     Run = collections.namedtuple("Run", "name metrics")
 
     def metrics(v):
-        m = dict.fromkeys(
-            ["time_to_source_s", "stop_time_s", "residual_oscillation_m", "path_length_m"], None
-        )
-        return type("M", (), {**m, "final_distance_m": v, "reached": v < 1, "stopped": False})
+        return Metrics(None, float(v), None, float(v), 1.0, bool(v < 1), False)
 
     exact, sampled = Tally(), Tally(capacity=2_000)
     for v in values:
