@@ -43,7 +43,7 @@ from ..world.fields import (
     ShadowedField,
     SumField,
 )
-from ..world.maps import load_map
+from ..world.maps import map_obstacles
 from ..world.obstacles import Obstacle, Obstacles
 from ..world.robots import DifferentialDrive, Unicycle
 from ..world.sensors import MeasurementNoise, SensorModel
@@ -340,7 +340,7 @@ class OccupancyMapConfig(_Strict):
     )
 
     def build(self) -> list[Obstacle]:
-        return load_map(self.path, self.unknown).obstacles()
+        return map_obstacles(self.path, self.unknown)
 
 
 ObstacleConfig = Annotated[

@@ -598,15 +598,12 @@ class SumField(Field):
         return [c for f in self.fields for c in f.components()]
 
 
-class ScaledField(Field):
-    """``scale * f + offset``: units, gains and normalised intensity (scale must be > 0, so the
-    source stays a maximum).
+class _WrappedField(Field):
+    """A field made from another, ``self.field``: its source, its motion and whether it varies
+    are the other's.
     """
 
-    def __init__(self, field: Field, scale: float = 1.0, offset: float = 0.0) -> None:
-        self.field = field
-        self.scale = _positive("ScaledField", "scale", scale)
-        self.offset = _level("ScaledField", "offset", offset)
+    field: Field
 
     @property
     def moving(self) -> bool:
@@ -623,6 +620,17 @@ class ScaledField(Field):
 
     def candidates(self, t: float = 0.0) -> NDArray[np.float64]:
         return self.field.candidates(t)
+
+
+class ScaledField(_WrappedField):
+    """``scale * f + offset``: units, gains and normalised intensity (scale must be > 0, so the
+    source stays a maximum).
+    """
+
+    def __init__(self, field: Field, scale: float = 1.0, offset: float = 0.0) -> None:
+        self.field = field
+        self.scale = _positive("ScaledField", "scale", scale)
+        self.offset = _level("ScaledField", "offset", offset)
 
     def components(self) -> list[Component]:
         comps = [
@@ -714,7 +722,7 @@ class MovingSource(Field):
         ]
 
 
-class ShadowedField(Field):
+class ShadowedField(_WrappedField):
     """``field`` among ``obstacles``: each light's direct part is blocked where the line from
     the lamp to the floor point passes through an obstacle below its height (the occlusion of
     Webots' light sensor); ambient light, and every field that is not a light, is not blocked.
@@ -724,24 +732,8 @@ class ShadowedField(Field):
     def __init__(self, field: Field, obstacles: Obstacles) -> None:
         self.field, self.obstacles = field, obstacles
 
-    @property
-    def moving(self) -> bool:
-        return self.field.moving
-
-    def varies(self) -> bool:
-        return self.field.varies()
-
     def shadows(self) -> NDArray[np.float64] | None:
         return self.obstacles.kernel_config() if len(self.obstacles) else None
-
-    def source_position(self, t: float = 0.0) -> NDArray[np.float64]:
-        return self.field.source_position(t)
-
-    def source_track(self, times: NDArray) -> NDArray[np.float64]:
-        return self.field.source_track(times)
-
-    def candidates(self, t: float = 0.0) -> NDArray[np.float64]:
-        return self.field.candidates(t)
 
     def components(self) -> list[Component]:
         return self.field.components()

@@ -13,6 +13,7 @@ scenario says ``unknown = "free"``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -174,3 +175,21 @@ def load_map(path: str | Path, unknown: str = "occupied") -> OccupancyMap:
         occupied |= unseen
     x, y, yaw = (float(v) for v in origin)
     return OccupancyMap(occupied, resolution, (x, y, yaw), source)
+
+
+def map_obstacles(path: str | Path, unknown: str = "occupied") -> list[Obstacle]:
+    """The obstacles of the map at ``path`` (:func:`load_map` and :meth:`OccupancyMap.obstacles`),
+    read once per file version: a scenario is validated, built and drawn per family draw, and a
+    map's image should not be read and merged again each time.
+    """
+    p = Path(path)
+    try:
+        stamp = p.stat().st_mtime_ns
+    except OSError:
+        stamp = -1  # load_map names the problem
+    return list(_obstacles_of(str(p.resolve()), stamp, unknown))
+
+
+@functools.lru_cache(maxsize=16)
+def _obstacles_of(path: str, stamp: int, unknown: str) -> tuple[Obstacle, ...]:
+    return tuple(load_map(path, unknown).obstacles())
