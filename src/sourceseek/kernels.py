@@ -21,6 +21,12 @@ state, ``xc`` continuous state):
 ``log(p, s, xc, row)``
     Write the design's logged signals (named by ``Controller.signal_names``) into ``row``.
 
+**The scan.** With a lidar on the robot, the loop keeps its latest scan in a buffer of the
+layout ``SCAN`` (when it was taken, the robot's pose then, ``base_scan``'s place on the robot,
+the beams' angles and count, the message's range fields, then the ranges, as the driver
+publishes them): a kernel that acts on the command after the design (a safety filter) reads
+it there, as a ROS node reads ``/scan``.
+
 ``xc`` always has ``XC_SIZE`` entries (unused ones stay zero); inside the simulator's fine-step
 loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.
 
@@ -46,6 +52,21 @@ S_V = COMMAND.slot("v")
 S_OMEGA = COMMAND.slot("omega")
 XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
 
+
+# The latest scan (see above): its header, then one range per beam from ``SCAN_HEAD``.
+SCAN = Layout()
+SC_T = SCAN.slot("stamp")
+SC_X = SCAN.slot("x")
+SC_Y = SCAN.slot("y")
+SC_TH = SCAN.slot("theta")
+SC_MX = SCAN.slot("mount_x")
+SC_MY = SCAN.slot("mount_y")
+SC_ANGLE_MIN = SCAN.slot("angle_min")
+SC_INC = SCAN.slot("angle_increment")
+SC_N = SCAN.slot("beams")
+SC_RMIN = SCAN.slot("range_min")
+SC_RMAX = SCAN.slot("range_max")
+SCAN_HEAD = SCAN.size
 
 # A reading beyond this magnitude measures nothing (its square overflows): a dropout.
 MAX_READING = 1e100

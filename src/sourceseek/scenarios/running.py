@@ -58,6 +58,7 @@ def simulate_scenario(
         controller_signals=controller_signals,
         fence=None if scenario.fence is None else scenario.fence.build(),
         obstacles=scenario.built_obstacles(),
+        lidar=None if scenario.lidar is None else scenario.lidar.build(scenario.robot.build()),
     )
 
 

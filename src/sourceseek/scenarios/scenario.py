@@ -43,6 +43,7 @@ from ..world.fields import (
     ShadowedField,
     SumField,
 )
+from ..world.lidar import MOUNTS, Lidar
 from ..world.maps import map_obstacles
 from ..world.obstacles import Obstacle, Obstacles
 from ..world.robots import DifferentialDrive, Unicycle
@@ -226,6 +227,47 @@ class SensorConfig(_Strict):
         )
 
 
+class LidarConfig(_Strict):
+    """``[lidar]``: a 2-D lidar on the robot (see :class:`sourceseek.world.lidar.Lidar`); every
+    setting but the preset defaults to the preset's, and the mount to the robot preset's.
+    """
+
+    preset: Literal["lds-01", "lds-02"] = "lds-01"
+    mount: tuple[float, float, float] | None = Field(
+        None, description="base_scan's x, y, z in base_link, m (default: the robot preset's)"
+    )
+    rate: float | None = Field(None, description="scans a second, Hz")
+    beams: int | None = Field(None, description="beams a turn")
+    range_min: float | None = Field(None, description="nearest return the unit sees, m")
+    range_max: float | None = Field(None, description="farthest return the unit sees, m")
+    noise_std: float | None = Field(
+        None, description="one range standard deviation, m (default: the datasheet's accuracy)"
+    )
+    no_return: Literal["zero", "nan", "inf"] | None = Field(
+        None, description="what a beam with no return reads (default: the driver's)"
+    )
+    speed_jitter: float = Field(0.01, description="LDS-02 motor speed, relative std")
+    log_every: int = Field(1, description="keep every n-th scan in a run's result")
+
+    def build(self, robot: Unicycle | None = None) -> Lidar:
+        mount = self.mount
+        if mount is None:
+            preset = getattr(robot, "preset", None)
+            mount = MOUNTS.get(preset or "", (0.0, 0.0, MOUNTS["burger"][2]))
+        return Lidar(
+            self.preset,
+            mount=tuple(mount),  # type: ignore[arg-type]
+            rate=self.rate,
+            beams=self.beams,
+            range_min=self.range_min,
+            range_max=self.range_max,
+            noise_std=self.noise_std,
+            no_return=self.no_return,
+            speed_jitter=self.speed_jitter,
+            log_every=self.log_every,
+        )
+
+
 class FenceConfig(_Strict):
     """``[fence]``: a workspace fence (see :class:`sourceseek.world.fence.Fence`): ``box = [xmin,
     ymin, xmax, ymax]`` or ``polygon = [[x, y], ...]`` (3 to 16 vertices), m.
@@ -368,6 +410,9 @@ class Scenario(_Strict):
     fence: FenceConfig | None = Field(
         None, description="a workspace fence the robot must not leave (sampled clock)"
     )
+    lidar: LidarConfig | None = Field(
+        None, description="a 2-D lidar on the robot, cast against the obstacles (sampled clock)"
+    )
     map: OccupancyMapConfig | None = Field(
         None, description="an occupancy map (map_server YAML) whose walls are obstacles"
     )
@@ -454,6 +499,13 @@ class Scenario(_Strict):
                 raise ValueError(
                     "field: every value is the same (a constant map?): there is no source to seek"
                 )
+        if self.lidar is not None:
+            try:
+                self.lidar.build(self.robot.build())
+            except ParameterError as exc:
+                raise ValueError(f"lidar: {exc}") from None
+            if self.clock == "continuous":
+                raise ValueError('a lidar needs clock = "sampled" (it is read between samples)')
         walls = self._obstacles()  # (not cached here: a cache would make equal scenarios differ)
         if len(walls):
             robot = self.robot.build()

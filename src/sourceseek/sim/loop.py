@@ -13,9 +13,10 @@ import math
 import numpy as np
 
 from .._jit import inline_kernel, kernel
-from ..kernels import S_OMEGA, S_V, XC_SIZE
+from ..kernels import S_OMEGA, S_V, SC_N, SCAN_HEAD, XC_SIZE
 from ..world.fence import FENCE_CONFIG, NO_FENCE, fence_command
 from ..world.fields import field_value_kernel
+from ..world.lidar import L_LOGEVERY, L_ON, L_PERIOD, LIDAR, NO_LIDAR, cast_scan, scan_buffer
 from ..world.obstacles import NO_OBSTACLES
 from ..world.robots import (
     PATH,
@@ -102,7 +103,8 @@ def _axpy(a, x, y):
 C_ROBOT = 8  # Robot.kernel_config(): robots.ROBOT_CONFIG
 C_SENSOR = C_ROBOT + len(ROBOT_CONFIG)  # SensorModel.kernel_config(): sensors.SENSOR_CONFIG
 C_FENCE = C_SENSOR + len(SENSOR_CONFIG)  # Fence.kernel_config(): fence.FENCE_CONFIG
-C_OBSTACLES = C_FENCE + FENCE_CONFIG  # Obstacles.kernel_config() (its length varies): last
+C_LIDAR = C_FENCE + FENCE_CONFIG  # Lidar.kernel_config(): lidar.LIDAR
+C_OBSTACLES = C_LIDAR + LIDAR.size  # Obstacles.kernel_config() (its length varies): last
 N_CFG = C_OBSTACLES
 
 
@@ -110,7 +112,23 @@ N_CFG = C_OBSTACLES
 # kernels as run-time pointers, which numba cannot cache, so every process would compile it again.
 @inline_kernel
 def closed_loop(
-    init, sample, command, deriv, log, cp, spec, start, cfg, noise, out, s, xc_arr, ring, row
+    init,
+    sample,
+    command,
+    deriv,
+    log,
+    cp,
+    spec,
+    start,
+    cfg,
+    noise,
+    out,
+    scans,
+    s,
+    xc_arr,
+    ring,
+    row,
+    scan,
 ):
     """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
 
@@ -119,8 +137,10 @@ def closed_loop(
     plant reads the command as ``(vx, vy)``. The fine-step state lives in scalars and 4-tuples,
     not arrays, so that the compiler keeps it in registers: this loop is where a run spends its
     time. The robot's limits and lag and the sensor's processing act in the sampled clock only
-    (``sim.simulate`` refuses them in the continuous one). ``s, xc_arr, ring, row`` are the
-    work arrays of :func:`loop_work`: the loop allocates nothing.
+    (``sim.simulate`` refuses them in the continuous one). A lidar scans at the first sample
+    at or after each of its scan times; every ``log_every``-th scan is copied into a row of
+    ``scans`` while rows remain. ``s, xc_arr, ring, row, scan`` are the work arrays of
+    :func:`loop_work`: the loop allocates nothing.
     """
     t0, n_samples, dt, n_sub = cfg[C_T0], int(cfg[C_N]), cfg[C_DT], int(cfg[C_NSUB])
     continuous, log_every, holo = cfg[C_CONT] > 0.0, int(cfg[C_LOGEVERY]), cfg[C_HOLO] > 0.0
@@ -141,9 +161,19 @@ def closed_loop(
     # The continuous-time law between samples sees the last valid reading; before the first one
     # the controllers gate their command off, so the 0 here never moves the robot.
     hold = 0.0
+    lidar = cfg[C_LIDAR + L_ON] > 0.0 and not continuous
+    scan_period, scan_every = cfg[C_LIDAR + L_PERIOD], int(cfg[C_LIDAR + L_LOGEVERY])
+    j_scan = 0  # scans taken
     r = 0
     for k in range(n_samples + 1):
         t = t0 + k * dt
+        if lidar and t - t0 >= j_scan * scan_period - 1e-9:
+            cast_scan(cfg, C_LIDAR, C_OBSTACLES, x, y, th, t, j_scan, scan)
+            if j_scan % scan_every == 0 and j_scan // scan_every < scans.shape[0]:
+                for i in range(SCAN_HEAD + int(scan[SC_N])):
+                    scans[j_scan // scan_every, i] = scan[i]
+            # a controller slower than the lidar sees each sample's latest scan
+            j_scan = int(math.floor((t - t0) / scan_period + 1e-9)) + 1
         nz = noise[k, 0]  # one sensor sample per controller sample, held until the next
         if k % period == 0:
             meas = sense(
@@ -294,12 +324,17 @@ def closed_loop(
 
 
 def loop_work(
-    n_state: int, n_log: int, delay: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    n_state: int, n_log: int, delay: int, beams: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The arrays :func:`closed_loop` works in: the design's discrete state, its continuous
-    state, the readings waiting out the sensor's ``delay``, one row of the design's log.
+    state, the readings waiting out the sensor's ``delay``, one row of the design's log, the
+    latest scan of a lidar of at most ``beams`` beams (layout ``kernels.SCAN``).
     """
-    return np.zeros(n_state), np.zeros(XC_SIZE), np.full(delay + 1, np.nan), np.zeros(n_log)
+    scan = scan_buffer(beams)
+    return np.zeros(n_state), np.zeros(XC_SIZE), np.full(delay + 1, np.nan), np.zeros(n_log), scan
+
+
+NO_SCANS = np.zeros((0, 0))  # the kept scans of a run with no lidar
 
 
 def loop_config(
@@ -315,10 +350,11 @@ def loop_config(
     log_controller: bool = True,
     fence: np.ndarray | None = None,
     obstacles: np.ndarray | None = None,
+    lidar: np.ndarray | None = None,
 ) -> np.ndarray:
     """The settings of :func:`closed_loop` in one array (indices ``C_*``), so that every design's
     wrapper keeps one short, stable signature. ``robot``, ``sensor``, ``fence`` and
-    ``obstacles`` are the models' ``kernel_config()``.
+    ``obstacles`` and ``lidar`` are the models' ``kernel_config()``.
     """
     head = [
         t0,
@@ -331,6 +367,15 @@ def loop_config(
         1.0 if log_controller else 0.0,
     ]
     walls = NO_OBSTACLES if obstacles is None else obstacles
-    cfg = np.concatenate([head, robot, sensor, NO_FENCE if fence is None else fence, walls])
+    cfg = np.concatenate(
+        [
+            head,
+            robot,
+            sensor,
+            NO_FENCE if fence is None else fence,
+            NO_LIDAR if lidar is None else lidar,
+            walls,
+        ]
+    )
     assert cfg.size == N_CFG + walls.size
     return cfg.astype(float)

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import SourceseekError
+from ..world.lidar import Scans
 from .metrics import DEFAULT_RADIUS, Metrics, distance_to_source, metrics_of_distance
 
 CSV_CHUNK = 10_000  # rows turned into text at once: memory stays flat however long the run
@@ -26,7 +27,8 @@ class RunResult:
 
     ``signals`` maps each name to an array over the logged times ``signals["t"]``: the plant
     (``x, y, theta, path_length``), the applied command (``v, omega``), the true field value ``f``
-    and every internal signal of the controller (``Controller.signal_names``).
+    and every internal signal of the controller (``Controller.signal_names``); ``scans`` the
+    lidar's kept scans (None without one).
     """
 
     controller: str
@@ -37,6 +39,7 @@ class RunResult:
     signals: dict[str, NDArray[np.float64]]
     source: NDArray[np.float64]
     metric_radius: float = DEFAULT_RADIUS
+    scans: Scans | None = None
     _metrics: Metrics | None = field(default=None, repr=False)
 
     @property

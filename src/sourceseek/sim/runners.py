@@ -37,7 +37,7 @@ s_sample, s_command = Scheinker.kernels.sample, Scheinker.kernels.command
 
 
 @kernel
-def _run_gekf(cp, spec, start, cfg, noise, out, s, xc, ring, row):
+def _run_gekf(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
     return closed_loop(
         g_init,
         g_sample,
@@ -50,15 +50,17 @@ def _run_gekf(cp, spec, start, cfg, noise, out, s, xc, ring, row):
         cfg,
         noise,
         out,
+        scans,
         s,
         xc,
         ring,
         row,
+        scan,
     )
 
 
 @kernel
-def _run_single_integrator(cp, spec, start, cfg, noise, out, s, xc, ring, row):
+def _run_single_integrator(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
     return closed_loop(
         si_init,
         si_sample,
@@ -71,15 +73,17 @@ def _run_single_integrator(cp, spec, start, cfg, noise, out, s, xc, ring, row):
         cfg,
         noise,
         out,
+        scans,
         s,
         xc,
         ring,
         row,
+        scan,
     )
 
 
 @kernel
-def _run_robust(cp, spec, start, cfg, noise, out, s, xc, ring, row):
+def _run_robust(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
     return closed_loop(
         r_init,
         r_sample,
@@ -92,15 +96,17 @@ def _run_robust(cp, spec, start, cfg, noise, out, s, xc, ring, row):
         cfg,
         noise,
         out,
+        scans,
         s,
         xc,
         ring,
         row,
+        scan,
     )
 
 
 @kernel
-def _run_durr(cp, spec, start, cfg, noise, out, s, xc, ring, row):
+def _run_durr(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
     return closed_loop(
         init_hpf,
         d_sample,
@@ -113,15 +119,17 @@ def _run_durr(cp, spec, start, cfg, noise, out, s, xc, ring, row):
         cfg,
         noise,
         out,
+        scans,
         s,
         xc,
         ring,
         row,
+        scan,
     )
 
 
 @kernel
-def _run_cochran(cp, spec, start, cfg, noise, out, s, xc, ring, row):
+def _run_cochran(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
     return closed_loop(
         init_hpf,
         c_sample,
@@ -134,15 +142,17 @@ def _run_cochran(cp, spec, start, cfg, noise, out, s, xc, ring, row):
         cfg,
         noise,
         out,
+        scans,
         s,
         xc,
         ring,
         row,
+        scan,
     )
 
 
 @kernel
-def _run_scheinker(cp, spec, start, cfg, noise, out, s, xc, ring, row):
+def _run_scheinker(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
     return closed_loop(
         init_hpf,
         s_sample,
@@ -155,10 +165,12 @@ def _run_scheinker(cp, spec, start, cfg, noise, out, s, xc, ring, row):
         cfg,
         noise,
         out,
+        scans,
         s,
         xc,
         ring,
         row,
+        scan,
     )
 
 
@@ -175,8 +187,8 @@ _BUILT: dict[int, Any] = {}
 
 
 def runner_for(cls: type[Controller]) -> Any:
-    """The compiled closed loop for a design: ``run(p, spec, start, cfg, noise, out, *work) ->
-    rows``, ``work`` from :func:`sourceseek.sim.loop.loop_work`.
+    """The compiled closed loop for a design: ``run(p, spec, start, cfg, noise, out, scans,
+    *work) -> rows``, ``work`` from :func:`sourceseek.sim.loop.loop_work`.
     """
     key = id(cls.kernels)
     if key in _BY_KERNELS:
@@ -186,9 +198,25 @@ def runner_for(cls: type[Controller]) -> Any:
         init, sample, cmd, deriv, log = k.init, k.sample, k.command, k.deriv, k.log
 
         @nb.njit(error_model="numpy", nogil=True)
-        def run(cp, spec, start, cfg, noise, out, s, xc, ring, row):  # pragma: no cover - numba
-            return closed_loop(
-                init, sample, cmd, deriv, log, cp, spec, start, cfg, noise, out, s, xc, ring, row
+        def run(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
+            return closed_loop(  # pragma: no cover - numba
+                init,
+                sample,
+                cmd,
+                deriv,
+                log,
+                cp,
+                spec,
+                start,
+                cfg,
+                noise,
+                out,
+                scans,
+                s,
+                xc,
+                ring,
+                row,
+                scan,
             )
 
         _BUILT[key] = run

@@ -26,12 +26,14 @@ from numpy.typing import NDArray
 
 from ..designs.base import Controller
 from ..errors import ParameterError
+from ..kernels import SCAN_HEAD
 from ..world.fence import Fence
 from ..world.fields import Field
+from ..world.lidar import Lidar, Scans
 from ..world.obstacles import Obstacles
 from ..world.robots import R_HEAD_STD, R_OFFSET, Unicycle
 from ..world.sensors import MeasurementNoise, SensorModel
-from .loop import LOGGED, N_BASE, WHEELED_SIGNALS, loop_config, loop_work
+from .loop import LOGGED, N_BASE, NO_SCANS, WHEELED_SIGNALS, loop_config, loop_work
 from .results import RunResult
 from .runners import runner_for
 
@@ -81,6 +83,7 @@ def simulate(
     controller_signals: bool = True,
     fence: Fence | None = None,
     obstacles: Obstacles | None = None,
+    lidar: Lidar | None = None,
 ) -> RunResult:
     """Simulate one closed-loop run and return every signal.
 
@@ -111,6 +114,9 @@ def simulate(
     obstacles
         Walls and furniture the robot (a disc of ``robot.radius``) never moves into (sampled
         clock, wheeled robots); every run then counts its contacts and its least clearance.
+    lidar
+        A 2-D lidar on the robot (sampled clock, wheeled robots), cast against ``obstacles``
+        at its rate; with ``controller_signals`` its scans are kept (``RunResult.scans``).
     """
     if clock not in CLOCKS:
         raise ParameterError("simulate", "clock", clock, "one of 'continuous', 'sampled'")
@@ -171,6 +177,14 @@ def simulate(
             f"a start clear of every obstacle by the robot's radius {robot.radius:g} m (it is "
             f"{obstacles.clearance(*robot.start):.3g} m from the nearest)",
         )
+    if lidar is not None and (continuous or holonomic):
+        raise ParameterError(
+            "simulate",
+            "lidar",
+            lidar,
+            "the sampled clock and a unicycle or differential-drive design (a lidar is read "
+            "between held commands)",
+        )
     if holonomic and not robot.ideal:
         raise ParameterError(
             "simulate",
@@ -181,7 +195,11 @@ def simulate(
     k = controller.kernels
     n_rows = n_samples // int(log_every) + 2
     n_log = k.n_log if controller_signals else 0
+    n_scans = lidar.n_scans(n_samples * dt) if lidar is not None else 0
+    beams = lidar.max_beams if lidar is not None else 0
+    kept = -(-n_scans // lidar.log_every) if lidar is not None and controller_signals else 0
     need = 8 * (4 * (n_samples + 1) + n_rows * (N_BASE + n_log))
+    need += 8 * kept * (beams + 16)
     if need > MAX_MEMORY:
         raise ParameterError(
             "simulate",
@@ -222,10 +240,12 @@ def simulate(
         controller_signals,
         None if fence is None else fence.kernel_config(),
         obstacles.kernel_config() if walls else None,
+        None if lidar is None else lidar.kernel_config(seed),
     )
     run = runner_for(type(controller))
-    work = loop_work(k.n_state, k.n_log, sensor.delay)
-    r = run(controller.p, field.kernel_spec(), start, cfg, noise_arr, out, *work)
+    work = loop_work(k.n_state, k.n_log, sensor.delay, beams)
+    scans = NO_SCANS if lidar is None else np.full((kept, SCAN_HEAD + beams), np.nan)
+    r = run(controller.p, field.kernel_spec(), start, cfg, noise_arr, out, scans, *work)
     data: NDArray = out[:r]
     signals = {name: data[:, i] for i, name in enumerate(LOGGED)}
     if holonomic:  # the command is a velocity; "v" is then the speed, as the metrics expect
@@ -244,4 +264,5 @@ def simulate(
         signals=signals,
         source=field.source_track(signals["t"]),
         metric_radius=metric_radius,
+        scans=Scans.from_rows(scans) if lidar is not None and controller_signals else None,
     )

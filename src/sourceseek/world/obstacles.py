@@ -24,8 +24,10 @@ KINDS = ("box", "circle", "polygon", "wall")
 MAX_VERTICES = 256  # per polygon
 EXTENT = 1e4  # m, as fields' positions
 
-# the kernel array: [n_polygons, n_circles, then per polygon: n, height, x0, y0, ..., then per
+# the kernel array: [n_polygons, n_circles, then per polygon: n, height, its bounding circle
+# (cx, cy, r: the kernels skip a polygon whose circle is out of reach), x0, y0, ..., then per
 # circle: cx, cy, r, height]
+POLY_HEAD = 5
 NO_OBSTACLES = np.zeros(2)
 
 
@@ -161,7 +163,10 @@ class Obstacles:
         parts: list[float] = [float(len(polys)), float(len(circles))]
         for o in polys:
             assert o.vertices is not None
-            parts += [float(len(o.vertices)), o.height, *o.vertices.reshape(-1).tolist()]
+            centre = o.vertices.mean(axis=0)
+            reach = float(np.max(np.hypot(*(o.vertices - centre).T)))
+            parts += [float(len(o.vertices)), o.height, *centre.tolist(), reach]
+            parts += o.vertices.reshape(-1).tolist()
         for o in circles:
             assert o.center is not None and o.radius is not None
             parts += [*o.center, o.radius, o.height]
@@ -224,7 +229,10 @@ def clearance(obs: NDArray, base: int, x: float, y: float) -> float:
     i = base + 2
     for _ in range(n_poly):
         n = int(obs[i])
-        v = i + 2
+        v = i + POLY_HEAD
+        if math.hypot(x - obs[i + 2], y - obs[i + 3]) - obs[i + 4] > best:
+            i = v + 2 * n  # its bounding circle is farther than the nearest so far
+            continue
         d = math.inf
         for k in range(n):
             j = (k + 1) % n
@@ -290,7 +298,7 @@ def occluded(
     i = base + 2
     for _ in range(n_poly):
         n, h = int(obs[i]), obs[i + 1]
-        v = i + 2
+        v = i + POLY_HEAD
         s = 1.0 if h >= lh else h / lh
         qx, qy = px + s * (lx - px), py + s * (ly - py)
         if _inside(obs, v, n, px, py) or _inside(obs, v, n, qx, qy):

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from .._jit import inline_kernel, kernel
 from ..errors import ParameterError
-from .obstacles import NO_OBSTACLES, TOUCH, blocked_move
+from .obstacles import NO_OBSTACLES, TOUCH, blocked_move, clearance
 
 N_PLANT = 4
 X, Y, THETA, PATH = range(N_PLANT)
@@ -182,13 +182,22 @@ def advance_held(
     command through an exact first-order lag (factor ``lag = exp(-h / tau)`` per step) and the
     pose sees each step's mean speed. Among the obstacles at ``obs[base:]`` the robot, a disc of
     ``radius``, never moves into one: a step that would is cut where it touches (it can still
-    turn, and back away). Returns ``(x, y, θ, path, v_act, w_act, touching, contacts begun,
-    the step the first of them began in (-1: none), the least clearance)``; the compiled loop
+    turn, and back away); a sample whose whole travel stays inside the clearance at its start
+    skips the steps' checks, and its least clearance is that of its two ends. Returns ``(x, y,
+    θ, path, v_act, w_act, touching, contacts begun, the step the first of them began in (-1:
+    none), the least clearance)``; the compiled loop
     and the stepwise plant (``plant.py``) both advance the robot through this one function.
     """
     c, s = math.cos(th), math.sin(th)  # once per sample; each step rotates them
     walls = obs[base] + obs[base + 1] > 0.0
     begun, first, least = 0, -1, math.inf
+    free = math.inf  # clearance at the start when the whole sample's travel fits inside it
+    if walls:
+        # broad phase: the speeds move monotonically from the wheels' to the command's, so
+        # no step of this sample travels farther than the larger of them for the whole sample
+        gap = clearance(obs, base, x, y) - radius
+        if gap > n * h * max(abs(v), abs(v_act)) + TOUCH:
+            walls, free, touching = False, gap, False
     for j in range(n):
         if lagged:
             v0, w0 = v_act, w_act
@@ -211,6 +220,8 @@ def advance_held(
                 pn = path + math.hypot(xb - x, yb - y)
             xn, yn = xb, yb
         x, y, path = xn, yn, pn
+    if free < math.inf:  # the least between the ends is within half the travel of theirs
+        least = min(free, clearance(obs, base, x, y) - radius)
     return x, y, th, path, v_act, w_act, touching, begun, first, least
 
 
