@@ -115,21 +115,31 @@ def test_the_foxglove_layout_shows_what_the_node_publishes_by_default(ros_contex
     import re
     from pathlib import Path
 
+    from sourceseek.ros.sim_node import SimNode
     from sourceseek.ros.telemetry import NODE_SIGNALS
+    from sourceseek.scenarios.scenario import load_scenario, parse_scenario
 
     layout = json.loads(
         (Path(__file__).parents[2] / "docs" / "assets" / "foxglove-layout.json").read_text()
     )
-    node = SeekNode(parse_seek_config({}), context=ros_context)  # every default
-    try:
-        published = {
-            name
-            for name, _ in node.get_publisher_names_and_types_by_node(
-                node.get_name(), node.get_namespace()
-            )
-        }
-    finally:
-        node.destroy_node()
+    data = load_scenario("tb3-room").model_dump(mode="json", exclude_none=True)
+    data["lidar"] = {"preset": "lds-01"}
+    published = set()
+    # the controller's topics, and the simulated robot's world and scan (a real TurtleBot3's
+    # driver publishes /scan)
+    for node in (
+        SeekNode(parse_seek_config({}), context=ros_context),  # every default
+        SimNode(parse_scenario(data), context=ros_context),
+    ):
+        try:
+            published |= {
+                name
+                for name, _ in node.get_publisher_names_and_types_by_node(
+                    node.get_name(), node.get_namespace()
+                )
+            }
+        finally:
+            node.destroy_node()
     text = json.dumps(layout["configById"])
     shown = set(re.findall(r'"(/[a-z_/]+?)(?:\.[a-z_\[\]0-9.]+)?"', text))
     shown -= {"/odom"}  # the robot's own odometry, hidden by default

@@ -76,3 +76,40 @@ def test_plant_clamps_commands_and_treats_non_finite_as_zero():
     assert plant.applied == (0.0, 0.0) and plant.pose == x0
     with pytest.raises(ParameterError, match="sample_time"):
         SteppedPlant(sc.field.build(), sc.robot.build(), 0.0, 1.0)
+
+
+def test_stepwise_plant_scans_are_the_loops_scans():
+    data = load_scenario("tb3-room").model_dump(mode="json", exclude_none=True)
+    data["lidar"] = {"preset": "lds-02"}  # (its beam count changes from scan to scan)
+    sc = parse_scenario(data)
+    ctrl = sc.make_controller("robust")
+    res = sc.simulate(ctrl, duration=10.0)
+    robot = sc.robot.build()
+    plant = SteppedPlant(
+        sc.built_field(),
+        robot,
+        ctrl.params.sample_time,
+        10.0,
+        plant_step=sc.plant_step,
+        noise=sc.noise.build(),
+        sensor=sc.sensor.build(),
+        seed=sc.seed,
+        obstacles=sc.built_obstacles(),
+        lidar=sc.lidar.build(robot),
+    )
+    ctrl.reset(0.0, robot.heading)
+    scans = []
+    while True:
+        r = plant.read()
+        if r.scan is not None:
+            scans.append(r.scan)
+        if plant.done:
+            break
+        cmd = ctrl.step(r.t, None if math.isnan(r.value) else r.value, r.heading)
+        plant.apply(cmd.v, cmd.omega)
+    assert len(scans) == len(res.scans) == 51
+    for i, one in enumerate(scans):
+        n = int(one.count[0])
+        assert n == res.scans.count[i]
+        np.testing.assert_array_equal(one.ranges[0], res.scans.ranges[i, :n])
+        np.testing.assert_array_equal(one.pose[0], res.scans.pose[i])

@@ -80,3 +80,22 @@ def unwrap(previous: float | None, wrapped: float) -> float:
     if previous is None or not math.isfinite(previous):
         return wrapped
     return previous + math.remainder(wrapped - previous, 2.0 * math.pi)
+
+
+def make_scan(
+    cls: type, scans: Any, i: int, stamp: Any, scan_time: float, frame_id: str = "base_scan"
+):
+    """Scan ``i`` of a :class:`~sourceseek.world.lidar.Scans` as a ``sensor_msgs/LaserScan``,
+    as the TurtleBot3's drivers fill it (beam ``k`` at ``angle_min + k * angle_increment``).
+    """
+    msg = cls()
+    n = int(scans.count[i])
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.angle_min = float(scans.angle_min[i])
+    msg.angle_increment = float(scans.increment[i])
+    msg.angle_max = float(scans.angle_min[i] + (n - 1) * scans.increment[i])
+    msg.scan_time = float(scan_time)
+    msg.time_increment = float(scan_time / n)
+    msg.range_min, msg.range_max = float(scans.range_min), float(scans.range_max)
+    msg.ranges = [float(r) for r in scans.ranges[i, :n]]
+    return msg

@@ -3,7 +3,10 @@
 Subscribes ``/cmd_vel``; each sample it publishes the sensor reading (none when the sample is
 dropped), ``/odom`` (the pose odometry reports: heading with the robot's heading noise and drift;
 the applied speeds), the true pose on ``/sim/pose`` (what motion capture would give) and
-``/clock``, then holds the latest command for one sample. The world is
+``/clock``, then holds the latest command for one sample. With a lidar in the scenario it also
+publishes ``/scan`` (``sensor_msgs/LaserScan`` in ``base_scan``, at the lidar's rate, as its
+driver fills it) and the scan's returns as a marker on ``/sim/scan_points``; a world with
+obstacles publishes them once on ``/sim/obstacles`` (``MarkerArray``, latched). The world is
 :class:`~sourceseek.sim.plant.SteppedPlant`, which is the plain simulator's loop step by step.
 
 Two ways to keep time, both on ``/clock`` (run the controller with ``use_sim_time``):
@@ -35,9 +38,11 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan
+from visualization_msgs.msg import Marker, MarkerArray
 
 from ..errors import SourceseekError
 from ..scenarios.scenario import Scenario
@@ -45,7 +50,12 @@ from ..sim.metrics import compute_metrics
 from ..sim.plant import SteppedPlant
 from .bag import CMD_TOPIC, MEASUREMENT_TOPIC, ODOM_TOPIC, POSE_TOPIC, BagWriter
 from .config import COMMAND_TYPES, MEASUREMENT_TYPES, full_message_type
-from .messages import make_reading, message_class, set_pose, twist_of
+from .messages import make_reading, make_scan, message_class, set_pose, twist_of
+from .views import obstacle_markers, scan_points_marker
+
+SCAN_TOPIC = "/scan"
+OBSTACLES_TOPIC = "/sim/obstacles"
+SCAN_POINTS_TOPIC = "/sim/scan_points"
 
 
 def ros_time(t: float) -> Time:
@@ -141,6 +151,7 @@ class SimNode(Node):
             sensor=scenario.sensor.build(),
             seed=scenario.seed if seed is None else seed,
             obstacles=scenario.built_obstacles(),
+            lidar=None if scenario.lidar is None else scenario.lidar.build(self.robot),
         )
         self.seed = scenario.seed if seed is None else seed
         self.lockstep, self.rate, self.lockstep_timeout = lockstep, rate, lockstep_timeout
@@ -167,6 +178,16 @@ class SimNode(Node):
         self._meas_pub: Any = self.create_publisher(self._meas_cls, measurement_topic, qos)
         self._odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, qos)
         self._pose_pub = self.create_publisher(PoseStamped, POSE_TOPIC, qos)
+        self._scan_pub = self._points_pub = None
+        if self.plant.lidar is not None:
+            self._scan_pub = self.create_publisher(LaserScan, SCAN_TOPIC, qos)
+            self._points_pub = self.create_publisher(Marker, SCAN_POINTS_TOPIC, qos)
+        self._obstacles_msg: MarkerArray | None = None
+        if len(self.plant.obstacles):
+            latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            self._obstacles_pub = self.create_publisher(MarkerArray, OBSTACLES_TOPIC, latched)
+            self._obstacles_msg = obstacle_markers(self.plant.obstacles, "map", ros_time(0.0))
+            self._obstacles_pub.publish(self._obstacles_msg)
         self._cmd_sub = self.create_subscription(
             message_class(self.command_type), CMD_TOPIC, self._on_cmd, qos
         )
@@ -217,6 +238,17 @@ class SimNode(Node):
             (self._odom_pub, ODOM_TOPIC, "nav_msgs/msg/Odometry", odom),
             (self._pose_pub, POSE_TOPIC, "geometry_msgs/msg/PoseStamped", pose),
         ]
+        if r.scan is not None and self._scan_pub is not None and self.plant.lidar is not None:
+            scan = make_scan(LaserScan, r.scan, 0, stamp, 1.0 / self.plant.lidar.rate)
+            points = scan_points_marker(r.scan.points(0), "map", stamp)
+            self._outbox += [
+                (self._scan_pub, SCAN_TOPIC, "sensor_msgs/msg/LaserScan", scan),
+                (self._points_pub, SCAN_POINTS_TOPIC, "visualization_msgs/msg/Marker", points),
+            ]
+        if self.plant.k == 0 and self._obstacles_msg is not None:  # (in the bag once)
+            self._record(
+                OBSTACLES_TOPIC, "visualization_msgs/msg/MarkerArray", ns, self._obstacles_msg
+            )
         if math.isfinite(r.value):  # a dropped sample is a message that never comes
             self._outbox.append(
                 (

@@ -7,6 +7,11 @@ design's gradient estimate as an arrow from the robot (``gradient``, for designs
 one; its length grows with the estimate's size, up to ``ARROW_MAX``), the dither amplitude as a
 ring around the robot (``dither``: its radius is the amplitude ``a`` numerically, and shrinks to
 nothing as the design stops), the workspace fence (``fence``) and the state as text (``state``).
+
+The simulated robot shows its world (namespace ``sourceseek_world``): each obstacle's outline at
+the floor, a circle as a cylinder (:func:`obstacle_markers`), and the latest scan's returns as
+points in the world frame (:func:`scan_points_marker`), which a viewer can draw without the
+transforms to ``base_scan``.
 """
 
 from __future__ import annotations
@@ -16,11 +21,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path as PathMsg
+from numpy.typing import NDArray
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..world.obstacles import Obstacles
 from .messages import set_pose
 
 NAMESPACE = "sourceseek"
@@ -66,6 +74,49 @@ def _marker(kind: str, mtype: int, frame: str, stamp: Any) -> Marker:
 def _deleted(kind: str, frame: str, stamp: Any) -> Marker:
     m = _marker(kind, Marker.ARROW, frame, stamp)
     m.action = Marker.DELETE
+    return m
+
+
+WORLD_NAMESPACE = "sourceseek_world"
+SHOWN_HEIGHT = 0.5  # m: how tall a floor-to-ceiling obstacle is drawn
+
+
+def obstacle_markers(obstacles: Obstacles, frame: str, stamp: Any) -> MarkerArray:
+    """The obstacles as markers: outlines (``LINE_STRIP``) and circles (``CYLINDER``)."""
+    out = MarkerArray()
+    for i, o in enumerate(obstacles.items):
+        m = Marker()
+        m.header.frame_id, m.header.stamp = frame, stamp
+        m.ns, m.id, m.action = WORLD_NAMESPACE, i, Marker.ADD
+        m.pose.orientation.w = 1.0
+        height = o.height if math.isfinite(o.height) else SHOWN_HEIGHT
+        if o.vertices is None:
+            assert o.center is not None and o.radius is not None
+            m.type = Marker.CYLINDER
+            m.pose.position.x, m.pose.position.y = o.center
+            m.pose.position.z = height / 2
+            m.scale.x = m.scale.y = 2 * o.radius
+            m.scale.z = height
+            _color(m, 0.6, 0.45, 0.3, 0.9)
+        else:
+            m.type = Marker.LINE_STRIP
+            ring = [*o.vertices.tolist(), o.vertices[0].tolist()]
+            m.points = [Point(x=float(x), y=float(y)) for x, y in ring]
+            m.scale.x = 0.02
+            _color(m, 0.6, 0.45, 0.3)
+        out.markers.append(m)
+    return out
+
+
+def scan_points_marker(points: NDArray[np.float64], frame: str, stamp: Any) -> Marker:
+    """A scan's returns (world points) as one ``POINTS`` marker (an id no obstacle has)."""
+    m = Marker()
+    m.header.frame_id, m.header.stamp = frame, stamp
+    m.ns, m.id, m.type, m.action = WORLD_NAMESPACE, 1_000_000, Marker.POINTS, Marker.ADD
+    m.pose.orientation.w = 1.0
+    m.scale.x = m.scale.y = 0.02
+    m.points = [Point(x=float(x), y=float(y)) for x, y in points]
+    _color(m, 1.0, 0.1, 0.1)
     return m
 
 

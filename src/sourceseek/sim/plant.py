@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from ..kernels import SCAN_HEAD
 from ..world.fields import Field
+from ..world.lidar import LIDAR, Lidar, Scans, cast_scan, scan_buffer
 from ..world.obstacles import Obstacles
 from ..world.robots import (
     PATH,
@@ -45,7 +47,8 @@ class Reading:
 
     ``value`` is the sensor's reading (NaN: none this sample, dropped or still in the delay);
     ``pose`` the true ``(x, y, theta)``; ``heading`` the heading odometry reports (true heading
-    plus the robot's heading noise and drift).
+    plus the robot's heading noise and drift); ``scan`` the lidar's scan when one is taken at
+    this sample (else None).
     """
 
     k: int
@@ -53,6 +56,7 @@ class Reading:
     value: float
     pose: tuple[float, float, float]
     heading: float
+    scan: Scans | None = None
 
 
 class SteppedPlant:
@@ -72,6 +76,9 @@ class SteppedPlant:
     obstacles
         Walls and furniture the robot never moves into (its contacts are counted as
         ``simulate`` counts them).
+    lidar
+        A lidar on the robot: its scans, cast at the samples ``simulate`` casts them at, with
+        the same draws.
     """
 
     def __init__(
@@ -86,6 +93,7 @@ class SteppedPlant:
         sensor: SensorModel | None = None,
         seed: int = 0,
         obstacles: Obstacles | None = None,
+        lidar: Lidar | None = None,
     ) -> None:
         if not (math.isfinite(sample_time) and sample_time > 0):
             raise ParameterError("SteppedPlant", "sample_time", sample_time, "a number > 0 (s)")
@@ -100,6 +108,10 @@ class SteppedPlant:
         self._cfg = robot.kernel_config()
         self.obstacles = obstacles or Obstacles()
         self._walls = self.obstacles.kernel_config()
+        self.lidar = lidar
+        if lidar is not None:
+            self._lidar_cfg = np.concatenate([lidar.kernel_config(seed), self._walls])
+            self._scan = scan_buffer(lidar.max_beams)
         self._sensor_cfg = self.sensor.kernel_config(self.dt)
         self._noise = draw_noise(
             noise or MeasurementNoise(), self.sensor, robot, self.n_samples + 1, seed
@@ -116,6 +128,7 @@ class SteppedPlant:
         self.applied = (0.0, 0.0)  # the command the driver let through, last sample
         self._ring = np.full(int(self._sensor_cfg[S_DELAY]) + 1, np.nan)
         self._n_read = 0
+        self._n_scans = 0
         self.touching = False
         self.contacts = 0  # begun so far
         self.first_contact_t = math.nan
@@ -166,7 +179,18 @@ class SteppedPlant:
             )
             self._n_read += 1
         heading = th + self._cfg[R_HEAD_STD] * nz[3] + self._cfg[R_DRIFT] * t
-        return Reading(k, t, value, (x, y, th), float(heading))
+        return Reading(k, t, value, (x, y, th), float(heading), self._take_scan(t, x, y, th))
+
+    def _take_scan(self, t: float, x: float, y: float, th: float) -> Scans | None:
+        """The scan due at this sample, as the compiled loop takes it (``loop.closed_loop``)."""
+        if self.lidar is None:
+            return None
+        period = 1.0 / self.lidar.rate  # (the loop's expressions, so the same samples)
+        if t < self._n_scans * period - 1e-9:
+            return None
+        n = cast_scan(self._lidar_cfg, 0, LIDAR.size, x, y, th, t, self._n_scans, self._scan)
+        self._n_scans = int(math.floor(t / period + 1e-9)) + 1
+        return Scans.from_rows(self._scan[None, : SCAN_HEAD + n])
 
     def apply(self, v: float, omega: float) -> None:
         """Hold the command ``(v, omega)`` for one sample (through the robot's driver limits,
