@@ -131,6 +131,9 @@ def run(
     csv: Annotated[bool, typer.Option(help="write every signal of every run as CSV")] = False,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="skip the figure")] = False,
     animate: Annotated[bool, typer.Option(help="also write an animated GIF of each run")] = False,
+    rays: Annotated[
+        bool, typer.Option(help="draw the lidar's rays in the animation (a scenario's [lidar])")
+    ] = False,
     bag: Annotated[
         Path | None,
         typer.Option(help="write each run as a rosbag2 (MCAP) in DIR/<scenario>-<controller>"),
@@ -143,6 +146,10 @@ def run(
         if duration is not None and not duration > 0:
             raise SourceseekError(f"--duration must be > 0 s; got {duration}")
         sc = load_scenario(scenario)
+        if rays and sc.lidar is None:
+            raise SourceseekError(
+                f"--rays: scenario {sc.name} has no [lidar] to draw (add a [lidar] table)"
+            )
         # every output checked before any work: a refusal writes nothing
         if csv or animate or not no_plot:
             check_folder(out, "--out")
@@ -195,6 +202,7 @@ def run(
                 sc.built_field(),
                 file_in(out, sc.name, r.controller, suffix=".gif"),
                 obstacles=sc.built_obstacles(),
+                rays=rays,
             )
             console.print(f"animation: {gif}")
 

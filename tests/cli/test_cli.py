@@ -1,6 +1,7 @@
 import json
 import tomllib
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -113,6 +114,31 @@ def test_run_animate_writes_a_gif(tmp_path):
     assert res.exit_code == 0, res.output
     gif = Image.open(tmp_path / "paper-sim-gekf.gif")
     assert gif.n_frames == 120
+
+
+@pytest.mark.slow
+def test_run_animate_draws_the_lidars_rays_and_refuses_them_without_one(tmp_path):
+    from PIL import Image
+
+    text = runner.invoke(app, ["show", "tb3-room"]).output + '\n[lidar]\npreset = "lds-01"\n'
+    p = tmp_path / "room.toml"
+    p.write_text(text)
+    args = ["run", "-c", "gekf", "--duration", "3", "--animate", "--no-plot", "--out"]
+    res = runner.invoke(app, [*args[:1], str(p), *args[1:], str(tmp_path), "--rays"])
+    assert res.exit_code == 0, res.output
+    plain = runner.invoke(app, [*args[:1], str(p), *args[1:], str(tmp_path / "plain")])
+    assert plain.exit_code == 0, plain.output
+    with_rays = Image.open(tmp_path / "tb3-room-gekf.gif")
+    without = Image.open(tmp_path / "plain" / "tb3-room-gekf.gif")
+    with_rays.seek(with_rays.n_frames - 1)
+    without.seek(without.n_frames - 1)
+    diff = np.abs(
+        np.asarray(with_rays.convert("RGB"), dtype=int)
+        - np.asarray(without.convert("RGB"), dtype=int)
+    )
+    assert diff.sum(axis=-1).astype(bool).mean() > 0.05  # the rays cover part of the frame
+    refused = runner.invoke(app, ["run", "tb3-room", "--animate", "--rays", "--out", str(tmp_path)])
+    assert refused.exit_code == 2 and "no [lidar]" in refused.output
 
 
 def test_outputs_are_checked_before_any_work(tmp_path):

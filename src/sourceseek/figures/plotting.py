@@ -217,11 +217,14 @@ def animate(
     frames: int = 120,
     fps: int = 20,
     obstacles: Obstacles | None = None,
+    rays: bool = False,
 ) -> Path:
     """An animated GIF of one run over the field's contour: the path so far, the robot, the
-    source (moving, if it moves).
+    source (moving, if it moves); with ``rays``, the lidar's latest kept scan as rays from the
+    lidar to its returns (a run with scans: ``RunResult.scans``).
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.collections import LineCollection
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -235,6 +238,9 @@ def animate(
     (trail,) = ax.plot([], [], color=colour, lw=0.7)
     (robot,) = ax.plot([], [], "o", color=colour, ms=7)
     (star,) = ax.plot([], [], "*", color="gold", mec="k", ms=15)
+    scans = run.scans if rays else None
+    beams = LineCollection([], colors="red", linewidths=0.3, alpha=0.5)
+    ax.add_collection(beams)
     title = ax.set_title("")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
@@ -246,8 +252,14 @@ def animate(
         trail.set_data(x[: i + 1], y[: i + 1])
         robot.set_data([x[i]], [y[i]])
         star.set_data([src[i, 0]], [src[i, 1]])
+        if scans is not None and len(scans):
+            j = max(0, int(np.searchsorted(scans.t, run.time[i], side="right")) - 1)
+            bx, by, bth = scans.pose[j]
+            ox = bx + scans.mount[0] * np.cos(bth) - scans.mount[1] * np.sin(bth)
+            oy = by + scans.mount[0] * np.sin(bth) + scans.mount[1] * np.cos(bth)
+            beams.set_segments([[(ox, oy), (px, py)] for px, py in scans.points(j)])
         title.set_text(f"{label}, t = {run.time[i]:.0f} s")
-        return trail, robot, star, title
+        return trail, robot, star, beams, title
 
     FuncAnimation(fig, draw, frames=frames, blit=False).save(path, writer=PillowWriter(fps=fps))
     plt.close(fig)
