@@ -17,6 +17,17 @@ def _f(x, fmt):
     return "-" if x is None else format(x, fmt)
 
 
+def _walls_cells(st, redraws: bool = True) -> str:
+    """The obstacle columns of a row: collided, collisions per run, clearance (, redraws)."""
+    cells = [
+        f"{st.collision_rate:.0%}",
+        f"{st.collisions_per_run:.2f}",
+        _f(st.median_min_clearance_m, ".3f"),
+        *([str(st.redraws)] if redraws else []),
+    ]
+    return "".join(f" {c} |" for c in cells)
+
+
 KAPPAS = (0.0, 0.5, 1.0)
 
 
@@ -49,7 +60,7 @@ def kappa_section() -> list[str]:
     return out
 
 
-SCENARIOS = ("tb3-light", "tb3-light-anywhere", "paper-sim-noisy")
+SCENARIOS = ("tb3-light", "tb3-light-anywhere", "paper-sim-noisy", "tb3-room", "tb3-map")
 
 
 def scenario_section() -> list[str]:
@@ -73,8 +84,9 @@ def scenario_section() -> list[str]:
         "median over the runs.",
         "",
         "| scenario | design | reach | stop | false stop | time to source (s) "
-        "| time / bound | residual (m) | final distance (m) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| time / bound | residual (m) | final distance (m) | collided | collisions per run "
+        "| min clearance (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     designs = ["robust", "gekf", "durr"]
     for name in SCENARIOS:
@@ -95,6 +107,7 @@ def scenario_section() -> list[str]:
                 f"| {st.false_stop_rate:.0%} | {_f(st.median_time_to_source_s, '.1f')} "
                 f"| {_f(st.median_time_ratio, '.1f')} | {resid:.3f} "
                 f"| {st.median_final_distance_m:.3f} |"
+                + (_walls_cells(st, redraws=False) if len(sc.built_obstacles()) else " - | - | - |")
             )
         print(f"  {name}: {len(res)} runs in {wall:.1f} s")
     return out
@@ -108,8 +121,13 @@ def main() -> None:
         f"{RUNS} runs per family and design, the same seeds (worlds) for every design. "
         "Reproduce one with `sourceseek benchmark SUITE --runs 100`. Reach: within the "
         "metric radius to the end of the run; false stop: stopped farther than twice the "
-        "metric radius from the source; time / bound: time to source over the straight-line "
-        "bound (start distance / the robot's top speed), median over the runs that reached.",
+        "metric radius from the source; time / bound: time to source over the bound (the "
+        "shortest collision-free path from the start to the source over the robot's top "
+        "speed: the straight line where there are no obstacles), median over the runs that "
+        "reached. Among obstacles: collided, the runs with a contact; collisions per run; the "
+        "least clearance between footprint and obstacle (median over the runs); redraws, the "
+        "draws of the family's worlds made again (a start or a source in an obstacle, or no "
+        "path between them).",
         "",
     ]
     total = 0.0
@@ -121,14 +139,16 @@ def main() -> None:
         total += wall
         n = len(res.stats) * RUNS
         print(f"suite {name}: {n} runs in {wall:.1f} s ({n / wall:.0f} runs/s)")
+        walls = any(st.median_min_clearance_m is not None for st in res.stats)
+        extra = " collided | collisions per run | min clearance (m) | redraws |" if walls else ""
         lines += [
             f"## {name}",
             "",
             su.description + ".",
             "",
             "| family | design | reach | stop | false stop | time / bound "
-            "| time to source (s) | final distance (m) |",
-            "|---|---|---|---|---|---|---|---|",
+            "| time to source (s) | final distance (m) |" + extra,
+            "|---|---|---|---|---|---|---|---|" + ("---|---|---|---|" if walls else ""),
         ]
         for st in res.stats:
             print(
@@ -140,7 +160,7 @@ def main() -> None:
                 f"| {st.family} | {st.design} | {st.reach_rate:.0%} | {st.stop_rate:.0%} "
                 f"| {st.false_stop_rate:.0%} | {_f(st.median_time_ratio, '.1f')} "
                 f"| {_f(st.median_time_to_source_s, '.1f')} "
-                f"| {st.median_final_distance_m:.3f} |"
+                f"| {st.median_final_distance_m:.3f} |" + (_walls_cells(st) if walls else "")
             )
         lines += [
             "",

@@ -18,6 +18,7 @@ import bench_ros
 import bench_scale
 import bench_suites
 import bench_tb3
+import bench_world
 
 OUTPUT = Path(__file__).resolve().parent.parent / "docs" / "bench-output.md"
 
@@ -42,6 +43,7 @@ if __name__ == "__main__":
         for bench in (
             bench_core,
             bench_tb3,
+            bench_world,
             bench_compare,
             bench_ros,
             bench_suites,

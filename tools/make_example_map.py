@@ -1,4 +1,5 @@
-"""Write the example occupancy map, ``examples/maps/lab.{pgm,yaml}``, as map_server saves one: a
+"""Write the example occupancy map, ``src/sourceseek/scenarios/maps/lab.{pgm,yaml}`` (the
+built-in ``tb3-map`` reads it; ``examples/maps`` links to it), as map_server saves one: a
 4 m x 3 m lab at 5 cm a pixel with its walls, a door gap, a cabinet and a table's four legs, and
 unknown space outside (``python tools/make_example_map.py``).
 """
@@ -8,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-OUT = Path(__file__).resolve().parent.parent / "examples" / "maps"
+OUT = Path(__file__).resolve().parent.parent / "src" / "sourceseek" / "scenarios" / "maps"
 RES = 0.05  # m per pixel
 FREE, WALL, UNKNOWN = 254, 0, 205  # map_saver's free, occupied and unknown values
 

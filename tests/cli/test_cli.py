@@ -120,9 +120,8 @@ def test_run_animate_writes_a_gif(tmp_path):
 def test_run_animate_draws_the_lidars_rays_and_refuses_them_without_one(tmp_path):
     from PIL import Image
 
-    text = runner.invoke(app, ["show", "tb3-room"]).output + '\n[lidar]\npreset = "lds-01"\n'
-    p = tmp_path / "room.toml"
-    p.write_text(text)
+    p = tmp_path / "room.toml"  # (tb3-room's Burger carries its LDS-01)
+    p.write_text(runner.invoke(app, ["show", "tb3-room"]).output)
     args = ["run", "-c", "gekf", "--duration", "3", "--animate", "--no-plot", "--out"]
     res = runner.invoke(app, [*args[:1], str(p), *args[1:], str(tmp_path), "--rays"])
     assert res.exit_code == 0, res.output
@@ -137,7 +136,9 @@ def test_run_animate_draws_the_lidars_rays_and_refuses_them_without_one(tmp_path
         - np.asarray(without.convert("RGB"), dtype=int)
     )
     assert diff.sum(axis=-1).astype(bool).mean() > 0.05  # the rays cover part of the frame
-    refused = runner.invoke(app, ["run", "tb3-room", "--animate", "--rays", "--out", str(tmp_path)])
+    refused = runner.invoke(
+        app, ["run", "tb3-light", "--animate", "--rays", "--out", str(tmp_path)]
+    )
     assert refused.exit_code == 2 and "no [lidar]" in refused.output
 
 

@@ -189,15 +189,14 @@ def _room_with_lidar(**lidar):
     from sourceseek.scenarios.scenario import Scenario, load_scenario
 
     data = load_scenario("tb3-room").model_dump(mode="json", exclude_none=True)
-    if lidar is not None:
+    data.pop("lidar")
+    if lidar:
         data["lidar"] = lidar
     return Scenario(**data)
 
 
 def test_a_run_keeps_its_scans_and_a_lidar_changes_nothing_else():
-    from sourceseek.scenarios.scenario import load_scenario
-
-    plain = load_scenario("tb3-room")
+    plain = _room_with_lidar()
     seen = _room_with_lidar(preset="lds-01", log_every=2)
     ctl = plain.make_controller("robust")
     a = plain.simulate(ctl, duration=20.0)

@@ -107,6 +107,7 @@ def benchmark_table(stats: Any, title: str) -> Table:
         t.add_column("collided", justify="right")
         t.add_column("collisions\nper run", justify="right")
         t.add_column("min clear\n(median, m)", justify="right")
+        t.add_column("redrawn\nworlds", justify="right")
 
     def f(x: float | None) -> str:
         return "-" if x is None else f"{x:.1f}"
@@ -129,6 +130,7 @@ def benchmark_table(stats: Any, title: str) -> Table:
                     "-"
                     if st.median_min_clearance_m is None
                     else f"{st.median_min_clearance_m:.3f}",
+                    str(st.redraws),
                 )
                 if walls
                 else ()

@@ -14,6 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 import tomli_w
 from pydantic import (
     ConfigDict,
@@ -46,9 +47,10 @@ from ..world.fields import (
 from ..world.lidar import MOUNTS, Lidar
 from ..world.maps import map_obstacles
 from ..world.obstacles import Obstacle, Obstacles
+from ..world.paths import shortest_path_length
 from ..world.robots import DifferentialDrive, Unicycle
 from ..world.sensors import MeasurementNoise, SensorModel
-from . import variation
+from . import furniture, variation
 
 
 class _Strict(StrictModel):
@@ -268,6 +270,38 @@ class LidarConfig(_Strict):
         )
 
 
+class ScatterConfig(_Strict):
+    """``[scatter]``: furniture placed at random for each seed (see
+    :mod:`sourceseek.scenarios.furniture`); ``[vary]`` can vary any of its keys, such as
+    ``"scatter.count"``.
+    """
+
+    count: int = Field(ge=0, le=100, description="pieces of furniture")
+    kinds: list[Literal["box", "circle"]] = Field(["box", "circle"], min_length=1)
+    area: tuple[float, float, float, float] = Field(
+        description="xmin, ymin, xmax, ymax of their centres, m"
+    )
+    size: tuple[float, float] = Field(
+        (0.1, 0.4), description="smallest and largest circle diameter or box side, m"
+    )
+    height: float | None = Field(None, gt=0, description="m (default: floor to ceiling)")
+    keep_clear: float = Field(
+        0.15, ge=0, le=10, description="m kept free beyond the footprint at the start and source"
+    )
+
+    @model_validator(mode="after")
+    def _valid(self) -> ScatterConfig:
+        xmin, ymin, xmax, ymax = self.area
+        if not all(math.isfinite(v) and abs(v) <= 1e4 for v in self.area):
+            raise ValueError(f"area {list(self.area)} must be finite, within 1e4 m")
+        if not (xmin < xmax and ymin < ymax):
+            raise ValueError(f"area {list(self.area)} must be [xmin, ymin, xmax, ymax], min < max")
+        lo, hi = self.size
+        if not (math.isfinite(hi) and 0 < lo <= hi <= 100):
+            raise ValueError(f"size {list(self.size)} must be 0 < smallest <= largest <= 100 m")
+        return self
+
+
 class FenceConfig(_Strict):
     """``[fence]``: a workspace fence (see :class:`sourceseek.world.fence.Fence`): ``box = [xmin,
     ymin, xmax, ymax]`` or ``polygon = [[x, y], ...]`` (3 to 16 vertices), m.
@@ -390,6 +424,9 @@ ObstacleConfig = Annotated[
 ]
 
 
+MAX_WORLD_DRAWS = 100  # a family's draws for one seed before it is given up
+
+
 class Scenario(_Strict):
     """A complete, runnable scenario."""
 
@@ -415,6 +452,9 @@ class Scenario(_Strict):
     )
     map: OccupancyMapConfig | None = Field(
         None, description="an occupancy map (map_server YAML) whose walls are obstacles"
+    )
+    scatter: ScatterConfig | None = Field(
+        None, description="furniture placed at random per seed (sampled clock)"
     )
     obstacles: list[ObstacleConfig] = Field(
         default_factory=list,
@@ -512,7 +552,8 @@ class Scenario(_Strict):
             gap = walls.clearance(*robot.start)
             if gap < robot.radius:
                 raise ValueError(
-                    f"robot.start {tuple(robot.start)} is {gap:.3g} m from an obstacle: give a "
+                    f"robot.start {[float(v) for v in robot.start]} is {gap:.3g} m from an "
+                    "obstacle: give a "
                     f"start clear of every obstacle by the robot's radius ({robot.radius:.3g} m)"
                 )
             if self.clock == "continuous":
@@ -549,37 +590,114 @@ class Scenario(_Strict):
         data.pop("vary")
         return data
 
+    def __eq__(self, other: object) -> bool:
+        # what the scenario says (and how its world was drawn), not what it has cached
+        return (
+            isinstance(other, Scenario)
+            and self.model_dump() == other.model_dump()
+            and self.redraws == other.redraws
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # (mutable, as every pydantic model)
+
     @property
     def family(self) -> bool:
-        """Whether the scenario draws a world per seed (``[vary]``)."""
-        return bool(self.vary)
+        """Whether the scenario draws a world per seed (``[vary]``, ``[scatter]``)."""
+        return bool(self.vary) or self.scatter is not None
+
+    @property
+    def redraws(self) -> int:
+        """How many draws of this world (a family's, for its seed) were made again because they
+        put the start or the source in an obstacle, or left no path between them.
+        """
+        return int(self._built.get("redraws", 0))
 
     def world(self, seed: int) -> Scenario:
         """The scenario for run ``seed``: itself, or for a family the world drawn for the seed
-        (its ``[vary]`` values set, the start placed relative to the drawn source).
+        (its ``[vary]`` values set, the start placed relative to the drawn source, its
+        ``[scatter]`` furniture placed). Among obstacles, a draw that puts the start or the
+        source within the robot's radius (plus ``scatter.keep_clear``) of one, or leaves no
+        collision-free path between them, is drawn again (``redraws`` counts them).
         """
-        if not self.vary:
+        if not self.family:
             return self
-        values = variation.draw_values(self.vary, seed)
-        data = variation.apply(self._fixed_data(), values)
-        try:
-            world = Scenario(**data)
-            start = variation.start_from_source(world.source_at_start(), values)
-            if start is not None:
+        redraws = 0
+        for attempt in range(MAX_WORLD_DRAWS):
+            values = variation.draw_values(self.vary, seed, attempt)
+            data = variation.apply(self._fixed_data(), values)
+            scatter = data.pop("scatter", None)  # (placed here: the world has the pieces)
+            try:
+                world = Scenario(**data)
+                src = world.source_at_start()
+                source = (float(src[0]), float(src[1]))
+                drawn_start = variation.start_from_source(np.asarray(source), values)
+                start = (
+                    (float(world.robot.start[0]), float(world.robot.start[1]))
+                    if drawn_start is None
+                    else drawn_start
+                )
+                radius = world.robot.build().radius
+                walls = world.built_obstacles()
+                keep = self.scatter.keep_clear if self.scatter is not None else 0.0
+                if len(walls) and min(walls.clearance(*start), walls.clearance(*source)) < (
+                    radius + keep
+                ):
+                    redraws += 1
+                    continue
+                if scatter is not None:
+                    placed, n = furniture.place(
+                        ScatterConfig(**scatter).model_dump(exclude_none=True),
+                        seed,
+                        attempt,
+                        radius,
+                        start,
+                        source,
+                    )
+                    redraws += n
+                    data["obstacles"] = [*data.get("obstacles", []), *placed]
                 data["robot"]["start"] = list(start)
                 world = Scenario(**data)
-        except ValidationError as exc:
-            drawn = ", ".join(f"vary.{k} = {v!r}" for k, v in sorted(values.items()))
-            raise ScenarioError(
-                f"scenario {self.name!r}, seed {seed}: the draw {drawn} gives an invalid "
-                f"scenario: {_first_error(exc)}; narrow the [vary] ranges so they cannot clash"
-            ) from None
-        return world
+            except ValidationError as exc:
+                drawn = ", ".join(f"vary.{k} = {v!r}" for k, v in sorted(values.items()))
+                raise ScenarioError(
+                    f"scenario {self.name!r}, seed {seed}: the draw {drawn} gives an invalid "
+                    f"scenario: {_first_error(exc)}; narrow the [vary] ranges so they cannot "
+                    "clash"
+                ) from None
+            if len(world.built_obstacles()) and world.time_bound() == math.inf:
+                redraws += 1  # the source walled off from the start
+                continue
+            world._built["redraws"] = redraws
+            return world
+        raise ScenarioError(
+            f"scenario {self.name!r}, seed {seed}: no world in {MAX_WORLD_DRAWS} draws keeps "
+            "the start and the source clear of the obstacles and joined by a path; widen the "
+            "free floor or narrow the [vary] ranges"
+        )
 
     def start_distance(self) -> float:
         """Distance from the start to the source at time 0 (m)."""
         src = self.source_at_start()
         return float(math.hypot(self.robot.start[0] - src[0], self.robot.start[1] - src[1]))
+
+    def time_bound(self) -> float | None:
+        """No run can reach sooner (s): the shortest collision-free path from the start to the
+        source at time 0 (the straight line in a world without obstacles; see
+        :mod:`sourceseek.world.paths`) over the robot's top speed; None for a robot without a
+        top speed, inf when the source cannot be reached.
+        """
+        walls = self.built_obstacles()
+        if not len(walls):
+            return self.straight_line_bound()
+        robot = self.robot.build()
+        if robot.top_speed is None:
+            return None
+        if "path" not in self._built:
+            src = self.source_at_start()
+            self._built["path"] = shortest_path_length(
+                walls, robot.radius, tuple(robot.start), (float(src[0]), float(src[1])), 0.03
+            )
+        return self._built["path"] / robot.top_speed
 
     def straight_line_bound(self) -> float | None:
         """The start distance over the robot's top speed (s): no run can reach sooner; None
@@ -744,8 +862,9 @@ def read_toml(
         name = str(name_or_path)
         if name not in builtin:
             raise UnknownNameError(what, name, builtin)
-        text = (resources.files("sourceseek") / folder / f"{name}.toml").read_text()
-        source = name
+        resource = resources.files("sourceseek") / folder / f"{name}.toml"
+        text, source = resource.read_text(), name
+        path = Path(str(resource))  # (a built-in's map is beside it, in the package)
     deepest = max((_key_parts(line) for line in text.splitlines()), default=0)
     if deepest > MAX_KEY_PARTS:
         raise ScenarioError(

@@ -65,13 +65,16 @@ def is_number(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
-def draw_values(vary: dict[str, Any], seed: int) -> dict[str, Any]:
+def draw_values(vary: dict[str, Any], seed: int, attempt: int = 0) -> dict[str, Any]:
     """One value per key for ``seed`` (keys in sorted order, so the draw does not depend on the
-    order they were written in).
+    order they were written in); ``attempt`` > 0 draws again, for a world whose first draw put
+    the start or the source in an obstacle.
     """
     if seed < 0:
         raise ValueError(f"seed must be >= 0 (got {seed})")
-    rng = np.random.default_rng((DRAW_STREAM, seed))
+    rng = np.random.default_rng(
+        (DRAW_STREAM, seed) if attempt == 0 else (DRAW_STREAM, seed, attempt)
+    )
     out: dict[str, Any] = {}
     for key in sorted(vary):
         d = describe(key, vary[key])

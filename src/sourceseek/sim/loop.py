@@ -158,6 +158,7 @@ def closed_loop(
     n_lim_v, n_lim_w, n_lim_wheel, n_trunc, n_fence = 0.0, 0.0, 0.0, 0.0, 0.0
     foot = cfg[rb + R_FOOT]
     touching, n_contacts, t_contact, least = False, 0.0, np.nan, np.inf
+    gap_end = np.nan  # the clearance where the last sample ended, when it was found
     # The continuous-time law between samples sees the last valid reading; before the first one
     # the controllers gate their command off, so the 0 here never moves the robot.
     hold = 0.0
@@ -254,7 +255,7 @@ def closed_loop(
             if holo:  # constant velocity: exact
                 x, y, path = x + dt * v, y + dt * w, path + dt * math.sqrt(v * v + w * w)
                 continue
-            x, y, th, path, v_act, w_act, touching, begun, first, gap = advance_held(
+            x, y, th, path, v_act, w_act, touching, begun, first, gap, gap_end = advance_held(
                 x,
                 y,
                 th,
@@ -271,6 +272,7 @@ def closed_loop(
                 C_OBSTACLES,
                 foot,
                 touching,
+                gap_end,
             )
             if begun > 0 and n_contacts == 0.0:
                 t_contact = t + (first + 1) * h

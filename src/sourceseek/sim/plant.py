@@ -130,6 +130,7 @@ class SteppedPlant:
         self._n_read = 0
         self._n_scans = 0
         self.touching = False
+        self._gap = math.nan  # the clearance where the last sample ended, when it was found
         self.contacts = 0  # begun so far
         self.first_contact_t = math.nan
         self.min_clearance = math.inf
@@ -204,7 +205,7 @@ class SteppedPlant:
         self.applied = (v, omega)
         x, y, th, path = self.state
         h = self.dt / self.n_sub
-        x, y, th, path, va, wa, self.touching, begun, first, gap = advance_held(
+        x, y, th, path, va, wa, self.touching, begun, first, gap, self._gap = advance_held(
             x,
             y,
             th,
@@ -221,6 +222,7 @@ class SteppedPlant:
             0,
             self._cfg[R_FOOT],
             self.touching,
+            self._gap,
         )
         if begun and not self.contacts:
             self.first_contact_t = self.t + (first + 1) * h

@@ -129,6 +129,7 @@ class FamilyStats:
     collision_rate: float = 0.0  # runs with a contact
     collisions_per_run: float = 0.0
     median_min_clearance_m: float | None = None  # None: no obstacles
+    redraws: int = 0  # of the family's worlds (start or source in an obstacle, no path)
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -167,6 +168,7 @@ def family_stats(
         float(np.mean([r.metrics.collisions > 0 for r in runs])),
         float(np.mean([r.metrics.collisions for r in runs])),
         med([r.metrics.min_clearance_m for r in runs if r.metrics.min_clearance_m is not None]),
+        sum(r.redraws for r in runs),
     )
 
 

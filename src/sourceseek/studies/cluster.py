@@ -179,6 +179,7 @@ def run_items(
                 "start_distance_m": r.start_distance_m,
                 "bound_s": r.bound_s,
                 "family": r.family,
+                "redraws": r.redraws,
             }
         )
     return out
@@ -241,6 +242,7 @@ def run_on_cluster(
                     d["start_distance_m"],
                     d["bound_s"],
                     d["family"],
+                    d["redraws"],
                 )
             if progress is not None:
                 progress(min(size, len(specs) - start))

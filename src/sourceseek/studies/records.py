@@ -37,6 +37,7 @@ class RunSummary:
     start_distance_m: float | None = None
     bound_s: float | None = None
     family: str | None = None
+    redraws: int = 0  # draws of its world made again (start or source in an obstacle, no path)
 
     @property
     def controller(self) -> str:
@@ -65,6 +66,8 @@ class RunSummary:
         if self.start_distance_m is not None:
             d["start_distance_m"] = self.start_distance_m
             d["bound_s"] = self.bound_s
+        if self.redraws:
+            d["redraws"] = self.redraws
         return d
 
 
@@ -104,6 +107,7 @@ def run_one(
         run.metrics,
         kept,
         world.start_distance(),
-        world.straight_line_bound(),
+        world.time_bound(),
         scenario.name if scenario.family else None,
+        world.redraws,
     )

@@ -47,7 +47,7 @@ from ..kernels import (
 from ..kernels import SC_TH as SC_THETA
 from ..layout import Layout
 from .obstacles import POLY_HEAD, Obstacles
-from .streams import key_halves, key_of, normal, stream_key, uniform
+from .streams import key_halves, key_of, normal, normal_pair, stream_key, uniform
 
 NO_RETURN = {"zero": 0.0, "nan": math.nan, "inf": math.inf}
 
@@ -304,14 +304,17 @@ def cast_scan(
             _sweep_circle(scan, w, f2, l2, cx, cy, r)
     near, near_std, far_std = cfg[lo + L_NEAR], cfg[lo + L_NEAR_STD], cfg[lo + L_FAR_STD]
     no_return = cfg[lo + L_NORETURN]
+    z1, z2, drawn = 0.0, 0.0, -1  # beams 2k and 2k + 1 share draw k (drawn: the last k)
     for b in range(n):
         d = scan[SCAN_HEAD + b]
         if rmin <= d <= rmax:
-            r = d
             std = near_std if d < near else far_std * d
             if std > 0.0:
-                r += std * normal(key, first + 2 + b)
-            scan[SCAN_HEAD + b] = max(0.0, math.floor(r * 1000.0 + 0.5) / 1000.0)
+                if drawn != b // 2:
+                    drawn = b // 2
+                    z1, z2 = normal_pair(key, first + 2 + drawn)
+                d += std * (z1 if b % 2 == 0 else z2)
+            scan[SCAN_HEAD + b] = max(0.0, math.floor(d * 1000.0 + 0.5) / 1000.0)
         else:
             scan[SCAN_HEAD + b] = no_return
     scan[SC_T] = t

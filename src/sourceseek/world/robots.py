@@ -176,6 +176,7 @@ def advance_held(
     base: int,
     radius: float,
     touching: bool,
+    gap0: float,
 ):
     """One controller sample of a robot whose command ``(v, w)`` is held: ``n`` exact arc steps
     of ``h``. With ``lagged`` the wheels' actual body speeds ``(v_act, w_act)`` follow the
@@ -183,9 +184,10 @@ def advance_held(
     pose sees each step's mean speed. Among the obstacles at ``obs[base:]`` the robot, a disc of
     ``radius``, never moves into one: a step that would is cut where it touches (it can still
     turn, and back away); a sample whose whole travel stays inside the clearance at its start
-    skips the steps' checks, and its least clearance is that of its two ends. Returns ``(x, y,
-    θ, path, v_act, w_act, touching, contacts begun, the step the first of them began in (-1:
-    none), the least clearance)``; the compiled loop
+    skips the steps' checks, and its least clearance is that of its two ends (``gap0``: the
+    start's, from the previous sample; NaN: not known). Returns ``(x, y, θ, path, v_act, w_act,
+    touching, contacts begun, the step the first of them began in (-1: none), the least
+    clearance, the end's clearance (NaN: not known))``; the compiled loop
     and the stepwise plant (``plant.py``) both advance the robot through this one function.
     """
     c, s = math.cos(th), math.sin(th)  # once per sample; each step rotates them
@@ -195,7 +197,7 @@ def advance_held(
     if walls:
         # broad phase: the speeds move monotonically from the wheels' to the command's, so
         # no step of this sample travels farther than the larger of them for the whole sample
-        gap = clearance(obs, base, x, y) - radius
+        gap = gap0 if gap0 == gap0 else clearance(obs, base, x, y) - radius
         if gap > n * h * max(abs(v), abs(v_act)) + TOUCH:
             walls, free, touching = False, gap, False
     for j in range(n):
@@ -220,9 +222,11 @@ def advance_held(
                 pn = path + math.hypot(xb - x, yb - y)
             xn, yn = xb, yb
         x, y, path = xn, yn, pn
+    end = math.nan
     if free < math.inf:  # the least between the ends is within half the travel of theirs
-        least = min(free, clearance(obs, base, x, y) - radius)
-    return x, y, th, path, v_act, w_act, touching, begun, first, least
+        end = clearance(obs, base, x, y) - radius
+        least = min(free, end)
+    return x, y, th, path, v_act, w_act, touching, begun, first, least, end
 
 
 @kernel
@@ -230,7 +234,7 @@ def unicycle_hold(state: NDArray, v: float, omega: float, h: float, n: int) -> N
     """Advance ``state = [x, y, θ, path]`` in place: ``n`` steps of ``h``, command held."""
     x, y, th, path = state[X], state[Y], state[THETA], state[PATH]
     x, y, th, path = advance_held(
-        x, y, th, path, 0.0, 0.0, v, omega, h, n, 0.0, False, NO_OBSTACLES, 0, 0.0, False
+        x, y, th, path, 0.0, 0.0, v, omega, h, n, 0.0, False, NO_OBSTACLES, 0, 0.0, False, math.nan
     )[:4]
     state[X], state[Y], state[THETA], state[PATH] = x, y, th, path
 

@@ -143,6 +143,21 @@ def uniform(key: np.uint64, i: int) -> float:
     return ((z >> _S11) + 0.5) * _ULP
 
 
+_S32, _LOW32 = np.uint64(32), np.uint64(0xFFFFFFFF)
+_ULP32 = 1.0 / 4294967296.0  # 2**-32
+
+
+@kernel
+def normal_pair(key: np.uint64, i: int) -> tuple[float, float]:
+    """Two standard normals from draw ``i`` of the stream ``key``: one from each half of its 64
+    bits (a uniform of 32 bits reaches 6.2 standard deviations into the tails).
+    """
+    z = _mix(key + np.uint64(i + 1) * GOLDEN)
+    u1 = ((z >> _S32) + 0.5) * _ULP32
+    u2 = ((z & _LOW32) + 0.5) * _ULP32
+    return fast_normal_quantile(u1), fast_normal_quantile(u2)
+
+
 @kernel
 def normal(key: np.uint64, i: int) -> float:
     """Draw ``i`` of the stream ``key``: a standard normal."""
