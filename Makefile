@@ -9,7 +9,7 @@ OUT    ?= out
 $(BIN)/sourceseek: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test,ros,docs,tune,dask]"
+	$(BIN)/pip install --quiet -e ".[test,ros,docs,tune,dask,irsim]"
 	@touch $@
 
 install: $(BIN)/sourceseek

@@ -25,6 +25,7 @@ nav:
   - Scenario keys: reference/scenario-keys.md
   - Fields, robots, sensors: simulator.md
   - Benchmark suites: suites.md
+  - Beside IR-SIM: irsim.md
   - Tuning, sweeps, clusters: tuning.md
   - Benchmarks: benchmarks.md
   - Benchmark output: bench-output.md

@@ -201,6 +201,7 @@ GROUPS = {
     "node": "the node's parameter file",
     "args": "arguments and older cases",
     "fixes": "smaller tracebacks",
+    "world": "walls, maps, furniture and the lidar",
 }
 
 PENTAGRAM = "[[1.0, 0.0], [-0.81, 0.59], [0.31, -0.95], [0.31, 0.95], [-0.81, -0.59]]"
@@ -727,6 +728,76 @@ def arg_cases() -> list[Case]:
     return cases
 
 
+MAP_YAML = (
+    "image: {image}\nmode: trinary\nresolution: {resolution}\norigin: [0.0, 0.0, 0.0]\n"
+    "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+)
+PGM_4X4 = b"P5\n4 4\n255\n" + bytes([254] * 16)
+
+
+def world_cases() -> list[Case]:
+    """The world's own inputs: a map file, obstacles, furniture and the lidar."""
+    room = scenario(duration="2.0")
+
+    def run(what: str, extra: str, files: dict[str, str | bytes] | None = None) -> Case:
+        return Case(
+            "world", what, ["run", "{dir}/a.toml"], {"a.toml": room + extra, **(files or {})}
+        )
+
+    on_map = '\n[map]\npath = "m.yaml"\n'
+    return [
+        run(
+            "a map whose image is missing",
+            on_map,
+            {"m.yaml": MAP_YAML.format(image="gone.pgm", resolution=0.05)},
+        ),
+        run(
+            "a PGM shorter than its header says",
+            on_map,
+            {
+                "m.yaml": MAP_YAML.format(image="m.pgm", resolution=0.05),
+                "m.pgm": b"P5\n100 100\n255\n" + bytes(50),
+            },
+        ),
+        run(
+            "a map of negative resolution",
+            on_map,
+            {"m.yaml": MAP_YAML.format(image="m.pgm", resolution=-0.05), "m.pgm": PGM_4X4},
+        ),
+        run("a map YAML that is a list", on_map, {"m.yaml": "- 1\n- 2\n"}),
+        run(
+            "an obstacle on the start",
+            '\n[[obstacles]]\ntype = "circle"\ncenter = [1.3, 0.85]\nradius = 0.2\n',
+        ),
+        run(
+            "a polygon that crosses itself",
+            f'\n[[obstacles]]\ntype = "polygon"\npoints = {PENTAGRAM}\n',
+        ),
+        run("an unknown obstacle type", '\n[[obstacles]]\ntype = "sofa"\ncenter = [3.0, 3.0]\n'),
+        run(
+            "a box of zero size",
+            '\n[[obstacles]]\ntype = "box"\ncenter = [3.0, 3.0]\nsize = [0.0, 1.0]\n',
+        ),
+        run(
+            "a wall of NaN thickness",
+            '\n[[obstacles]]\ntype = "wall"\nfrom = [3.0, 0.0]\nto = [3.0, 2.0]\nthickness = nan\n',
+        ),
+        run("a lidar preset that does not exist", '\n[lidar]\npreset = "lds-03"\n'),
+        run("a lidar at 0 Hz", "\n[lidar]\nrate = 0.0\n"),
+        run(
+            "a lidar whose range_min passes range_max",
+            "\n[lidar]\nrange_min = 4.0\nrange_max = 3.0\n",
+        ),
+        run(
+            "furniture in an inverted area", "\n[scatter]\ncount = 3\narea = [2.0, 0.0, 1.0, 2.0]\n"
+        ),
+        run(
+            "furniture that cannot fit",
+            "\n[scatter]\ncount = 1\narea = [1.29, 0.84, 1.31, 0.86]\nsize = [1.0, 2.0]\n",
+        ),
+    ]
+
+
 def fix_cases() -> list[Case]:
     return [
         Case("fixes", "ros sim --seed -1", ["ros", "sim", "tb3-light", "--seed", "-1"]),
@@ -975,6 +1046,7 @@ def main() -> None:
         + node_cases()
         + arg_cases()
         + fix_cases()
+        + world_cases()
     )
     # one run first, so that no case's time is the numba cache's first compilation
     subprocess.run(

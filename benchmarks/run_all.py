@@ -14,6 +14,7 @@ from pathlib import Path
 import bench_compare
 import bench_core
 import bench_hardening
+import bench_irsim
 import bench_ros
 import bench_scale
 import bench_suites
@@ -47,6 +48,7 @@ if __name__ == "__main__":
             bench_compare,
             bench_ros,
             bench_suites,
+            bench_irsim,
             bench_scale,
             bench_hardening,
         ):

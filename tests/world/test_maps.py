@@ -155,5 +155,5 @@ def test_a_start_in_a_wall_of_the_map_is_refused(tmp_path):
 def test_a_bad_map_in_a_scenario_names_the_map_key(tmp_path):
     data = tomllib.loads(load_scenario("tb3-light").to_toml())
     data["map"] = {"path": str(tmp_path / "nosuch.yaml")}
-    with pytest.raises(ScenarioError, match="map: map: invalid path"):
+    with pytest.raises(ScenarioError, match="map: invalid path"):
         parse_scenario(data, "case")

@@ -31,7 +31,7 @@ def simulate_scenario(
     step and metric radius). A family runs in the world drawn for the seed (make the controller
     with ``world(seed).make_controller`` so that it gets that world's robot).
     """
-    if scenario.vary:
+    if scenario.family:
         seed = scenario.seed if seed is None else seed
         return simulate_scenario(
             scenario.world(seed),

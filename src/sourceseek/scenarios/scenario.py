@@ -491,7 +491,7 @@ class Scenario(_Strict):
             try:
                 items += self.map.build()
             except ParameterError as exc:
-                raise ValueError(f"map: {exc}") from None
+                raise ValueError(str(exc)) from None
         for i, o in enumerate(self.obstacles):
             try:
                 items.append(o.build())

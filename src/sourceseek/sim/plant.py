@@ -193,6 +193,14 @@ class SteppedPlant:
         self._n_scans = int(math.floor(t / period + 1e-9)) + 1
         return Scans.from_rows(self._scan[None, : SCAN_HEAD + n])
 
+    def moved_to(self, x: float, y: float, theta: float, path_length: float) -> None:
+        """The robot was moved by another simulator over this sample (IR-SIM, in
+        ``sim.irsim_world``): take its pose and go on to the next sample, so the next
+        :meth:`read` is taken there, with this world's sensor and draws.
+        """
+        self.state[:] = (x, y, theta, path_length)
+        self.k += 1
+
     def apply(self, v: float, omega: float) -> None:
         """Hold the command ``(v, omega)`` for one sample (through the robot's driver limits,
         quantisation and lag) and advance to the next sample. A non-finite command is a zero.
