@@ -2,7 +2,7 @@
 
 IR-SIM (an independent 2-D robot simulator: its own kinematics and collision checks) moves the
 robot; our design is stepped on its pose with our field, sensor and noise draws
-(``sourceseek.sim.irsim_world``). Every number in docs/irsim.md comes from this run
+(``sourceseek.studies.irsim_world``). Every number in docs/irsim.md comes from this run
 (``python benchmarks/bench_irsim.py``, part of ``make bench``).
 """
 
@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from sourceseek.scenarios.scenario import load_scenario
-from sourceseek.sim.irsim_world import run_in_irsim
 from sourceseek.studies.benchmark import load_suite
+from sourceseek.studies.irsim_world import run_in_irsim
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "irsim.md"
 SEEDS = range(10)

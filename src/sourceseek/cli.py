@@ -93,13 +93,13 @@ def show(
         sc = load_scenario(scenario)
         if plot:
             check_folder(out, "--out")
+            world = sc.world(sc.seed) if sc.family else sc  # a family: the world of its seed
     except SourceseekError as exc:
         _fail(exc)
     typer.echo(sc.to_toml(), nl=False)
     if plot:
         from .figures import plotting
 
-        world = sc.world(sc.seed) if sc.family else sc  # a family: the world of its seed
         robot = world.robot.build()
         fence = world.fence.build().polygon if world.fence is not None else None
         fig = plotting.world_figure(

@@ -195,7 +195,7 @@ class SteppedPlant:
 
     def moved_to(self, x: float, y: float, theta: float, path_length: float) -> None:
         """The robot was moved by another simulator over this sample (IR-SIM, in
-        ``sim.irsim_world``): take its pose and go on to the next sample, so the next
+        ``studies.irsim_world``): take its pose and go on to the next sample, so the next
         :meth:`read` is taken there, with this world's sensor and draws.
         """
         self.state[:] = (x, y, theta, path_length)

@@ -12,8 +12,8 @@ import pytest
 pytest.importorskip("irsim", reason="IR-SIM is not installed (pip install 'sourceseek[irsim]')")
 
 from sourceseek.scenarios.scenario import load_scenario  # noqa: E402
-from sourceseek.sim.irsim_world import IrsimWorld, run_in_irsim  # noqa: E402
 from sourceseek.sim.plant import SteppedPlant  # noqa: E402
+from sourceseek.studies.irsim_world import IrsimWorld, run_in_irsim  # noqa: E402
 
 
 def _our_first_contact(sc, v, w, seconds):

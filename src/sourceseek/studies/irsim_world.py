@@ -27,10 +27,10 @@ import yaml
 
 from ..errors import SourceseekError
 from ..scenarios.scenario import Scenario
+from ..sim.metrics import Metrics, compute_metrics
+from ..sim.plant import SteppedPlant
 from ..world.lidar import Lidar
 from ..world.robots import DifferentialDrive
-from .metrics import Metrics, compute_metrics
-from .plant import SteppedPlant
 
 STEP = 0.01  # s: IR-SIM's step (ten a controller sample at 10 Hz)
 
