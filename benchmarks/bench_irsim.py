@@ -77,7 +77,7 @@ def main() -> None:
     lines += [
         "",
         "The two simulators agree on where a straight or curved drive into a wall stops (within "
-        "1 cm) and on every beam of a scan (tests/sim/test_irsim.py); a design's path in one "
+        "1 cm) and on every beam of a scan (tests/studies/test_irsim.py); a design's path in one "
         "and the other separates once a reading rounds differently (the sensor's quantisation): "
         "the rates, not the runs, are what compare.",
         "",
