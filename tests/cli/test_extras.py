@@ -49,3 +49,13 @@ def test_the_ros_nodes_say_to_install_the_ros_extra(tmp_path):
     for args in (["ros", "seek"], ["ros", "sim", "tb3-light"]):
         code, out = _run(args, tmp_path)
         assert code == 2 and 'pip install "sourceseek[ros]"' in out, out
+
+
+@_missing("irsim")
+def test_the_irsim_check_says_to_install_the_irsim_extra():
+    from sourceseek.errors import SourceseekError
+    from sourceseek.scenarios.scenario import load_scenario
+    from sourceseek.studies.irsim_world import run_in_irsim
+
+    with pytest.raises(SourceseekError, match=r'pip install "sourceseek\[irsim\]"'):
+        run_in_irsim(load_scenario("tb3-room"), "gekf", duration=1.0)

@@ -40,7 +40,7 @@ def _irsim() -> Any:
         import irsim
     except ImportError:
         raise SourceseekError(
-            "IR-SIM is not installed: pip install 'sourceseek[irsim]' (or pip install ir-sim)"
+            'IR-SIM is not installed: pip install "sourceseek[irsim]" (or pip install ir-sim)'
         ) from None
     return irsim
 
