@@ -1,7 +1,7 @@
 """What walls, furniture and the lidar cost (``make bench``).
 
 - One 120 s ``tb3-room`` run with its LDS-01 at 5 Hz against the same run in the same room with
-  no obstacles and no lidar, for each design (best of 7 after compilation), kept as a batch
+  no obstacles and no lidar, for each design (best of 15 after compilation), kept as a batch
   keeps it (metrics only) and as ``sourceseek run`` keeps it (every signal and scan).
 - 100 runs of a 20-obstacle world (the room's 4 walls and 16 pieces of furniture) batched.
 """
@@ -17,7 +17,7 @@ DURATION = 120.0
 DESIGNS = ("robust", "gekf", "durr")
 
 
-def _best(fn, repeats: int = 7) -> float:
+def _best(fn, repeats: int = 15) -> float:
     fn()
     best = float("inf")
     for _ in range(repeats):

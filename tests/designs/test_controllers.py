@@ -195,3 +195,11 @@ def test_rearm_tracks_a_moved_source(paper_field):
     assert rearm["rearms"][-1] == 1 and rearm.metrics.stopped
     assert rearm.metrics.final_distance_m < 0.01  # at the new position, stopped again
     assert latch.metrics.final_distance_m > 0.5  # the literal stop stays behind
+
+
+def test_a_one_number_list_covariance_is_that_number_on_every_diagonal_entry():
+    # (found by the scenario fuzzer: process_noise = [1.0] packed one value where five go)
+    one, listed = GekfEsc(process_noise=0.02), GekfEsc(process_noise=[0.02])
+    np.testing.assert_array_equal(one.p, listed.p)
+    five = GekfEsc(process_noise=[0.02, 0.03, 0.04, 0.05, 0.06])
+    assert not np.array_equal(one.p, five.p)

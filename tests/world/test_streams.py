@@ -8,9 +8,10 @@ import numba
 import numpy as np
 import pytest
 from scipy import stats
-from scipy.special import ndtri
+from scipy.special import ndtr, ndtri
 
 from sourceseek.world.streams import (
+    coarse_normals,
     fast_normal_quantile,
     key_halves,
     key_of,
@@ -57,3 +58,22 @@ def test_a_draw_depends_only_on_its_key_and_index():
     assert uniform(key, 7) != uniform(stream_key(6, 2), 7)
     assert 0.0 < uniform(key, 0) < 1.0
     assert key_of(*key_halves(key)) == key
+
+
+@numba.njit
+def _coarse(key, n):
+    out = np.empty(4 * n)
+    for i in range(n):
+        a, b, c, d = coarse_normals(key, i)
+        out[4 * i], out[4 * i + 1], out[4 * i + 2], out[4 * i + 3] = a, b, c, d
+    return out
+
+
+def test_coarse_draws_are_the_quantiles_of_their_slices_and_normal():
+    z = _coarse(stream_key(4, 1), 50_000)
+    # every value is the quantile of the centre of one of 2**16 slices of probability
+    slices = np.round(ndtr(z.astype(np.float64)) * 2**16 - 0.5)
+    np.testing.assert_allclose(z, ndtri((slices + 0.5) / 2**16), rtol=1e-6, atol=1e-6)
+    assert stats.kstest(z, "norm").pvalue > 1e-3
+    assert z.std() == pytest.approx(1.0, abs=0.01) and abs(z.max()) < 4.4
+    assert abs(np.corrcoef(z[0::4], z[1::4])[0, 1]) < 0.02  # the four of a draw: independent

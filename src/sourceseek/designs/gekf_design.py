@@ -227,8 +227,9 @@ class GekfDesignParams(SpikeGatedParams, GekfParams):
 
 
 def five(v: Positive5) -> list[float]:
-    """A scalar or 5-list covariance setting as the 5 diagonal entries."""
-    return [float(v)] * 5 if isinstance(v, float | int) else [float(x) for x in v]
+    """A scalar, a 1-list or a 5-list covariance setting as the 5 diagonal entries."""
+    vals = [float(v)] if isinstance(v, float | int) else [float(x) for x in v]
+    return vals * 5 if len(vals) == 1 else vals
 
 
 def pack_common(params: GekfDesignParams, layout: Layout, stop_mode: str, **own: Any) -> np.ndarray:

@@ -15,10 +15,11 @@ the message's fields, which a consumer uses to discard beams.
 
 Noise: the datasheets' accuracy (LDS-01 +-15 mm to 0.5 m, then +-5 %; LDS-02 +-10 mm to 0.3 m,
 then +-3 %) read as a two-sigma bound, so the standard deviation is half of it; ``noise_std``
-sets one constant standard deviation instead (the Gazebo model's is 0.01 m). Ranges are
-reported in whole millimetres, as both units do. An obstacle lower than the lidar (a low box
-below the Burger's 0.172 m mount) is not seen. A scan is taken at one instant (a real unit
-turns for 0.2 s while the robot moves: that distortion is not modelled).
+sets one constant standard deviation instead (the Gazebo model's is 0.01 m). The draws are
+``streams.coarse_normals`` (steps of 4e-5 of a standard deviation, far below the millimetre).
+Ranges are reported in whole millimetres, as both units do. An obstacle lower than the lidar
+(a low box below the Burger's 0.172 m mount) is not seen. A scan is taken at one instant (a
+real unit turns for 0.2 s while the robot moves: that distortion is not modelled).
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ from ..kernels import (
 from ..kernels import SC_TH as SC_THETA
 from ..layout import Layout
 from .obstacles import POLY_HEAD, Obstacles
-from .streams import key_halves, key_of, normal, normal_pair, stream_key, uniform
+from .streams import coarse_normals, key_halves, key_of, normal, stream_key, uniform
 
 NO_RETURN = {"zero": 0.0, "nan": math.nan, "inf": math.inf}
 
@@ -187,12 +188,9 @@ def _sweep_edge(scan, w, first, last, ax, ay, bx, by):
     ex, ey = bx - ax, by - ay
     across = ax * ey - ay * ex
     cos0, sin0 = SCAN_HEAD + w + WORK_HEAD, SCAN_HEAD + 2 * w + WORK_HEAD
-    for b in range(first, last + 1):
-        den = scan[cos0 + b] * ey - scan[sin0 + b] * ex
-        if den != 0.0:
-            t = across / den
-            if 0.0 <= t < scan[SCAN_HEAD + b]:
-                scan[SCAN_HEAD + b] = t
+    for b in range(first, last + 1):  # (branch-free, so that the compiler vectorises it)
+        t = across / (scan[cos0 + b] * ey - scan[sin0 + b] * ex)  # a parallel beam: +-inf
+        scan[SCAN_HEAD + b] = min(scan[SCAN_HEAD + b], t if t >= 0.0 else math.inf)
 
 
 @kernel
@@ -304,16 +302,17 @@ def cast_scan(
             _sweep_circle(scan, w, f2, l2, cx, cy, r)
     near, near_std, far_std = cfg[lo + L_NEAR], cfg[lo + L_NEAR_STD], cfg[lo + L_FAR_STD]
     no_return = cfg[lo + L_NORETURN]
-    z1, z2, drawn = 0.0, 0.0, -1  # beams 2k and 2k + 1 share draw k (drawn: the last k)
+    z = (0.0, 0.0, 0.0, 0.0)
+    drawn = -1  # beams 4k .. 4k + 3 share draw k (drawn: the last k)
     for b in range(n):
         d = scan[SCAN_HEAD + b]
         if rmin <= d <= rmax:
             std = near_std if d < near else far_std * d
             if std > 0.0:
-                if drawn != b // 2:
-                    drawn = b // 2
-                    z1, z2 = normal_pair(key, first + 2 + drawn)
-                d += std * (z1 if b % 2 == 0 else z2)
+                if drawn != b // 4:
+                    drawn = b // 4
+                    z = coarse_normals(key, first + 2 + drawn)
+                d += std * z[b % 4]
             scan[SCAN_HEAD + b] = max(0.0, math.floor(d * 1000.0 + 0.5) / 1000.0)
         else:
             scan[SCAN_HEAD + b] = no_return

@@ -301,6 +301,9 @@ def occluded(
         v = i + POLY_HEAD
         s = 1.0 if h >= lh else h / lh
         qx, qy = px + s * (lx - px), py + s * (ly - py)
+        if _segment_distance(obs[i + 2], obs[i + 3], px, py, qx, qy) > obs[i + 4]:
+            i = v + 2 * n  # the segment misses its bounding circle
+            continue
         if _inside(obs, v, n, px, py) or _inside(obs, v, n, qx, qy):
             return True
         for k in range(n):

@@ -9,7 +9,9 @@ passes BigCrush), its top 53 bits a uniform in (0, 1), and the normal is its inv
 inside the central 97 % from a table of 4096 quantiles, linearly interpolated (within 1.1e-5
 of a standard deviation), and in the tails by Wichura's AS 241 (``PPND16``, accurate to about
 1e-16), both checked against ``scipy.special.ndtri`` in the tests. A draw then costs a few
-nanoseconds, a tenth of numpy's. Same key, same draws, in any order and on any thread.
+nanoseconds, a tenth of numpy's. Same key, same draws, in any order and on any thread. Where
+the noise is rounded far coarser than that (a lidar's millimetres), :func:`coarse_normals` makes
+four normals of each draw, 16 bits each, by one look-up.
 """
 
 from __future__ import annotations
@@ -143,19 +145,27 @@ def uniform(key: np.uint64, i: int) -> float:
     return ((z >> _S11) + 0.5) * _ULP
 
 
-_S32, _LOW32 = np.uint64(32), np.uint64(0xFFFFFFFF)
-_ULP32 = 1.0 / 4294967296.0  # 2**-32
+COARSE_BITS = 16
+# the normal quantile at the centre of each of 2**16 equal slices of probability: a draw of 16
+# bits is one look-up (its tails end at 4.3 standard deviations, its steps are 4e-5 of one
+# near the centre): four draws from each 64 bits, for noise that is rounded coarser anyway
+_COARSE = ndtri((np.arange(2**COARSE_BITS) + 0.5) / 2**COARSE_BITS).astype(np.float32)
+_M16 = np.uint64(0xFFFF)
+_S16, _S32, _S48 = np.uint64(16), np.uint64(32), np.uint64(48)
 
 
 @kernel
-def normal_pair(key: np.uint64, i: int) -> tuple[float, float]:
-    """Two standard normals from draw ``i`` of the stream ``key``: one from each half of its 64
-    bits (a uniform of 32 bits reaches 6.2 standard deviations into the tails).
+def coarse_normals(key: np.uint64, i: int) -> tuple[float, float, float, float]:
+    """Four standard normals from draw ``i`` of the stream ``key``, each from 16 of its bits
+    (the quantile of the slice of probability they name: ``_COARSE``).
     """
     z = _mix(key + np.uint64(i + 1) * GOLDEN)
-    u1 = ((z >> _S32) + 0.5) * _ULP32
-    u2 = ((z & _LOW32) + 0.5) * _ULP32
-    return fast_normal_quantile(u1), fast_normal_quantile(u2)
+    return (
+        float(_COARSE[z & _M16]),
+        float(_COARSE[(z >> _S16) & _M16]),
+        float(_COARSE[(z >> _S32) & _M16]),
+        float(_COARSE[z >> _S48]),
+    )
 
 
 @kernel
