@@ -17,6 +17,21 @@ def _f(x, fmt):
     return "-" if x is None else format(x, fmt)
 
 
+def _markdown(notes: str) -> str:
+    """A suite's notes as Markdown: its paragraphs and its "- " lists kept, lines rejoined."""
+    blocks: list[str] = []
+    for line in notes.strip().splitlines():
+        line = line.strip()
+        if not line:
+            blocks.append("")
+        elif line.startswith("- ") or not blocks or not blocks[-1]:
+            blocks.append(line)
+        else:
+            blocks[-1] += " " + line
+    text = "\n".join(blocks)
+    return text.replace(":\n- ", ":\n\n- ")  # (a list after a sentence needs a blank line)
+
+
 def _walls_cells(st, redraws: bool = True) -> str:
     """The obstacle columns of a row: collided, collisions per run, clearance (, redraws)."""
     cells = [
@@ -164,7 +179,7 @@ def main() -> None:
             )
         lines += [
             "",
-            "Why every draw is solvable: " + " ".join(su.notes.split()),
+            "Why every draw is solvable: " + _markdown(su.notes),
             "",
             f"{n} runs in {wall:.1f} s on this machine.",
             "",
