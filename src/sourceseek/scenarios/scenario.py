@@ -256,18 +256,8 @@ class LidarConfig(_Strict):
         if mount is None:
             preset = getattr(robot, "preset", None)
             mount = MOUNTS.get(preset or "", (0.0, 0.0, MOUNTS["burger"][2]))
-        return Lidar(
-            self.preset,
-            mount=tuple(mount),  # type: ignore[arg-type]
-            rate=self.rate,
-            beams=self.beams,
-            range_min=self.range_min,
-            range_max=self.range_max,
-            noise_std=self.noise_std,
-            no_return=self.no_return,
-            speed_jitter=self.speed_jitter,
-            log_every=self.log_every,
-        )
+        rest = self.model_dump(exclude={"preset", "mount"})
+        return Lidar(self.preset, mount=tuple(mount), **rest)  # type: ignore[arg-type]
 
 
 class ScatterConfig(_Strict):
@@ -638,7 +628,7 @@ class Scenario(_Strict):
                 )
                 radius = world.robot.build().radius
                 walls = world.built_obstacles()
-                keep = self.scatter.keep_clear if self.scatter is not None else 0.0
+                keep = float(scatter["keep_clear"]) if scatter is not None else 0.0
                 if len(walls) and min(walls.clearance(*start), walls.clearance(*source)) < (
                     radius + keep
                 ):

@@ -48,6 +48,7 @@ from ..kernels import (
 from ..kernels import SC_TH as SC_THETA
 from ..layout import Layout
 from .obstacles import POLY_HEAD, Obstacles
+from .robots import check_setting
 from .streams import coarse_normals, key_halves, key_of, normal, stream_key, uniform
 
 NO_RETURN = {"zero": 0.0, "nan": math.nan, "inf": math.inf}
@@ -336,16 +337,7 @@ def scan_buffer(beams: int) -> NDArray[np.float64]:
 
 
 def _bounded(name: str, value: object) -> float:
-    low, high, unit = RANGES[name]
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(
-            "lidar", name, value, f"a number in [{low:g}, {high:g}] {unit}"
-        ) from None
-    if isinstance(value, bool) or not (math.isfinite(v) and low <= v <= high):
-        raise ParameterError("lidar", name, value, f"a number in [{low:g}, {high:g}] {unit}")
-    return v
+    return check_setting("lidar", name, value, RANGES)  # type: ignore[arg-type]
 
 
 class Lidar:
@@ -445,6 +437,7 @@ class Lidar:
         """
         constant = self.noise_std is not None
         near_std = self.noise_std if self.noise_std is not None else self._near_std
+        key_hi, key_lo = key_halves(stream_key(seed, LIDAR_STREAM))
         return LIDAR.pack(
             on=1.0,
             period=1.0 / self.rate,
@@ -463,8 +456,8 @@ class Lidar:
             speed_jitter=self.speed_jitter,
             varying=1.0 if self.varying else 0.0,
             log_every=self.log_every,
-            key_hi=key_halves(stream_key(seed, LIDAR_STREAM))[0],
-            key_lo=key_halves(stream_key(seed, LIDAR_STREAM))[1],
+            key_hi=key_hi,
+            key_lo=key_lo,
         )
 
     def scan_at(

@@ -333,23 +333,29 @@ RANGES: dict[str, tuple[float, float, str]] = {
 }
 
 
-def allowed(name: str) -> str:
-    """The range of robot setting ``name`` as an error message says it."""
-    low, high, unit = RANGES[name]
+Ranges = dict[str, tuple[float, float, str]]
+
+
+def allowed(name: str, ranges: Ranges | None = None) -> str:
+    """The range of setting ``name`` (of ``ranges``: the robot's by default) as an error
+    message says it.
+    """
+    low, high, unit = (RANGES if ranges is None else ranges)[name]
     return f"a finite number from {low:g} to {high:g} ({unit})"
 
 
-def check_setting(owner: str, name: str, value: float) -> float:
-    """``value`` as a float when it lies in robot setting ``name``'s range; else a
-    :class:`ParameterError` naming the setting and its range.
+def check_setting(owner: str, name: str, value: float, ranges: Ranges | None = None) -> float:
+    """``value`` as a float when it lies in setting ``name``'s range (of ``ranges``: the robot's
+    by default; the lidar's use the same rule); else a :class:`ParameterError` naming the setting
+    and its range.
     """
-    low, high, _ = RANGES[name]
+    low, high, _ = (RANGES if ranges is None else ranges)[name]
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(owner, name, value, allowed(name)) from None
+        raise ParameterError(owner, name, value, allowed(name, ranges)) from None
     if isinstance(value, bool) or not (math.isfinite(v) and low <= v <= high):
-        raise ParameterError(owner, name, value, allowed(name))
+        raise ParameterError(owner, name, value, allowed(name, ranges))
     return v
 
 
