@@ -23,6 +23,7 @@ LAYERS = (
     "core",
     "world",
     "designs",
+    "safety",
     "sim",
     "figures",
     "scenarios",
@@ -35,6 +36,7 @@ WHAT = {
     "core": "compile policy, errors, strict models, the kernel contract, safe writing",
     "world": "fields, robots, sensors, the fence",
     "designs": "what the robot decides, and its estimators",
+    "safety": "the safety layer: a barrier filter on the lidar's scan, its exact QP",
     "sim": "the compiled loop, its runners, one run, results, metrics",
     "figures": "figures and tables",
     "scenarios": "the TOML format, families, running a scenario",
@@ -46,6 +48,7 @@ WHAT = {
 # Stricter than the order, as the architecture promises (a layer never reaches these at all)
 FORBIDDEN = {
     "designs": {"sim", "figures", "scenarios", "studies", "report", "ros", "cli"},
+    "safety": {"designs", "sim", "figures", "scenarios", "studies", "report", "ros", "cli"},
     "studies": {"ros", "cli"},
 }
 

@@ -59,6 +59,7 @@ def simulate_scenario(
         fence=None if scenario.fence is None else scenario.fence.build(),
         obstacles=scenario.built_obstacles(),
         lidar=None if scenario.lidar is None else scenario.lidar.build(scenario.robot.build()),
+        safety=scenario.built_safety(),
     )
 
 

@@ -28,6 +28,7 @@ from pydantic import (
 from ..designs import REGISTRY, Controller, controller_class
 from ..errors import ParameterError, ScenarioError, UnknownNameError
 from ..output import name_problem
+from ..safety.barrier import G_KEEP, SafetyLayer
 from ..sim.metrics import DEFAULT_RADIUS
 from ..sim.results import RunResult
 from ..strict import StrictModel
@@ -260,6 +261,34 @@ class LidarConfig(_Strict):
         return Lidar(self.preset, mount=tuple(mount), **rest)  # type: ignore[arg-type]
 
 
+class SafetyConfig(_Strict):
+    """``[safety]``: the safety layer between the design and the driver (see
+    :mod:`sourceseek.safety.barrier`): it keeps the footprint ``clearance`` beyond every return
+    of the lidar's scan. On by default where the world has obstacles and the robot a lidar,
+    off elsewhere (the paper's scenarios are unchanged).
+    """
+
+    enabled: bool | None = Field(
+        None, description="on or off (default: on where there are obstacles and a lidar)"
+    )
+    clearance: float | None = Field(
+        None, description="m kept beyond the footprint (default 0.05, or what the lidar needs)"
+    )
+    lookahead: float | None = Field(
+        None, description="m ahead of the axle, the steering barrier's point (default: radius)"
+    )
+    rate: float = Field(0.5, description="the share of the distance one sample may close")
+    margin: float | None = Field(
+        None, description="m added for the lidar's noise (default: its short-range accuracy)"
+    )
+    scan_timeout: float = Field(0.2, description="s: an older scan stops the robot")
+
+    def build(self) -> SafetyLayer:
+        return SafetyLayer(
+            self.clearance, self.lookahead, self.rate, self.margin, self.scan_timeout
+        )
+
+
 class ScatterConfig(_Strict):
     """``[scatter]``: furniture placed at random for each seed (see
     :mod:`sourceseek.scenarios.furniture`); ``[vary]`` can vary any of its keys, such as
@@ -440,6 +469,7 @@ class Scenario(_Strict):
     lidar: LidarConfig | None = Field(
         None, description="a 2-D lidar on the robot, cast against the obstacles (sampled clock)"
     )
+    safety: SafetyConfig = SafetyConfig()
     map: OccupancyMapConfig | None = Field(
         None, description="an occupancy map (map_server YAML) whose walls are obstacles"
     )
@@ -489,6 +519,17 @@ class Scenario(_Strict):
                 raise ValueError(f"obstacles.{i}: {exc}") from None
         return Obstacles(items)
 
+    def built_safety(self) -> SafetyLayer | None:
+        """The safety layer the runs have (None: off): ``[safety]``'s, on by default where there
+        are obstacles and a lidar.
+        """
+        on = self.safety.enabled
+        if on is None:
+            on = self.lidar is not None and (
+                bool(self.obstacles) or self.map is not None or self.scatter is not None
+            )
+        return self.safety.build() if on else None
+
     def source_at_start(self) -> Any:
         """The source's position at time 0 (found once: for a sum it is a numerical search)."""
         if "source" not in self._built:
@@ -537,6 +578,7 @@ class Scenario(_Strict):
             if self.clock == "continuous":
                 raise ValueError('a lidar needs clock = "sampled" (it is read between samples)')
         walls = self._obstacles()  # (not cached here: a cache would make equal scenarios differ)
+        self._check_safety(walls)
         if len(walls):
             robot = self.robot.build()
             gap = walls.clearance(*robot.start)
@@ -552,6 +594,36 @@ class Scenario(_Strict):
                 )
         self._check_vary()
         return self
+
+    def safety_keep(self) -> float:
+        """How far beyond the footprint the safety layer keeps the robot (its clearance plus the
+        lidar's margin, m; 0 with the layer off). A bad setting is a ``ValueError``.
+        """
+        layer = self.built_safety()
+        if layer is None:
+            return 0.0
+        if self.lidar is None:
+            raise ValueError("safety: the layer reads the lidar's scans: add a [lidar]")
+        robot = self.robot.build()
+        try:
+            cfg = layer.config_for(robot, self.lidar.build(robot), 0.1)
+        except ParameterError as exc:
+            raise ValueError(f"safety: {exc}") from None
+        return float(cfg[G_KEEP]) - robot.radius
+
+    def _check_safety(self, walls: Obstacles) -> None:
+        """The safety layer holds for this robot and lidar, and the start leaves it room."""
+        keep = self.safety_keep()
+        if keep > 0.0 and len(walls):
+            robot = self.robot.build()
+            gap = walls.clearance(*robot.start) - robot.radius
+            if gap < keep:
+                raise ValueError(
+                    f"safety.clearance: the start is {gap:.3g} m from the nearest obstacle, "
+                    f"closer than the {keep:.3g} m the safety layer keeps (its clearance "
+                    "plus the lidar's margin), so the robot could only back away: give a smaller "
+                    "clearance or a start farther from the obstacles"
+                )
 
     def _check_vary(self) -> None:
         """Every ``[vary]`` entry is a valid range whose both ends give a valid scenario."""
@@ -629,6 +701,7 @@ class Scenario(_Strict):
                 radius = world.robot.build().radius
                 walls = world.built_obstacles()
                 keep = float(scatter["keep_clear"]) if scatter is not None else 0.0
+                keep = max(keep, world.safety_keep())
                 if len(walls) and min(walls.clearance(*start), walls.clearance(*source)) < (
                     radius + keep
                 ):

@@ -14,6 +14,16 @@ import numpy as np
 
 from .._jit import inline_kernel, kernel
 from ..kernels import S_OMEGA, S_V, SC_N, SCAN_HEAD, XC_SIZE
+from ..safety.barrier import (
+    BLIND,
+    CHANGED,
+    G_ON,
+    NO_SAFETY,
+    SAFETY,
+    STOPPED,
+    guard_buffer,
+    safe_command,
+)
 from ..world.fence import FENCE_CONFIG, NO_FENCE, fence_command
 from ..world.fields import field_value_kernel
 from ..world.lidar import L_LOGEVERY, L_ON, L_PERIOD, LIDAR, NO_LIDAR, cast_scan, scan_buffer
@@ -44,8 +54,10 @@ from ..world.sensors import S_MAX, S_MIN, S_PERIOD, S_POS_STD, S_QUANT, SENSOR_C
 # Logged by the loop for every design: time, plant state, applied command (after the fence and
 # the robot's limits), true field value; then what only a wheeled robot has: the controller's
 # command, how many samples each limit of the robot's driver (and the fence) was active
-# (cumulative), the heading the controller was given, and among obstacles the contacts begun so
-# far, the time of the first (NaN: none yet) and the least clearance so far (m; inf: none).
+# (cumulative), the heading the controller was given, among obstacles the contacts begun so
+# far, the time of the first (NaN: none yet) and the least clearance so far (m; inf: none), and
+# the samples the safety layer changed the command in, stopped the robot in (no safe motion),
+# and stopped it for want of a fresh scan (cumulative).
 BASE_SIGNALS = ("t", "x", "y", "theta", "path_length", "v", "omega", "f")
 WHEELED_SIGNALS = (
     "v_cmd",
@@ -59,6 +71,9 @@ WHEELED_SIGNALS = (
     "contacts",
     "first_contact_t",
     "min_clearance",
+    "safety_changed",
+    "safety_stopped",
+    "safety_blind",
 )
 LOGGED = BASE_SIGNALS + WHEELED_SIGNALS
 N_BASE = len(LOGGED)
@@ -104,7 +119,8 @@ C_ROBOT = 8  # Robot.kernel_config(): robots.ROBOT_CONFIG
 C_SENSOR = C_ROBOT + len(ROBOT_CONFIG)  # SensorModel.kernel_config(): sensors.SENSOR_CONFIG
 C_FENCE = C_SENSOR + len(SENSOR_CONFIG)  # Fence.kernel_config(): fence.FENCE_CONFIG
 C_LIDAR = C_FENCE + FENCE_CONFIG  # Lidar.kernel_config(): lidar.LIDAR
-C_OBSTACLES = C_LIDAR + LIDAR.size  # Obstacles.kernel_config() (its length varies): last
+C_SAFETY = C_LIDAR + LIDAR.size  # SafetyLayer.kernel_config(): barrier.SAFETY
+C_OBSTACLES = C_SAFETY + SAFETY.size  # Obstacles.kernel_config() (its length varies): last
 N_CFG = C_OBSTACLES
 
 
@@ -129,6 +145,7 @@ def closed_loop(
     ring,
     row,
     scan,
+    guard,
 ):
     """Run the loop; fill ``out`` (rows: every ``log_every``-th sample and the final one).
 
@@ -139,8 +156,9 @@ def closed_loop(
     time. The robot's limits and lag and the sensor's processing act in the sampled clock only
     (``sim.simulate`` refuses them in the continuous one). A lidar scans at the first sample
     at or after each of its scan times; every ``log_every``-th scan is copied into a row of
-    ``scans`` while rows remain. ``s, xc_arr, ring, row, scan`` are the work arrays of
-    :func:`loop_work`: the loop allocates nothing.
+    ``scans`` while rows remain. The safety layer (when on) acts on the held command after
+    the fence, on the latest scan, as the ROS node's does on ``/scan``. ``s, xc_arr, ring, row,
+    scan, guard`` are the work arrays of :func:`loop_work`: the loop allocates nothing.
     """
     t0, n_samples, dt, n_sub = cfg[C_T0], int(cfg[C_N]), cfg[C_DT], int(cfg[C_NSUB])
     continuous, log_every, holo = cfg[C_CONT] > 0.0, int(cfg[C_LOGEVERY]), cfg[C_HOLO] > 0.0
@@ -165,6 +183,8 @@ def closed_loop(
     lidar = cfg[C_LIDAR + L_ON] > 0.0 and not continuous
     scan_period, scan_every = cfg[C_LIDAR + L_PERIOD], int(cfg[C_LIDAR + L_LOGEVERY])
     j_scan = 0  # scans taken
+    safe = lidar and cfg[C_SAFETY + G_ON] > 0.0
+    n_changed, n_stopped, n_blind = 0.0, 0.0, 0.0
     r = 0
     for k in range(n_samples + 1):
         t = t0 + k * dt
@@ -210,6 +230,11 @@ def closed_loop(
         if not continuous:  # the workspace fence acts on the held command, before the driver
             v, w, fh = fence_command(cfg, C_FENCE, x, y, th, v, w, dt)
             n_fence += fh
+        if safe:
+            v, w, status = safe_command(cfg, C_SAFETY, scan, guard, t, x, y, th, v_act, w_act, v, w)
+            n_changed += status == CHANGED
+            n_stopped += status == STOPPED
+            n_blind += status == BLIND
         if diff:
             v, w, lv, lw, lwh, tr = drive_command(
                 v,
@@ -244,6 +269,9 @@ def closed_loop(
             out[r, 16] = n_contacts
             out[r, 17] = t_contact
             out[r, 18] = least
+            out[r, 19] = n_changed
+            out[r, 20] = n_stopped
+            out[r, 21] = n_blind
             if n_log > 0:
                 log(cp, s, xc_arr, row)
                 for i in range(n_log):
@@ -327,13 +355,15 @@ def closed_loop(
 
 def loop_work(
     n_state: int, n_log: int, delay: int, beams: int = 0
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The arrays :func:`closed_loop` works in: the design's discrete state, its continuous
     state, the readings waiting out the sensor's ``delay``, one row of the design's log, the
-    latest scan of a lidar of at most ``beams`` beams (layout ``kernels.SCAN``).
+    latest scan of a lidar of at most ``beams`` beams (layout ``kernels.SCAN``), and the safety
+    layer's work array for it.
     """
     scan = scan_buffer(beams)
-    return np.zeros(n_state), np.zeros(XC_SIZE), np.full(delay + 1, np.nan), np.zeros(n_log), scan
+    ring = np.full(delay + 1, np.nan)
+    return np.zeros(n_state), np.zeros(XC_SIZE), ring, np.zeros(n_log), scan, guard_buffer(beams)
 
 
 NO_SCANS = np.zeros((0, 0))  # the kept scans of a run with no lidar
@@ -353,10 +383,11 @@ def loop_config(
     fence: np.ndarray | None = None,
     obstacles: np.ndarray | None = None,
     lidar: np.ndarray | None = None,
+    safety: np.ndarray | None = None,
 ) -> np.ndarray:
     """The settings of :func:`closed_loop` in one array (indices ``C_*``), so that every design's
     wrapper keeps one short, stable signature. ``robot``, ``sensor``, ``fence`` and
-    ``obstacles`` and ``lidar`` are the models' ``kernel_config()``.
+    ``obstacles``, ``lidar`` and ``safety`` are the models' ``kernel_config()``.
     """
     head = [
         t0,
@@ -376,6 +407,7 @@ def loop_config(
             sensor,
             NO_FENCE if fence is None else fence,
             NO_LIDAR if lidar is None else lidar,
+            NO_SAFETY if safety is None else safety,
             walls,
         ]
     )

@@ -37,7 +37,7 @@ s_sample, s_command = Scheinker.kernels.sample, Scheinker.kernels.command
 
 
 @kernel
-def _run_gekf(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
+def _run_gekf(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan, guard):
     return closed_loop(
         g_init,
         g_sample,
@@ -56,11 +56,12 @@ def _run_gekf(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
         ring,
         row,
         scan,
+        guard,
     )
 
 
 @kernel
-def _run_single_integrator(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
+def _run_single_integrator(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan, guard):
     return closed_loop(
         si_init,
         si_sample,
@@ -79,11 +80,12 @@ def _run_single_integrator(cp, spec, start, cfg, noise, out, scans, s, xc, ring,
         ring,
         row,
         scan,
+        guard,
     )
 
 
 @kernel
-def _run_robust(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
+def _run_robust(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan, guard):
     return closed_loop(
         r_init,
         r_sample,
@@ -102,11 +104,12 @@ def _run_robust(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan)
         ring,
         row,
         scan,
+        guard,
     )
 
 
 @kernel
-def _run_durr(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
+def _run_durr(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan, guard):
     return closed_loop(
         init_hpf,
         d_sample,
@@ -125,11 +128,12 @@ def _run_durr(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
         ring,
         row,
         scan,
+        guard,
     )
 
 
 @kernel
-def _run_cochran(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
+def _run_cochran(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan, guard):
     return closed_loop(
         init_hpf,
         c_sample,
@@ -148,11 +152,12 @@ def _run_cochran(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan
         ring,
         row,
         scan,
+        guard,
     )
 
 
 @kernel
-def _run_scheinker(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
+def _run_scheinker(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan, guard):
     return closed_loop(
         init_hpf,
         s_sample,
@@ -171,6 +176,7 @@ def _run_scheinker(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, sc
         ring,
         row,
         scan,
+        guard,
     )
 
 
@@ -198,7 +204,7 @@ def runner_for(cls: type[Controller]) -> Any:
         init, sample, cmd, deriv, log = k.init, k.sample, k.command, k.deriv, k.log
 
         @nb.njit(error_model="numpy", nogil=True)
-        def run(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan):
+        def run(cp, spec, start, cfg, noise, out, scans, s, xc, ring, row, scan, guard):
             return closed_loop(  # pragma: no cover - numba
                 init,
                 sample,
@@ -217,6 +223,7 @@ def runner_for(cls: type[Controller]) -> Any:
                 ring,
                 row,
                 scan,
+                guard,
             )
 
         _BUILT[key] = run

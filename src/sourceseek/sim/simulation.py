@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from ..designs.base import Controller
 from ..errors import ParameterError
 from ..kernels import SCAN_HEAD
+from ..safety.barrier import SafetyLayer
 from ..world.fence import Fence
 from ..world.fields import Field
 from ..world.lidar import Lidar, Scans
@@ -84,6 +85,7 @@ def simulate(
     fence: Fence | None = None,
     obstacles: Obstacles | None = None,
     lidar: Lidar | None = None,
+    safety: SafetyLayer | None = None,
 ) -> RunResult:
     """Simulate one closed-loop run and return every signal.
 
@@ -117,6 +119,8 @@ def simulate(
     lidar
         A 2-D lidar on the robot (sampled clock, wheeled robots), cast against ``obstacles``
         at its rate; with ``controller_signals`` its scans are kept (``RunResult.scans``).
+    safety
+        The safety layer between the design and the driver (it reads ``lidar``'s scans).
     """
     if clock not in CLOCKS:
         raise ParameterError("simulate", "clock", clock, "one of 'continuous', 'sampled'")
@@ -185,6 +189,10 @@ def simulate(
             "the sampled clock and a unicycle or differential-drive design (a lidar is read "
             "between held commands)",
         )
+    if safety is not None and lidar is None:
+        raise ParameterError(
+            "simulate", "safety", safety, "a lidar on the robot: the safety layer reads its scans"
+        )
     if holonomic and not robot.ideal:
         raise ParameterError(
             "simulate",
@@ -227,6 +235,7 @@ def simulate(
     robot_cfg = robot.kernel_config()
     if holonomic:
         robot_cfg[R_OFFSET] = 0.0  # a point has no "ahead"
+    safety_cfg = None if safety is None or lidar is None else safety.config_for(robot, lidar, dt)
     cfg = loop_config(
         0.0,
         n_samples,
@@ -241,6 +250,7 @@ def simulate(
         None if fence is None else fence.kernel_config(),
         obstacles.kernel_config() if walls else None,
         None if lidar is None else lidar.kernel_config(seed),
+        safety_cfg,
     )
     run = runner_for(type(controller))
     work = loop_work(k.n_state, k.n_log, sensor.delay, beams)

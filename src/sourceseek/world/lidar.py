@@ -420,6 +420,11 @@ class Lidar:
         return self._near_std if distance < self._near else self._far_std * distance
 
     @property
+    def accuracy(self) -> float:
+        """The range accuracy at short range (m): the datasheet's, or two ``noise_std``."""
+        return 2.0 * (self.noise_std if self.noise_std is not None else self._near_std)
+
+    @property
     def max_beams(self) -> int:
         """The most beams a scan can have (the LDS-02's at its fastest)."""
         if not self.varying:
