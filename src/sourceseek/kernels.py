@@ -25,7 +25,11 @@ state, ``xc`` continuous state):
 layout ``SCAN`` (when it was taken, the robot's pose then, ``base_scan``'s place on the robot,
 the beams' angles and count, the message's range fields, then the ranges, as the driver
 publishes them): a kernel that acts on the command after the design (a safety filter) reads
-it there, as a ROS node reads ``/scan``.
+it there, as a ROS node reads ``/scan``. Such a layer writes its report into the front of the
+design's state (``S_GUARD``, ``S_GAP``, ``S_BEARING``; a design that reads them initialises
+them to "nothing near": 0, inf, NaN), and, when it changed the command, the command the
+driver was given into ``s[S_V]``, ``s[S_OMEGA]``, so that a design that dead-reckons from
+its held command integrates what the robot did.
 
 ``xc`` always has ``XC_SIZE`` entries (unused ones stay zero); inside the simulator's fine-step
 loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.
@@ -46,10 +50,14 @@ from ._jit import inline_kernel
 from .layout import Layout
 
 # The held command lives at the front of every design's discrete state: a design's state
-# layout starts after this one (``Layout(after=COMMAND)``).
+# layout starts after this one (``Layout(after=COMMAND)``). After it, what the safety layer
+# reported at the last sample (see below).
 COMMAND = Layout()
 S_V = COMMAND.slot("v")
 S_OMEGA = COMMAND.slot("omega")
+S_GUARD = COMMAND.slot("guard")  # the layer's status (safety.barrier: 0 free, 1 changed, ...)
+S_GAP = COMMAND.slot("guard_gap")  # the nearest return's distance beyond the keep distance, m
+S_BEARING = COMMAND.slot("guard_bearing")  # its bearing from the heading, rad
 XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
 
 

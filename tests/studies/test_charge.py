@@ -25,8 +25,9 @@ def test_charging_the_nearest_obstacle_never_touches_it(preset, turn):
         trials = charge(world, poses, turn=turn, seed=i)
         assert trials.contacts.sum() == 0
         least.append(trials.min_clearance.min())
-        if turn == 0.0:  # it did come close: the layer stopped it, not the room being large
-            assert np.median(trials.min_clearance) < trials.clearance + 0.05
+        if turn == 0.0:  # it came close (the layer stopped it, not the room being large): to
+            # the clearance plus the lidar's margin, the point ahead's 3 cm and a few cm more
+            assert np.median(trials.min_clearance) < trials.clearance + 0.08
     assert min(least) >= trials.clearance - 0.01
 
 

@@ -46,7 +46,7 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from ..kernels import COMMAND
+from ..kernels import COMMAND, S_BEARING, S_GAP, S_GUARD
 from ..layout import Layout
 from ..world.robots import drive_command
 from .base import (
@@ -232,6 +232,20 @@ class RobustParams(ParamsModel):
         "standard deviations off the fit is skipped (three in a row "
         "are taken: the field changed)",
     )
+    follow_gap: float = Field(
+        0.05,
+        gt=0,
+        le=1.0,
+        description="blocked on the way up, the boundary is followed this far beyond what the "
+        "safety layer keeps, m",
+    )
+    follow_patience: float = Field(
+        40.0,
+        gt=0,
+        le=1e4,
+        description="following a boundary with no better reading for this long changes the side "
+        "(twice: gives up following for as long), s",
+    )
     stop_mode: Literal["rearm", "latch", "never"] = Field(
         "rearm",
         description="stop on evidence and re-arm when the reading changes, stay "
@@ -277,9 +291,23 @@ P_CONFIRM = PARAMS.slot("confirm_samples")
 P_REARM = PARAMS.slot("rearm_sigmas")
 P_OUTLIER = PARAMS.slot("outlier_sigmas")
 P_STOPMODE = PARAMS.slot("stop_mode")
+P_FGAP = PARAMS.slot("follow_gap")
+P_PATIENCE = PARAMS.slot("follow_patience")
 N_PARAMS = PARAMS.size
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
+MODE_FOLLOW = 5.0
+# Around obstacles (the safety layer's report, kernels.S_GUARD ...)
+BLOCK_SAMPLES = 3  # samples in a row the layer held the robot to under half its asked speed
+FOLLOW_SPEED = 0.6  # boundary following at this fraction of cruise
+GAP_GAIN = 10.0  # rad per m of the gap's error: the heading's pull towards the boundary
+FREE_GAP = 0.3  # m: a boundary this far away blocks nothing
+LEAVE_ANGLE = 0.5 * math.pi  # the way up is free when it points this far from the boundary
+CORNER_RADIUS = 0.2  # m: the boundary lost (a corner), the robot turns round it on this radius
+MAX_FLIPS = 2  # changes of side before it gives up following for a while
+SHADOW_RUN = 30.0  # readings in a row far below the fit kept out of it (a shadow)
+EDGE_RUN = 5.0  # readings in a row far below the fit: a shadow's edge blocks the way up
+EDGE_RADIUS = 0.3  # m: the edge follower's turns, towards the dark side or away from it
 FINAL_TOLERANCE = 0.005  # m: the last move ends this close to the estimated peak
 WEAVE_COST = 0.2  # the largest share of forward speed the weave may cost a wheeled robot
 EXPLORE_SPEED = 0.66  # explore loops at this fraction of cruise (x 1.5 at their fastest)
@@ -330,6 +358,18 @@ S_TDIST = STATE.slot("target_distance")
 S_NPATH = STATE.slot("newton_path")
 S_HT = STATE.slot("curvature_t")
 S_ACTIVE = STATE.slot("active_fit")
+S_ASK_V = STATE.slot("asked_v")  # the speed it asked for (the layer may have given less)
+S_BLOCKED = STATE.slot("blocked")  # samples in a row held back
+S_SIDE = STATE.slot("follow_side")  # +1: the boundary on the right, -1: on the left
+S_YBLOCK = STATE.slot("block_level")  # the smoothed reading where it was blocked
+S_FBEST = STATE.slot("follow_best")
+S_FBEST_T = STATE.slot("follow_best_t")
+S_FLIPS = STATE.slot("follow_flips")
+S_SUPPRESS = STATE.slot("follow_suppressed_until")
+S_FOLLOWS = STATE.slot("follows")
+S_EDGE = STATE.slot("following_edge")  # 1: the boundary is a shadow's edge, not an obstacle
+S_YEDGE = STATE.slot("edge_level")  # readings below it are on the edge's dark side
+S_LOWRUN = STATE.slot("low_run")  # readings in a row far below the fit
 S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
 S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over LOCAL_MEMORY of it
 S_WORK = STATE.block("work", LQ_WORK)
@@ -356,6 +396,8 @@ L_BEST = LOG.slot("best_level")
 L_NOISE = LOG.slot("noise")
 L_HT = LOG.slot("curvature_t")
 L_LOCAL = LOG.slot("local_fit")
+L_FOLLOWS = LOG.slot("follows")
+L_GAP = LOG.slot("obstacle_gap")
 SIGNALS = LOG.names
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
@@ -394,6 +436,7 @@ def _init(p, s, xc, t0, heading0):
     s[S_HEADING] = heading0
     s[S_PREV_T] = t0
     s[S_ACTIVE] = S_LQ
+    s[S_GAP], s[S_BEARING] = np.inf, np.nan  # nothing near, until a safety layer says
     xc[:] = 0.0
 
 
@@ -417,18 +460,31 @@ def _dead_reckon(p, s, t, heading):
 @kernel
 def _take_reading(p, s, yr):
     """Add a reading (relative to the first) unless it is an outlier against the fit; three
-    outliers in a row are taken (the field changed, not the sensor).
+    outliers in a row are taken (the field changed, not the sensor). A run of readings far
+    below the fit is a shadow's edge (a step no quadratic explains): it is counted
+    (``S_LOWRUN``, the lit and dark levels kept for the edge follower) and kept out of the fit
+    for ``SHADOW_RUN`` readings, so that the fit of the lit floor survives it; following a
+    shadow's edge, the dark readings stay out.
     """
+    if s[S_MODE] == MODE_FOLLOW and s[S_EDGE] > 0.0 and yr + s[S_YREF] < s[S_YEDGE]:
+        return
     sig = max(s[S_SIGMA], s[S_NOISE])
     o = int(s[S_ACTIVE])
     if s[S_FIT] > 0.0 and sig == sig:
         pred = s[o + LQ_THETA]
         sd = sig * math.sqrt(1.0 + max(s[o + LQ_COV], 0.0))
-        if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < 3.0:
+        low = yr < pred
+        run = SHADOW_RUN if low else 3.0
+        if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < run:
+            if low:
+                if s[S_LOWRUN] == 0.0:
+                    s[S_YEDGE] = 0.5 * (pred + yr) + s[S_YREF]  # between lit and dark
+                s[S_LOWRUN] += 1.0
             s[S_ORUN] += 1.0
             s[S_OUTLIERS] += 1.0
             return
     s[S_ORUN] = 0.0
+    s[S_LOWRUN] = 0.0
     lq_add(s, S_LQ, yr)
     lq_add(s, S_LQ_LOCAL, yr)
     s[S_YMIN] = min(s[S_YMIN], yr)
@@ -691,7 +747,8 @@ def _certify(p, s, gx, gy, nx, ny):
     # (and the readings go all round it: at least one orbit's length travelled, so that
     # no fit of a short arc, however exact, can stop the robot)
     here = (
-        d < orbit * 1.5
+        s[S_BLOCKED] == 0.0  # (not held back: no peak certified at an obstacle's face)
+        and d < orbit * 1.5
         and 2.0 * s[S_NSIG] < p[P_RSTOP]
         and s[S_NPATH] >= 2.0 * math.pi * orbit
         and peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
@@ -744,6 +801,85 @@ def _explore(p, s, usable, cruise):
 
 
 @kernel
+def _watch_boundary(p, s, t, heading, usable, gx, gy, newton, nx, ny, obst):
+    """Blocked on the way up, start following the boundary, on the side nearer the way up: an
+    obstacle's (the safety layer held it back for ``BLOCK_SAMPLES`` samples, the nearest return
+    ahead of the way up) or a shadow's edge (``EDGE_RUN`` readings in a row far below the fit).
+    Following, leave once the reading is better than where it was blocked and the way up
+    leads away from the boundary; with no better reading for ``follow_patience`` s change side,
+    and after ``MAX_FLIPS`` changes stop following for as long (a bug algorithm's rules, with
+    the reading in place of a known goal).
+    """
+    asked = s[S_ASK_V]
+    held_back = s[S_GUARD] >= 1.0 and asked > 0.0 and s[S_V] < 0.5 * asked
+    s[S_BLOCKED] = s[S_BLOCKED] + 1.0 if held_back else 0.0
+    near = s[S_GAP] < FREE_GAP and obst == obst
+    noise = s[S_NOISE] if s[S_NOISE] == s[S_NOISE] else 0.0
+    up = math.atan2(ny, nx) if newton else math.atan2(gy, gx)
+    if s[S_MODE] == MODE_FOLLOW:
+        if s[S_EDGE] > 0.0 and s[S_BLOCKED] >= BLOCK_SAMPLES and near:
+            s[S_EDGE] = 0.0  # an obstacle on the shadow's edge: follow the obstacle
+        if s[S_EMA] > s[S_FBEST] + 2.0 * noise:
+            s[S_FBEST], s[S_FBEST_T] = s[S_EMA], t
+        elif t - s[S_FBEST_T] > p[P_PATIENCE]:
+            s[S_FLIPS] += 1.0
+            s[S_SIDE] = -s[S_SIDE]
+            s[S_FBEST_T] = t
+            if s[S_FLIPS] > MAX_FLIPS:
+                s[S_SUPPRESS] = t + p[P_PATIENCE]
+                s[S_MODE] = MODE_EXPLORE
+                return
+        if not (s[S_EMA] > s[S_YBLOCK] + 2.0 * noise and usable):
+            return
+        if s[S_EDGE] > 0.0:  # lit again, the way up not into the dark side
+            dark = heading - s[S_SIDE] * 0.5 * math.pi
+            if s[S_YLAST] >= s[S_YEDGE] and abs(_wrap(up - dark)) > LEAVE_ANGLE:
+                s[S_MODE] = MODE_GRADIENT
+        elif not near or abs(_wrap(up - obst)) > LEAVE_ANGLE:
+            s[S_MODE] = MODE_GRADIENT
+        return
+    if s[S_MODE] != MODE_GRADIENT and s[S_MODE] != MODE_NEWTON:
+        return
+    if not usable or t < s[S_SUPPRESS]:
+        return
+    if s[S_BLOCKED] >= BLOCK_SAMPLES and near:
+        s[S_EDGE] = 0.0
+        rel = _wrap(obst - up)
+    elif s[S_LOWRUN] >= EDGE_RUN:
+        s[S_EDGE] = 1.0
+        rel = _wrap(heading - up)  # the dark side lies ahead
+    else:
+        return
+    if abs(rel) >= 0.5 * math.pi:
+        return  # held back by something off the way up
+    s[S_MODE] = MODE_FOLLOW
+    s[S_SIDE] = -1.0 if rel > 0.0 else 1.0  # moving along obst + side pi/2, nearer the way up
+    s[S_YBLOCK] = s[S_EMA]
+    s[S_FBEST], s[S_FBEST_T] = s[S_EMA], t
+    s[S_FLIPS] = 0.0
+    s[S_FOLLOWS] += 1.0
+    s[S_CONFIRM] = 0.0
+
+
+@kernel
+def _follow_boundary(p, s, heading, obst, cruise):
+    """Along the boundary with it on the chosen side: an obstacle's ``follow_gap`` beyond the
+    safety layer's keep distance (round a corner where it is lost), a shadow's edge by turning
+    away from the dark side while in it and towards it while lit. Returns ``(v, w)``.
+    """
+    speed = FOLLOW_SPEED * cruise
+    side = s[S_SIDE]
+    if s[S_EDGE] > 0.0:
+        dark = s[S_YLAST] < s[S_YEDGE]
+        return speed, (side if dark else -side) * speed / EDGE_RADIUS
+    if not (s[S_GAP] < FREE_GAP and obst == obst):
+        return speed, -side * speed / CORNER_RADIUS
+    pull = max(-math.pi / 3.0, min(math.pi / 3.0, GAP_GAIN * (s[S_GAP] - p[P_FGAP])))
+    err = _wrap(obst + side * (0.5 * math.pi - pull) - heading)
+    return speed * max(0.0, math.cos(err)), p[P_KH] * err
+
+
+@kernel
 def _sample(p, s, xc, t, y, heading, held):
     valid, y = accept_measurement(s, y, S_YLAST, S_DROPOUTS)
     if valid and abs(y) > HUGE:
@@ -755,6 +891,8 @@ def _sample(p, s, xc, t, y, heading, held):
         )
     if s[S_HAVE_PREV] > 0.0 and s[S_READY] > 0.0:
         _move(p, s, t, heading)
+    # the nearest return the safety layer saw at the last sample, in this frame (NaN: none)
+    obst = s[S_HEADING] + s[S_BEARING]
     s[S_HEADING] = heading
     if valid:
         _read(p, s, y)
@@ -771,8 +909,11 @@ def _sample(p, s, xc, t, y, heading, held):
         cruise = p[P_CRUISE] * p[P_VMAX]
         if valid:  # the best smoothed reading seen (readings, not fits: a misfit is no peak)
             s[S_BEST] = max(s[S_BEST], s[S_EMA])
+        _watch_boundary(p, s, t, heading, usable, gx, gy, newton, nx, ny, obst)
         if s[S_MODE] == MODE_FINAL:
             v, w = _final_move(p, s, t, heading, newton, nx, ny, cruise)
+        elif s[S_MODE] == MODE_FOLLOW:
+            v, w = _follow_boundary(p, s, heading, obst, cruise)
         elif newton:
             v, w = _approach(p, s, t, heading, nx, ny, cruise)
             _certify(p, s, gx, gy, nx, ny)
@@ -784,6 +925,7 @@ def _sample(p, s, xc, t, y, heading, held):
     if not (abs(v) < math.inf and abs(w) < math.inf):  # never a non-finite command
         v, w = 0.0, 0.0
     s[S_V], s[S_OMEGA] = v, w
+    s[S_ASK_V] = v
     s[S_HAVE_PREV] = 1.0
     s[S_PREV_T] = t
 
@@ -822,6 +964,8 @@ def _log(p, s, xc, row):
     row[L_NOISE] = s[S_NOISE]
     row[L_HT] = s[S_HT]
     row[L_LOCAL] = 1.0 if s[S_ACTIVE] == S_LQ_LOCAL else 0.0
+    row[L_FOLLOWS] = s[S_FOLLOWS]
+    row[L_GAP] = s[S_GAP]
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0, len(SIGNALS))
@@ -834,7 +978,8 @@ class Robust(Controller):
     node fills in the robot's limits. ``signals``: the fitted ``level``, noise ``sigma``,
     gradient (``grad_x``, ``grad_y``) and its ``t_value``, the largest curvature
     ``hess_max``, the Newton distance to the estimated peak and its spread, the ``mode``
-    (0 explore, 1 gradient, 2 approach, 3 stopped), stop flag and time, dropouts, skipped
+    (0 explore, 1 gradient, 2 approach, 3 stopped, 4 final move, 5 following a boundary), stop
+    flag and time, dropouts, skipped
     outliers, re-arms, the dead-reckoned sensor position, and ``local_fit`` (1 while the local
     fit is in use).
     """
@@ -889,6 +1034,8 @@ class Robust(Controller):
             rearm_sigmas=params.rearm_sigmas,
             outlier_sigmas=params.outlier_sigmas,
             stop_mode=STOP_MODES.index(params.stop_mode),
+            follow_gap=params.follow_gap,
+            follow_patience=params.follow_patience,
         )
 
     @property

@@ -173,15 +173,17 @@ def _row(guard, base, w_rows, m, a1, a2, c):
 
 @kernel
 def safe_command(cfg, o, scan, guard, t, x, y, th, v_act, w_act, v, w):
-    """``(v, omega, status)``: the command the layer lets through (settings at ``cfg[o:]``, the
-    latest scan in ``scan``, the robot at ``(x, y, th)`` moving at ``(v_act, w_act)``, the
-    design's command ``(v, w)``). A disabled layer passes every command.
+    """``(v, omega, status, gap, bearing)``: the command the layer lets through (settings at
+    ``cfg[o:]``, the latest scan in ``scan``, the robot at ``(x, y, th)`` moving at ``(v_act,
+    w_act)``, the design's command ``(v, w)``), and the nearest return: how far the footprint
+    is from keeping clear of it (m, < 0 inside the keep distance; inf: none) and its bearing
+    from the heading (rad; NaN: none). A disabled layer passes every command.
     """
     if cfg[o + G_ON] == 0.0:
-        return v, w, FREE
+        return v, w, FREE, math.inf, math.nan
     stamp = scan[SC_T]
     if not (stamp == stamp) or t - stamp > cfg[o + G_TIMEOUT] or stamp - t > 1e-6:
-        return 0.0, 0.0, BLIND
+        return 0.0, 0.0, BLIND, math.inf, math.nan
     if not (v == v and w == w and abs(v) < 1e6 and abs(w) < 1e6):
         v, w = 0.0, 0.0
     keep, look, gamma, dt = cfg[o + G_KEEP], cfg[o + G_LOOK], cfg[o + G_RATE], cfg[o + G_DT]
@@ -213,12 +215,15 @@ def safe_command(cfg, o, scan, guard, t, x, y, th, v_act, w_act, v, w):
         beta, alpha = 0.0, 0.0
     coast = tau * abs(v_act)
     reach = dt * (vmax + look * wmax) + 3.0 * coast  # no row binds beyond it
+    gap, near_x, near_y = math.inf, 0.0, 0.0
     # the centre's rows first: the fallback keeps only them
     for i in range(n):
         px, py = guard[W_HEAD + i], guard[W_HEAD + w_pts + i]
         dx, dy = x - px, y - py
         d = math.sqrt(dx * dx + dy * dy)
         h = d - keep - guard[W_HEAD + 2 * w_pts + i]
+        if h < gap:
+            gap, near_x, near_y = h, -dx, -dy
         if gamma * max(h - coast, 0.0) > reach or d == 0.0:
             continue
         ne = (dx * c + dy * s) / d
@@ -255,15 +260,18 @@ def safe_command(cfg, o, scan, guard, t, x, y, th, v_act, w_act, v, w):
     if status == QP_OK and abs(u1) <= STILL_V and abs(u2 / b) <= STILL_W and moving:
         # the point ahead wedged it: the centre alone (the guarantee) may still let it turn
         u1, u2, status, _ = nearest_in_polygon(ax, ay, cc, nn, m_centre, vr, z)
+    bearing = math.nan
+    if gap < math.inf:
+        bearing = math.atan2(near_y * c - near_x * s, near_x * c + near_y * s)
     if status != QP_OK:
-        return 0.0, 0.0, STOPPED
+        return 0.0, 0.0, STOPPED, gap, bearing
     u1 = max(-vmax, min(vmax, u1))
     wq = max(-wmax, min(wmax, u2 / b))
     if abs(u1) <= STILL_V and abs(wq) <= STILL_W and moving:
-        return 0.0, 0.0, STOPPED
+        return 0.0, 0.0, STOPPED, gap, bearing
     if abs(u1 - vr) <= 1e-12 and abs(wq - wr) <= 1e-12:
-        return v, w, FREE
-    return u1, wq, CHANGED
+        return v, w, FREE, gap, bearing
+    return u1, wq, CHANGED, gap, bearing
 
 
 RANGES: dict[str, tuple[float, float, str]] = {
@@ -274,6 +282,7 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "scan_timeout": (0.01, 10.0, "s"),
 }
 DEFAULT_CLEARANCE = 0.05  # m: "a few cm beyond the footprint"
+DEFAULT_LOOKAHEAD = 0.03  # m: on the clutter suite robust reaches most often with 0-3 cm
 BLIND_SPARE = 0.01  # m beyond the lidar's minimum range, for an automatic clearance
 
 
@@ -296,8 +305,9 @@ class SafetyLayer:
         What the footprint keeps beyond every return (m). None: 0.05 m, or more where the
         lidar could not see an obstacle that close (its minimum range).
     lookahead
-        How far ahead of the axle the steering barrier's point is (m). None: the footprint's
-        radius (the front of the robot).
+        How far ahead of the axle the steering barrier's point is (m). The point's keep
+        distance is the footprint's, so a longer one holds the robot's front farther off (and
+        makes it turn sooner); 3 cm steers without that cost.
     rate
         The discrete barrier's ``gamma``: the share of the remaining distance one sample may
         close (1: all of it).
@@ -312,13 +322,13 @@ class SafetyLayer:
     def __init__(
         self,
         clearance: float | None = None,
-        lookahead: float | None = None,
+        lookahead: float = DEFAULT_LOOKAHEAD,
         rate: float = 0.5,
         margin: float | None = None,
         scan_timeout: float = 0.2,
     ) -> None:
         self.clearance = None if clearance is None else _setting("clearance", clearance)
-        self.lookahead = None if lookahead is None else _setting("lookahead", lookahead)
+        self.lookahead = _setting("lookahead", lookahead)
         self.rate = _setting("rate", rate)
         self.margin = None if margin is None else _setting("margin", margin)
         self.scan_timeout = _setting("scan_timeout", scan_timeout)
@@ -350,7 +360,7 @@ class SafetyLayer:
                     f"to the {radius:.3f} m footprint would be within the lidar's "
                     f"{range_min:g} m minimum range, where it sees nothing",
                 )
-        lookahead = radius if self.lookahead is None else self.lookahead
+        lookahead = self.lookahead
         margin = accuracy if self.margin is None else self.margin
         return clearance, lookahead, margin
 
@@ -440,6 +450,7 @@ class SafetyFilter:
             raise ParameterError("SafetyFilter", "config", config, "SafetyLayer.kernel_config()")
         self._allocate(beams)
         self.status = BLIND
+        self.nearest = (math.inf, math.nan)  # the nearest return: (gap, bearing), as reported
 
     def _allocate(self, beams: int) -> None:
         self.scan = np.full(SCAN_HEAD + beams, math.nan)
@@ -503,7 +514,7 @@ class SafetyFilter:
         if not all(math.isfinite(float(a)) for a in vals):
             self.status = BLIND
             return 0.0, 0.0, BLIND
-        v2, w2, status = safe_command(
+        v2, w2, status, gap, bearing = safe_command(
             self.config,
             0,
             self.scan,
@@ -516,4 +527,5 @@ class SafetyFilter:
             float(omega),
         )
         self.status = int(status)
+        self.nearest = (float(gap), float(bearing))
         return float(v2), float(w2), int(status)

@@ -274,9 +274,7 @@ class SafetyConfig(_Strict):
     clearance: float | None = Field(
         None, description="m kept beyond the footprint (default 0.05, or what the lidar needs)"
     )
-    lookahead: float | None = Field(
-        None, description="m ahead of the axle, the steering barrier's point (default: radius)"
-    )
+    lookahead: float = Field(0.03, description="m ahead of the axle, the steering barrier's point")
     rate: float = Field(0.5, description="the share of the distance one sample may close")
     margin: float | None = Field(
         None, description="m added for the lidar's noise (default: its short-range accuracy)"
