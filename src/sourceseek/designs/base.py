@@ -22,6 +22,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..errors import ParameterError
 from ..kernels import (
+    S_BEARING,
+    S_GAP,
+    S_GUARD,
     S_OMEGA,
     S_V,
     XC_SIZE,
@@ -235,6 +238,18 @@ class Controller:
         th = math.nan if heading is None else float(heading)  # NaN: the design integrates
         self.kernels.sample(self.p, self.s, self.xc, float(t), y, th, True)
         return Command(float(self.s[S_V]), float(self.s[S_OMEGA]))
+
+    def guarded(
+        self, status: int, gap: float, bearing: float, applied: tuple[float, float] | None
+    ) -> None:
+        """What a safety layer after the design did at this sample (the kernel contract's
+        report, ``kernels.S_GUARD``): its status, the nearest return's gap beyond the keep
+        distance (m) and bearing from the heading (rad), and the command the robot was given
+        when the layer changed it (None: the design's own went through).
+        """
+        self.s[S_GUARD], self.s[S_GAP], self.s[S_BEARING] = status, gap, bearing
+        if applied is not None:
+            self.s[S_V], self.s[S_OMEGA] = applied
 
     def retune(self, params: ParamsModel) -> None:
         """Take new parameters (of this design) from the next sample on, keeping the state: a

@@ -36,8 +36,11 @@ from pydantic import (
 
 from ..designs import REGISTRY, Controller, controller_class
 from ..errors import ParameterError, SourceseekError
+from ..safety.barrier import SafetyLayer
 from ..scenarios.scenario import FenceConfig, FieldConfig, format_validation, load_scenario
 from ..strict import StrictModel
+from ..world.lidar import MOUNTS as LIDAR_MOUNTS
+from ..world.lidar import PRESETS as LIDAR_PRESETS
 from ..world.robots import PRESETS, check_setting
 
 # The message types each input and output takes; short forms (std_msgs/Float32) are accepted.
@@ -267,6 +270,87 @@ class CommandSection(_Strict):
     frame_id: str = Field("base_link", description="a TwistStamped's frame")
 
 
+class SafetySection(_Strict):
+    """``safety``: the safety layer between the design and the command
+    (:mod:`sourceseek.safety.barrier`). On, the node reads the lidar's scans and keeps the
+    robot's footprint ``clearance`` beyond every return; a scan older than ``scan_timeout``, or
+    none yet, is a zero command until scans return.
+    """
+
+    enabled: bool | None = Field(
+        None,
+        description="on or off (default: design.scenario's, on where it has obstacles and a "
+        "lidar; else off)",
+    )
+    scan_topic: TopicName = Field("/scan", description="the lidar's sensor_msgs/LaserScan")
+    scan_frame: str = Field("base_scan", description="the frame the scans must be in")
+    lidar: Literal["lds-01", "lds-02"] = Field(
+        "lds-01", description="the unit: its minimum range, rate and accuracy"
+    )
+    mount: tuple[float, float] | None = Field(
+        None, description="base_scan's x, y in base_link, m (default: the robot preset's)"
+    )
+    radius: float | None = Field(
+        None, description="the footprint, a disc about the axle, m (default: the preset's)"
+    )
+    clearance: float | None = Field(
+        None,
+        description="m kept beyond the footprint (default 0.05, or what the lidar needs)",
+        json_schema_extra={"live": True},
+    )
+    lookahead: float = Field(
+        0.03,
+        description="m ahead of the axle, the steering barrier's point",
+        json_schema_extra={"live": True},
+    )
+    rate: float = Field(
+        0.5,
+        description="the share of the distance one sample may close",
+        json_schema_extra={"live": True},
+    )
+    margin: float | None = Field(
+        None,
+        description="m added for the lidar's noise (default: its short-range accuracy)",
+        json_schema_extra={"live": True},
+    )
+    scan_timeout: float = Field(
+        0.2,
+        description="s: an older scan stops the robot (Nav2's source_timeout)",
+        json_schema_extra={"live": True},
+    )
+
+    def layer(self) -> SafetyLayer:
+        return SafetyLayer(
+            self.clearance, self.lookahead, self.rate, self.margin, self.scan_timeout
+        )
+
+    def geometry(self, robot: RobotSection) -> tuple[float, tuple[float, float]]:
+        """``(footprint radius, mount)``, the preset's where not given."""
+        preset = robot.preset or ""
+        radius = self.radius if self.radius is not None else PRESETS.get(preset, {}).get("radius")
+        if radius is None:
+            raise ValueError("safety.radius: give the footprint's radius (no robot preset)")
+        mount = self.mount or LIDAR_MOUNTS.get(preset, (0.0, 0.0, 0.0))[:2]
+        return float(radius), (float(mount[0]), float(mount[1]))
+
+    def kernel_config(self, robot: RobotSection, sample_time: float) -> Any:
+        """The layer's settings for the compiled filter (``SafetyLayer.kernel_config``)."""
+        radius, mount = self.geometry(robot)
+        unit = LIDAR_PRESETS[self.lidar]
+        _, sep, vmax, wmax = robot.limits()
+        return self.layer().kernel_config(
+            radius=radius,
+            mount=mount,
+            range_min=float(unit["range_min"]),
+            accuracy=float(unit["near_accuracy"]),
+            scan_period=1.0 / float(unit["rate"]),
+            sample_time=sample_time,
+            max_linear=vmax,
+            max_angular=wmax,
+            half_separation=0.5 * sep,
+        )
+
+
 class SeekConfig(_Strict):
     """Everything the controller node needs (see ``examples/ros/*.yaml``)."""
 
@@ -333,6 +417,7 @@ class SeekConfig(_Strict):
         "that would leave it within a sample is turned back inside or stopped",
         json_schema_extra={"live": True},
     )
+    safety: SafetySection = SafetySection()
 
     @model_validator(mode="after")
     def _consistent(self) -> SeekConfig:
@@ -346,6 +431,16 @@ class SeekConfig(_Strict):
             except ParameterError as exc:
                 raise ValueError(f"fence: {exc}") from None
         self.make_controller()  # the design's own validation, naming the parameter
+        if self.safety_on:
+            if self.pose.topic is None:
+                raise ValueError(
+                    "safety needs a pose topic (pose.topic): it places the scan's returns "
+                    "with the odometry"
+                )
+            try:
+                self.safety.kernel_config(self.robot, self.sample_time)
+            except ParameterError as exc:
+                raise ValueError(f"safety: {exc}") from None
         if self.measurement_timeout < self.sample_time:
             raise ValueError(
                 f"measurement_timeout = {self.measurement_timeout:g} s is shorter than one "
@@ -376,6 +471,17 @@ class SeekConfig(_Strict):
     @property
     def sample_time(self) -> float:
         return self.make_controller().sample_time
+
+    @property
+    def safety_on(self) -> bool:
+        """The safety layer is on: ``safety.enabled``, else the scenario's (on where it has
+        obstacles and a lidar), else off.
+        """
+        if self.safety.enabled is not None:
+            return self.safety.enabled
+        if self.design.scenario is None:
+            return False
+        return load_scenario(self.design.scenario).built_safety() is not None
 
     def objective_field(self):
         return None if self.measurement.objective is None else self.measurement.objective.build()

@@ -180,12 +180,15 @@ def parameter_specs(cfg: SeekConfig) -> dict[str, ParamSpec]:
         value = getattr(params, pname)
         add(_spec(f"design.{pname}", field, value, pname in STRUCTURAL_DESIGN))
     limits = dict(zip(ROBOT_LIMITS, cfg.robot.limits(), strict=True))
-    for section in ("robot", "measurement", "pose", "command"):
+    for section in ("robot", "measurement", "pose", "command", "safety"):
         model: BaseModel = getattr(cfg, section)
         for fname, field in type(model).model_fields.items():
             value = getattr(model, fname)
             if section == "robot" and fname in limits:
                 value = limits[fname]  # in effect, after the preset
+            if section == "safety" and fname == "enabled":  # in effect (the scenario's, if unset)
+                add(ParamSpec("safety.enabled", cfg.safety_on, "bool", field.description, True))
+                continue
             if fname == "objective":
                 value = "" if value is None else json.dumps(value.model_dump())
                 desc = (field.description or "") + " (JSON; '': none)"
@@ -224,6 +227,7 @@ def parameter_specs(cfg: SeekConfig) -> dict[str, ParamSpec]:
             "measurement",
             "pose",
             "command",
+            "safety",
         ):
             continue
         add(_spec(fname, field, getattr(cfg, fname), not _live(field)))

@@ -22,6 +22,7 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path as PathMsg
 from rcl_interfaces.msg import (
@@ -37,11 +38,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from ..errors import SourceseekError
+from ..safety.barrier import BLIND, FREE, G_KEEP, STATUS, STOPPED, SafetyFilter
 from ..world.robots import drive_command
 from . import safety, telemetry, views
 from .bag import BagWriter
@@ -50,6 +53,8 @@ from .messages import make_twist, message_class, pose_of, reading_of, unwrap
 from .params import ParamSpec, config_with, is_ros_own, parameter_specs
 from .timing import StepTiming
 
+# s: a scan is placed at the pose whose stamp is nearest its own, if one is this near
+POSE_SLACK = 0.1
 _TYPES = {
     "bool": Parameter.Type.BOOL,
     "integer": Parameter.Type.INTEGER,
@@ -117,6 +122,11 @@ class SeekNode(Node):
         self.objective = config.objective_field()
         self.offset = config.robot.sensor_offset
         self.fence = config.fence.build() if config.fence is not None else None
+        # the safety layer: the lidar's scans, placed with the odometry, filter every command
+        self.guard = self._guard(config)
+        self.layer_counts = dict.fromkeys(STATUS[1:], 0)  # steps it changed, stopped, blinded
+        self._pending_scan: Any = None
+        self._poses: deque[tuple[float, float, float, float]] = deque(maxlen=200)  # t, x, y, yaw
         self._warm_up(config)
         self.fence_replaced = 0  # commands the fence replaced, over the node's life
         self._position: tuple[float, float] | None = None
@@ -163,6 +173,10 @@ class SeekNode(Node):
         self._cmd_pub: Any = self.create_publisher(self._cmd_type, config.command.topic, qos)
         self._state_pub = self.create_publisher(Float64MultiArray, config.state_topic, qos)
         self.state_topic = self._state_pub.topic_name
+        if self.guard is not None:  # first: a scan that comes with a reading is served before it
+            self.create_subscription(
+                LaserScan, config.safety.scan_topic, self._on_scan, self._input_qos("best_effort")
+            )
         if self.objective is None:
             self.create_subscription(
                 message_class(m.type), m.topic, self._on_measurement, self._input_qos(m.reliability)
@@ -174,6 +188,7 @@ class SeekNode(Node):
                 self._on_pose,
                 self._input_qos(config.pose.reliability),
             )
+
         self._markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos)
         self._path_pub = self.create_publisher(PathMsg, PATH_TOPIC, qos)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos)
@@ -221,6 +236,27 @@ class SeekNode(Node):
         drive_command(0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0)
         if config.fence is not None:
             config.fence.build().command(0.0, 0.0, 0.0, 0.0, 0.0, self.dt)
+        if self.guard is not None:
+            spare_guard = self._guard(config)
+            assert spare_guard is not None
+            spare_guard.take_scan(
+                stamp=0.0,
+                pose=(0.0, 0.0, 0.0),
+                mount=(0.0, 0.0),
+                angle_min=0.0,
+                increment=0.02,
+                ranges=[1.0] * 314,
+                range_min=0.1,
+                range_max=3.5,
+            )
+            spare_guard.command(0.0, (0.0, 0.0, 0.0), 0.1, 0.0)
+            spare.guarded(1, 0.1, 0.0, (0.0, 0.0))
+
+    def _guard(self, config: SeekConfig) -> SafetyFilter | None:
+        """The safety layer for ``config`` (None: off)."""
+        if not config.safety_on:
+            return None
+        return SafetyFilter(config.safety.kernel_config(config.robot, self.dt))
 
     # -- parameters ----------
     def _with_overrides(self, config: SeekConfig) -> SeekConfig:
@@ -290,6 +326,10 @@ class SeekNode(Node):
         self.limits = config.robot.limits()
         self.offset = config.robot.sensor_offset
         self.fence = config.fence.build() if config.fence is not None else None
+        if self.guard is not None:  # new settings, the scan kept
+            self.guard.config = np.ascontiguousarray(
+                config.safety.kernel_config(config.robot, self.dt)
+            )
         self.timing.config = config
         self.watchdog.timeout = config.watchdog_timeout
 
@@ -367,6 +407,9 @@ class SeekNode(Node):
         if all(math.isfinite(v) for v in (x, y, yaw)):  # a bad pose is no pose
             self._heading = unwrap(self._heading, yaw)
             self._position = (x, y)
+            stamp_ns = self._stamp_ns(msg)
+            stamp = self._now() if stamp_ns is None else stamp_ns * 1e-9
+            self._poses.append((stamp, x, y, self._heading))
             self.trail.add(x, y, yaw)
             header = getattr(msg, "header", None)
             if header is not None and header.frame_id:
@@ -379,6 +422,56 @@ class SeekNode(Node):
                 value = float(self.objective.value((px, py)))
                 self.timing.on_reading(value, wall, self._stamp_ns(msg), now)
         self._record(self.config.pose.topic, self.config.pose.type, msg)
+
+    def _on_scan(self, msg: Any) -> None:
+        """A lidar scan for the safety layer, kept until the next step places it at the pose of
+        its own stamp (odometry and scans arrive in either order).
+        """
+        if self._duplicate("scan", msg):
+            return
+        if self.guard is not None:
+            frame, want = msg.header.frame_id, self.config.safety.scan_frame
+            if frame != want:
+                self._scan_refused(
+                    f"its frame is {frame!r}, not {want!r} (set safety.scan_frame to the "
+                    "lidar's frame)"
+                )
+            else:
+                self._pending_scan = msg
+        self._record(self.config.safety.scan_topic, "sensor_msgs/msg/LaserScan", msg)
+
+    def _scan_refused(self, problem: str) -> None:
+        if self.due("scan"):
+            self.note(
+                f"safety: a scan on {self.config.safety.scan_topic} refused: {problem}; the "
+                f"last good one holds until it is {self.config.safety.scan_timeout:g} s old"
+            )
+
+    def _place_scan(self) -> None:
+        """Give the layer the scan that came since the last step, placed at the pose nearest its
+        stamp; one the layer cannot trust is refused, said, and the last one ages on.
+        """
+        msg, self._pending_scan = self._pending_scan, None
+        if msg is None or self.guard is None:
+            return
+        stamp_ns = self._stamp_ns(msg)
+        stamp = self._now() if stamp_ns is None else stamp_ns * 1e-9
+        near = min(self._poses, key=lambda p: abs(p[0] - stamp), default=None)
+        if near is None or abs(near[0] - stamp) > POSE_SLACK:
+            self._scan_refused(f"no pose within {POSE_SLACK:g} s of its stamp to place it with")
+            return
+        problem = self.guard.take_scan(
+            stamp=stamp,
+            pose=near[1:],
+            mount=self.config.safety.geometry(self.config.robot)[1],
+            angle_min=float(msg.angle_min),
+            increment=float(msg.angle_increment),
+            ranges=np.asarray(msg.ranges, dtype=float),
+            range_min=float(msg.range_min),
+            range_max=float(msg.range_max),
+        )
+        if problem is not None:
+            self._scan_refused(problem)
 
     # -- the timing policy's requests (TimingSink) ----------
     def resume(self) -> None:
@@ -453,8 +546,15 @@ class SeekNode(Node):
         begin = time.perf_counter()
         cmd = self.controller.step(t - t_start, value, self._heading)
         v, w = self._fenced(cmd.v, cmd.omega)
+        status = FREE
+        if self.guard is not None:
+            self._place_scan()
+            v, w, status = self._guarded(t, v, w)
         v, w = self.clamp(v, w)
         self._publish(v, w)
+        if self.guard is not None:  # (the design's next sample dead-reckons from it)
+            gap, bearing = self.guard.nearest
+            self.controller.guarded(status, gap, bearing, (v, w) if status != FREE else None)
         end = time.perf_counter()
         if value is None:
             self.dropout_steps += 1
@@ -482,6 +582,27 @@ class SeekNode(Node):
                     f"({self.fence_replaced} so far)"
                 )
         return v2, w2
+
+    def _guarded(self, t: float, v: float, omega: float) -> tuple[float, float, int]:
+        """The command the safety layer lets through at node time ``t``."""
+        assert self.guard is not None
+        pose = (math.nan, math.nan, math.nan)
+        if self._position is not None and self._heading is not None:
+            pose = (*self._position, self._heading)
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            v, omega = 0.0, 0.0  # (the clamp says so)
+        v2, w2, status = self.guard.command(t, pose, v, omega)
+        if status != FREE:
+            self.layer_counts[STATUS[status]] += 1
+        if status == BLIND and self.due("blind"):
+            self.note(
+                f"safety: no scan on {self.config.safety.scan_topic} newer than "
+                f"safety.scan_timeout ({self.config.safety.scan_timeout:g} s), or no pose: "
+                "the robot is stopped until scans return"
+            )
+        elif status == STOPPED and self.due("boxed"):
+            self.note("safety: no safe motion towards the command: the robot is held stopped")
+        return v2, w2, status
 
     def clamp(self, v: float, omega: float) -> tuple[float, float]:
         """The command within the robot's limits (:func:`sourceseek.ros.safety.clamp`); a
@@ -551,6 +672,7 @@ class SeekNode(Node):
             started=self.timing.t_start is not None,
             signals=self.controller.signals if sig is None else sig,
             rearms_before=None if self._diag_last is None else self._diag_last[2],
+            layer=None if self.guard is None else STATUS[self.guard.status],
         )
 
     def diagnostic_values(self, sig: dict[str, float] | None = None) -> dict[str, Any]:
@@ -569,6 +691,7 @@ class SeekNode(Node):
             "late_ticks": tm.late_ticks,
             "clamped_commands": self.clamped,
             "fence_replaced": self.fence_replaced,
+            **{f"safety_{k}_steps": n for k, n in self.layer_counts.items()},
         }
         return telemetry.diagnostic_values(
             design=self.controller.name,
@@ -610,6 +733,7 @@ class SeekNode(Node):
             amplitude=sig.get("a"),
             fence=fence,
             state=self.status(sig)[1].split(":")[0],
+            layer=self._layer_view(),
         )
         self._markers_pub.publish(markers)
         self._record(self._markers_pub.topic_name, "visualization_msgs/msg/MarkerArray", markers)
@@ -617,6 +741,12 @@ class SeekNode(Node):
             path = views.path_message(self.trail, self._frame, stamp)
             self._path_pub.publish(path)
             self._record(self._path_pub.topic_name, "nav_msgs/msg/Path", path)
+
+    def _layer_view(self) -> tuple[str, float] | None:
+        """What the safety layer did at the last step, and its keep distance (m)."""
+        if self.guard is None:
+            return None
+        return STATUS[self.guard.status], float(self.guard.config[G_KEEP])
 
     def due(self, kind: str) -> bool:
         """Whether a warning of ``kind`` is due (none in the last ``WARN_EVERY`` s); if so, it

@@ -56,6 +56,9 @@ def state_row(
     return np.array(node + tuple(design[n] for n in design_names))
 
 
+FOLLOWING = 5.0  # robust's mode while it follows a boundary (designs.robust.MODE_FOLLOW)
+
+
 def status(
     *,
     safety: str | None,
@@ -64,9 +67,11 @@ def status(
     started: bool,
     signals: Mapping[str, float],
     rearms_before: int | None,
+    layer: str | None = None,
 ) -> tuple[str, str]:
     """``(level, message)``: ok/warn/error and what the node is doing, and why.
-    ``rearms_before``: the design's re-arms at the last report (None: no report yet).
+    ``rearms_before``: the design's re-arms at the last report (None: no report yet);
+    ``layer``: what the safety layer did at the last step (None: no layer).
     """
     if safety is not None:
         return "warn", f"safety stop: {safety}"
@@ -81,6 +86,14 @@ def status(
         return "ok", f"re-armed: seeking again ({rearms} re-arms so far)"
     if signals.get("stopped", 0.0) > 0.5:
         return "ok", "stopped at the source (the evidence says so)"
+    if layer == "blind":
+        return "warn", "safety layer: no recent scan, the robot is stopped until scans return"
+    if layer == "stopped":
+        return "warn", "safety layer: stopped, no safe motion towards the command"
+    if signals.get("mode", 0.0) == FOLLOWING:
+        return "ok", "seeking: following a boundary"
+    if layer == "changed":
+        return "ok", "seeking: slowed or turned by the safety layer"
     return "ok", "seeking"
 
 

@@ -37,7 +37,14 @@ PATH_MAX = 4000  # points kept; beyond, every other one is dropped (the shape st
 ARROW_MAX = 0.5  # m: the longest gradient arrow
 RING_POINTS = 48
 
-MARKER_IDS = {"path": 0, "gradient": 1, "dither": 2, "fence": 3, "state": 4}
+MARKER_IDS = {"path": 0, "gradient": 1, "dither": 2, "fence": 3, "state": 4, "safety": 5}
+# the safety layer's keep circle, by what it did at the last step (safety.barrier.STATUS)
+LAYER_COLOURS = {
+    "free": (0.3, 0.8, 0.3),
+    "changed": (1.0, 0.8, 0.0),
+    "stopped": (1.0, 0.2, 0.1),
+    "blind": (0.6, 0.0, 0.8),
+}
 
 
 @dataclass
@@ -142,6 +149,7 @@ def markers(
     amplitude: float | None,
     fence: Sequence[Sequence[float]] | None,
     state: str,
+    layer: tuple[str, float] | None = None,
 ) -> MarkerArray:
     """Every marker (see the module docstring); one without data is deleted."""
     shown: dict[str, Marker | None] = dict.fromkeys(MARKER_IDS)
@@ -175,6 +183,16 @@ def markers(
         wall.points = [Point(x=float(x), y=float(y)) for x, y in [*fence, fence[0]]]
         wall.scale.x = 0.02
         _color(wall, 0.9, 0.1, 0.1)
+    if position is not None and layer is not None:  # the keep distance, coloured by what it did
+        keep = shown["safety"] = _marker("safety", Marker.LINE_STRIP, frame, stamp)
+        x, y = position
+        done, r = layer
+        keep.points = [
+            Point(x=x + r * math.cos(a), y=y + r * math.sin(a))
+            for a in (2 * math.pi * k / RING_POINTS for k in range(RING_POINTS + 1))
+        ]
+        keep.scale.x = 0.01
+        _color(keep, *LAYER_COLOURS.get(done, (1.0, 1.0, 1.0)))
     if position is not None:
         text = shown["state"] = _marker("state", Marker.TEXT_VIEW_FACING, frame, stamp)
         text.pose.position.x, text.pose.position.y, text.pose.position.z = (*position, 0.3)

@@ -182,7 +182,8 @@ def safe_command(cfg, o, scan, guard, t, x, y, th, v_act, w_act, v, w):
     if cfg[o + G_ON] == 0.0:
         return v, w, FREE, math.inf, math.nan
     stamp = scan[SC_T]
-    if not (stamp == stamp) or t - stamp > cfg[o + G_TIMEOUT] or stamp - t > 1e-6:
+    # (a scan exactly scan_timeout old is still in time: stamps are rounded to the nanosecond)
+    if not (stamp == stamp) or t - stamp > cfg[o + G_TIMEOUT] + 1e-6 or stamp - t > 1e-6:
         return 0.0, 0.0, BLIND, math.inf, math.nan
     if not (v == v and w == w and abs(v) < 1e6 and abs(w) < 1e6):
         v, w = 0.0, 0.0

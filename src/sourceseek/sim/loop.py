@@ -230,7 +230,6 @@ def closed_loop(
         if not continuous:  # the workspace fence acts on the held command, before the driver
             v, w, fh = fence_command(cfg, C_FENCE, x, y, th, v, w, dt)
             n_fence += fh
-        status = 0
         if safe:
             v, w, status, gap, bearing = safe_command(
                 cfg, C_SAFETY, scan, guard, t, x, y, th, v_act, w_act, v, w
@@ -239,6 +238,8 @@ def closed_loop(
             n_stopped += status == STOPPED
             n_blind += status == BLIND
             s[S_GUARD], s[S_GAP], s[S_BEARING] = status, gap, bearing
+            if status != 0:  # the design dead-reckons from what the robot was given
+                s[S_V], s[S_OMEGA] = v, w
         if diff:
             v, w, lv, lw, lwh, tr = drive_command(
                 v,
@@ -253,8 +254,6 @@ def closed_loop(
             n_lim_w += lw
             n_lim_wheel += lwh
             n_trunc += tr
-        if status != 0:  # the design dead-reckons from what the robot was given
-            s[S_V], s[S_OMEGA] = v, w
         if k % log_every == 0 or k == n_samples:
             out[r, 0] = t
             out[r, 1] = x
