@@ -25,6 +25,8 @@ nav:
   - Scenario keys: reference/scenario-keys.md
   - Fields, robots, sensors: simulator.md
   - Benchmark suites: suites.md
+  - The safety layer: safety.md
+  - The safety layer, measured: safety-results.md
   - Beside IR-SIM: irsim.md
   - Tuning, sweeps, clusters: tuning.md
   - Benchmarks: benchmarks.md

@@ -668,6 +668,22 @@ def node_cases() -> list[Case]:
             YAML.format(params="", extra="").replace("sourceseek_seek", "n" * 300),
         ),
         (
+            "safety.clearance: -0.1",
+            YAML.format(params="", extra="safety: {enabled: true, clearance: -0.1}"),
+        ),
+        (
+            "safety on with no pose topic",
+            YAML.format(params="", extra="safety: {enabled: true}\npose: {topic: null}"),
+        ),
+        (
+            "safety on with no robot preset or radius",
+            YAML.format(
+                params="",
+                extra="safety: {enabled: true}\n"
+                "robot: {preset: null, max_linear: 0.2, max_angular: 2.0}",
+            ),
+        ),
+        (
             "robot: {preset: null}, limits unset",
             YAML.format(params="", extra="robot: {preset: null}"),
         ),
@@ -735,6 +751,18 @@ MAP_YAML = (
 PGM_4X4 = b"P5\n4 4\n255\n" + bytes([254] * 16)
 
 
+# a 2.6 m x 1.7 m room round BASE's start (1.3, 0.85)
+ROOM_WALLS = "".join(
+    f'\n[[obstacles]]\ntype = "wall"\nfrom = {a}\nto = {b}\nthickness = 0.1\n'
+    for a, b in [
+        ([0.0, 0.0], [2.6, 0.0]),
+        ([2.6, 0.0], [2.6, 1.7]),
+        ([2.6, 1.7], [0.0, 1.7]),
+        ([0.0, 1.7], [0.0, 0.0]),
+    ]
+)
+
+
 def world_cases() -> list[Case]:
     """The world's own inputs: a map file, obstacles, furniture and the lidar."""
     room = scenario(duration="2.0")
@@ -794,6 +822,20 @@ def world_cases() -> list[Case]:
         run(
             "furniture that cannot fit",
             "\n[scatter]\ncount = 1\narea = [1.29, 0.84, 1.31, 0.86]\nsize = [1.0, 2.0]\n",
+        ),
+        run("a negative safety clearance", ROOM_WALLS + "\n[lidar]\n[safety]\nclearance = -0.1\n"),
+        run(
+            "a safety clearance larger than the room",
+            ROOM_WALLS + "\n[lidar]\n[safety]\nclearance = 1.0\n",
+        ),
+        run("the safety layer with no lidar", ROOM_WALLS + "\n[safety]\nenabled = true\n"),
+        run(
+            "a clearance inside the LDS-02's blind range",
+            ROOM_WALLS + '\n[lidar]\npreset = "lds-02"\n[safety]\nclearance = 0.01\n',
+        ),
+        run(
+            "a scan timeout shorter than the lidar's period",
+            ROOM_WALLS + "\n[lidar]\n[safety]\nscan_timeout = 0.05\n",
         ),
     ]
 
@@ -1035,6 +1077,86 @@ def live_cases() -> list[tuple[str, bool, bool, str]]:
     return rows
 
 
+# scans a lidar's driver should not send, into a running controller node with the safety layer
+BAD_SCANS = [
+    ("every beam NaN", {"ranges": [math.nan] * 360}),
+    ("every beam zero (LDS-01: no return)", {"ranges": [0.0] * 360}),
+    ("3 beams a turn", {"ranges": [1.0, 1.0, 1.0], "angle_increment": 2 * math.pi / 3}),
+    ("a frame the node does not know", {"frame_id": "laser"}),
+    ("a NaN angle_increment", {"angle_increment": math.nan}),
+    ("720 beams a degree apart", {"ranges": [1.0] * 720}),
+    ("1e308 in every beam, range_max inf", {"ranges": [1e308] * 360, "range_max": math.inf}),
+]
+
+
+def scan_cases() -> list[tuple[str, int, bool, str]]:
+    """Each bad scan, sent at 5 Hz for a second (with odometry and readings at 10 Hz) to a
+    running node whose safety layer has never had a good scan: the Twists it published, whether
+    every one was a finite zero, and the warning it gave.
+    """
+    try:
+        import rclpy
+        from geometry_msgs.msg import Twist
+        from nav_msgs.msg import Odometry
+        from rclpy.executors import SingleThreadedExecutor
+        from sensor_msgs.msg import Illuminance, LaserScan
+    except ImportError:
+        return []
+    from sourceseek.ros.config import parse_seek_config
+    from sourceseek.ros.seek_node import SeekNode
+
+    os.environ.setdefault("ROS_LOCALHOST_ONLY", "1")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    rows = []
+    for what, change in BAD_SCANS:
+        ctx = rclpy.context.Context()
+        rclpy.init(context=ctx)
+        cfg = parse_seek_config(
+            {
+                "node_name": "hardening_scan",
+                "design": {"name": "robust"},
+                "safety": {"enabled": True},
+                "tick": "timer",
+            }
+        )
+        node = SeekNode(cfg, context=ctx)
+        me = rclpy.create_node("hardening_lidar", context=ctx)
+        twists: list = []
+        me.create_subscription(Twist, "/cmd_vel", twists.append, 50)
+        scan_pub = me.create_publisher(LaserScan, "/scan", 10)
+        odom_pub = me.create_publisher(Odometry, "/odom", 10)
+        light_pub = me.create_publisher(Illuminance, "/light", 10)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        ex.add_node(me)
+        try:
+            t0 = time.monotonic()
+            k = 0
+            while time.monotonic() - t0 < 1.2:
+                odom_pub.publish(Odometry())
+                light_pub.publish(Illuminance(illuminance=1.0 + 0.01 * k))
+                if k % 2 == 0:
+                    msg = LaserScan()
+                    msg.header.frame_id = change.get("frame_id", "base_scan")
+                    msg.angle_increment = change.get("angle_increment", math.radians(1.0))
+                    msg.range_min, msg.range_max = 0.12, change.get("range_max", 3.5)
+                    msg.ranges = change.get("ranges", [1.0] * 360)
+                    scan_pub.publish(msg)
+                k += 1
+                end = time.monotonic() + 0.1
+                while time.monotonic() < end:
+                    ex.spin_once(timeout_sec=0.01)
+            said = [w for w in node.warnings if "safety" in w]
+            zero = all(t.linear.x == 0.0 and t.angular.z == 0.0 for t in twists)
+            rows.append((what, len(twists), zero, said[0] if said else ""))
+        finally:
+            ex.shutdown()
+            me.destroy_node()
+            node.destroy_node()
+            rclpy.shutdown(context=ctx)
+    return rows
+
+
 def main() -> None:
     port = speaks_first()
     cases = (
@@ -1059,6 +1181,7 @@ def main() -> None:
             rows = list(pool.map(lambda ic: run_one_case(*ic, Path(tmp)), enumerate(cases)))
         written, lost = kill_9(Path(tmp))
     live = live_cases()
+    scans = scan_cases()
     designs = hostile_readings()
     refused = [r for c, r in zip(cases, rows, strict=True) if r["code"] == 2]
     tracebacks = sum(r["traceback"] for r in rows)
@@ -1118,6 +1241,21 @@ def main() -> None:
             f"| `{what}` | {'yes' if was_refused else 'no'} | {'yes' if right else 'NO'} | "
             f"{short.replace('|', '/')} |"
         )
+    lines += [
+        "",
+        "## Scans a driver should not send",
+        "",
+        "Each sent at 5 Hz for a second, with odometry and readings at 10 Hz, to a running "
+        "controller node whose safety layer has had no good scan: it must keep the robot "
+        "stopped and say why.",
+        "",
+        "| scan | Twists published | every one a zero | what the node said |",
+        "|---|---|---|---|",
+    ]
+    for what, n, zero, said in scans:
+        short = " ".join(said.split())
+        short = short if len(short) <= 160 else short[:157].rsplit(" ", 1)[0] + " ..."
+        lines.append(f"| {what} | {n} | {'yes' if zero else 'NO'} | {short.replace('|', '/')} |")
     lines += [
         "",
         "## Every case",

@@ -965,7 +965,7 @@ def _log(p, s, xc, row):
     row[L_HT] = s[S_HT]
     row[L_LOCAL] = 1.0 if s[S_ACTIVE] == S_LQ_LOCAL else 0.0
     row[L_FOLLOWS] = s[S_FOLLOWS]
-    row[L_GAP] = s[S_GAP]
+    row[L_GAP] = s[S_GAP] if s[S_GAP] < np.inf else np.nan  # (NaN: no return near)
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0, len(SIGNALS))

@@ -440,7 +440,7 @@ class SeekConfig(_Strict):
             try:
                 self.safety.kernel_config(self.robot, self.sample_time)
             except ParameterError as exc:
-                raise ValueError(f"safety: {exc}") from None
+                raise ValueError(str(exc)) from None
         if self.measurement_timeout < self.sample_time:
             raise ValueError(
                 f"measurement_timeout = {self.measurement_timeout:g} s is shorter than one "

@@ -187,7 +187,8 @@ def parameter_specs(cfg: SeekConfig) -> dict[str, ParamSpec]:
             if section == "robot" and fname in limits:
                 value = limits[fname]  # in effect, after the preset
             if section == "safety" and fname == "enabled":  # in effect (the scenario's, if unset)
-                add(ParamSpec("safety.enabled", cfg.safety_on, "bool", field.description, True))
+                desc = field.description or ""
+                add(ParamSpec("safety.enabled", cfg.safety_on, "bool", desc, True))
                 continue
             if fname == "objective":
                 value = "" if value is None else json.dumps(value.model_dump())

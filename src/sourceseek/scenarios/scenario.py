@@ -606,7 +606,7 @@ class Scenario(_Strict):
         try:
             cfg = layer.config_for(robot, self.lidar.build(robot), 0.1)
         except ParameterError as exc:
-            raise ValueError(f"safety: {exc}") from None
+            raise ValueError(str(exc)) from None
         return float(cfg[G_KEEP]) - robot.radius
 
     def _check_safety(self, walls: Obstacles) -> None:

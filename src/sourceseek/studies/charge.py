@@ -23,7 +23,7 @@ from ..safety.barrier import G_KEEP, SafetyFilter
 from ..scenarios.scenario import Scenario
 from ..sim.plant import SteppedPlant
 from ..world.robots import DifferentialDrive
-from .irsim_world import IrsimWorld
+from .irsim_world import IrsimGuard, IrsimWorld
 
 
 @dataclass(frozen=True)
@@ -109,7 +109,7 @@ def charge(
         )
         n_stop = 0
         if irsim:
-            c, lo, n_stop = _charge_irsim(trial, plant, filt, lidar, v_cmd, w_cmd)
+            c, lo, n_stop = _charge_irsim(trial, plant, v_cmd, w_cmd)
         else:
             while not plant.done:
                 r = plant.read()
@@ -142,34 +142,18 @@ def _take(filt: SafetyFilter, scan, lidar) -> None:  # type: ignore[no-untyped-d
     assert problem is None or "no beam" in problem, problem
 
 
-def _charge_irsim(trial, plant, filt, lidar, v_cmd, w_cmd):  # type: ignore[no-untyped-def]
+def _charge_irsim(trial, plant, v_cmd, w_cmd):  # type: ignore[no-untyped-def]
     """One trial in IR-SIM: its pose, its lidar's scans, its collision flag; the driver's
     limits applied to the command before IR-SIM gets it.
     """
     robot = trial.robot.build()
     walls = trial.built_obstacles()
+    guard = IrsimGuard(trial, plant.dt)
     contacts, least, n_stop = 0, math.inf, 0
-    period = 1.0 / lidar.rate
-    inc = 2 * math.pi / lidar.beams
-    last = -math.inf
     with IrsimWorld(trial, lidar=True) as sim:
         n_sub = int(round(plant.dt / sim.step_time))
         for k in range(plant.n_samples):
-            t = k * plant.dt
-            pose = sim.pose
-            if t - last >= period - 1e-9:
-                last = t
-                filt.take_scan(
-                    stamp=t,
-                    pose=pose,
-                    mount=lidar.mount[:2],
-                    angle_min=0.0,
-                    increment=inc,
-                    ranges=sim.scan(),
-                    range_min=lidar.range_min,
-                    range_max=lidar.range_max,
-                )
-            v, w, status = filt.command(t, pose, v_cmd, w_cmd)
+            v, w, status = guard.command(sim, k * plant.dt, v_cmd, w_cmd)
             n_stop += status == 2
             v, w = robot.drive(v, w)
             for _ in range(n_sub):

@@ -26,6 +26,7 @@ import numpy as np
 import yaml
 
 from ..errors import SourceseekError
+from ..safety.barrier import SafetyFilter
 from ..scenarios.scenario import Scenario
 from ..sim.metrics import Metrics, compute_metrics
 from ..sim.plant import SteppedPlant
@@ -161,6 +162,40 @@ class IrsimWorld:
         return out
 
 
+class IrsimGuard:
+    """The safety layer of a scenario's robot on IR-SIM's side: fed IR-SIM's own lidar scans
+    at the lidar's rate, placed at IR-SIM's pose, as the ROS node feeds it ``/scan``.
+    """
+
+    def __init__(self, world: Scenario, sample_time: float) -> None:
+        layer = world.built_safety()
+        if layer is None or world.lidar is None:
+            raise SourceseekError(f"{world.name}: no safety layer (it needs obstacles and a lidar)")
+        robot = world.robot.build()
+        self.lidar = world.lidar.build(robot)
+        self.filter = SafetyFilter(layer.config_for(robot, self.lidar, sample_time))
+        self._last = -math.inf
+
+    def command(
+        self, sim: IrsimWorld, t: float, v: float, omega: float
+    ) -> tuple[float, float, int]:
+        """The command the layer lets through at time ``t`` (a scan taken first when due)."""
+        pose = sim.pose
+        if t - self._last >= 1.0 / self.lidar.rate - 1e-9:
+            self._last = t
+            self.filter.take_scan(
+                stamp=t,
+                pose=pose,
+                mount=(self.lidar.mount[0], self.lidar.mount[1]),
+                angle_min=0.0,
+                increment=2 * math.pi / self.lidar.beams,
+                ranges=sim.scan(),
+                range_min=self.lidar.range_min,
+                range_max=self.lidar.range_max,
+            )
+        return self.filter.command(t, pose, v, omega)
+
+
 @dataclass
 class IrsimRun:
     """One run in IR-SIM: the logged samples, IR-SIM's first contact, and the metrics."""
@@ -180,7 +215,9 @@ def run_in_irsim(
     duration: float | None = None,
     step_time: float = STEP,
 ) -> IrsimRun:
-    """One run of ``design`` in the scenario's world (a family's world for ``seed``) in IR-SIM."""
+    """One run of ``design`` in the scenario's world (a family's world for ``seed``) in IR-SIM;
+    behind the safety layer where the scenario has one, fed IR-SIM's own lidar.
+    """
     seed = scenario.seed if seed is None else seed
     world = scenario.world(seed)
     ctrl = world.make_controller(design)
@@ -201,10 +238,11 @@ def run_in_irsim(
         seed=seed,
     )
     walls = world.built_obstacles()
+    guard = IrsimGuard(world, dt) if world.built_safety() is not None else None
     ctrl.reset(0.0, robot.heading)
     t_log, poses, speeds = [], [], []
     path, collided_at, least = 0.0, None, math.inf
-    with IrsimWorld(world, lidar=False, step_time=step_time) as sim:
+    with IrsimWorld(world, lidar=guard is not None, step_time=step_time) as sim:
         while True:
             x, y, th = sim.pose  # (the plant's pose: its start, then moved_to IR-SIM's)
             r = plant.read()
@@ -217,6 +255,10 @@ def run_in_irsim(
                 break
             cmd = ctrl.step(r.t, None if math.isnan(r.value) else r.value, r.heading)
             v, w = cmd.v, cmd.omega
+            if guard is not None:
+                v, w, status = guard.command(sim, r.t, v, w)
+                gap, bearing = guard.filter.nearest
+                ctrl.guarded(status, gap, bearing, (v, w) if status else None)
             if isinstance(robot, DifferentialDrive):
                 v, w = robot.drive(v, w)
             speeds.append(0.0 if sim.collided else v)
