@@ -48,9 +48,11 @@ def test_pack_puts_each_value_in_its_slot_and_needs_every_name():
 
 
 def test_every_design_state_starts_with_the_held_command():
-    assert (S_V, S_OMEGA) == (0, 1) and COMMAND.names == ("v", "omega")
+    # then what a safety layer reports back (kernels.S_GUARD ...)
+    assert (S_V, S_OMEGA) == (0, 1)
+    assert COMMAND.names == ("v", "omega", "guard", "guard_gap", "guard_bearing")
     for layout in (gekf_design.COMMON_STATE, gekf_esc.STATE, robust.STATE):
-        assert layout.names[:2] == ("v", "omega")
+        assert layout.names[:5] == COMMAND.names
 
 
 def test_packed_parameters_land_where_the_kernels_read_them():

@@ -27,9 +27,9 @@ the beams' angles and count, the message's range fields, then the ranges, as the
 publishes them): a kernel that acts on the command after the design (a safety filter) reads
 it there, as a ROS node reads ``/scan``. Such a layer writes its report into the front of the
 design's state (``S_GUARD``, ``S_GAP``, ``S_BEARING``; a design that reads them initialises
-them to "nothing near": 0, inf, NaN), and, when it changed the command, the command it let
-through into ``s[S_V]``, ``s[S_OMEGA]`` (the driver then truncates it as it does the design's
-own), so that a design that dead-reckons from its held command integrates what the robot did.
+them to "nothing near": 0, inf, NaN), and, when it changed the command, the command the wheels
+get (the layer's, through the driver) into ``s[S_V]``, ``s[S_OMEGA]``, so that a design that
+dead-reckons from its held command integrates what the robot did.
 
 ``xc`` always has ``XC_SIZE`` entries (unused ones stay zero); inside the simulator's fine-step
 loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.

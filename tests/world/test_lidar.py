@@ -190,6 +190,7 @@ def _room_with_lidar(**lidar):
 
     data = load_scenario("tb3-room").model_dump(mode="json", exclude_none=True)
     data.pop("lidar")
+    data["safety"] = {"enabled": False}  # (the layer would act on the scans: tested elsewhere)
     if lidar:
         data["lidar"] = lidar
     return Scenario(**data)

@@ -552,9 +552,13 @@ class SeekNode(Node):
             v, w, status = self._guarded(t, v, w)
         v, w = self.clamp(v, w)
         self._publish(v, w)
-        if self.guard is not None:  # (the design's next sample dead-reckons from it)
+        if self.guard is not None:  # the design's next sample dead-reckons from what the
+            # wheels get: the command as the TurtleBot3's driver truncates it
             gap, bearing = self.guard.nearest
-            self.controller.guarded(status, gap, bearing, (v, w) if status != FREE else None)
+            r, sep, vmax, wmax = self.limits
+            quant = 0.01 if self.config.robot.preset else 0.0
+            wheels = drive_command(v, w, r, sep, vmax, wmax, quant)[:2] if status else None
+            self.controller.guarded(status, gap, bearing, wheels)
         end = time.perf_counter()
         if value is None:
             self.dropout_steps += 1

@@ -238,8 +238,6 @@ def closed_loop(
             n_stopped += status == STOPPED
             n_blind += status == BLIND
             s[S_GUARD], s[S_GAP], s[S_BEARING] = status, gap, bearing
-            if status != 0:  # the design dead-reckons from what the robot was given
-                s[S_V], s[S_OMEGA] = v, w
         if diff:
             v, w, lv, lw, lwh, tr = drive_command(
                 v,
@@ -254,6 +252,8 @@ def closed_loop(
             n_lim_w += lw
             n_lim_wheel += lwh
             n_trunc += tr
+        if safe and s[S_GUARD] != 0.0:  # the design dead-reckons from what the robot was given
+            s[S_V], s[S_OMEGA] = v, w
         if k % log_every == 0 or k == n_samples:
             out[r, 0] = t
             out[r, 1] = x
