@@ -1001,6 +1001,9 @@ LIVE = [
     ("fence.polygon", [0.0, 0.0, 1.0]),
     ("fence.box", [2.0, 0.0, 0.0, 2.0]),
     ("fence.box", [0.0, 0.0, 1e300, 1.0]),
+    ("safety.clearance", -0.1),
+    ("safety.scan_timeout", math.nan),
+    ("safety.rate", 0.0),
     ("design.nosuch", 1.0),
 ]
 LIVE_OK = [
@@ -1008,6 +1011,7 @@ LIVE_OK = [
     ("fence.box", [0.0, 0.0, 2.0, 2.0]),  # and back
     ("fence.box", []),  # and clear it
     ("robot.max_linear", math.nan),  # back to the preset's
+    ("safety.clearance", 0.08),
 ]
 
 

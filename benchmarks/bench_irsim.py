@@ -66,8 +66,9 @@ def main() -> None:
         "our sensor model and noise draws. Reach: within the metric radius to the end of the "
         "run; touched: runs with a contact (ours: the robot stops against the obstacle and "
         "can turn and back away; IR-SIM's `collision_mode: stop` halts it for good at its "
-        "first contact, so a touch there often ends the run). No design here avoids "
-        "obstacles: the safety layer (to come) is what is expected to bring touched to 0 in both.",
+        "first contact, so a touch there often ends the run). Every design runs behind the "
+        "safety layer, which in IR-SIM reads IR-SIM's own lidar scans; each simulator counts "
+        "contacts by its own checks.",
         "",
         "| world | design | reach (ours) | reach (IR-SIM) | touched (ours) | touched (IR-SIM) |",
         "|---|---|---|---|---|---|",

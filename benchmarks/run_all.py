@@ -16,6 +16,7 @@ import bench_core
 import bench_hardening
 import bench_irsim
 import bench_ros
+import bench_safety
 import bench_scale
 import bench_suites
 import bench_tb3
@@ -45,6 +46,7 @@ if __name__ == "__main__":
             bench_core,
             bench_tb3,
             bench_world,
+            bench_safety,
             bench_compare,
             bench_ros,
             bench_suites,

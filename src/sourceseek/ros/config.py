@@ -319,6 +319,16 @@ class SafetySection(_Strict):
         json_schema_extra={"live": True},
     )
 
+    @model_validator(mode="after")
+    def _in_range(self) -> SafetySection:
+        try:  # each setting's range, checked whether the layer is on or not
+            self.layer()
+        except ParameterError as exc:
+            raise ValueError(
+                f"invalid {exc.name} = {exc.value!r}; allowed: {exc.allowed}"
+            ) from None
+        return self
+
     def layer(self) -> SafetyLayer:
         return SafetyLayer(
             self.clearance, self.lookahead, self.rate, self.margin, self.scan_timeout
