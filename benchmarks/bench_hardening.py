@@ -201,7 +201,7 @@ GROUPS = {
     "node": "the node's parameter file",
     "args": "arguments and older cases",
     "fixes": "smaller tracebacks",
-    "world": "walls, maps, furniture and the lidar",
+    "world": "walls, maps, furniture, the lidar, the safety layer, the sensor's response",
 }
 
 PENTAGRAM = "[[1.0, 0.0], [-0.81, 0.59], [0.31, -0.95], [0.31, 0.95], [-0.81, -0.59]]"
@@ -836,6 +836,30 @@ def world_cases() -> list[Case]:
         run(
             "a scan timeout shorter than the lidar's period",
             ROOM_WALLS + "\n[lidar]\n[safety]\nscan_timeout = 0.05\n",
+        ),
+        Case(
+            "world",
+            "a negative sensor time constant",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": scenario(duration="2.0", sensor="time_constant = -1.0")},
+        ),
+        Case(
+            "world",
+            "a NaN rise time constant",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": scenario(duration="2.0", sensor="rise_time_constant = nan")},
+        ),
+        Case(
+            "world",
+            "a decay time constant with no rise constant",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": scenario(duration="2.0", sensor="decay_time_constant = 5.0")},
+        ),
+        Case(
+            "world",
+            "a sensor delay longer than the run",
+            ["run", "{dir}/a.toml"],
+            {"a.toml": scenario(duration="2.0", sensor="delay = 100")},
         ),
     ]
 

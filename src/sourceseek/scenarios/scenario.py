@@ -222,11 +222,25 @@ class SensorConfig(_Strict):
     delay: int = 0
     sample_time: float | None = None
     position_noise: float = 0.0
+    time_constant: float = Field(0.0, description="s: a first-order response (0: at once)")
+    rise_time_constant: float | None = Field(
+        None, description="s: the response while the reading rises (with decay_time_constant)"
+    )
+    decay_time_constant: float | None = Field(
+        None, description="s: the response while it falls (needs rise_time_constant)"
+    )
 
     def build(self) -> SensorModel:
         lo, hi = self.range if self.range is not None else (-math.inf, math.inf)
         return SensorModel(
-            self.quantisation, (lo, hi), self.delay, self.sample_time, self.position_noise
+            self.quantisation,
+            (lo, hi),
+            self.delay,
+            self.sample_time,
+            self.position_noise,
+            self.time_constant,
+            self.rise_time_constant,
+            self.decay_time_constant,
         )
 
 

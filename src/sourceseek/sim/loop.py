@@ -49,7 +49,20 @@ from ..world.robots import (
     drive_command,
     rotate,
 )
-from ..world.sensors import S_MAX, S_MIN, S_PERIOD, S_POS_STD, S_QUANT, SENSOR_CONFIG, sense
+from ..world.sensors import (
+    S_DECAY,
+    S_MAX,
+    S_MIN,
+    S_PERIOD,
+    S_POS_STD,
+    S_QUANT,
+    S_RISE,
+    SENSOR_CONFIG,
+    respond,
+    sense,
+    sensor_value,
+    sensor_work,
+)
 
 # Logged by the loop for every design: time, plant state, applied command (after the fence and
 # the robot's limits), true field value; then what only a wheeled robot has: the controller's
@@ -168,6 +181,9 @@ def closed_loop(
     tau, head_std, drift = cfg[rb + R_LAG], cfg[rb + R_HEAD_STD], cfg[rb + R_DRIFT]
     s_quant, s_min, s_max = cfg[sb + S_QUANT], cfg[sb + S_MIN], cfg[sb + S_MAX]
     period, pos_std = int(cfg[sb + S_PERIOD]), cfg[sb + S_POS_STD]  # (the delay: ring's size)
+    rise, decay = cfg[sb + S_RISE], cfg[sb + S_DECAY]
+    lagging = rise > 0.0 or decay > 0.0
+    value = 0.0
     init(cp, s, xc_arr, t0, start[THETA])
     x, y, th, path = start[X], start[Y], start[THETA], start[PATH]
     h = dt / n_sub
@@ -196,24 +212,13 @@ def closed_loop(
             # a controller slower than the lidar sees each sample's latest scan
             j_scan = int(math.floor((t - t0) / scan_period + 1e-9)) + 1
         nz = noise[k, 0]  # one sensor sample per controller sample, held until the next
+        if lagging or k % period == 0:  # (a response integrates the field every sample)
+            value = sensor_value(spec, x, y, th, t, offset, pos_std, noise[k, 1], noise[k, 2])
+            if lagging:
+                value = respond(ring, value, dt, rise, decay)
         if k % period == 0:
-            meas = sense(
-                spec,
-                x,
-                y,
-                th,
-                t,
-                offset,
-                pos_std,
-                noise[k, 1],
-                noise[k, 2],
-                nz,
-                s_quant,
-                s_min,
-                s_max,
-                ring,
-                k // period,  # readings so far (not a counter: its literal 0 would compile twice)
-            )
+            # k // period: readings so far (not a counter: its literal 0 would compile twice)
+            meas = sense(value, nz, s_quant, s_min, s_max, ring, k // period)
         else:
             meas = np.nan  # no new reading from a slower sensor: the controller predicts
         if meas == meas:
@@ -362,12 +367,13 @@ def loop_work(
     n_state: int, n_log: int, delay: int, beams: int = 0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The arrays :func:`closed_loop` works in: the design's discrete state, its continuous
-    state, the readings waiting out the sensor's ``delay``, one row of the design's log, the
+    state, the sensor's (its response, the readings waiting out its ``delay``), one row of the
+    design's log, the
     latest scan of a lidar of at most ``beams`` beams (layout ``kernels.SCAN``), and the safety
     layer's work array for it.
     """
     scan = scan_buffer(beams)
-    ring = np.full(delay + 1, np.nan)
+    ring = sensor_work(delay)
     return np.zeros(n_state), np.zeros(XC_SIZE), ring, np.zeros(n_log), scan, guard_buffer(beams)
 
 

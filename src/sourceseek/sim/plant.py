@@ -37,7 +37,15 @@ from ..world.robots import (
     advance_held,
     drive_command,
 )
-from ..world.sensors import S_DELAY, MeasurementNoise, SensorModel, sense
+from ..world.sensors import (
+    S_DELAY,
+    MeasurementNoise,
+    SensorModel,
+    respond,
+    sense,
+    sensor_value,
+    sensor_work,
+)
 from .simulation import draw_noise, fine_substeps
 
 
@@ -126,7 +134,7 @@ class SteppedPlant:
         self.state = np.array([self.robot.start[0], self.robot.start[1], self.robot.heading, 0.0])
         self.wheels = (0.0, 0.0)  # actual body speeds behind the actuator lag
         self.applied = (0.0, 0.0)  # the command the driver let through, last sample
-        self._ring = np.full(int(self._sensor_cfg[S_DELAY]) + 1, np.nan)
+        self._ring = sensor_work(int(self._sensor_cfg[S_DELAY]))
         self._n_read = 0
         self._n_scans = 0
         self.touching = False
@@ -156,28 +164,15 @@ class SteppedPlant:
         """The instruments at the current sample (call once per sample, before :meth:`apply`)."""
         k, t, nz = self.k, self.t, self._noise[self.k]
         x, y, th = self.pose
-        quant, lo, hi, _, period, pos_std = self._sensor_cfg
+        quant, lo, hi, _, period, pos_std, rise, decay = self._sensor_cfg
         value = math.nan
+        lagging = rise > 0.0 or decay > 0.0
+        if lagging or k % int(period) == 0:  # (the loop's order: the response every sample)
+            u = sensor_value(self._spec, x, y, th, t, self._cfg[R_OFFSET], pos_std, nz[1], nz[2])
+            if lagging:
+                u = respond(self._ring, u, self.dt, rise, decay)
         if k % int(period) == 0:
-            value = float(
-                sense(
-                    self._spec,
-                    x,
-                    y,
-                    th,
-                    t,
-                    self._cfg[R_OFFSET],
-                    pos_std,
-                    nz[1],
-                    nz[2],
-                    nz[0],
-                    quant,
-                    lo,
-                    hi,
-                    self._ring,
-                    self._n_read,
-                )
-            )
+            value = float(sense(u, nz[0], quant, lo, hi, self._ring, self._n_read))
             self._n_read += 1
         heading = th + self._cfg[R_HEAD_STD] * nz[3] + self._cfg[R_DRIFT] * t
         return Reading(k, t, value, (x, y, th), float(heading), self._take_scan(t, x, y, th))

@@ -2,10 +2,11 @@
 
 :class:`MeasurementNoise`: additive Gaussian noise and random dropouts (a dropout is a NaN
 sample: the controller gets no measurement and predicts only). :class:`SensorModel`: what the
-sensor does to the value, saturation to its range and quantisation (a lux sensor reports
-integers), a fixed delay in samples, a sample rate of its own, and noise on the position it is
-read at (an objective computed from a motion-capture pose). Random numbers are drawn up front
-from an explicit ``numpy.random.Generator`` so a seed fixes a run bit for bit.
+sensor does to the value: a first-order response (one time constant, or a rise and a decay
+constant as a metal-oxide gas sensor has), saturation to its range and quantisation (a lux
+sensor reports integers), a fixed delay in samples, a sample rate of its own, and noise on the
+position it is read at (an objective computed from a motion-capture pose). Random numbers are
+drawn up front from an explicit ``numpy.random.Generator`` so a seed fixes a run bit for bit.
 """
 
 from __future__ import annotations
@@ -22,8 +23,21 @@ from ..kernels import MAX_READING
 from .fields import field_value_kernel
 
 # A sensor's settings as the compiled loop reads them (``kernel_config()``), by name.
-SENSOR_CONFIG = ("quantisation", "range_min", "range_max", "delay", "period", "position_noise")
-S_QUANT, S_MIN, S_MAX, S_DELAY, S_PERIOD, S_POS_STD = range(len(SENSOR_CONFIG))
+SENSOR_CONFIG = (
+    "quantisation",
+    "range_min",
+    "range_max",
+    "delay",
+    "period",
+    "position_noise",
+    "rise_time_constant",
+    "decay_time_constant",
+)
+S_QUANT, S_MIN, S_MAX, S_DELAY, S_PERIOD, S_POS_STD, S_RISE, S_DECAY = range(len(SENSOR_CONFIG))
+# The sensor's work array: the response's state (its output, and its input at the last sample),
+# then the readings waiting out the delay (a ring of ``delay + 1``).
+R_OUT, R_IN, R_RING = 0, 1, 2
+MAX_TIME_CONSTANT = 1e4  # s
 
 
 @dataclass(frozen=True)
@@ -79,37 +93,56 @@ def sensor_reading(raw: float, quant: float, lo: float, hi: float) -> float:
     return v
 
 
-# once a sample: a plain call, compiled once, not into every design's loop
 @kernel
-def sense(
-    spec: NDArray,
-    x: float,
-    y: float,
-    th: float,
-    t: float,
-    offset: float,
-    pos_std: float,
-    noise_x: float,
-    noise_y: float,
-    noise_value: float,
-    quant: float,
-    lo: float,
-    hi: float,
-    ring: NDArray,
-    n_read: int,
-) -> float:
-    """One sensor sample: the field at the sensor (``offset`` m ahead of the axle, read at a
-    position off by ``pos_std`` times the unit draws ``noise_x, noise_y``) plus ``noise_value``
-    (NaN: dropped), saturated and quantised, then queued in ``ring`` (length ``delay + 1``).
-    Returns the reading that reaches the controller now (NaN while the delay fills); the caller
-    counts ``n_read``. Shared by the compiled loop and the stepwise plant.
+def sensor_value(spec, x, y, th, t, offset, pos_std, noise_x, noise_y):
+    """The field at the sensor, ``offset`` m ahead of the axle, read at a position off by
+    ``pos_std`` times the unit draws ``noise_x, noise_y``.
     """
     px = x + offset * math.cos(th) + pos_std * noise_x
     py = y + offset * math.sin(th) + pos_std * noise_y
-    raw = field_value_kernel(spec, px, py, t) + noise_value
-    n = ring.shape[0]
-    ring[n_read % n] = sensor_reading(raw, quant, lo, hi)
-    return ring[(n_read - (n - 1)) % n] if n_read >= n - 1 else np.nan
+    return field_value_kernel(spec, px, py, t)
+
+
+@kernel
+def respond(work, u, dt, rise, decay):
+    """The sensor's first-order response to ``u`` after a sample of ``dt``: exact for an input
+    that changes linearly between samples (a first-order hold), ``z' = (u - z) / tau``, with
+    ``tau = rise`` while the output rises towards the input and ``decay`` while it falls (a
+    crossing within one sample takes the constant it started with). The first call starts it
+    settled at ``u``. State in ``work[R_OUT]``, ``work[R_IN]``.
+    """
+    z, u0 = work[R_OUT], work[R_IN]
+    if z != z:
+        z, u0 = u, u
+    tau = rise if u >= z else decay
+    if tau > 0.0:
+        beta = math.exp(-dt / tau)
+        # z(T) for u(t) = u0 + (u - u0) t / T: the step's part and the ramp's part
+        z = beta * z + (1.0 - beta) * u0 + (u - u0) * (1.0 - tau / dt * (1.0 - beta))
+    else:
+        z = u
+    work[R_OUT], work[R_IN] = z, u
+    return z
+
+
+# once a sample: a plain call, compiled once, not into every design's loop
+@kernel
+def sense(value, noise_value, quant, lo, hi, work, n_read):
+    """One sensor sample: ``value`` (the response's output) plus ``noise_value`` (NaN:
+    dropped), saturated and quantised, then queued in the ring of ``work`` (from ``R_RING``,
+    length ``delay + 1``). Returns the reading that reaches the controller now (NaN while the
+    delay fills); the caller counts ``n_read``. Shared by the compiled loop and the stepwise
+    plant.
+    """
+    raw = value + noise_value
+    n = work.shape[0] - R_RING
+    work[R_RING + n_read % n] = sensor_reading(raw, quant, lo, hi)
+    return work[R_RING + (n_read - (n - 1)) % n] if n_read >= n - 1 else np.nan
+
+
+def sensor_work(delay: int) -> NDArray[np.float64]:
+    """The work array of :func:`respond` and :func:`sense` for a sensor of ``delay`` samples."""
+    return np.full(R_RING + delay + 1, np.nan)
 
 
 @dataclass(frozen=True)
@@ -130,6 +163,13 @@ class SensorModel:
     position_noise
         Standard deviation (m) of the error in the position the value is read at (a
         motion-capture pose feeding a known objective).
+    time_constant
+        A first-order response (s): the reading follows the field through ``z' = (u - z) /
+        tau`` (a photodiode's filter, a thermal sensor); 0: at once.
+    rise_time_constant, decay_time_constant
+        The same with one constant while the reading rises and another while it falls (a
+        metal-oxide gas sensor answers in seconds and recovers several times slower); the decay
+        one needs the rise one (alone, the rise one is both). Not with ``time_constant``.
     """
 
     quantisation: float = 0.0
@@ -137,6 +177,9 @@ class SensorModel:
     delay: int = 0
     sample_time: float | None = None
     position_noise: float = 0.0
+    time_constant: float = 0.0
+    rise_time_constant: float | None = None
+    decay_time_constant: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.quantisation) and self.quantisation >= 0):
@@ -158,6 +201,36 @@ class SensorModel:
             raise ParameterError(
                 "SensorModel", "position_noise", self.position_noise, "a finite number >= 0 (m)"
             )
+        for name in ("time_constant", "rise_time_constant", "decay_time_constant"):
+            v = getattr(self, name)
+            if v is not None and not (
+                isinstance(v, int | float) and math.isfinite(v) and 0 <= v <= MAX_TIME_CONSTANT
+            ):
+                raise ParameterError(
+                    "SensorModel", name, v, f"a number in [0, {MAX_TIME_CONSTANT:g}] (s)"
+                )
+        if self.decay_time_constant is not None and self.rise_time_constant is None:
+            raise ParameterError(
+                "SensorModel",
+                "decay_time_constant",
+                self.decay_time_constant,
+                "given with rise_time_constant (the response's constant while it rises)",
+            )
+        if self.time_constant > 0 and self.rise_time_constant is not None:
+            raise ParameterError(
+                "SensorModel",
+                "time_constant",
+                self.time_constant,
+                "0 with rise_time_constant and decay_time_constant (one or the other)",
+            )
+
+    @property
+    def response(self) -> tuple[float, float]:
+        """``(rise, decay)`` time constants (s); ``(0, 0)``: the reading answers at once."""
+        if self.rise_time_constant is None:
+            return self.time_constant, self.time_constant
+        decay = self.decay_time_constant
+        return self.rise_time_constant, self.rise_time_constant if decay is None else decay
 
     @property
     def ideal(self) -> bool:
@@ -167,6 +240,7 @@ class SensorModel:
             and self.delay == 0
             and self.sample_time is None
             and self.position_noise == 0
+            and self.response == (0.0, 0.0)
         )
 
     def period(self, controller_sample_time: float) -> int:
@@ -193,5 +267,6 @@ class SensorModel:
                 float(self.delay),
                 float(self.period(controller_sample_time)),
                 self.position_noise,
+                *self.response,
             ]
         )
