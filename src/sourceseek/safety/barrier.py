@@ -9,8 +9,8 @@ command as little as possible: the least change of the squared wheel speeds,
 half-plane in ``(v, omega)`` per nearby return, solved exactly (:mod:`sourceseek.safety.qp`).
 
 **The barriers.** For each return ``o`` (in the world frame, from the pose the scan was taken
-at), with ``k`` the keep distance ``R + clearance + margin`` (the lidar's accuracy, and half
-the gap between beams at that range):
+at), with ``k`` the keep distance ``R + clearance + margin + E`` (the lidar's accuracy and
+half the gap between beams at that range; ``E`` below):
 
 - on the axle's centre ``p`` (the guarantee): ``h = |p - o| - k``;
 - on a point ``q`` a ``lookahead`` ahead of it (the steering: its velocity
@@ -40,8 +40,8 @@ back away.
   behind a return, or within the lidar's minimum range. A hidden point lies behind a return
   on the ray from where the lidar was, so it is at least as far as that return from any point
   within ``d`` of the lidar, ``d`` the travel since the scan plus the mount's offset, as long as
-  ``d`` is below the keep distance (10 Hz commands and 5 Hz scans: ``d <= 0.09 m`` for a
-  Burger); and an obstacle at the keep distance must lie beyond the unit's minimum range (the
+  ``d`` is below the keep distance (10 Hz commands and 5 Hz scans: ``d <= 0.08 m`` for a
+  Burger, against a keep distance of 0.19 m); and an obstacle at the keep distance must lie beyond the unit's minimum range (the
   settings refuse a clearance for which it would not). A scan older than ``scan_timeout`` stops
   the robot.
 - *The driver.* The command is first limited as the driver would (speed, turn, and wheel
@@ -127,7 +127,7 @@ def guard_buffer(beams: int) -> NDArray[np.float64]:
 
 
 @kernel
-def _place_returns(scan, guard, margin_per_m):
+def _place_returns(scan, guard):
     """The scan's returns in the world frame into ``guard`` (x, y, and each one's extra margin:
     half the gap to the next beam); beams with no return (zero, NaN, inf, outside the message's
     range fields) are left out. Returns the count.
@@ -150,7 +150,7 @@ def _place_returns(scan, guard, margin_per_m):
         if r == r and r > 0.0 and r >= rmin and r <= rmax and r < 1e3:
             guard[W_HEAD + k] = ox + r * c
             guard[W_HEAD + w + k] = oy + r * s
-            guard[W_HEAD + 2 * w + k] = r * (half_gap + margin_per_m)
+            guard[W_HEAD + 2 * w + k] = r * half_gap
             k += 1
         c, s = c * ci - s * si, s * ci + c * si
         if b % 64 == 63:
@@ -191,7 +191,7 @@ def safe_command(cfg, o, scan, guard, t, x, y, th, v_act, w_act, v, w):
     vmax, wmax, half, b = cfg[o + G_VMAX], cfg[o + G_WMAX], cfg[o + G_HALF], cfg[o + G_WEIGHT]
     tau = cfg[o + G_LAG]
     if guard[W_STAMP] != stamp:
-        _place_returns(scan, guard, 0.0)
+        _place_returns(scan, guard)
     n = int(guard[W_N])
     w_pts = (guard.shape[0] - W_HEAD) // (3 + 4 * ROWS_PER_POINT)
     w_rows = ROWS_PER_POINT * w_pts + LIMIT_ROWS
