@@ -41,9 +41,9 @@ back away.
   on the ray from where the lidar was, so it is at least as far as that return from any point
   within ``d`` of the lidar, ``d`` the travel since the scan plus the mount's offset, as long as
   ``d`` is below the keep distance (10 Hz commands and 5 Hz scans: ``d <= 0.08 m`` for a
-  Burger, against a keep distance of 0.19 m); and an obstacle at the keep distance must lie beyond the unit's minimum range (the
-  settings refuse a clearance for which it would not). A scan older than ``scan_timeout`` stops
-  the robot.
+  Burger, against a keep distance of 0.19 m); and an obstacle at the keep distance must lie
+  beyond the unit's minimum range (the settings refuse a clearance for which it would not). A
+  scan older than ``scan_timeout`` stops the robot.
 - *The driver.* The command is first limited as the driver would (speed, turn, and wheel
   speeds scaled together), so a command nothing is near passes as the driver would take it;
   the limits are then half-planes of the program, so the driver's scaling never acts on the
