@@ -100,8 +100,13 @@ def test_the_loop_follows_the_ode_as_scipy_integrates_it():
         return float(field.value((sx, sy), t))
 
     sol = solve_ivp(
-        lambda t, z: [(u(t) - z[0]) / tau], (0.0, 9.9), [u(0.0)], rtol=1e-10, atol=1e-12,
-        t_eval=np.arange(100) * DT, max_step=0.01,
+        lambda t, z: [(u(t) - z[0]) / tau],
+        (0.0, 9.9),
+        [u(0.0)],
+        rtol=1e-10,
+        atol=1e-12,
+        t_eval=np.arange(100) * DT,
+        max_step=0.01,
     )
     err = np.abs(np.array(readings) - sol.y[0])
     span = np.ptp(sol.y[0])
