@@ -251,3 +251,25 @@ def test_a_scan_that_cannot_be_trusted_is_refused_and_the_old_one_ages(change, w
     assert problem is not None and why in problem
     assert f.command(0.25, (0.0, 0.0, 0.0), 0.1, 0.0)[2] == FREE  # the scan of 0.1 s holds
     assert f.command(0.35, (0.0, 0.0, 0.0), 0.1, 0.0)[2] == BLIND  # and ages out
+
+
+def test_the_python_source_gives_the_compiled_answers():
+    # the kernel's own Python (what coverage sees; numba compiles the same lines), with lag
+    from sourceseek.safety.barrier import _place_returns, safe_command
+
+    rng = np.random.default_rng(11)
+    for lag in (0.0, 0.3):
+        f = _filter(lookahead=0.05, lag=lag)
+        for _ in range(30):
+            pts = [tuple(rng.uniform(-0.4, 0.4, size=2)) for _ in range(4)]
+            pts = [p for p in pts if math.hypot(*p) > 0.05] or [(0.3, 0.0)]
+            _scan(f, pts)
+            args = (0.0, 0.0, 0.0, 0.0, rng.uniform(-0.2, 0.2), 0.0)  # t, pose, moving
+            cmd = (rng.uniform(-0.3, 0.3), rng.uniform(-3, 3))
+            compiled = safe_command(f.config, 0, f.scan, f.guard.copy(), *args, *cmd)
+            guard = f.guard.copy()
+            guard[0] = math.nan  # placed again, by the Python source
+            assert _place_returns.py_func(f.scan, guard) >= 1
+            python = safe_command.py_func(f.config, 0, f.scan, guard, *args, *cmd)
+            assert python[2] == compiled[2]
+            assert python[:2] == pytest.approx(compiled[:2], abs=1e-12)

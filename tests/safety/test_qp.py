@@ -73,3 +73,21 @@ def test_the_solver_agrees_with_daqp_on_random_programs(seed):
         assert math.dist((u1, u2), ref) <= math.dist(x, ref) + 1e-9 + 10 * theirs
         assert math.hypot(u1 - x[0], u2 - x[1]) <= 1e-5
     assert solved > 300 and infeasible > 10  # both kinds were tried
+
+
+def test_the_python_source_gives_the_compiled_answers():
+    # the kernel's own Python (what coverage sees; numba compiles the same lines)
+    from sourceseek.safety.qp import nearest_in_polygon
+
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        m = int(rng.integers(1, 12))
+        a = rng.normal(size=(m, 2))
+        c = a @ rng.normal(size=2) - np.abs(rng.normal(size=m))
+        ax, ay = np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1])
+        norm = np.hypot(ax, ay)
+        ref = tuple(rng.normal(size=2) * 3)
+        compiled = nearest_in_polygon(ax, ay, c, norm, m, *ref)
+        python = nearest_in_polygon.py_func(ax, ay, c, norm, m, *ref)
+        assert python[2:] == compiled[2:]
+        assert python[:2] == pytest.approx(compiled[:2], abs=1e-12)

@@ -41,7 +41,7 @@ def _mutate(data, draw):
         node = data
         for k in path[:-1]:
             node = node[k] if isinstance(node, dict) and isinstance(node.get(k), dict) else {}
-        node[path[-1]] = draw(VALUES)
+        node[path[-1]] = copy.deepcopy(draw(VALUES))  # (never the shared {} and [] above)
     return data
 
 

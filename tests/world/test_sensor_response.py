@@ -142,3 +142,16 @@ def test_a_family_varies_the_response():
     taus = {fam.world(s).sensor.time_constant for s in range(5)}
     assert len(taus) == 5 and all(0.2 <= t <= 2.0 for t in taus)
     assert not fam.world(0).sensor.build().ideal
+
+
+def test_the_python_source_gives_the_compiled_answers():
+    from sourceseek.world.sensors import sense
+
+    a, b = sensor_work(2), sensor_work(2)
+    for k, u in enumerate([0.0, 0.5, 1.0, 1.0, 0.2, -0.3]):
+        za = respond(a, u, DT, 0.4, 1.2)
+        zb = respond.py_func(b, u, DT, 0.4, 1.2)
+        assert za == pytest.approx(zb, abs=1e-15)
+        ra = sense(za, 0.01, 0.001, -1.0, 1.0, a, k)
+        rb = sense.py_func(zb, 0.01, 0.001, -1.0, 1.0, b, k)
+        np.testing.assert_array_equal(ra, rb)  # (NaN while the delay of 2 fills)
