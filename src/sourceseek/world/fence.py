@@ -19,12 +19,19 @@ from numpy.typing import NDArray
 
 from .._jit import inline_kernel, kernel
 from ..errors import ParameterError
+from ..layout import Layout
 
 FENCE_MAX = 16  # vertices
 ACTIONS = ("turn", "stop")
-# The fence's block in a kernel config: enabled, action, turn rate, n, centroid x, y, vertices.
-F_ON, F_ACTION, F_TURN, F_N, F_CX, F_CY, F_XY = range(7)
-FENCE_CONFIG = F_XY + 2 * FENCE_MAX
+# The fence's block in a kernel config (``Fence.kernel_config()``).
+FENCE = Layout()
+F_ON = FENCE.slot("on")
+F_ACTION = FENCE.slot("action")  # an index into ACTIONS
+F_TURN = FENCE.slot("turn_rate")
+F_N = FENCE.slot("vertices")
+F_CX, F_CY = FENCE.slot("centroid_x"), FENCE.slot("centroid_y")
+F_XY = FENCE.block("xy", 2 * FENCE_MAX)  # x0, y0, x1, y1, ...
+FENCE_CONFIG = FENCE.size
 FACING = math.pi / 4  # within this of the inside, a robot outside (or reversing out) drives in
 
 
@@ -129,15 +136,19 @@ class Fence:
 
     def kernel_config(self) -> NDArray[np.float64]:
         """The fence's block for the compiled kernels (``F_*`` offsets)."""
-        cfg = np.zeros(FENCE_CONFIG)
         n = self.polygon.shape[0]
-        cfg[F_ON] = 1.0
-        cfg[F_ACTION] = float(ACTIONS.index(self.action))
-        cfg[F_TURN] = self.turn_rate
-        cfg[F_N] = n
-        cfg[F_CX], cfg[F_CY] = self.polygon.mean(axis=0)
-        cfg[F_XY : F_XY + 2 * n] = self.polygon.ravel()
-        return cfg
+        xy = np.zeros(2 * FENCE_MAX)
+        xy[: 2 * n] = self.polygon.ravel()
+        cx, cy = self.polygon.mean(axis=0)
+        return FENCE.pack(
+            on=1.0,
+            action=float(ACTIONS.index(self.action)),
+            turn_rate=self.turn_rate,
+            vertices=n,
+            centroid_x=cx,
+            centroid_y=cy,
+            xy=xy.tolist(),
+        )
 
     def contains(self, x: float, y: float) -> bool:
         """Whether ``(x, y)`` is inside the fence."""
