@@ -1185,6 +1185,13 @@ def scan_cases() -> list[tuple[str, int, bool, str]]:
     return rows
 
 
+def _cell(text: str, width: int) -> str:
+    """A message as one table cell: on one line, cut at a word to ``width`` characters."""
+    short = " ".join(text.split())
+    short = short if len(short) <= width else short[: width - 3].rsplit(" ", 1)[0] + " ..."
+    return short.replace("|", "/")
+
+
 def main() -> None:
     port = speaks_first()
     cases = (
@@ -1263,11 +1270,9 @@ def main() -> None:
         "|---|---|---|---|",
     ]
     for what, was_refused, right, reason in live:
-        short = " ".join(reason.split())
-        short = short if len(short) <= 140 else short[:137].rsplit(" ", 1)[0] + " ..."
         lines.append(
             f"| `{what}` | {'yes' if was_refused else 'no'} | {'yes' if right else 'NO'} | "
-            f"{short.replace('|', '/')} |"
+            f"{_cell(reason, 140)} |"
         )
     lines += [
         "",
@@ -1281,9 +1286,7 @@ def main() -> None:
         "|---|---|---|---|",
     ]
     for what, n, zero, said in scans:
-        short = " ".join(said.split())
-        short = short if len(short) <= 160 else short[:157].rsplit(" ", 1)[0] + " ..."
-        lines.append(f"| {what} | {n} | {'yes' if zero else 'NO'} | {short.replace('|', '/')} |")
+        lines.append(f"| {what} | {n} | {'yes' if zero else 'NO'} | {_cell(said, 160)} |")
     lines += [
         "",
         "## Every case",

@@ -334,7 +334,8 @@ class SafetyLayer:
         self.margin = None if margin is None else _setting("margin", margin)
         self.scan_timeout = _setting("scan_timeout", scan_timeout)
 
-    def least_clearance(self, radius: float, mount: tuple[float, ...], range_min: float) -> float:
+    @staticmethod
+    def least_clearance(radius: float, mount: tuple[float, ...], range_min: float) -> float:
         """The least clearance at which an obstacle the footprint keeps clear of is still
         beyond the lidar's minimum range, seen from ``base_scan`` at ``mount``.
         """
