@@ -29,7 +29,8 @@ it there, as a ROS node reads ``/scan``. Such a layer writes its report into the
 design's state (``S_GUARD``, ``S_GAP``, ``S_BEARING``; a design that reads them initialises
 them to "nothing near": 0, inf, NaN), and, when it changed the command, the command the wheels
 get (the layer's, through the driver) into ``s[S_V]``, ``s[S_OMEGA]``, so that a design that
-dead-reckons from its held command integrates what the robot did.
+dead-reckons from its held command integrates what the robot did. Before a sample, a caller
+that knows how old the reading is (from its stamp) writes that into ``S_AGE``.
 
 ``xc`` always has ``XC_SIZE`` entries (unused ones stay zero); inside the simulator's fine-step
 loop ``command`` and ``deriv`` receive it as a tuple so that it stays in registers.
@@ -58,6 +59,10 @@ S_OMEGA = COMMAND.slot("omega")
 S_GUARD = COMMAND.slot("guard")  # the layer's status (safety.barrier: 0 free, 1 changed, ...)
 S_GAP = COMMAND.slot("guard_gap")  # the nearest return's distance beyond the keep distance, m
 S_BEARING = COMMAND.slot("guard_bearing")  # its bearing from the heading, rad
+# the reading's age when it reached the design, s: a transport's delay, from the reading's own
+# stamp (the ROS node writes it before each sample; 0 in the simulator, whose delay is the
+# sensor's own)
+S_AGE = COMMAND.slot("reading_age")
 XC_SIZE = 4  # continuous controller states (HPF, amplitude, ...), padded with zeros
 
 

@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..errors import ParameterError
 from ..kernels import (
+    S_AGE,
     S_BEARING,
     S_GAP,
     S_GUARD,
@@ -203,6 +204,14 @@ class Controller:
         return {}
 
     @classmethod
+    def sensor_defaults(cls, sensor: Any, sample_time: float) -> dict[str, Any]:
+        """Parameters the sensor (a ``SensorModel``) supplies when a setting leaves them out
+        (its delay and response, for a design that models them; ``sample_time`` is the
+        design's); none by default.
+        """
+        return {}
+
+    @classmethod
     def pack(cls, params: Any) -> NDArray[np.float64]:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -226,15 +235,25 @@ class Controller:
         """
         self.kernels.init(self.p, self.s, self.xc, float(t0), float(heading))
 
-    def step(self, t: float, measurement: float | None, heading: float | None = None) -> Command:
+    def step(
+        self,
+        t: float,
+        measurement: float | None,
+        heading: float | None = None,
+        age: float = 0.0,
+    ) -> Command:
         """One sample: measurement at time ``t`` (s) in, command out (held until the next call).
 
         A ``None``, NaN or infinite measurement is a dropout: counted, never a crash, and never a
         non-finite command. ``heading`` is the robot's heading (rad) if measured; without it the
         design integrates its own turn-rate commands from the heading given to ``reset`` (so a
-        stop that zeroes the turn rate is followed correctly).
+        stop that zeroes the turn rate is followed correctly). ``age`` is how old the reading
+        already was when it arrived (s, from its stamp: a transport's delay), for a design that
+        pairs readings with where they were taken; a non-finite or negative age counts as 0.
         """
         y = math.nan if measurement is None else float(measurement)
+        a = float(age)
+        self.s[S_AGE] = a if 0.0 <= a < math.inf else 0.0
         th = math.nan if heading is None else float(heading)  # NaN: the design integrates
         self.kernels.sample(self.p, self.s, self.xc, float(t), y, th, True)
         return Command(float(self.s[S_V]), float(self.s[S_OMEGA]))

@@ -40,15 +40,17 @@ along the robot's own motion, and changes what the estimate is used for:
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
-from ..kernels import COMMAND, S_BEARING, S_GAP, S_GUARD
+from ..kernels import COMMAND, S_AGE, S_BEARING, S_GAP, S_GUARD
 from ..layout import Layout
 from ..world.robots import drive_command
+from ..world.sensors import MAX_TIME_CONSTANT
+from ..errors import ParameterError
 from .base import (
     S_OMEGA,
     S_V,
@@ -71,16 +73,28 @@ from .estimators.local_quadratic import (
     TH_HXX,
     TH_HXY,
     TH_HYY,
-    lq_add,
+    lq_add_at,
     lq_move,
+    lq_predict,
     lq_reset,
     residual_variance,
     solve,
+)
+from .estimators.sensor_path import (
+    PATH_SIZE,
+    RE_PHI,
+    RESPONSE_SIZE,
+    RING,
+    path_at,
+    path_push,
+    response_reset,
+    response_step,
 )
 from .gekf_design import STOP_MODES, STOP_NEVER, STOP_REARM
 
 # the minimum turning radius a robot without a turn-rate limit is given (m)
 TURN_RADIUS = 0.08
+MAX_DELAY = 20.0  # s, the longest sensor delay a setting may give
 
 
 class RobustParams(ParamsModel):
@@ -132,6 +146,33 @@ class RobustParams(ParamsModel):
         ge=-1.0,
         le=1.0,
         description="sensor ahead of the axle, m (default: the robot's, else 0)",
+    )
+    # -- the sensor (filled in from the scenario's sensor or the ROS node's parameters) --------
+    sensor_delay: Annotated[float, Field(ge=0, le=MAX_DELAY)] | Literal["estimate"] | None = Field(
+        None,
+        description="how late a reading arrives, s: each is fitted where the sensor was then "
+        "(default: the scenario's sensor's, or the ROS node's sensor.delay; else, or "
+        '"estimate": found from the readings, within max_sensor_delay)',
+    )
+    sensor_rise_time: float | None = Field(
+        None,
+        ge=0,
+        le=MAX_TIME_CONSTANT,
+        description="the sensor's first-order response while the reading rises, s (default: the "
+        "scenario's sensor's, else 0: at once)",
+    )
+    sensor_decay_time: float | None = Field(
+        None,
+        ge=0,
+        le=MAX_TIME_CONSTANT,
+        description="the same while it falls, s (default: the scenario's sensor's, else the "
+        "rise time)",
+    )
+    max_sensor_delay: float = Field(
+        2.0,
+        gt=0,
+        le=MAX_DELAY,
+        description="the longest delay an estimate considers, s",
     )
     # -- the design ---------------------------------------------------------------------------
     cruise_fraction: float = Field(
@@ -253,9 +294,17 @@ class RobustParams(ParamsModel):
     )
 
     def resolved(self) -> dict[str, float]:
-        """The robot-dependent values with their fallbacks applied."""
+        """The robot- and sensor-dependent values with their fallbacks applied."""
         v = self.max_speed if self.max_speed is not None else 0.22
+        rise = self.sensor_rise_time or 0.0
+        estimate = not isinstance(self.sensor_delay, float | int)
         return {
+            "sensor_delay": 0.0 if estimate else float(self.sensor_delay),  # type: ignore[arg-type]
+            "estimate_delay": 1.0 if estimate else 0.0,
+            "sensor_rise_time": rise,
+            "sensor_decay_time": self.sensor_decay_time
+            if self.sensor_decay_time is not None
+            else rise,
             "max_speed": v,
             "max_turn_rate": self.max_turn_rate
             if self.max_turn_rate is not None
@@ -293,6 +342,11 @@ P_OUTLIER = PARAMS.slot("outlier_sigmas")
 P_STOPMODE = PARAMS.slot("stop_mode")
 P_FGAP = PARAMS.slot("follow_gap")
 P_PATIENCE = PARAMS.slot("follow_patience")
+P_DELAY = PARAMS.slot("sensor_delay")  # given (or the estimate's start)
+P_ESTIMATE = PARAMS.slot("estimate_delay")  # 1: estimated from the readings
+P_RISE = PARAMS.slot("sensor_rise_time")
+P_DECAY = PARAMS.slot("sensor_decay_time")
+P_DMAX = PARAMS.slot("max_sensor_delay")
 N_PARAMS = PARAMS.size
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
@@ -370,6 +424,20 @@ S_FOLLOWS = STATE.slot("follows")
 S_EDGE = STATE.slot("following_edge")  # 1: the boundary is a shadow's edge, not an obstacle
 S_YEDGE = STATE.slot("edge_level")  # readings below it are on the edge's dark side
 S_LOWRUN = STATE.slot("low_run")  # readings in a row far below the fit
+S_DELAY = STATE.slot("sensor_delay")  # the delay in use (given or estimated), s
+S_EST_AGE = STATE.slot("estimate_age")  # samples since the delay was last estimated
+S_EPRED = STATE.slot("ema_predicted")  # stopped: the smoothed reading the fit at the stop expects
+S_THSTOP = STATE.block("stop_fit", N_LQ)  # the fit's solution at the stop
+S_PATH = STATE.block("path", PATH_SIZE)  # the sensor's recent path
+S_RESP = STATE.block("response", RESPONSE_SIZE)  # a reading's regressor under the delay in use
+# the delay estimate's hypotheses: each a fit over memory_length and a regressor
+N_CAND = 9
+CAND = Layout()
+CA_FIT = CAND.block("fit", LQ_SIZE)
+CA_RESP = CAND.block("response", RESPONSE_SIZE)
+CAND_SIZE = CAND.size
+S_CANDS = STATE.block("candidates", N_CAND * CAND_SIZE)
+S_CAND_VAR = STATE.block("candidate_variance", N_CAND)  # their residual variances
 S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
 S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over LOCAL_MEMORY of it
 S_WORK = STATE.block("work", LQ_WORK)
@@ -398,6 +466,7 @@ L_HT = LOG.slot("curvature_t")
 L_LOCAL = LOG.slot("local_fit")
 L_FOLLOWS = LOG.slot("follows")
 L_GAP = LOG.slot("obstacle_gap")
+L_DELAY = LOG.slot("sensor_delay")
 SIGNALS = LOG.names
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
@@ -410,6 +479,7 @@ REARM_RESOLUTION = 1e-4
 NOISE_TIME = 20.0  # s, the window of the model-free noise estimate
 MISFIT_RATIO = 2.0  # fit residual / sensor noise above which the long fit misfits
 LOCAL_MEMORY = 0.25  # the local fit's memory length, as a fraction of memory_length
+ESTIMATE_EVERY = 5  # samples between two estimates of the sensor's delay
 
 
 @kernel
@@ -437,6 +507,7 @@ def _init(p, s, xc, t0, heading0):
     s[S_PREV_T] = t0
     s[S_ACTIVE] = S_LQ
     s[S_GAP], s[S_BEARING] = np.inf, np.nan  # nothing near, until a safety layer says
+    s[S_DELAY] = p[P_DELAY]
     xc[:] = 0.0
 
 
@@ -470,9 +541,10 @@ def _take_reading(p, s, yr):
         return
     sig = max(s[S_SIGMA], s[S_NOISE])
     o = int(s[S_ACTIVE])
+    phi = s[S_RESP + RE_PHI : S_RESP + RE_PHI + N_LQ]
     if s[S_FIT] > 0.0 and sig == sig:
-        pred = s[o + LQ_THETA]
-        sd = sig * math.sqrt(1.0 + max(s[o + LQ_COV], 0.0))
+        pred, pv = lq_predict(s, o, phi)
+        sd = sig * math.sqrt(1.0 + max(pv, 0.0))
         low = yr < pred
         run = SHADOW_RUN if low else 3.0
         if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < run:
@@ -485,8 +557,12 @@ def _take_reading(p, s, yr):
             return
     s[S_ORUN] = 0.0
     s[S_LOWRUN] = 0.0
-    lq_add(s, S_LQ, yr)
-    lq_add(s, S_LQ_LOCAL, yr)
+    lq_add_at(s, S_LQ, yr, phi)
+    lq_add_at(s, S_LQ_LOCAL, yr, phi)
+    if p[P_ESTIMATE] > 0.0:
+        for k in range(N_CAND):
+            c = S_CANDS + k * CAND_SIZE
+            lq_add_at(s, c + CA_FIT, yr, s[c + CA_RESP + RE_PHI : c + CA_RESP + RE_PHI + N_LQ])
     s[S_YMIN] = min(s[S_YMIN], yr)
     s[S_YMAX] = max(s[S_YMAX], yr)
 
@@ -613,7 +689,11 @@ def _stop(p, s, t):
     s[S_STOPPED] = 1.0
     s[S_STOP_TIME] = t
     s[S_YSTOP] = s[S_LEVEL]
-    s[S_EMA] = s[S_LEVEL]
+    o = int(s[S_ACTIVE])
+    for i in range(N_LQ):
+        s[S_THSTOP + i] = s[o + LQ_THETA + i]
+    s[S_EMA] = _stop_prediction(s)  # (the level itself, for a sensor that answers at once)
+    s[S_EPRED] = s[S_EMA]
     s[S_STOP_SIGMA] = s[S_SIGMA]
     s[S_YSTOP_SD] = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
     s[S_MODE] = MODE_STOPPED
@@ -645,14 +725,79 @@ def _move(p, s, t, heading):
     s[S_PY] += dy
     if s[S_MODE] == MODE_NEWTON:  # the path travelled while approaching and circling
         s[S_NPATH] += step
+    # where the reading that arrives next was taken, through the sensor's response
+    h = t - s[S_PREV_T]
+    px, py = s[S_PX], s[S_PY]
+    path_push(s, S_PATH, t, px, py)
+    age = s[S_AGE]
+    qx, qy = path_at(s, S_PATH, t - s[S_DELAY] - age)
+    have = s[S_FIT] > 0.0
+    o = int(s[S_ACTIVE])
+    rise, decay = p[P_RISE], p[P_DECAY]
+    response_step(s, S_RESP, qx, qy, px, py, dx, dy, h, rise, decay, s, o, have)
+    if p[P_ESTIMATE] > 0.0:
+        for k in range(N_CAND):
+            c = S_CANDS + k * CAND_SIZE
+            lq_move(s, c + CA_FIT, dx, dy, forget, s[S_WORK : S_WORK + LQ_WORK])
+            qx, qy = path_at(s, S_PATH, t - _candidate(p, k) - age)
+            response_step(s, c + CA_RESP, qx, qy, px, py, dx, dy, h, rise, decay, s, o, have)
 
 
 @kernel
-def _read(p, s, y):
-    """A valid reading into the fits, the noise estimate and the smoothed reading."""
+def _candidate(p, k):
+    """The delay estimate's ``k``-th hypothesis, s: ``N_CAND`` evenly from 0 to the longest."""
+    return p[P_DMAX] * k / (N_CAND - 1)
+
+
+@kernel
+def _start_path(p, s, t):
+    """The first reading: the path starts here, and every regressor settled at the sensor."""
+    path_push(s, S_PATH, t, 0.0, 0.0)
+    response_reset(s, S_RESP, 0.0, 0.0, 0.0, 0.0)
+    for k in range(N_CAND):
+        response_reset(s, S_CANDS + k * CAND_SIZE + CA_RESP, 0.0, 0.0, 0.0, 0.0)
+
+
+@kernel
+def _estimate_delay(p, s):
+    """Every ``ESTIMATE_EVERY`` samples, the delay whose fit explains the readings best: the
+    hypothesis of least residual variance, refined between its neighbours by a parabola. (On a
+    circle a delay and a turned gradient explain the readings equally; a path that changes
+    speed or curvature, as the exploration loops and the weave do, tells them apart.)
+    """
+    s[S_EST_AGE] += 1.0
+    if s[S_EST_AGE] < ESTIMATE_EVERY:
+        return
+    s[S_EST_AGE] = 0.0
+    work = s[S_WORK : S_WORK + LQ_WORK]
+    best, kb = math.inf, -1
+    v = s[S_CAND_VAR : S_CAND_VAR + N_CAND]
+    for k in range(N_CAND):
+        c = S_CANDS + k * CAND_SIZE + CA_FIT
+        if not (s[c + LQ_N] >= 4.0 * N_LQ and solve(s, c, PRIOR_LOADING, work)):
+            return
+        v[k] = residual_variance(s, c)
+        if not v[k] == v[k]:
+            return
+        if v[k] < best:
+            best, kb = v[k], k
+    step = 0.0
+    if 0 < kb < N_CAND - 1:
+        curv = v[kb - 1] - 2.0 * v[kb] + v[kb + 1]
+        if curv > 0.0:
+            step = max(-0.5, min(0.5, 0.5 * (v[kb - 1] - v[kb + 1]) / curv))
+    s[S_DELAY] = _candidate(p, kb + step)
+
+
+@kernel
+def _read(p, s, t, y):
+    """A valid reading into the fits, the noise estimate and the smoothed reading (and,
+    stopped, the smoothed reading the fit at the stop expects: a lagging sensor still settles).
+    """
     if s[S_READY] == 0.0:
         s[S_READY] = 1.0
         s[S_YREF] = y
+        _start_path(p, s, t)
     _take_reading(p, s, y - s[S_YREF])
     _track_noise(p, s, y)
     alpha = min(1.0, p[P_DT] / 1.0)  # the smoothed reading watched while stopped
@@ -660,6 +805,17 @@ def _read(p, s, y):
         s[S_EMA] = y
     else:
         s[S_EMA] += alpha * (y - s[S_EMA])
+    if s[S_STOPPED] > 0.0:
+        s[S_EPRED] += alpha * (_stop_prediction(s) - s[S_EPRED])
+
+
+@kernel
+def _stop_prediction(s):
+    """The reading the fit at the stop predicts now (the sensor still: the response settling)."""
+    pred = s[S_YREF]
+    for i in range(N_LQ):
+        pred += s[S_THSTOP + i] * s[S_RESP + RE_PHI + i]
+    return pred
 
 
 @kernel
@@ -673,12 +829,14 @@ def _rearm(p, s, y):
     alpha = min(1.0, p[P_DT] / 1.0)
     se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
     se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
-    if not abs(s[S_EMA] - s[S_YSTOP]) > p[P_REARM] * se:
+    if not abs(s[S_EMA] - s[S_EPRED]) > p[P_REARM] * se:
         return False
     s[S_STOPPED] = 0.0
     s[S_REARMS] += 1.0
     lq_reset(s, S_LQ)
     lq_reset(s, S_LQ_LOCAL)
+    for k in range(N_CAND):
+        lq_reset(s, S_CANDS + k * CAND_SIZE + CA_FIT)
     s[S_YREF] = y
     s[S_YMIN], s[S_YMAX] = 0.0, 0.0
     s[S_BEST] = -np.inf
@@ -895,9 +1053,11 @@ def _sample(p, s, xc, t, y, heading, held):
     obst = s[S_HEADING] + s[S_BEARING]
     s[S_HEADING] = heading
     if valid:
-        _read(p, s, y)
+        _read(p, s, t, y)
     else:
         s[S_Y1], s[S_Y2] = np.nan, np.nan
+    if valid and p[P_ESTIMATE] > 0.0:
+        _estimate_delay(p, s)
     usable, gx, gy, newton, nx, ny = _evidence(p, s)
     stopped = s[S_STOPPED] > 0.0
     if stopped and int(p[P_STOPMODE]) == STOP_REARM and valid and _rearm(p, s, y):
@@ -966,6 +1126,7 @@ def _log(p, s, xc, row):
     row[L_LOCAL] = 1.0 if s[S_ACTIVE] == S_LQ_LOCAL else 0.0
     row[L_FOLLOWS] = s[S_FOLLOWS]
     row[L_GAP] = s[S_GAP] if s[S_GAP] < np.inf else np.nan  # (NaN: no return near)
+    row[L_DELAY] = s[S_DELAY]
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0, len(SIGNALS))
@@ -1009,6 +1170,36 @@ class Robust(Controller):
         return out
 
     @classmethod
+    def sensor_defaults(cls, sensor: Any, sample_time: float) -> dict[str, float]:
+        """The parameters a scenario's sensor supplies when a setting leaves them out: its delay
+        in seconds (its samples late, at its own period) and its response.
+        """
+        period = sensor.sample_time if sensor.sample_time is not None else sample_time
+        rise, decay = sensor.response
+        return {
+            "sensor_delay": sensor.delay * period,
+            "sensor_rise_time": rise,
+            "sensor_decay_time": decay,
+        }
+
+    @classmethod
+    def check(cls, params: ParamsModel) -> None:
+        super().check(params)
+        assert isinstance(params, RobustParams)
+        r = params.resolved()
+        longest = r["sensor_delay"] + (params.max_sensor_delay if r["estimate_delay"] else 0.0)
+        span = (RING - 2) * params.sample_time
+        if longest > span:
+            name = "max_sensor_delay" if r["estimate_delay"] else "sensor_delay"
+            raise ParameterError(
+                cls.__name__,
+                name,
+                getattr(params, name),
+                f"at most {span:g} s at sample_time = {params.sample_time:g} s (the design "
+                f"keeps {RING - 2} samples of its path)",
+            )
+
+    @classmethod
     def pack(cls, params: RobustParams) -> np.ndarray:
         r = params.resolved()
         beta = params.weave_amplitude
@@ -1036,6 +1227,7 @@ class Robust(Controller):
             stop_mode=STOP_MODES.index(params.stop_mode),
             follow_gap=params.follow_gap,
             follow_patience=params.follow_patience,
+            max_sensor_delay=params.max_sensor_delay,
         )
 
     @property

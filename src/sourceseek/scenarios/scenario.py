@@ -812,10 +812,14 @@ class Scenario(_Strict):
         a design that takes them), then this scenario's section, then ``overrides``.
         """
         cls = controller_class(name)
+        given = {**self.controllers.get(name, {}), **overrides}
+        dt = given.get("sample_time", cls.Params.model_fields["sample_time"].default)
+        if not isinstance(dt, int | float) or isinstance(dt, bool):  # the design will say why
+            dt = cls.Params.model_fields["sample_time"].default
         return {
             **cls.robot_defaults(self.robot.build()),
-            **self.controllers.get(name, {}),
-            **overrides,
+            **cls.sensor_defaults(self.sensor.build(), float(dt)),
+            **given,
         }
 
     def make_controller(self, name: str, **overrides: Any) -> Controller:

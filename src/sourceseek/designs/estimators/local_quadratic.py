@@ -204,3 +204,57 @@ def residual_variance(s: NDArray, o: int) -> float:
             acc += A[i, k] * th[k]
         rss += th[i] * acc
     return max(rss, 0.0) / (n - N_LQ)
+
+
+# -- readings taken elsewhere, or through a sensor's response ---------------------------------
+# A reading taken at offset d from the sensor has the regressor phi(d); one that is a sensor's
+# first-order response to the field along its path has a weighted mean of such regressors, and
+# moves with the sensor in the same way: the fit stays linear in theta either way.
+
+
+@kernel
+def regressor(dx: float, dy: float, out: NDArray, o: int) -> None:
+    """``out[o:o + 6]`` = ``phi(d)``, the regressor of a reading taken at offset ``d = (dx, dy)``."""
+    out[o] = 1.0
+    out[o + 1], out[o + 2] = dx, dy
+    out[o + 3], out[o + 4], out[o + 5] = 0.5 * dx * dx, dx * dy, 0.5 * dy * dy
+
+
+@kernel
+def shift_regressor(phi: NDArray, dx: float, dy: float) -> None:
+    """The sensor moved by ``(dx, dy)``: re-express ``phi`` (a weighted sum of ``phi(d_i)``)
+    about the new position, ``phi(d_i) -> phi(d_i - delta)`` (``M^T phi`` of :func:`lq_move`,
+    without the matrix).
+    """
+    p0, p1, p2 = phi[0], phi[1], phi[2]
+    phi[3] += -dx * p1 + 0.5 * dx * dx * p0
+    phi[4] += -dy * p1 - dx * p2 + dx * dy * p0
+    phi[5] += -dy * p2 + 0.5 * dy * dy * p0
+    phi[1] = p1 - dx * p0
+    phi[2] = p2 - dy * p0
+
+
+@kernel
+def lq_add_at(s: NDArray, o: int, y: float, phi: NDArray) -> None:
+    """A reading ``y`` with regressor ``phi`` (``e_0``: :func:`lq_add`)."""
+    for i in range(N_LQ):
+        for j in range(N_LQ):
+            s[o + LQ_A + i * N_LQ + j] += phi[i] * phi[j]
+        s[o + LQ_Z + i] += phi[i] * y
+    s[o + LQ_YY] += y * y
+    s[o + LQ_N] += 1.0
+
+
+@kernel
+def lq_predict(s: NDArray, o: int, phi: NDArray) -> tuple[float, float]:
+    """The last solution's prediction of a reading with regressor ``phi``, and its unscaled
+    variance ``phi^T (A + prior)^-1 phi``.
+    """
+    mean, var = 0.0, 0.0
+    for i in range(N_LQ):
+        mean += s[o + LQ_THETA + i] * phi[i]
+        acc = 0.0
+        for j in range(N_LQ):
+            acc += s[o + LQ_COV + i * N_LQ + j] * phi[j]
+        var += phi[i] * acc
+    return mean, var

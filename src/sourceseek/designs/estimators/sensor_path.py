@@ -1,0 +1,134 @@
+"""Where and when a lagging sensor's reading was taken: the regressor a local fit should give it.
+
+A reading that arrives ``delay`` s late was taken where the sensor was ``delay`` s ago; a sensor
+with a first-order response, ``z' = (c - z) / tau``, reports a weighted mean of the field along
+its recent path. Both are linear in the field, so for a local quadratic model about the sensor
+(:mod:`~sourceseek.designs.estimators.local_quadratic`) the reading's regressor is the same
+weighted mean of ``phi(q - p)`` over the past positions ``q``: a six-vector that is filtered by
+the sensor's own response, driven by the position ``delay`` s ago, and re-expressed about the
+sensor as it moves (:func:`~sourceseek.designs.estimators.local_quadratic.shift_regressor`). The
+filter is the exact discretisation of the response for a path sampled once a sample and linear
+in between (a first-order hold), the same the simulator integrates, so on a quadratic field the
+fit of a lagging reading is exact. With no delay and no response the regressor is ``e_0``, a
+reading at the sensor.
+
+The recent path is a ring of ``(time, x, y)`` in the design's dead-reckoned frame, one entry a
+sample, looked up by linear interpolation in time.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numpy.typing import NDArray
+
+from ..._jit import kernel
+from ...layout import Layout
+from .local_quadratic import LQ_THETA, N_LQ, regressor, shift_regressor
+
+# the recent path: the newest entry's index, then RING entries of (t, x, y)
+RING = 256
+PATH = Layout()
+PA_COUNT = PATH.slot("count")  # entries pushed so far
+PA_RING = PATH.block("ring", 3 * RING)
+PATH_SIZE = PATH.size
+# a reading's regressor under one delay hypothesis
+RESPONSE = Layout()
+RE_PHI = RESPONSE.block("phi", N_LQ)  # the regressor, about the sensor's current position
+RE_QX = RESPONSE.slot("q_x")  # the delayed position at the last sample (dead-reckoned frame)
+RE_QY = RESPONSE.slot("q_y")
+RESPONSE_SIZE = RESPONSE.size
+
+
+@kernel
+def path_reset(s: NDArray, o: int) -> None:
+    for i in range(PATH_SIZE):
+        s[o + i] = 0.0
+
+
+@kernel
+def path_push(s: NDArray, o: int, t: float, x: float, y: float) -> None:
+    """The sensor's position ``(x, y)`` at time ``t`` (times non-decreasing)."""
+    k = int(s[o + PA_COUNT]) % RING
+    r = o + PA_RING + 3 * k
+    s[r], s[r + 1], s[r + 2] = t, x, y
+    s[o + PA_COUNT] += 1.0
+
+
+@kernel
+def path_at(s: NDArray, o: int, t: float) -> tuple[float, float]:
+    """The position at time ``t``, interpolated between the entries around it (held at the
+    oldest entry before it, and at the newest after it). The ring must not be empty.
+    """
+    n = int(s[o + PA_COUNT])
+    newest = (n - 1) % RING
+    r = o + PA_RING + 3 * newest
+    if t >= s[r]:
+        return s[r + 1], s[r + 2]
+    for back in range(1, min(n, RING)):
+        r0 = o + PA_RING + 3 * ((newest - back) % RING)
+        if s[r0] <= t:
+            t0, t1 = s[r0], s[r]
+            a = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
+            return s[r0 + 1] + a * (s[r + 1] - s[r0 + 1]), s[r0 + 2] + a * (s[r + 2] - s[r0 + 2])
+        r = r0
+    return s[r + 1], s[r + 2]
+
+
+@kernel
+def response_reset(s: NDArray, o: int, qx: float, qy: float, px: float, py: float) -> None:
+    """Start the response settled: the reading is the field at ``q``, seen from the sensor at
+    ``p``.
+    """
+    regressor(qx - px, qy - py, s, o + RE_PHI)
+    s[o + RE_QX], s[o + RE_QY] = qx, qy
+
+
+@kernel
+def response_step(
+    s: NDArray,
+    o: int,
+    qx: float,
+    qy: float,
+    px: float,
+    py: float,
+    dx: float,
+    dy: float,
+    h: float,
+    rise: float,
+    decay: float,
+    fit: NDArray,
+    ft: int,
+    have_fit: bool,
+) -> None:
+    """One sample of ``h`` s: the sensor moved by ``(dx, dy)`` to ``p``, and the delayed position
+    went from the last one to ``q``. The regressor is re-expressed about ``p`` and filtered by
+    the response (``rise`` while the reading rises, ``decay`` while it falls: which, the fit's
+    solution ``fit[ft + LQ_THETA ...]`` says, if ``have_fit``; else ``rise``).
+    """
+    phi = s[o + RE_PHI : o + RE_PHI + N_LQ]
+    shift_regressor(phi, dx, dy)
+    ux0, uy0 = s[o + RE_QX] - px, s[o + RE_QY] - py
+    ux1, uy1 = qx - px, qy - py
+    s[o + RE_QX], s[o + RE_QY] = qx, qy
+    if rise <= 0.0 and decay <= 0.0:
+        regressor(ux1, uy1, s, o + RE_PHI)
+        return
+    u0 = (1.0, ux0, uy0, 0.5 * ux0 * ux0, ux0 * uy0, 0.5 * uy0 * uy0)
+    u1 = (1.0, ux1, uy1, 0.5 * ux1 * ux1, ux1 * uy1, 0.5 * uy1 * uy1)
+    tau = rise
+    if have_fit and decay != rise:
+        u, z = 0.0, 0.0
+        for i in range(N_LQ):
+            th = fit[ft + LQ_THETA + i]
+            u += th * u1[i]
+            z += th * phi[i]
+        tau = rise if u >= z else decay
+    if tau <= 0.0:
+        for i in range(N_LQ):
+            phi[i] = u1[i]
+        return
+    beta = math.exp(-h / tau)
+    ramp = 1.0 - tau / h * (1.0 - beta)
+    for i in range(N_LQ):
+        phi[i] = beta * phi[i] + (1.0 - beta) * u0[i] + (u1[i] - u0[i]) * ramp
