@@ -50,9 +50,10 @@ def test_pack_puts_each_value_in_its_slot_and_needs_every_name():
 def test_every_design_state_starts_with_the_held_command():
     # then what a safety layer reports back (kernels.S_GUARD ...)
     assert (S_V, S_OMEGA) == (0, 1)
-    assert COMMAND.names == ("v", "omega", "guard", "guard_gap", "guard_bearing")
+    # and the reading's age a caller that knows its stamp writes before each sample
+    assert COMMAND.names == ("v", "omega", "guard", "guard_gap", "guard_bearing", "reading_age")
     for layout in (gekf_design.COMMON_STATE, gekf_esc.STATE, robust.STATE):
-        assert layout.names[:5] == COMMAND.names
+        assert layout.names[:6] == COMMAND.names
 
 
 def test_packed_parameters_land_where_the_kernels_read_them():

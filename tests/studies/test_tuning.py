@@ -333,6 +333,6 @@ def test_cli_tune_prints_the_best_and_writes_the_sections(tmp_path):
 
 def test_suite_targets_have_every_family():
     t = load_target("rooms")
-    assert set(t.families) == {"rooms-burger", "rooms-waffle-pi"}
+    assert set(t.families) == {"rooms-burger", "rooms-waffle-pi", "rooms-lagging"}
     assert np.isclose(t.radius["rooms-burger"], 0.1)
     assert os.path.basename(load_target("tb3-light-anywhere").name) == "tb3-light-anywhere"

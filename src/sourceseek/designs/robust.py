@@ -46,11 +46,11 @@ import numpy as np
 from pydantic import Field
 
 from .._jit import kernel
+from ..errors import ParameterError
 from ..kernels import COMMAND, S_AGE, S_BEARING, S_GAP, S_GUARD
 from ..layout import Layout
 from ..world.robots import drive_command
 from ..world.sensors import MAX_TIME_CONSTANT
-from ..errors import ParameterError
 from .base import (
     S_OMEGA,
     S_V,
@@ -312,9 +312,11 @@ class RobustParams(ParamsModel):
             "wheel_separation": self.wheel_separation or 0.0,
             "command_quantisation": self.command_quantisation or 0.0,
             "sensor_offset": self.sensor_offset or 0.0,
+            # (within the sample clock's Nyquist rate and the sensor's response: a weave the
+            # response smooths away tells the fit nothing)
             "weave_frequency": self.weave_frequency
             if self.weave_frequency is not None
-            else min(1.0, math.pi / (4.0 * self.sample_time)),
+            else min(1.0, math.pi / (4.0 * self.sample_time), 1.0 / max(rise, 1e-300)),
         }
 
 
@@ -402,7 +404,9 @@ S_GY = STATE.slot("grad_y")
 S_EPHASE = STATE.slot("explore_phase")
 S_Y1 = STATE.slot("y_prev")
 S_Y2 = STATE.slot("y_prev2")
-S_D2 = STATE.slot("d2_mean")
+S_Y3 = STATE.slot("y_prev3")
+S_D2 = STATE.slot("d3_mean")
+S_ND3 = STATE.slot("d3_count")
 S_NOISE = STATE.slot("noise")
 S_YSTOP_SD = STATE.slot("stop_level_sd")
 S_FIT = STATE.slot("fit_ok")
@@ -425,6 +429,8 @@ S_EDGE = STATE.slot("following_edge")  # 1: the boundary is a shadow's edge, not
 S_YEDGE = STATE.slot("edge_level")  # readings below it are on the edge's dark side
 S_LOWRUN = STATE.slot("low_run")  # readings in a row far below the fit
 S_DELAY = STATE.slot("sensor_delay")  # the delay in use (given or estimated), s
+S_PERIOD = STATE.slot("reading_period")  # the time between readings, smoothed, s
+S_TREAD = STATE.slot("read_time")  # when the last valid reading came
 S_EST_AGE = STATE.slot("estimate_age")  # samples since the delay was last estimated
 S_EPRED = STATE.slot("ema_predicted")  # stopped: the smoothed reading the fit at the stop expects
 S_THSTOP = STATE.block("stop_fit", N_LQ)  # the fit's solution at the stop
@@ -437,7 +443,8 @@ CA_FIT = CAND.block("fit", LQ_SIZE)
 CA_RESP = CAND.block("response", RESPONSE_SIZE)
 CAND_SIZE = CAND.size
 S_CANDS = STATE.block("candidates", N_CAND * CAND_SIZE)
-S_CAND_VAR = STATE.block("candidate_variance", N_CAND)  # their residual variances
+S_CAND_VAR = STATE.block("candidate_variance", N_CAND)  # their smoothed residual variances
+S_NSCORE = STATE.slot("candidate_scores")  # how many times they were scored
 S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
 S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over LOCAL_MEMORY of it
 S_WORK = STATE.block("work", LQ_WORK)
@@ -477,9 +484,19 @@ PRIOR_LOADING = 1e-6
 # seeking are rounding, not a moved source
 REARM_RESOLUTION = 1e-4
 NOISE_TIME = 20.0  # s, the window of the model-free noise estimate
+NOISE_CLIP = 4.0  # a difference this many times the mean is clipped to it
 MISFIT_RATIO = 2.0  # fit residual / sensor noise above which the long fit misfits
 LOCAL_MEMORY = 0.25  # the local fit's memory length, as a fraction of memory_length
 ESTIMATE_EVERY = 5  # samples between two estimates of the sensor's delay
+ESTIMATE_TIME = 20.0  # s, the smoothing of the hypotheses' scores
+SWITCH_EVIDENCE = 30.0  # the residual sum of squares a better delay must save, in variances
+PERIOD_GAIN = 0.1  # the reading period's smoothing, per reading
+MEMORY_READINGS = 40.0  # the fewest readings the fit's memory holds at cruise speed
+
+
+def path_span(sample_time: float) -> float:
+    """The longest delay the design's kept path covers, s."""
+    return (RING - 2) * sample_time
 
 
 @kernel
@@ -501,13 +518,14 @@ def _init(p, s, xc, t0, heading0):
     s[S_EMA] = np.nan
     s[S_Y1] = np.nan
     s[S_Y2] = np.nan
-    s[S_D2] = np.nan
+    s[S_Y3] = np.nan
     s[S_NOISE] = np.nan
     s[S_HEADING] = heading0
     s[S_PREV_T] = t0
     s[S_ACTIVE] = S_LQ
     s[S_GAP], s[S_BEARING] = np.inf, np.nan  # nothing near, until a safety layer says
     s[S_DELAY] = p[P_DELAY]
+    s[S_PERIOD] = p[P_DT]
     xc[:] = 0.0
 
 
@@ -550,7 +568,9 @@ def _take_reading(p, s, yr):
         if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < run:
             if low:
                 if s[S_LOWRUN] == 0.0:
-                    s[S_YEDGE] = 0.5 * (pred + yr) + s[S_YREF]  # between lit and dark
+                    # between lit (the smoothed reading: not the fit, whose extrapolation
+                    # past a peak would put the whole floor on the dark side) and dark
+                    s[S_YEDGE] = 0.5 * (s[S_EMA] + yr + s[S_YREF])
                 s[S_LOWRUN] += 1.0
             s[S_ORUN] += 1.0
             s[S_OUTLIERS] += 1.0
@@ -569,17 +589,25 @@ def _take_reading(p, s, yr):
 
 @kernel
 def _track_noise(p, s, y):
-    """The sensor's noise, model-free: the mean of ``|y_k - 2 y_(k-1) + y_(k-2)|`` over about
-    NOISE_TIME s, which for white noise of std sigma is ``sigma sqrt(6) sqrt(2 / pi)`` (the
-    field's own second difference along a smooth path is far smaller).
+    """The sensor's noise, model-free, from the readings' third differences.
+
+    The mean of ``|y_k - 3 y_(k-1) + 3 y_(k-2) - y_(k-3)|`` over about NOISE_TIME s, which for
+    white noise of std sigma is ``sigma sqrt(20) sqrt(2 / pi)``. (A third difference cancels
+    the field's own curvature along the path, which a second one would count as noise where
+    readings are far apart: a slow sensor near a narrow peak.)
     """
-    y1, y2 = s[S_Y1], s[S_Y2]
-    if y1 == y1 and y2 == y2:
-        d2 = abs(y - 2.0 * y1 + y2)
-        m = s[S_D2]
-        s[S_D2] = d2 if m != m else m + min(1.0, p[P_DT] / NOISE_TIME) * (d2 - m)
-        s[S_NOISE] = s[S_D2] * math.sqrt(0.5 * math.pi / 6.0)
-    s[S_Y2], s[S_Y1] = y1, y
+    y1, y2, y3 = s[S_Y1], s[S_Y2], s[S_Y3]
+    if y1 == y1 and y2 == y2 and y3 == y3:
+        d3 = abs(y - 3.0 * y1 + 3.0 * y2 - y3)
+        if s[S_D2] > 0.0:  # a step (a shadow's edge) is no noise: clipped (noise: 0.1 %)
+            d3 = min(d3, NOISE_CLIP * s[S_D2])
+        # (a plain mean until NOISE_TIME is filled, so that the first difference does not set
+        # the level for a minute)
+        s[S_ND3] += 1.0
+        gain = max(1.0 / s[S_ND3], min(1.0, s[S_PERIOD] / NOISE_TIME))
+        s[S_D2] += gain * (d3 - s[S_D2])
+        s[S_NOISE] = s[S_D2] * math.sqrt(0.5 * math.pi / 20.0)
+    s[S_Y3], s[S_Y2], s[S_Y1] = y2, y1, y
 
 
 @kernel
@@ -713,13 +741,14 @@ def _move(p, s, t, heading):
     # takes over)
     circling = s[S_MODE] == MODE_NEWTON
     step = math.hypot(dx, dy)
-    travel = 0.0 if circling else step / p[P_ELL]
+    ell = _memory_length(p, s)
+    travel = 0.0 if circling else step / ell
     tau = p[P_TAU] * (CIRCLING_MEMORY if circling else 1.0)
     forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
     lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + LQ_WORK])
     # the local fit forgets by distance even while circling: its readings stay within
     # LOCAL_MEMORY of the long fit's memory length around the sensor
-    local = math.exp(-(t - s[S_PREV_T]) / tau - step / (LOCAL_MEMORY * p[P_ELL]))
+    local = math.exp(-(t - s[S_PREV_T]) / tau - step / (LOCAL_MEMORY * ell))
     lq_move(s, S_LQ_LOCAL, dx, dy, local, s[S_WORK : S_WORK + LQ_WORK])
     s[S_PX] += dx
     s[S_PY] += dy
@@ -744,6 +773,15 @@ def _move(p, s, t, heading):
 
 
 @kernel
+def _memory_length(p, s):
+    """The fit's memory in distance: ``memory_length``, or longer for a sensor read so seldom
+    that it would hold fewer than ``MEMORY_READINGS`` readings at cruise speed.
+    """
+    spacing = p[P_CRUISE] * p[P_VMAX] * s[S_PERIOD]
+    return max(p[P_ELL], MEMORY_READINGS * spacing)
+
+
+@kernel
 def _candidate(p, k):
     """The delay estimate's ``k``-th hypothesis, s: ``N_CAND`` evenly from 0 to the longest."""
     return p[P_DMAX] * k / (N_CAND - 1)
@@ -760,27 +798,50 @@ def _start_path(p, s, t):
 
 @kernel
 def _estimate_delay(p, s):
-    """Every ``ESTIMATE_EVERY`` samples, the delay whose fit explains the readings best: the
-    hypothesis of least residual variance, refined between its neighbours by a parabola. (On a
-    circle a delay and a turned gradient explain the readings equally; a path that changes
-    speed or curvature, as the exploration loops and the weave do, tells them apart.)
+    """Every ``ESTIMATE_EVERY`` samples, the delay whose fit explains the readings best.
+
+    That is the hypothesis of least residual variance, refined between its neighbours by a
+    parabola. (On a circle a delay and a turned gradient explain the readings equally; a path
+    that changes speed or curvature, as the exploration loops and the weave do, tells them
+    apart.)
     """
     s[S_EST_AGE] += 1.0
     if s[S_EST_AGE] < ESTIMATE_EVERY:
         return
     s[S_EST_AGE] = 0.0
     work = s[S_WORK : S_WORK + LQ_WORK]
-    best, kb = math.inf, -1
     v = s[S_CAND_VAR : S_CAND_VAR + N_CAND]
+    least = math.inf
     for k in range(N_CAND):
         c = S_CANDS + k * CAND_SIZE + CA_FIT
         if not (s[c + LQ_N] >= 4.0 * N_LQ and solve(s, c, PRIOR_LOADING, work)):
             return
-        v[k] = residual_variance(s, c)
-        if not v[k] == v[k]:
+        var = residual_variance(s, c)
+        if not var == var:
             return
+        least = min(least, var)
+    # scored only where some hypothesis fits to within the noise: where none does (a peak
+    # narrower than the memory), the field's misfit, not the delay, ranks them
+    if not least <= (MISFIT_RATIO * s[S_NOISE]) ** 2:
+        return
+    # each hypothesis's residual variance, smoothed over ESTIMATE_TIME (one fit's residuals
+    # rank the hypotheses noisily; their mean over many fits does not)
+    s[S_NSCORE] += 1.0
+    gain = max(1.0 / s[S_NSCORE], min(1.0, ESTIMATE_EVERY * p[P_DT] / ESTIMATE_TIME))
+    best, kb = math.inf, -1
+    for k in range(N_CAND):
+        var = residual_variance(s, S_CANDS + k * CAND_SIZE + CA_FIT)
+        v[k] += gain * (var - v[k])
         if v[k] < best:
             best, kb = v[k], k
+    # the estimate moves only on evidence: the best hypothesis must explain the readings better
+    # than the one nearest the estimate in use by SWITCH_EVIDENCE residual variances of
+    # residual sum of squares (a likelihood ratio, not a coin's toss between near-equal fits)
+    now = int(round(s[S_DELAY] / p[P_DMAX] * (N_CAND - 1)))
+    now = max(0, min(N_CAND - 1, now))
+    dof = s[S_CANDS + kb * CAND_SIZE + CA_FIT + LQ_N] - N_LQ
+    if kb != now and not (v[now] - best) * dof > SWITCH_EVIDENCE * best:
+        return
     step = 0.0
     if 0 < kb < N_CAND - 1:
         curv = v[kb - 1] - 2.0 * v[kb] + v[kb + 1]
@@ -798,6 +859,9 @@ def _read(p, s, t, y):
         s[S_READY] = 1.0
         s[S_YREF] = y
         _start_path(p, s, t)
+    else:  # a sensor read more slowly than the clock (or losing readings) spaces them out
+        s[S_PERIOD] += PERIOD_GAIN * (t - s[S_TREAD] - s[S_PERIOD])
+    s[S_TREAD] = t
     _take_reading(p, s, y - s[S_YREF])
     _track_noise(p, s, y)
     alpha = min(1.0, p[P_DT] / 1.0)  # the smoothed reading watched while stopped
@@ -837,6 +901,7 @@ def _rearm(p, s, y):
     lq_reset(s, S_LQ_LOCAL)
     for k in range(N_CAND):
         lq_reset(s, S_CANDS + k * CAND_SIZE + CA_FIT)
+    s[S_NSCORE] = 0.0
     s[S_YREF] = y
     s[S_YMIN], s[S_YMAX] = 0.0, 0.0
     s[S_BEST] = -np.inf
@@ -1052,10 +1117,8 @@ def _sample(p, s, xc, t, y, heading, held):
     # the nearest return the safety layer saw at the last sample, in this frame (NaN: none)
     obst = s[S_HEADING] + s[S_BEARING]
     s[S_HEADING] = heading
-    if valid:
+    if valid:  # (the noise's differences skip a missing reading: a sensor slower than the clock)
         _read(p, s, t, y)
-    else:
-        s[S_Y1], s[S_Y2] = np.nan, np.nan
     if valid and p[P_ESTIMATE] > 0.0:
         _estimate_delay(p, s)
     usable, gx, gy, newton, nx, ny = _evidence(p, s)
@@ -1186,15 +1249,13 @@ class Robust(Controller):
     def check(cls, params: ParamsModel) -> None:
         super().check(params)
         assert isinstance(params, RobustParams)
-        r = params.resolved()
-        longest = r["sensor_delay"] + (params.max_sensor_delay if r["estimate_delay"] else 0.0)
-        span = (RING - 2) * params.sample_time
-        if longest > span:
-            name = "max_sensor_delay" if r["estimate_delay"] else "sensor_delay"
+        delay = params.sensor_delay
+        span = path_span(params.sample_time)
+        if isinstance(delay, float | int) and delay > span:
             raise ParameterError(
                 cls.__name__,
-                name,
-                getattr(params, name),
+                "sensor_delay",
+                delay,
                 f"at most {span:g} s at sample_time = {params.sample_time:g} s (the design "
                 f"keeps {RING - 2} samples of its path)",
             )
@@ -1212,7 +1273,12 @@ class Robust(Controller):
             dt=params.sample_time,
             **r,
             cruise_fraction=params.cruise_fraction,
-            explore_radius=params.explore_radius,
+            # loops no faster than the sensor answers (a turn rate of at most 1 / its rise
+            # time), for the same reason
+            explore_radius=max(
+                params.explore_radius,
+                EXPLORE_SPEED * params.cruise_fraction * r["max_speed"] * r["sensor_rise_time"],
+            ),
             memory_time=params.memory_time,
             memory_length=params.memory_length,
             confidence=params.confidence,
@@ -1227,7 +1293,8 @@ class Robust(Controller):
             stop_mode=STOP_MODES.index(params.stop_mode),
             follow_gap=params.follow_gap,
             follow_patience=params.follow_patience,
-            max_sensor_delay=params.max_sensor_delay,
+            # (an estimate looks no further back than the path it keeps)
+            max_sensor_delay=min(params.max_sensor_delay, path_span(params.sample_time)),
         )
 
     @property

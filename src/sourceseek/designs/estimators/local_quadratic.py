@@ -214,7 +214,7 @@ def residual_variance(s: NDArray, o: int) -> float:
 
 @kernel
 def regressor(dx: float, dy: float, out: NDArray, o: int) -> None:
-    """``out[o:o + 6]`` = ``phi(d)``, the regressor of a reading taken at offset ``d = (dx, dy)``."""
+    """``out[o:o + 6]`` = ``phi(d)``, the regressor of a reading taken at offset ``d``."""
     out[o] = 1.0
     out[o + 1], out[o + 2] = dx, dy
     out[o + 3], out[o + 4], out[o + 5] = 0.5 * dx * dx, dx * dy, 0.5 * dy * dy

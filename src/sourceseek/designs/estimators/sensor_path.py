@@ -26,11 +26,16 @@ from ..._jit import kernel
 from ...layout import Layout
 from .local_quadratic import LQ_THETA, N_LQ, regressor, shift_regressor
 
-# the recent path: the newest entry's index, then RING entries of (t, x, y)
+# the recent path: how many entries were pushed, then RING entries of (t, x, y)
 RING = 256
+ENTRY = Layout()
+EN_T = ENTRY.slot("t")
+EN_X = ENTRY.slot("x")
+EN_Y = ENTRY.slot("y")
+EN_SIZE = ENTRY.size
 PATH = Layout()
 PA_COUNT = PATH.slot("count")  # entries pushed so far
-PA_RING = PATH.block("ring", 3 * RING)
+PA_RING = PATH.block("ring", EN_SIZE * RING)
 PATH_SIZE = PATH.size
 # a reading's regressor under one delay hypothesis
 RESPONSE = Layout()
@@ -41,17 +46,10 @@ RESPONSE_SIZE = RESPONSE.size
 
 
 @kernel
-def path_reset(s: NDArray, o: int) -> None:
-    for i in range(PATH_SIZE):
-        s[o + i] = 0.0
-
-
-@kernel
 def path_push(s: NDArray, o: int, t: float, x: float, y: float) -> None:
     """The sensor's position ``(x, y)`` at time ``t`` (times non-decreasing)."""
-    k = int(s[o + PA_COUNT]) % RING
-    r = o + PA_RING + 3 * k
-    s[r], s[r + 1], s[r + 2] = t, x, y
+    r = o + PA_RING + EN_SIZE * (int(s[o + PA_COUNT]) % RING)
+    s[r + EN_T], s[r + EN_X], s[r + EN_Y] = t, x, y
     s[o + PA_COUNT] += 1.0
 
 
@@ -62,17 +60,18 @@ def path_at(s: NDArray, o: int, t: float) -> tuple[float, float]:
     """
     n = int(s[o + PA_COUNT])
     newest = (n - 1) % RING
-    r = o + PA_RING + 3 * newest
-    if t >= s[r]:
-        return s[r + 1], s[r + 2]
+    r = o + PA_RING + EN_SIZE * newest
+    if t >= s[r + EN_T]:
+        return s[r + EN_X], s[r + EN_Y]
     for back in range(1, min(n, RING)):
-        r0 = o + PA_RING + 3 * ((newest - back) % RING)
-        if s[r0] <= t:
-            t0, t1 = s[r0], s[r]
+        r0 = o + PA_RING + EN_SIZE * ((newest - back) % RING)
+        t0, t1 = s[r0 + EN_T], s[r + EN_T]
+        if t0 <= t:
             a = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
-            return s[r0 + 1] + a * (s[r + 1] - s[r0 + 1]), s[r0 + 2] + a * (s[r + 2] - s[r0 + 2])
+            x0, y0 = s[r0 + EN_X], s[r0 + EN_Y]
+            return x0 + a * (s[r + EN_X] - x0), y0 + a * (s[r + EN_Y] - y0)
         r = r0
-    return s[r + 1], s[r + 2]
+    return s[r + EN_X], s[r + EN_Y]
 
 
 @kernel

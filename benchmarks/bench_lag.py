@@ -1,0 +1,191 @@
+"""Sensors that lag, measured (``make bench``, or ``python benchmarks/bench_lag.py``); writes
+``docs/sensor-lag-results.md``.
+
+- **The lagging families** (``rooms/lagging``, ``plumes/lagging``): every design, and ``robust``
+  on the same worlds with an instant sensor (each world's twin, ``studies.lag.without_lag``):
+  reach, false stops, and the median time over the bound with the ratio between the two.
+- **The gas suite**: every design.
+- **Slower clocks**: ``robust`` with its sample time at 10, 5 and 2 Hz on ``rooms`` and
+  ``plumes``, the time against its 10 Hz figure on the same worlds.
+- **The delay estimate**: ``robust`` told nothing of its sensor's delay (``sensor_delay =
+  "estimate"``) on the lagging families: reach, false stops, and how far its estimate is from
+  the true delay at the end of each run.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from sourceseek.studies.batch import make_specs, run_batch
+from sourceseek.studies.benchmark import FamilyStats, family_stats, load_suite
+from sourceseek.studies.lag import delay_errors, run_twins
+
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+PAGE = DOCS / "sensor-lag-results.md"
+RUNS = 100
+LAGGING = (("rooms", "lagging"), ("plumes", "lagging"))
+CLOCKS = {"10 Hz": 0.1, "5 Hz": 0.2, "2 Hz": 0.5}
+CLOCK_FAMILIES = (
+    ("rooms", "burger"),
+    ("rooms", "waffle-pi"),
+    ("plumes", "gaussian"),
+    ("plumes", "decoy"),
+)
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %"
+
+
+def _ratio(st: FamilyStats) -> str:
+    return "-" if st.median_time_ratio is None else f"{st.median_time_ratio:.1f}"
+
+
+def _row(name: str, st: FamilyStats) -> str:
+    return (
+        f"| {name} | {st.design} | {st.runs} | {_pct(st.reach_rate)} | "
+        f"{_pct(st.false_stop_rate)} | {_ratio(st)} |"
+    )
+
+
+def lagging(lines: list[str]) -> None:
+    lines += [
+        "## The lagging families",
+        "",
+        "Light sensors read at 2, 5 or 10 Hz, 0-2 samples late (up to 1 s), through a "
+        "first-order response of up to 2 s; `robust` takes the delay and the response from the "
+        "scenario's sensor. The last row of each family is `robust` on the same worlds with an "
+        "instant sensor.",
+        "",
+        "| family | design | runs | reach | false stops | time / bound (median) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for suite_name, fam in LAGGING:
+        suite = load_suite(suite_name)
+        family = suite.families[fam]
+        radius = family.metric_radius
+        name = f"{suite_name}/{fam}"
+        for design in suite.designs:
+            runs = run_batch(family, make_specs([design], range(RUNS)))
+            st = family_stats(name, design, runs, radius)
+            print(f"  {name} {design}: reach {st.reach_rate:.2f} time/bound {_ratio(st)}")
+            lines.append(_row(name, st))
+            if design == "robust":
+                lagged = st
+        ideal = family_stats(
+            name, "robust", run_twins(family, "robust", range(RUNS), ideal=True), radius
+        )
+        lines.append(_row(f"{name}, instant sensor", ideal))
+        if lagged.median_time_ratio and ideal.median_time_ratio:
+            cost = lagged.median_time_ratio / ideal.median_time_ratio
+            lines.append(f"| | **the lag's cost** | | | | **{cost:.2f}x** |")
+    lines.append("")
+
+
+def gas(lines: list[str]) -> None:
+    suite = load_suite("gas")
+    lines += [
+        "## The gas suite",
+        "",
+        suite.description + ".",
+        "",
+        "| family | design | runs | reach | false stops | time / bound (median) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for fam, family in suite.families.items():
+        for design in suite.designs:
+            runs = run_batch(family, make_specs([design], range(RUNS)))
+            st = family_stats(fam, design, runs, family.metric_radius)
+            print(f"  gas/{fam} {design}: reach {st.reach_rate:.2f} time/bound {_ratio(st)}")
+            lines.append(_row(f"gas/{fam}", st))
+    lines.append("")
+
+
+def clocks(lines: list[str]) -> None:
+    lines += [
+        "## Slower clocks",
+        "",
+        "`robust` with its `sample_time` set (the controller and the sensor read once a "
+        "sample), on the same worlds at each rate:",
+        "",
+        "| family | "
+        + " | ".join(f"{k}: reach, time / bound" for k in CLOCKS)
+        + " | 5 Hz / 10 Hz | 2 Hz / 10 Hz |",
+        "|---|" + "---|" * (len(CLOCKS) + 2),
+    ]
+    for suite_name, fam in CLOCK_FAMILIES:
+        family = load_suite(suite_name).families[fam]
+        stats = {}
+        for label, dt in CLOCKS.items():
+            runs = run_batch(
+                family, make_specs(["robust"], range(RUNS), {label: {"sample_time": dt}})
+            )
+            stats[label] = family_stats(fam, "robust", runs, family.metric_radius)
+        cells = [f"{_pct(s.reach_rate)}, {_ratio(s)}" for s in stats.values()]
+        base = stats["10 Hz"].median_time_ratio
+        rel = [
+            "-"
+            if not (base and stats[k].median_time_ratio)
+            else f"{stats[k].median_time_ratio / base:.2f}x"
+            for k in ("5 Hz", "2 Hz")
+        ]
+        print(f"  {suite_name}/{fam}: " + ", ".join(cells) + " ratios " + " ".join(rel))
+        lines.append(f"| {suite_name}/{fam} | " + " | ".join(cells + rel) + " |")
+    lines.append("")
+
+
+def estimate(lines: list[str]) -> None:
+    lines += [
+        "## The delay, estimated",
+        "",
+        '`robust` with `sensor_delay = "estimate"`: it knows its sensor\'s response but not '
+        "its delay, and finds the delay among nine hypotheses from 0 to `max_sensor_delay` "
+        "(2 s) by their fits' residuals. The error is its estimate's at the end of each run "
+        "against the world's true delay.",
+        "",
+        "| family | runs | reach | false stops | time / bound | error: median | 90th pct | worst |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for suite_name, fam in LAGGING:
+        family = load_suite(suite_name).families[fam]
+        runs = run_twins(
+            family, "robust", range(RUNS), {"sensor_delay": "estimate"}, keep=["sensor_delay"]
+        )
+        st = family_stats(fam, "robust", runs, family.metric_radius)
+        dt = family.make_controller("robust").sample_time
+        err = delay_errors(family, runs, dt)
+        print(
+            f"  {suite_name}/{fam} estimate: reach {st.reach_rate:.2f} error median "
+            f"{err.median_s:.3f} worst {err.worst_s:.3f}"
+        )
+        lines.append(
+            f"| {suite_name}/{fam} | {st.runs} | {_pct(st.reach_rate)} | "
+            f"{_pct(st.false_stop_rate)} | {_ratio(st)} | {err.median_s:.2f} s | "
+            f"{err.p90_s:.2f} s | {err.worst_s:.2f} s |"
+        )
+    lines.append("")
+
+
+def main() -> None:
+    print("sensors that lag")
+    t0 = time.perf_counter()
+    lines = [
+        "# Sensors that lag: results",
+        "",
+        "Written by `python benchmarks/bench_lag.py` (part of `make bench`); every figure is "
+        f"over {RUNS} seeded runs per row. See [sensors that lag](sensor-lag.md) for what "
+        "`robust` does with a lagging sensor and why.",
+        "",
+    ]
+    lagging(lines)
+    gas(lines)
+    clocks(lines)
+    estimate(lines)
+    lines.append(f"The whole page took {time.perf_counter() - t0:.0f} s to measure.")
+    PAGE.write_text("\n".join(lines) + "\n")
+    print(f"  wrote {PAGE.relative_to(DOCS.parent)} ({time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

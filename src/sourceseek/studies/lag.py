@@ -1,0 +1,94 @@
+"""Lagging sensors, measured: each world against its twin with an instant sensor, and how well a
+design that estimates its sensor's delay finds it.
+
+The twin of a world is the same draw (field, robot, start, noise) with the sensor's lag taken
+away: no delay, no period of its own, no response; its quantisation and range stay. So a time
+ratio between the two is the lag's cost on the very same worlds, not on two samples of a family.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..scenarios.scenario import Scenario, parse_scenario
+from .records import RunSpec, RunSummary, run_one
+
+LAG_KEYS = ("delay", "sample_time", "time_constant", "rise_time_constant", "decay_time_constant")
+
+
+def sensor_delay_s(world: Scenario, sample_time: float) -> float:
+    """The world's sensor delay in seconds (its samples late, at its own period or the
+    controller's ``sample_time``).
+    """
+    period = world.sensor.sample_time if world.sensor.sample_time is not None else sample_time
+    return world.sensor.delay * period
+
+
+def without_lag(world: Scenario) -> Scenario:
+    """``world`` with an instant sensor (see the module's docstring)."""
+    data = world.model_dump(mode="json", exclude_none=True)
+    sensor = {k: v for k, v in data.get("sensor", {}).items() if k not in LAG_KEYS}
+    data["sensor"] = sensor
+    data.pop("vary", None)
+    return parse_scenario(data)
+
+
+def run_twins(
+    family: Scenario,
+    design: str,
+    seeds: Sequence[int],
+    params: dict[str, Any] | None = None,
+    *,
+    ideal: bool = False,
+    keep: Sequence[str] = (),
+    workers: int | None = None,
+) -> list[RunSummary]:
+    """``design`` on each seed's world of ``family`` (``ideal``: on its twin without lag), as a
+    batch runs it, on threads.
+    """
+    spec = dict(params or {})
+
+    def one(seed: int) -> RunSummary:
+        world = family.world(seed)
+        if ideal:
+            world = without_lag(world)
+        return run_one(world, RunSpec(design, seed, spec), keep=keep)
+
+    first = family.world(seeds[0])  # compile once before the threads
+    run_one(without_lag(first) if ideal else first, RunSpec(design, seeds[0], spec), duration=1.0)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(one, seeds))
+
+
+@dataclass(frozen=True)
+class DelayErrors:
+    """How far a design's delay estimate is from the sensor's delay, over a family's worlds."""
+
+    runs: int
+    median_s: float
+    p90_s: float
+    worst_s: float
+
+
+def delay_errors(family: Scenario, runs: Sequence[RunSummary], sample_time: float) -> DelayErrors:
+    """The error of the ``sensor_delay`` signal at each run's end (kept by ``run_twins(...,
+    keep=["sensor_delay"])``) against its world's true delay.
+    """
+    errors = []
+    for r in runs:
+        if r.signals is None or "sensor_delay" not in r.signals:
+            raise ValueError("delay_errors needs runs that kept the sensor_delay signal")
+        estimate = float(r.signals["sensor_delay"][-1])
+        errors.append(abs(estimate - sensor_delay_s(family.world(r.spec.seed), sample_time)))
+    e = np.asarray(errors)
+    if not e.size or not np.all(np.isfinite(e)):
+        return DelayErrors(len(errors), math.nan, math.nan, math.nan)
+    return DelayErrors(
+        len(errors), float(np.median(e)), float(np.percentile(e, 90)), float(e.max())
+    )
