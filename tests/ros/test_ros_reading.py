@@ -246,3 +246,39 @@ def test_a_sensor_faster_than_the_sample_time_is_used_once_a_sample(bench):
     assert bench.node.timing.skipped_readings == 61 - 13 and bench.node.timing.late_readings == 0
     assert bench.node.timing.jitter_events == 0  # decimation is not jitter
     assert not any("design.sample_time" in w for w in bench.node.warnings)
+
+
+@pytest.mark.parametrize(
+    "bench",
+    [{"design": {"name": "robust", "scenario": "tb3-light"}, "measurement": {"delay": 0.2}}],
+    indirect=True,
+)
+def test_a_readings_age_by_its_stamp_reaches_the_design_and_the_diagnostics(bench):
+    from sourceseek.kernels import S_AGE
+
+    assert bench.node.controller.params.sensor_delay == 0.2  # measurement.delay
+    bench.clock(2.0)
+    bench.reading(0.30, stamp=1.7)  # 0.3 s in transport, by the node's own clock
+    bench.new_states(1)
+    assert bench.node.controller.s[S_AGE] == pytest.approx(0.3)
+    values = bench.node.diagnostic_values()
+    assert values["reading_age_ms"] == pytest.approx(300.0)
+    assert values["sensor_delay_s"] == pytest.approx(0.2)  # the design's own, on top
+    bench.reading(0.31, stamp=1.8)
+    bench.new_states(1)
+    assert bench.node.controller.s[S_AGE] == pytest.approx(0.2)
+    # a stamp off the node's clock says nothing of the transport: 0, and said
+    bench.reading(0.32, stamp=900.0)
+    bench.new_states(1)
+    assert bench.node.controller.s[S_AGE] == 0.0
+    assert math.isnan(bench.node.diagnostic_values()["reading_age_ms"])
+    assert any("off the node's clock" in w for w in bench.node.warnings)
+
+
+@pytest.mark.parametrize("bench", [{"design": {"name": "robust"}}], indirect=True)
+def test_robust_estimates_its_delay_when_the_node_is_not_told_it(bench):
+    assert bench.node.controller.params.sensor_delay is None
+    assert (
+        bench.node.controller.p[__import__("sourceseek.designs.robust").designs.robust.P_ESTIMATE]
+        == 1.0
+    )

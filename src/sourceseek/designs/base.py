@@ -204,10 +204,10 @@ class Controller:
         return {}
 
     @classmethod
-    def sensor_defaults(cls, sensor: Any, sample_time: float) -> dict[str, Any]:
-        """Parameters the sensor (a ``SensorModel``) supplies when a setting leaves them out
-        (its delay and response, for a design that models them; ``sample_time`` is the
-        design's); none by default.
+    def sensor_defaults(cls, delay: float | None, response: tuple[float, float]) -> dict[str, Any]:
+        """Parameters the sensor supplies when a setting leaves them out, for a design that
+        models them: its delay (s; None: not known) and its response's rise and decay time
+        constants (s); none by default.
         """
         return {}
 

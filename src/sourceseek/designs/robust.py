@@ -952,7 +952,9 @@ def _approach(p, s, t, heading, nx, ny, cruise):
     else:
         rx, ry = math.cos(heading), math.sin(heading)
     k = (orbit - d) / orbit
-    return _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, 0.5 * cruise, 0.0)
+    # (no faster round than the sensor answers: at most 1 / its rise time)
+    speed = min(0.5 * cruise, orbit / max(p[P_RISE], 1e-300))
+    return _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, speed, 0.0)
 
 
 @kernel
@@ -1233,17 +1235,14 @@ class Robust(Controller):
         return out
 
     @classmethod
-    def sensor_defaults(cls, sensor: Any, sample_time: float) -> dict[str, float]:
-        """The parameters a scenario's sensor supplies when a setting leaves them out: its delay
-        in seconds (its samples late, at its own period) and its response.
-        """
-        period = sensor.sample_time if sensor.sample_time is not None else sample_time
-        rise, decay = sensor.response
-        return {
-            "sensor_delay": sensor.delay * period,
-            "sensor_rise_time": rise,
-            "sensor_decay_time": decay,
-        }
+    def sensor_defaults(
+        cls, delay: float | None, response: tuple[float, float]
+    ) -> dict[str, float]:
+        """The sensor's delay (None: left to the estimate) and response."""
+        out = {"sensor_rise_time": response[0], "sensor_decay_time": response[1]}
+        if delay is not None:
+            out["sensor_delay"] = delay
+        return out
 
     @classmethod
     def check(cls, params: ParamsModel) -> None:

@@ -237,6 +237,18 @@ class MeasurementSection(_Strict):
     objective: FieldConfig | None = Field(
         None, description="a known objective (a scenario's field table) evaluated at the pose"
     )
+    delay: float | None = Field(
+        None,
+        ge=0,
+        description="s the sensor's reading is older than its stamp says (a stamped message's "
+        "transport delay is measured on top); default: a design that models it estimates it",
+    )
+    rise_time: float | None = Field(
+        None, ge=0, description="s, the sensor's first-order response while the reading rises"
+    )
+    decay_time: float | None = Field(
+        None, ge=0, description="s, the same while it falls (default: rise_time)"
+    )
 
     @field_validator("scale")
     @classmethod
@@ -472,8 +484,18 @@ class SeekConfig(_Strict):
         base, _ = self._scenario_values()
         cls = controller_class(self.design.name)
         try:
+            m = self.measurement
+            rise = m.rise_time or 0.0
+            sensor = cls.sensor_defaults(
+                m.delay, (rise, rise if m.decay_time is None else m.decay_time)
+            )
             return cls(
-                **{**cls.robot_defaults(self.robot.as_robot()), **base, **self.design.params}
+                **{
+                    **cls.robot_defaults(self.robot.as_robot()),
+                    **sensor,
+                    **base,
+                    **self.design.params,
+                }
             )
         except ParameterError as exc:
             raise ValueError(f"design: {exc}") from None

@@ -132,6 +132,8 @@ class SeekNode(Node):
         self._position: tuple[float, float] | None = None
         self._heading: float | None = None
         self._last_stamp: dict[str, int] = {}  # the last stamp on each input topic
+        self._reading_stamp: float | None = None  # the latest reading's stamp, s (None: none)
+        self.reading_age = math.nan  # its age when it was stepped, s (NaN: not known)
         self.signal_names = telemetry.NODE_SIGNALS + tuple(self.controller.signal_names)
         self.warnings: deque[str] = deque(maxlen=100)  # the latest, for tests and tools
         self.safety_stop = safety.SafetyStop()
@@ -396,7 +398,9 @@ class SeekNode(Node):
             value = m.scale * reading_of(msg) + m.offset
         except (TypeError, ValueError, OverflowError):
             value = math.nan
-        self.timing.on_reading(value, wall, self._stamp_ns(msg), self._now())
+        stamp_ns = self._stamp_ns(msg)
+        self._reading_stamp = None if stamp_ns is None else stamp_ns * 1e-9
+        self.timing.on_reading(value, wall, stamp_ns, self._now())
         self._record(m.topic, m.type, msg)  # after the step: not on the path to the Twist
 
     def _on_pose(self, msg: Any) -> None:
@@ -420,7 +424,8 @@ class SeekNode(Node):
                 th = self._heading
                 px, py = x + self.offset * math.cos(th), y + self.offset * math.sin(th)
                 value = float(self.objective.value((px, py)))
-                self.timing.on_reading(value, wall, self._stamp_ns(msg), now)
+                self._reading_stamp = None if stamp_ns is None else stamp
+                self.timing.on_reading(value, wall, stamp_ns, now)
         self._record(self.config.pose.topic, self.config.pose.type, msg)
 
     def _on_scan(self, msg: Any) -> None:
@@ -544,7 +549,8 @@ class SeekNode(Node):
         if first:
             self.controller.reset(0.0, self._heading if self._heading is not None else 0.0)
         begin = time.perf_counter()
-        cmd = self.controller.step(t - t_start, value, self._heading)
+        age = self._reading_age() if value is not None else 0.0
+        cmd = self.controller.step(t - t_start, value, self._heading, age)
         v, w = self._fenced(cmd.v, cmd.omega)
         status = FREE
         if self.guard is not None:
@@ -706,6 +712,8 @@ class SeekNode(Node):
             counters=counters,
             rearms=int((self.controller.signals if sig is None else sig).get("rearms", 0)),
             safety=self.safety_stop.reason,
+            reading_age=self.reading_age,
+            sensor_delay=(self.controller.signals if sig is None else sig).get("sensor_delay"),
         )
 
     def _publish_diagnostics(self) -> None:
@@ -751,6 +759,26 @@ class SeekNode(Node):
         if self.guard is None:
             return None
         return STATUS[self.guard.status], float(self.guard.config[G_KEEP])
+
+    def _reading_age(self) -> float:
+        """How old the reading is now by its stamp, s: the transport's delay, which a design
+        that pairs readings with places adds to its sensor's own. Only for stamps on the node's
+        clock (an age within ``measurement_timeout``); else 0, said.
+        """
+        stamp = self._reading_stamp
+        if stamp is None:
+            return 0.0
+        age = self._now() - stamp
+        if 0.0 <= age <= self.config.measurement_timeout:
+            self.reading_age = age
+            return age
+        self.reading_age = math.nan
+        if self.due("stamp clock"):
+            self.note(
+                f"reading stamps are {age:+.3f} s off the node's clock: not on it, so their "
+                "transport delay is not known (taken as 0)"
+            )
+        return 0.0
 
     def due(self, kind: str) -> bool:
         """Whether a warning of ``kind`` is due (none in the last ``WARN_EVERY`` s); if so, it

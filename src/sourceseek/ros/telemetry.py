@@ -107,8 +107,13 @@ def diagnostic_values(
     counters: Mapping[str, int],
     rearms: int,
     safety: str | None,
+    reading_age: float = math.nan,
+    sensor_delay: float | None = None,
 ) -> dict[str, Any]:
-    """The numbers ``/diagnostics`` reports: latency percentiles in ms, then the counters."""
+    """The numbers ``/diagnostics`` reports: latency percentiles in ms, then the counters,
+    the latest reading's age by its stamp (NaN: not known) and, for a design that models its
+    sensor's delay, the delay in use (given or estimated).
+    """
     lat = np.array(list(latencies), dtype=float)
     if lat.size == 0:
         lat = np.array([math.nan])
@@ -122,4 +127,6 @@ def diagnostic_values(
         **counters,
         "rearms": rearms,
         "safety_stop": safety or "",
+        "reading_age_ms": reading_age * 1e3,
+        **({} if sensor_delay is None else {"sensor_delay_s": sensor_delay}),
     }

@@ -816,9 +816,10 @@ class Scenario(_Strict):
         dt = given.get("sample_time", cls.Params.model_fields["sample_time"].default)
         if not isinstance(dt, int | float) or isinstance(dt, bool):  # the design will say why
             dt = cls.Params.model_fields["sample_time"].default
+        sensor = self.sensor.build()
         return {
             **cls.robot_defaults(self.robot.build()),
-            **cls.sensor_defaults(self.sensor.build(), float(dt)),
+            **cls.sensor_defaults(sensor.delay_time(float(dt)), sensor.response),
             **given,
         }
 

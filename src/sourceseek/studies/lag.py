@@ -22,14 +22,6 @@ from .records import RunSpec, RunSummary, run_one
 LAG_KEYS = ("delay", "sample_time", "time_constant", "rise_time_constant", "decay_time_constant")
 
 
-def sensor_delay_s(world: Scenario, sample_time: float) -> float:
-    """The world's sensor delay in seconds (its samples late, at its own period or the
-    controller's ``sample_time``).
-    """
-    period = world.sensor.sample_time if world.sensor.sample_time is not None else sample_time
-    return world.sensor.delay * period
-
-
 def without_lag(world: Scenario) -> Scenario:
     """``world`` with an instant sensor (see the module's docstring)."""
     data = world.model_dump(mode="json", exclude_none=True)
@@ -85,7 +77,8 @@ def delay_errors(family: Scenario, runs: Sequence[RunSummary], sample_time: floa
         if r.signals is None or "sensor_delay" not in r.signals:
             raise ValueError("delay_errors needs runs that kept the sensor_delay signal")
         estimate = float(r.signals["sensor_delay"][-1])
-        errors.append(abs(estimate - sensor_delay_s(family.world(r.spec.seed), sample_time)))
+        true = family.world(r.spec.seed).sensor.build().delay_time(sample_time)
+        errors.append(abs(estimate - true))
     e = np.asarray(errors)
     if not e.size or not np.all(np.isfinite(e)):
         return DelayErrors(len(errors), math.nan, math.nan, math.nan)

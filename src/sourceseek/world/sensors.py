@@ -243,6 +243,11 @@ class SensorModel:
             and self.response == (0.0, 0.0)
         )
 
+    def delay_time(self, controller_sample_time: float) -> float:
+        """The delay in seconds: its samples late, at its own period (or the controller's)."""
+        period = self.sample_time if self.sample_time is not None else controller_sample_time
+        return self.delay * period
+
     def period(self, controller_sample_time: float) -> int:
         """The sensor's period in controller samples."""
         if self.sample_time is None:

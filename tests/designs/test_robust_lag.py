@@ -1,0 +1,223 @@
+"""``robust`` with a sensor that lags: each reading fitted where and when it was taken.
+
+The regressor's algebra against the fit's own shift matrix; the kept path's interpolation; on a
+quadratic field a lagged fit's gradient is the field's, where one that ignores the lag is off;
+the delay and response come from the scenario's sensor; a transport age counts as delay; the
+delay estimate finds a delay and leaves an instant sensor alone; bad settings name the key.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sourceseek.designs.estimators.local_quadratic import (
+    LQ_SIZE,
+    LQ_THETA,
+    LQ_WORK,
+    N_LQ,
+    lq_add_at,
+    lq_move,
+    shift_matrix,
+    shift_regressor,
+    solve,
+)
+from sourceseek.designs.estimators.sensor_path import (
+    PATH_SIZE,
+    RE_PHI,
+    RESPONSE_SIZE,
+    path_at,
+    path_push,
+    response_reset,
+    response_step,
+)
+from sourceseek.designs.robust import Robust
+from sourceseek.errors import ParameterError
+from sourceseek.scenarios.scenario import parse_scenario
+from sourceseek.world.sensors import respond, sense, sensor_work
+
+
+def test_shifting_a_regressor_is_the_fits_shift_matrix():
+    rng = np.random.default_rng(1)
+    M = np.zeros((N_LQ, N_LQ))
+    for _ in range(50):
+        phi = rng.normal(size=N_LQ)
+        dx, dy = rng.normal(size=2)
+        shift_matrix(-dx, -dy, M)  # lq_move's: phi(d - delta) = M^T phi(d)
+        want = M.T @ phi
+        shift_regressor(phi, dx, dy)
+        np.testing.assert_allclose(phi, want, rtol=1e-12, atol=1e-12)
+
+
+def test_the_kept_path_is_interpolated_in_time():
+    s = np.zeros(PATH_SIZE)
+    for k in range(300):  # more than the ring holds: the oldest are overwritten
+        path_push(s, 0, 0.1 * k, 2.0 * k, -float(k))
+    assert path_at(s, 0, 29.9) == pytest.approx((598.0, -299.0))
+    assert path_at(s, 0, 100.0) == (598.0, -299.0)  # after the newest: held
+    x, y = path_at(s, 0, 25.05)
+    assert x == pytest.approx(501.0) and y == pytest.approx(-250.5)
+    assert path_at(s, 0, 0.0) == path_at(s, 0, 300 * 0.1 - 25.6)  # before the oldest: held
+
+
+def _quadratic(x, y):
+    """A quadratic field and its parameters about ``(x, y)``: value, gradient, Hessian."""
+    hxx, hxy, hyy = -1.0, 0.3, -1.6
+    gx0, gy0 = 0.4, -0.2  # the gradient at the origin
+    f = 1.0 + gx0 * x + gy0 * y + 0.5 * (hxx * x * x + 2 * hxy * x * y + hyy * y * y)
+    return np.array([f, gx0 + hxx * x + hxy * y, gy0 + hxy * x + hyy * y, hxx, hxy, hyy])
+
+
+def _lagged_fit(delay, rise, decay, modelled=True):
+    """Fit readings of a sensor ``delay`` samples late through a (rise, decay) response along a
+    Lissajous path, as robust does (no forgetting, no prior); the fit's parameters about the
+    path's end, and the truth there.
+    """
+    dt, n = 0.1, 600
+    t = dt * np.arange(n)
+    px = 0.6 * np.cos(0.7 * t) + 0.01 * t
+    py = 0.4 * np.sin(0.9 * t)
+    sensor = sensor_work(delay)
+    s = np.zeros(LQ_SIZE + PATH_SIZE + RESPONSE_SIZE + 2 * N_LQ)
+    o_path, o_resp = LQ_SIZE, LQ_SIZE + PATH_SIZE
+    truth = o_resp + RESPONSE_SIZE  # a fit-shaped slice whose "solution" is the truth
+    work = np.zeros(LQ_WORK)
+    for k in range(n):
+        u = _quadratic(px[k], py[k])[0]
+        z = respond(sensor, u, dt, rise, decay)
+        y = sense(z, 0.0, 0.0, -np.inf, np.inf, sensor, k)
+        if k == 0:
+            path_push(s, o_path, t[k], px[k], py[k])
+            response_reset(s, o_resp, px[k], py[k], px[k], py[k])
+        else:
+            dx, dy = px[k] - px[k - 1], py[k] - py[k - 1]
+            lq_move(s, 0, dx, dy, 1.0, work)
+            path_push(s, o_path, t[k], px[k], py[k])
+            qx, qy = path_at(s, o_path, t[k] - delay * dt)
+            s[truth : truth + N_LQ] = _quadratic(px[k], py[k])
+            response_step(
+                s,
+                o_resp,
+                qx,
+                qy,
+                px[k],
+                py[k],
+                dx,
+                dy,
+                dt,
+                rise,
+                decay,
+                s,
+                truth - LQ_THETA,
+                True,
+            )
+        if y == y:
+            phi = s[o_resp + RE_PHI : o_resp + RE_PHI + N_LQ] if modelled else np.eye(N_LQ)[0]
+            lq_add_at(s, 0, y, phi.copy())
+    assert solve(s, 0, 0.0, work)
+    return s[LQ_THETA : LQ_THETA + N_LQ].copy(), _quadratic(px[-1], py[-1])
+
+
+@pytest.mark.parametrize(
+    ("delay", "rise", "decay"), [(0, 0.0, 0.0), (5, 0.0, 0.0), (0, 1.0, 1.0), (3, 0.8, 3.0)]
+)
+def test_a_lagged_reading_fitted_where_it_was_taken_gives_the_field_exactly(delay, rise, decay):
+    fit, truth = _lagged_fit(delay, rise, decay)
+    np.testing.assert_allclose(fit, truth, rtol=0, atol=1e-7)
+    if delay or rise:  # paired with the place it arrived at, the same readings misfit
+        blind, _ = _lagged_fit(delay, rise, decay, modelled=False)
+        assert np.max(np.abs(blind[1:3] - truth[1:3])) > 0.05
+
+
+def _bowl(**sensor):
+    return parse_scenario(
+        {
+            "name": "bowl",
+            "duration": 40.0,
+            "clock": "sampled",
+            "field": {"type": "quadratic", "center": [0.0, 0.0], "curvature": [0.5, 0.5]},
+            "robot": {"type": "unicycle", "start": [1.5, 0.0], "heading": 1.0},
+            "sensor": sensor,
+            "controllers": {"robust": {"sample_time": 0.1, "max_speed": 0.2}},
+        }
+    )
+
+
+def test_the_sensor_supplies_delay_and_response_unless_the_setting_gives_them():
+    p = _bowl(delay=2, sample_time=0.2, rise_time_constant=1.5, decay_time_constant=6.0)
+    params = p.make_controller("robust").params
+    assert params.sensor_delay == pytest.approx(0.4)  # 2 of its 0.2 s samples
+    assert (params.sensor_rise_time, params.sensor_decay_time) == (1.5, 6.0)
+    assert p.make_controller("robust", sensor_delay=0.1).params.sensor_delay == 0.1
+    assert Robust().params.sensor_delay is None  # no sensor known: estimated
+
+
+def test_a_transport_age_counts_as_the_sensors_delay():
+    rng = np.random.default_rng(4)
+    readings = 1.0 + 0.01 * rng.normal(size=400)
+    told = Robust(sample_time=0.1, sensor_delay=0.3)
+    aged = Robust(sample_time=0.1, sensor_delay=0.0)
+    for k, y in enumerate(readings):
+        a = told.step(0.1 * k, y + 0.002 * k, 0.02 * k)
+        b = aged.step(0.1 * k, y + 0.002 * k, 0.02 * k, age=0.3)
+        assert (a.v, a.omega) == (b.v, b.omega)
+    c = Robust(sample_time=0.1, sensor_delay=0.0)
+    assert c.step(0.0, 1.0, 0.0, age=math.nan) is not None  # a bad age is no age
+
+
+def _light(**sensor):
+    return parse_scenario(
+        {
+            "name": "lamp",
+            "duration": 120.0,
+            "clock": "sampled",
+            "plant_step": 0.001,
+            "field": {"type": "light", "center": [0.0, 0.0], "height": 0.5, "intensity": 1.0},
+            "robot": {
+                "type": "differential",
+                "preset": "burger",
+                "start": [1.2, 0.4],
+                "sensor_offset": 0.05,
+            },
+            "noise": {"std": 0.005},
+            "sensor": sensor,
+            "controllers": {"robust": {"sample_time": 0.1, "sensor_delay": "estimate"}},
+        }
+    )
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_the_delay_estimate_finds_a_delay_and_leaves_an_instant_sensor_alone(seed):
+    lagged = _light(delay=8)
+    run = lagged.simulate(lagged.make_controller("robust"), seed=seed)
+    assert abs(run.signals["sensor_delay"][-1] - 0.8) < 0.15
+    assert run.metrics.reached
+    instant = _light()
+    run = instant.simulate(instant.make_controller("robust"), seed=seed)
+    assert run.signals["sensor_delay"][-1] < 0.15
+    assert run.metrics.reached
+
+
+def test_a_slow_sensor_still_settling_does_not_re_arm_a_stop():
+    world = _light(time_constant=1.5)
+    run = world.simulate(world.make_controller("robust", sensor_delay=0.0), seed=1)
+    s = run.signals
+    assert run.metrics.stopped and run.metrics.reached
+    assert s["rearms"][-1] == 0
+
+
+@pytest.mark.parametrize(
+    ("params", "name"),
+    [
+        ({"sensor_delay": -0.1}, "sensor_delay"),
+        ({"sensor_delay": "soon"}, "sensor_delay"),
+        ({"sensor_delay": 30.0}, "sensor_delay"),  # longer than the path it keeps at 10 Hz
+        ({"sensor_rise_time": math.nan}, "sensor_rise_time"),
+        ({"max_sensor_delay": 0.0}, "max_sensor_delay"),
+    ],
+)
+def test_bad_sensor_settings_name_the_parameter(params, name):
+    with pytest.raises(ParameterError, match=name):
+        Robust(sample_time=0.1, **params)
