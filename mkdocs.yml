@@ -27,6 +27,8 @@ nav:
   - Benchmark suites: suites.md
   - The safety layer: safety.md
   - The safety layer, measured: safety-results.md
+  - Sensors that lag: sensor-lag.md
+  - Sensors that lag, measured: sensor-lag-results.md
   - Beside IR-SIM: irsim.md
   - Tuning, sweeps, clusters: tuning.md
   - Benchmarks: benchmarks.md

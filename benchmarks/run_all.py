@@ -15,6 +15,7 @@ import bench_compare
 import bench_core
 import bench_hardening
 import bench_irsim
+import bench_lag
 import bench_ros
 import bench_safety
 import bench_scale
@@ -50,6 +51,7 @@ if __name__ == "__main__":
             bench_compare,
             bench_ros,
             bench_suites,
+            bench_lag,
             bench_irsim,
             bench_scale,
             bench_hardening,

@@ -97,6 +97,9 @@ class SpikeGatedParams(ParamsModel):
 
 
 def _describe_allowed(field: Any) -> str:
+    extra = field.json_schema_extra
+    if isinstance(extra, dict) and "allowed" in extra:  # a field that says it in its own words
+        return str(extra["allowed"])
     parts = []
     for m in field.metadata:
         for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):

@@ -40,10 +40,10 @@ along the robot's own motion, and changes what the estimate is used for:
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from .._jit import kernel
 from ..errors import ParameterError
@@ -148,11 +148,12 @@ class RobustParams(ParamsModel):
         description="sensor ahead of the axle, m (default: the robot's, else 0)",
     )
     # -- the sensor (filled in from the scenario's sensor or the ROS node's parameters) --------
-    sensor_delay: Annotated[float, Field(ge=0, le=MAX_DELAY)] | Literal["estimate"] | None = Field(
+    sensor_delay: float | Literal["estimate"] | None = Field(
         None,
         description="how late a reading arrives, s: each is fitted where the sensor was then "
-        "(default: the scenario's sensor's, or the ROS node's sensor.delay; else, or "
+        "(default: the scenario's sensor's, or the ROS node's measurement.delay; else, or "
         '"estimate": found from the readings, within max_sensor_delay)',
+        json_schema_extra={"allowed": f'a number of seconds in [0, {MAX_DELAY:g}], or "estimate"'},
     )
     sensor_rise_time: float | None = Field(
         None,
@@ -292,6 +293,15 @@ class RobustParams(ParamsModel):
         description="stop on evidence and re-arm when the reading changes, stay "
         "stopped, or never stop",
     )
+
+    @field_validator("sensor_delay", mode="before")
+    @classmethod
+    def _delay(cls, v: Any) -> Any:
+        if v is None or v == "estimate":
+            return v
+        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= MAX_DELAY:
+            raise ValueError("sensor_delay")
+        return float(v)
 
     def resolved(self) -> dict[str, float]:
         """The robot- and sensor-dependent values with their fallbacks applied."""
