@@ -131,6 +131,7 @@ SCENARIO_CASES: list[tuple[str, str, str | bytes, list[str]]] = [
 NODE_CASES: list[tuple[str, str]] = [
     ("measurement_timeout: .inf", YAML.format(params="", extra="measurement_timeout: .inf")),
     ("measurement offset: .nan", YAML.format(params="", extra="measurement: {offset: .nan}")),
+    ("measurement delay: -1", YAML.format(params="", extra="measurement: {delay: -1.0}")),
     ("duplicate key", YAML.format(params="", extra="use_sim_time: false")),
     ("qos_depth: 2**70", YAML.format(params="", extra=f"qos_depth: {2**70}")),
     ("ros__parameters: 5", "sourceseek_seek:\n  ros__parameters: 5\n"),
@@ -860,6 +861,21 @@ def world_cases() -> list[Case]:
             "a sensor delay longer than the run",
             ["run", "{dir}/a.toml"],
             {"a.toml": scenario(duration="2.0", sensor="delay = 100")},
+        ),
+        Case(
+            "world",
+            'robust told sensor_delay = "soon"',
+            ["run", "{dir}/a.toml", "-c", "robust"],
+            {"a.toml": scenario(duration="2.0") + '[controllers.robust]\nsensor_delay = "soon"\n'},
+        ),
+        Case(
+            "world",
+            "robust told a sensor delay longer than the path it keeps",
+            ["run", "{dir}/a.toml", "-c", "robust"],
+            {
+                "a.toml": scenario(duration="2.0")
+                + "[controllers.robust]\nsample_time = 0.05\nsensor_delay = 19.0\n"
+            },
         ),
     ]
 
