@@ -415,7 +415,7 @@ S_EPHASE = STATE.slot("explore_phase")
 S_Y1 = STATE.slot("y_prev")
 S_Y2 = STATE.slot("y_prev2")
 S_Y3 = STATE.slot("y_prev3")
-S_D2 = STATE.slot("d3_mean")
+S_D3 = STATE.slot("d3_mean")
 S_ND3 = STATE.slot("d3_count")
 S_NOISE = STATE.slot("noise")
 S_YSTOP_SD = STATE.slot("stop_level_sd")
@@ -609,14 +609,14 @@ def _track_noise(p, s, y):
     y1, y2, y3 = s[S_Y1], s[S_Y2], s[S_Y3]
     if y1 == y1 and y2 == y2 and y3 == y3:
         d3 = abs(y - 3.0 * y1 + 3.0 * y2 - y3)
-        if s[S_D2] > 0.0:  # a step (a shadow's edge) is no noise: clipped (noise: 0.1 %)
-            d3 = min(d3, NOISE_CLIP * s[S_D2])
+        if s[S_D3] > 0.0:  # a step (a shadow's edge) is no noise: clipped (noise: 0.1 %)
+            d3 = min(d3, NOISE_CLIP * s[S_D3])
         # (a plain mean until NOISE_TIME is filled, so that the first difference does not set
         # the level for a minute)
         s[S_ND3] += 1.0
         gain = max(1.0 / s[S_ND3], min(1.0, s[S_PERIOD] / NOISE_TIME))
-        s[S_D2] += gain * (d3 - s[S_D2])
-        s[S_NOISE] = s[S_D2] * math.sqrt(0.5 * math.pi / 20.0)
+        s[S_D3] += gain * (d3 - s[S_D3])
+        s[S_NOISE] = s[S_D3] * math.sqrt(0.5 * math.pi / 20.0)
     s[S_Y3], s[S_Y2], s[S_Y1] = y2, y1, y
 
 
