@@ -1,0 +1,56 @@
+"""Lagging sensors, measured: a world's twin keeps everything but the lag; the twins run as a
+batch runs them; the delay estimate's error is taken against each world's own delay.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from sourceseek.studies.benchmark import load_suite
+from sourceseek.studies.lag import delay_errors, run_twins, without_lag
+from sourceseek.studies.records import RunSpec, run_one
+
+
+def _lagging():
+    return load_suite("rooms").families["lagging"]
+
+
+def test_a_twin_keeps_the_world_and_takes_the_lag_away():
+    family = _lagging()
+    world = next(
+        w for w in (family.world(s) for s in range(20)) if w.sensor.delay and w.sensor.sample_time
+    )
+    twin = without_lag(world)
+    assert (twin.sensor.delay, twin.sensor.sample_time, twin.sensor.time_constant) == (0, None, 0.0)
+    assert twin.sensor.quantisation == world.sensor.quantisation == 0.001
+    assert twin.field == world.field and twin.robot == world.robot and twin.noise == world.noise
+    assert twin.start_distance() == world.start_distance()
+    assert not twin.family and twin.make_controller("robust").params.sensor_delay == 0.0
+
+
+def test_twins_run_as_a_batch_runs_them():
+    family = _lagging()
+    lagged = run_twins(family, "robust", [3, 4], workers=2)
+    ideal = run_twins(family, "robust", [3, 4], ideal=True, workers=2)
+    for r, seed in zip(lagged, (3, 4), strict=True):
+        assert r.metrics == run_one(family, RunSpec("robust", seed)).metrics
+    twin = without_lag(family.world(4))
+    assert ideal[1].metrics == run_one(twin, RunSpec("robust", 4)).metrics
+    assert ideal[1].bound_s == pytest.approx(lagged[1].bound_s)  # the same start
+
+
+def test_the_delay_error_is_against_each_worlds_own_delay():
+    family = _lagging()
+    seeds = [s for s in range(30) if family.world(s).sensor.delay][:2]
+    runs = run_twins(family, "robust", seeds, {"sensor_delay": "estimate"}, keep=["sensor_delay"])
+    err = delay_errors(family, runs, 0.1)
+    truths = [family.world(s).sensor.build().delay_time(0.1) for s in seeds]
+    estimates = [float(r.signals["sensor_delay"][-1]) for r in runs]
+    want = sorted(abs(e - t) for e, t in zip(estimates, truths, strict=True))
+    assert err.runs == 2 and err.worst_s == pytest.approx(want[-1])
+    assert err.median_s == pytest.approx(0.5 * (want[0] + want[1]))
+    with pytest.raises(ValueError, match="sensor_delay"):
+        delay_errors(family, run_twins(family, "robust", seeds[:1]), 0.1)
+    assert math.isfinite(err.p90_s)
