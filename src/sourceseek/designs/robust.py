@@ -454,6 +454,7 @@ CA_RESP = CAND.block("response", RESPONSE_SIZE)
 CAND_SIZE = CAND.size
 S_CANDS = STATE.block("candidates", N_CAND * CAND_SIZE)
 S_CAND_VAR = STATE.block("candidate_variance", N_CAND)  # their smoothed residual variances
+S_CAND_RAW = STATE.block("candidate_raw_variance", N_CAND)  # this scoring's, unsmoothed
 S_NSCORE = STATE.slot("candidate_scores")  # how many times they were scored
 S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
 S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over LOCAL_MEMORY of it
@@ -821,15 +822,16 @@ def _estimate_delay(p, s):
     s[S_EST_AGE] = 0.0
     work = s[S_WORK : S_WORK + LQ_WORK]
     v = s[S_CAND_VAR : S_CAND_VAR + N_CAND]
+    raw = s[S_CAND_RAW : S_CAND_RAW + N_CAND]
     least = math.inf
     for k in range(N_CAND):
         c = S_CANDS + k * CAND_SIZE + CA_FIT
         if not (s[c + LQ_N] >= 4.0 * N_LQ and solve(s, c, PRIOR_LOADING, work)):
             return
-        var = residual_variance(s, c)
-        if not var == var:
+        raw[k] = residual_variance(s, c)
+        if not raw[k] == raw[k]:
             return
-        least = min(least, var)
+        least = min(least, raw[k])
     # scored only where some hypothesis fits to within the noise: where none does (a peak
     # narrower than the memory), the field's misfit, not the delay, ranks them
     if not least <= (MISFIT_RATIO * s[S_NOISE]) ** 2:
@@ -840,8 +842,7 @@ def _estimate_delay(p, s):
     gain = max(1.0 / s[S_NSCORE], min(1.0, ESTIMATE_EVERY * p[P_DT] / ESTIMATE_TIME))
     best, kb = math.inf, -1
     for k in range(N_CAND):
-        var = residual_variance(s, S_CANDS + k * CAND_SIZE + CA_FIT)
-        v[k] += gain * (var - v[k])
+        v[k] += gain * (raw[k] - v[k])
         if v[k] < best:
             best, kb = v[k], k
     # the estimate moves only on evidence: the best hypothesis must explain the readings better
