@@ -180,3 +180,11 @@ positions = [[1.0, 1.0], [2.0, 2.0]]
     p = _scenario('[field]\ntype = "lamp"\n', tmp_path)
     with pytest.raises(ScenarioError, match="field"):
         load_scenario(p)
+
+
+def test_a_light_so_low_its_height_squared_underflows_is_refused_not_divided_by():
+    from sourceseek.errors import ParameterError
+    from sourceseek.world.fields import LightField
+
+    with pytest.raises(ParameterError, match="intensity.*inf under it"):
+        LightField(0.152, (0.6, 0.4), 1.3e-193, 0.05)

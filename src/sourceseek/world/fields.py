@@ -402,13 +402,16 @@ class LightField(Field):
         self.intensity = _positive("LightField", "intensity", intensity)
         self.center = _point("LightField", "center", center)
         self.height = _positive("LightField", "height", height, " m", 100.0)
-        if self.intensity / self.height**2 > LEVEL:
+        # (compared as a product: a height whose square underflows to 0 is too bright, not a
+        # division by zero)
+        if self.intensity > LEVEL * self.height**2:
+            peak = self.intensity / self.height**2 if self.height**2 > 0 else math.inf
             raise ParameterError(
                 "LightField",
                 "intensity",
                 intensity,
                 f"a peak intensity / height^2 of at most {LEVEL:g} (this light gives "
-                f"{self.intensity / self.height**2:g} under it)",
+                f"{peak:g} under it)",
             )
         self.ambient = _level("LightField", "ambient", ambient, 0.0)
 
