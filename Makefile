@@ -24,9 +24,11 @@ docs: install
 	$(BIN)/python tools/gen_docs.py $(OUT)
 	$(BIN)/mkdocs build --strict --quiet
 
-# the whole suite with its coverage (the floor is [tool.coverage.report] fail_under)
+# the whole suite with its coverage (the floor is [tool.coverage.report] fail_under), on every
+# core (the tests are independent; WORKERS=0 runs them in this process)
+WORKERS ?= auto
 test: install lint
-	$(BIN)/python -m pytest -q --cov=sourceseek --cov-report=term:skip-covered
+	$(BIN)/python -m pytest -q -n $(WORKERS) --cov=sourceseek --cov-report=term:skip-covered
 
 test-fast: install
 	$(BIN)/python -m pytest -q -x -m "not slow and not ros"
@@ -37,9 +39,9 @@ BARE ?= .venv-bare
 test-bare:
 	$(PYTHON) -m venv $(BARE)
 	$(BARE)/bin/pip install --quiet --upgrade pip
-	$(BARE)/bin/pip install --quiet . pytest hypothesis
+	$(BARE)/bin/pip install --quiet . pytest pytest-xdist hypothesis
 	$(BARE)/bin/python -c "import sourceseek, sys; assert 'site-packages' in sourceseek.__file__"
-	$(BARE)/bin/python -m pytest -q -p no:cacheprovider -m "not slow and not ros"
+	$(BARE)/bin/python -m pytest -q -n $(WORKERS) -p no:cacheprovider -m "not slow and not ros"
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

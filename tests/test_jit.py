@@ -9,14 +9,11 @@ import time
 
 import pytest
 
-RUN = (
-    "from sourceseek import Durr, QuadraticField, Unicycle, simulate\n"
-    "r = simulate(Durr(), QuadraticField(), Unicycle((2.0, 2.0)), 0.05)\n"
-    "print(r.time.size)\n"
-)
+# (the package's smallest cached kernel: a field's values at points)
+RUN = "from sourceseek import QuadraticField\nprint(*QuadraticField().value([[0, 0], [1, 1]]))\n"
 
 
-@pytest.mark.slow  # compiles a design into a fresh temporary cache
+@pytest.mark.slow  # compiles a kernel into a fresh temporary cache
 @pytest.mark.parametrize("variable", ["XDG_CACHE_HOME", "NUMBA_CACHE_DIR"])
 def test_an_unwritable_cache_folder_falls_back_to_a_temporary_one(tmp_path, variable):
     blocker = tmp_path / "a-file"
@@ -27,7 +24,7 @@ def test_an_unwritable_cache_folder_falls_back_to_a_temporary_one(tmp_path, vari
         [sys.executable, "-W", "default", "-c", RUN], capture_output=True, text=True, env=env
     )
     assert res.returncode == 0, res.stderr
-    assert res.stdout.split() == ["6"]
+    assert res.stdout.split() == ["8.0", "10.0"]  # the paper's 10 - (x-1)^2/2 - 3 (y-1)^2/2
     assert res.stderr.count("cannot be written: compiling into") == 1, res.stderr
 
 

@@ -7,11 +7,22 @@ import time
 
 import pytest
 
-# Loopback only (Jazzy and newer; ROS_LOCALHOST_ONLY for Humble), and a domain per test run so
-# that parallel runs on one machine do not hear each other.
+
+
+def _domain() -> int:
+    """A domain per test run, and within a run one per pytest-xdist worker (20-99)."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    run = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+    if not (run and worker.startswith("gw") and worker[2:].isdigit()):
+        return 20 + os.getpid() % 80
+    return 20 + (int(run, 16) % 20) * 4 + int(worker[2:]) % 4
+
+
+# Loopback only (Jazzy and newer; ROS_LOCALHOST_ONLY for Humble), and a domain of their own so
+# that parallel runs on one machine, and the workers of one run, do not hear each other.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_LOCALHOST_ONLY"] = "1"
-os.environ.setdefault("ROS_DOMAIN_ID", str(20 + os.getpid() % 80))
+os.environ.setdefault("ROS_DOMAIN_ID", str(_domain()))
 
 # ImportError too: a half-sourced ROS 2 install fails to load rclpy's C extension
 rclpy = pytest.importorskip(

@@ -221,13 +221,13 @@ def animate(
 ) -> Path:
     """An animated GIF of one run over the field's contour: the path so far, the robot, the
     source (moving, if it moves); with ``rays``, the lidar's latest kept scan as rays from the
-    lidar to its returns (a run with scans: ``RunResult.scans``).
+    lidar to its returns (a run with scans: ``RunResult.scans``). Written whole or not at all.
     """
-    from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.collections import LineCollection
+    from PIL import Image
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    from ..output import write_with
+
     x, y = _shown(run["x"], 1e3), _shown(run["y"], 1e3)
     src = np.broadcast_to(run.source, (run.time.size, 2))
     fig, ax = plt.subplots(figsize=(5.5, 5.5), layout="constrained")
@@ -247,7 +247,7 @@ def animate(
     ax.set_ylabel("y (m)")
     idx = np.linspace(0, run.time.size - 1, frames).astype(int)
 
-    def draw(k):
+    def update(k):
         i = idx[k]
         trail.set_data(x[: i + 1], y[: i + 1])
         robot.set_data([x[i]], [y[i]])
@@ -259,11 +259,39 @@ def animate(
             oy = by + scans.mount[0] * np.sin(bth) + scans.mount[1] * np.cos(bth)
             beams.set_segments([[(ox, oy), (px, py)] for px, py in scans.points(j)])
         title.set_text(f"{label}, t = {run.time[i]:.0f} s")
-        return trail, robot, star, beams, title
 
-    FuncAnimation(fig, draw, frames=frames, blit=False).save(path, writer=PillowWriter(fps=fps))
-    plt.close(fig)
-    return path
+    # the contour, the axes and the layout are drawn once; each frame draws only what moves
+    # over a copy of them (a full redraw per frame, layout and all, took 0.5 s a frame)
+    moving = (trail, robot, star, beams, title)
+    for artist in moving:
+        artist.set_animated(True)
+    canvas = fig.canvas
+    try:
+        update(0)  # (the layout makes room for the title's text)
+        canvas.draw()
+        fig.set_layout_engine("none")
+        still = canvas.copy_from_bbox(fig.bbox)
+        images = []
+        for k in range(frames):
+            update(k)
+            canvas.restore_region(still)
+            for artist in moving:
+                fig.draw_artist(artist)
+            images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3].copy()))
+    finally:
+        plt.close(fig)
+
+    def write(tmp):
+        images[0].save(
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=round(1000 / fps),
+            loop=0,
+        )
+
+    return write_with(Path(path), write)
 
 
 def save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
