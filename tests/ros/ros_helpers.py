@@ -8,7 +8,6 @@ import time
 import pytest
 
 
-
 def _domain() -> int:
     """A domain per test run, and within a run one per pytest-xdist worker (20-99)."""
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
