@@ -223,6 +223,7 @@ def animate(
     source (moving, if it moves); with ``rays``, the lidar's latest kept scan as rays from the
     lidar to its returns (a run with scans: ``RunResult.scans``). Written whole or not at all.
     """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import LineCollection
     from PIL import Image
 
@@ -265,7 +266,7 @@ def animate(
     moving = (trail, robot, star, beams, title)
     for artist in moving:
         artist.set_animated(True)
-    canvas = fig.canvas
+    canvas = FigureCanvasAgg(fig)  # (whatever the backend: blitting needs Agg's buffer)
     try:
         update(0)  # (the layout makes room for the title's text)
         canvas.draw()
