@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -44,3 +46,44 @@ def test_another_versions_cache_goes_once_unused_for_a_day_not_at_once(tmp_path)
     assert here.startswith(str(root / "numba-")) and os.path.isdir(here)
     assert not old.exists()  # unused for two days
     assert recent.exists()  # perhaps another checkout's, in use
+
+
+PROBE = (
+    "import sourceseek\n"
+    "from sourceseek import QuadraticField\n"
+    "from sourceseek.world.fields import _field_values\n"
+    "QuadraticField().value([[0, 0], [1, 1]])\n"
+    "s = _field_values.stats\n"
+    "print(sourceseek.__file__, sum(s.cache_hits.values()), sum(s.cache_misses.values()))\n"
+)
+
+
+@pytest.mark.slow  # compiles a kernel into a fresh cache
+def test_a_copy_of_the_same_sources_elsewhere_loads_the_compiled_cache(tmp_path):
+    import sourceseek
+
+    here = Path(sourceseek.__file__).parent
+    shutil.copytree(here, tmp_path / "copy" / "sourceseek", ignore=shutil.ignore_patterns("*.pyc"))
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env.pop("PYTHONPATH", None)
+
+    def probe(path: Path | None) -> list[str]:
+        run_env = env if path is None else {**env, "PYTHONPATH": str(path)}
+        res = subprocess.run(
+            [sys.executable, "-c", PROBE],
+            capture_output=True,
+            text=True,
+            env=run_env,
+            cwd=tmp_path,
+        )
+        assert res.returncode == 0, res.stderr
+        return res.stdout.split()
+
+    first, second = probe(None), probe(tmp_path / "copy")
+    assert first[0] == str(here / "__init__.py") and first[1:] == ["0", "1"]  # compiled
+    assert second[0] == str(tmp_path / "copy" / "sourceseek" / "__init__.py")
+    assert second[1:] == ["1", "0"]  # loaded: the cache is the sources', not the folder's
+    (tmp_path / "copy" / "sourceseek" / "world" / "fields.py").write_text(
+        (here / "world" / "fields.py").read_text() + "\n# changed\n"
+    )
+    assert probe(tmp_path / "copy")[1:] == ["0", "1"]  # other sources: compiled afresh

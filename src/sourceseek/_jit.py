@@ -25,6 +25,10 @@ lives in a folder named after a hash of every source file of the package: any ch
 them starts a fresh cache (and another version's folder is removed once unused for a day).
 ``NUMBA_CACHE_DIR``, if set, wins; a folder that cannot be written gives way to a temporary one,
 with a warning.
+
+Inside that folder a kernel is filed by its module's path within the package and stamped with
+the same hash, not (numba's default) by the absolute path of its file: every copy of the same
+sources (a checkout, the wheel installed from it, a CI clone) shares one compiled cache.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from pathlib import Path
 from typing import Any
 
 import numba as nb
+from numba.core.caching import CacheImpl, UserProvidedCacheLocator
 
 STALE_AFTER = 86400.0  # s: another version's cache folder unused this long is removed
 
@@ -72,7 +77,7 @@ def _use_versioned_cache() -> None:
         here = Path(chosen)
     else:
         root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sourceseek"
-        here = root / f"numba-{_source_hash()}"
+        here = root / f"numba-{_STAMP}"
     if not _writable(here):
         temporary = tempfile.mkdtemp(prefix="sourceseek-numba-")
         warnings.warn(
@@ -97,7 +102,35 @@ def _use_versioned_cache() -> None:
     nb.config.CACHE_DIR = str(here)  # type: ignore[attr-defined]  # set at run time
 
 
+_PACKAGE = Path(__file__).resolve().parent
+_STAMP = _source_hash()
+
+
+class _PackageCacheLocator(UserProvidedCacheLocator):  # type: ignore[misc]  # untyped numba
+    """numba's locator for ``CACHE_DIR``, for the package's own files: a kernel's cache
+    folder is its module's folder relative to the package, and its freshness the sources' hash.
+    """
+
+    def __init__(self, py_func: Any, py_file: str) -> None:
+        super().__init__(py_func, py_file)
+        inside = Path(py_file).resolve().parent.relative_to(_PACKAGE)
+        root = nb.config.CACHE_DIR  # type: ignore[attr-defined]  # (set at run time)
+        self._cache_path = os.path.join(root, "sourceseek", *inside.parts)
+
+    def get_source_stamp(self) -> str:
+        return _STAMP
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> Any:
+        if not Path(py_file).resolve().is_relative_to(_PACKAGE):
+            return None  # (someone else's kernel: numba's own locators file it)
+        return super().from_function(py_func, py_file)
+
+
 _use_versioned_cache()
+# (numba tries its locators in turn; ours first, for the package's files only)
+if _PackageCacheLocator not in CacheImpl._locator_classes:
+    CacheImpl._locator_classes.insert(0, _PackageCacheLocator)
 
 # (a numba option its type stubs do not declare)
 _NO_REFCOUNTS: dict[str, Any] = {"_nrt": False}
