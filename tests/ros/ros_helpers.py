@@ -9,12 +9,15 @@ import pytest
 
 
 def _domain() -> int:
-    """A domain per test run, and within a run one per pytest-xdist worker (20-99)."""
+    """A domain per test run (20-99), and within a run one per pytest-xdist worker: the run's
+    id picks a block of as many domains as there are workers.
+    """
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
     run = os.environ.get("PYTEST_XDIST_TESTRUNUID")
-    if not (run and worker.startswith("gw") and worker[2:].isdigit()):
+    count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "0") or 0)
+    if not (run and worker.startswith("gw") and worker[2:].isdigit() and 0 < count <= 80):
         return 20 + os.getpid() % 80
-    return 20 + (int(run, 16) % 20) * 4 + int(worker[2:]) % 4
+    return 20 + (int(run, 16) % (80 // count)) * count + int(worker[2:]) % count
 
 
 # Loopback only (Jazzy and newer; ROS_LOCALHOST_ONLY for Humble), and a domain of their own so
