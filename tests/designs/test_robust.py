@@ -199,6 +199,18 @@ def test_hostile_readings_give_finite_commands_within_limits(readings):
         assert abs(cmd.v) <= 0.22 + 1e-12 and abs(cmd.omega) <= 2.84 + 1e-12
 
 
+def test_the_noise_estimate_survives_a_first_difference_of_zero():
+    # quantised readings often repeat: the first third difference is then exactly 0, and a mean
+    # that clipped every later difference to four times itself would stay near 0 for good
+    rng = np.random.default_rng(3)
+    readings = [1.0] * 4 + list(1.0 + rng.normal(0.0, 0.01, 400))
+    c = Robust(sample_time=0.1, max_speed=0.22)
+    c.reset(0.0, 0.0)
+    for k, y in enumerate(readings):
+        c.step(0.1 * k, y, 0.0)
+    assert c.signals["noise"] == pytest.approx(0.01, rel=0.2)
+
+
 def test_the_ros_node_hands_its_preset_to_the_design():
     from sourceseek.ros.config import SeekConfig
 

@@ -373,6 +373,7 @@ CORNER_RADIUS = 0.2  # m: the boundary lost (a corner), the robot turns round it
 MAX_FLIPS = 2  # changes of side before it gives up following for a while
 SHADOW_RUN = 12.0  # readings in a row far below the fit kept out of it (a shadow)
 EDGE_RUN = 5.0  # readings in a row far below the fit: a shadow's edge blocks the way up
+FLAT_SIGMAS = 4.0  # readings in shade differ by at most this many noise std (of a difference)
 EDGE_RADIUS = 0.3  # m: the edge follower's turns, towards the dark side or away from it
 FINAL_TOLERANCE = 0.005  # m: the last move ends this close to the estimated peak
 WEAVE_COST = 0.2  # the largest share of forward speed the weave may cost a wheeled robot
@@ -437,7 +438,8 @@ S_SUPPRESS = STATE.slot("follow_suppressed_until")
 S_FOLLOWS = STATE.slot("follows")
 S_EDGE = STATE.slot("following_edge")  # 1: the boundary is a shadow's edge, not an obstacle
 S_YEDGE = STATE.slot("edge_level")  # readings below it are on the edge's dark side
-S_LOWRUN = STATE.slot("low_run")  # readings in a row far below the fit
+S_LOWRUN = STATE.slot("low_run")  # readings far below the fit in a row, level (a shadow)
+S_YDARK = STATE.slot("dark_level")  # the first of them
 S_DELAY = STATE.slot("sensor_delay")  # the delay in use (given or estimated), s
 S_PERIOD = STATE.slot("reading_period")  # the time between readings, smoothed, s
 S_TREAD = STATE.slot("read_time")  # when the last valid reading came
@@ -485,6 +487,7 @@ L_LOCAL = LOG.slot("local_fit")
 L_FOLLOWS = LOG.slot("follows")
 L_GAP = LOG.slot("obstacle_gap")
 L_DELAY = LOG.slot("sensor_delay")
+L_EDGE = LOG.slot("shadow_edge")
 SIGNALS = LOG.names
 # a reading this large cannot be a measurement of anything (and its square would overflow)
 HUGE = 1e100
@@ -496,6 +499,7 @@ PRIOR_LOADING = 1e-6
 REARM_RESOLUTION = 1e-4
 NOISE_TIME = 20.0  # s, the window of the model-free noise estimate
 NOISE_CLIP = 4.0  # a difference this many times the mean is clipped to it
+NOISE_SETTLE = 10.0  # differences in the mean before any is clipped
 MISFIT_RATIO = 2.0  # fit residual / sensor noise above which the long fit misfits
 LOCAL_MEMORY = 0.25  # the local fit's memory length, as a fraction of memory_length
 ESTIMATE_EVERY = 5  # samples between two estimates of the sensor's delay
@@ -559,12 +563,17 @@ def _dead_reckon(p, s, t, heading):
 
 @kernel
 def _take_reading(p, s, yr):
-    """Add a reading (relative to the first) unless it is an outlier against the fit; three
-    outliers in a row are taken (the field changed, not the sensor). A run of readings far
-    below the fit is a shadow's edge (a step no quadratic explains): it is counted
-    (``S_LOWRUN``, the lit and dark levels kept for the edge follower) and kept out of the fit
-    for ``SHADOW_RUN`` readings, so that the fit of the lit floor survives it; following a
-    shadow's edge, the dark readings stay out.
+    """Add a reading (relative to the first) unless it is an outlier against the fit.
+
+    Three outliers in a row are taken (the field changed, not the sensor). A run of readings
+    far below the fit and level with one another (within ``FLAT_SIGMAS``) is a shadow's edge (a
+    step down to the ambient light, which no quadratic explains): it is counted (``S_LOWRUN``,
+    the lit and dark levels kept for the edge follower) and kept out of the fit for
+    ``SHADOW_RUN`` readings (while following a boundary, for as long as it lasts), so that the
+    fit of the lit floor survives it; following a shadow's edge, the dark readings stay out.
+    Readings that keep falling are no shadow but a peak passed faster than the fit foresaw (a
+    sensor read seldom near a sharp light): each starts the count afresh, and after three or
+    four they are taken.
     """
     if s[S_MODE] == MODE_FOLLOW and s[S_EDGE] > 0.0 and yr + s[S_YREF] < s[S_YEDGE]:
         return
@@ -574,14 +583,21 @@ def _take_reading(p, s, yr):
     if s[S_FIT] > 0.0 and sig == sig:
         pred, pv = lq_predict(s, o, phi)
         sd = sig * math.sqrt(1.0 + max(pv, 0.0))
+        # a shadow: low readings level with one another (the floor in shade reads the ambient
+        # light; past a sharp peak the readings keep falling, and each starts the count afresh)
         low = yr < pred
-        run = SHADOW_RUN if low else 3.0
+        level = abs(yr + s[S_YREF] - s[S_YDARK]) <= FLAT_SIGMAS * math.sqrt(2.0) * s[S_NOISE]
+        run = min(SHADOW_RUN, 3.0 + s[S_LOWRUN]) if low else 3.0
+        if low and level and s[S_LOWRUN] > 0.0 and s[S_MODE] == MODE_FOLLOW:
+            run = math.inf  # (following a wall in its own shadow: the lit floor's fit is kept)
         if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < run:
             if low:
-                if s[S_LOWRUN] == 0.0:
+                if s[S_LOWRUN] == 0.0 or not level:
                     # between lit (the smoothed reading: not the fit, whose extrapolation
                     # past a peak would put the whole floor on the dark side) and dark
                     s[S_YEDGE] = 0.5 * (s[S_EMA] + yr + s[S_YREF])
+                    s[S_YDARK] = yr + s[S_YREF]
+                    s[S_LOWRUN] = 0.0
                 s[S_LOWRUN] += 1.0
             s[S_ORUN] += 1.0
             s[S_OUTLIERS] += 1.0
@@ -610,7 +626,8 @@ def _track_noise(p, s, y):
     y1, y2, y3 = s[S_Y1], s[S_Y2], s[S_Y3]
     if y1 == y1 and y2 == y2 and y3 == y3:
         d3 = abs(y - 3.0 * y1 + 3.0 * y2 - y3)
-        if s[S_D3] > 0.0:  # a step (a shadow's edge) is no noise: clipped (noise: 0.1 %)
+        if s[S_ND3] >= NOISE_SETTLE:  # a step (a shadow's edge) is no noise: clipped (noise:
+            # 0.1 %) once the mean is one of many (one difference may be 0 by chance)
             d3 = min(d3, NOISE_CLIP * s[S_D3])
         # (a plain mean until NOISE_TIME is filled, so that the first difference does not set
         # the level for a minute)
@@ -1203,6 +1220,7 @@ def _log(p, s, xc, row):
     row[L_FOLLOWS] = s[S_FOLLOWS]
     row[L_GAP] = s[S_GAP] if s[S_GAP] < np.inf else np.nan  # (NaN: no return near)
     row[L_DELAY] = s[S_DELAY]
+    row[L_EDGE] = 1.0 if s[S_MODE] == MODE_FOLLOW and s[S_EDGE] > 0.0 else 0.0
 
 
 KERNELS = ControllerKernels(_init, _sample, _command, _deriv, _log, N_STATE, 0, len(SIGNALS))
@@ -1217,8 +1235,8 @@ class Robust(Controller):
     ``hess_max``, the Newton distance to the estimated peak and its spread, the ``mode``
     (0 explore, 1 gradient, 2 approach, 3 stopped, 4 final move, 5 following a boundary), stop
     flag and time, dropouts, skipped
-    outliers, re-arms, the dead-reckoned sensor position, and ``local_fit`` (1 while the local
-    fit is in use).
+    outliers, re-arms, the dead-reckoned sensor position, ``local_fit`` (1 while the local
+    fit is in use) and ``shadow_edge`` (1 while following a shadow's edge).
     """
 
     name = "robust"
