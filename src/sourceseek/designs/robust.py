@@ -271,8 +271,8 @@ class RobustParams(ParamsModel):
         gt=1,
         le=1000,
         description="a reading this many "
-        "standard deviations off the fit is skipped (three in a row "
-        "are taken: the field changed)",
+        "standard deviations off the fit is skipped (a second in a row "
+        "is taken: the field changed, or the fit no longer holds)",
     )
     follow_gap: float = Field(
         0.05,
@@ -565,15 +565,17 @@ def _dead_reckon(p, s, t, heading):
 def _take_reading(p, s, yr):
     """Add a reading (relative to the first) unless it is an outlier against the fit.
 
-    Three outliers in a row are taken (the field changed, not the sensor). A run of readings
-    far below the fit and level with one another (within ``FLAT_SIGMAS``) is a shadow's edge (a
-    step down to the ambient light, which no quadratic explains): it is counted (``S_LOWRUN``,
-    the lit and dark levels kept for the edge follower) and kept out of the fit for
-    ``SHADOW_RUN`` readings (while following a boundary, for as long as it lasts), so that the
-    fit of the lit floor survives it; following a shadow's edge, the dark readings stay out.
+    One is skipped, a second in a row is taken (one reading far off is a spike; two are the
+    field, or a fit that no longer holds, as past a peak crossed between readings). A run of
+    readings far below the fit and level with one another (within ``FLAT_SIGMAS``) is a
+    shadow's edge (a step down to the ambient light, which no quadratic explains): it is
+    counted (``S_LOWRUN``, the lit and dark levels kept for the edge follower) and kept out of
+    the fit for ``SHADOW_RUN`` readings (while following a boundary, for as long as it lasts),
+    so that the fit of the lit floor survives it; following a shadow's edge, the dark readings
+    stay out.
     Readings that keep falling are no shadow but a peak passed faster than the fit foresaw (a
-    sensor read seldom near a sharp light): each starts the count afresh, and after three or
-    four they are taken.
+    sensor read seldom near a sharp light): each starts the count afresh, and after two they are
+    taken.
     """
     if s[S_MODE] == MODE_FOLLOW and s[S_EDGE] > 0.0 and yr + s[S_YREF] < s[S_YEDGE]:
         return
@@ -587,7 +589,7 @@ def _take_reading(p, s, yr):
         # light; past a sharp peak the readings keep falling, and each starts the count afresh)
         low = yr < pred
         level = abs(yr + s[S_YREF] - s[S_YDARK]) <= FLAT_SIGMAS * math.sqrt(2.0) * s[S_NOISE]
-        run = min(SHADOW_RUN, 3.0 + s[S_LOWRUN]) if low else 3.0
+        run = min(SHADOW_RUN, 1.0 + s[S_LOWRUN]) if low else 1.0
         if low and level and s[S_LOWRUN] > 0.0 and s[S_MODE] == MODE_FOLLOW:
             run = math.inf  # (following a wall in its own shadow: the lit floor's fit is kept)
         if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < run:
