@@ -291,7 +291,8 @@ def test_an_existing_bag_folder_fails_at_start_naming_it(tmp_path, command):
         [*CLI, *command, "--bag", str(tmp_path)], capture_output=True, text=True, timeout=120
     )
     assert res.returncode == 2, res.stdout + res.stderr
-    assert "already exists" in res.stderr and "Traceback" not in res.stderr
+    said = " ".join(res.stderr.split())  # (the console wraps a long path's line anywhere)
+    assert "already exists" in said and "Traceback" not in said
 
 
 def test_kill_9_of_both_nodes_loses_at_most_a_second_of_either_bag(tmp_path, ros_context):
