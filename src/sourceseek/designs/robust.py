@@ -589,9 +589,9 @@ def _take_reading(p, s, yr):
         # light; past a sharp peak the readings keep falling, and each starts the count afresh)
         low = yr < pred
         level = abs(yr + s[S_YREF] - s[S_YDARK]) <= FLAT_SIGMAS * math.sqrt(2.0) * s[S_NOISE]
-        run = min(SHADOW_RUN, 1.0 + s[S_LOWRUN]) if low else 1.0
-        if low and level and s[S_LOWRUN] > 0.0 and s[S_MODE] == MODE_FOLLOW:
-            run = math.inf  # (following a wall in its own shadow: the lit floor's fit is kept)
+        # (following a boundary, a wall in its own shadow say, the lit floor's fit is kept)
+        shade = math.inf if s[S_MODE] == MODE_FOLLOW else SHADOW_RUN
+        run = min(shade, 1.0 + s[S_LOWRUN]) if low else 1.0
         if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < run:
             if low:
                 if s[S_LOWRUN] == 0.0 or not level:
