@@ -570,9 +570,9 @@ def _take_reading(p, s, yr):
     readings far below the fit and level with one another (within ``FLAT_SIGMAS``) is a
     shadow's edge (a step down to the ambient light, which no quadratic explains): it is
     counted (``S_LOWRUN``, the lit and dark levels kept for the edge follower) and kept out of
-    the fit for ``SHADOW_RUN`` readings (while following a boundary, for as long as it lasts),
-    so that the fit of the lit floor survives it; following a shadow's edge, the dark readings
-    stay out.
+    the fit for ``SHADOW_RUN`` readings, so that the fit of the lit floor survives it (and no
+    longer: a fit of the lit side alone would put a peak at the shadow's edge); following a
+    shadow's edge, the dark readings stay out.
     Readings that keep falling are no shadow but a peak passed faster than the fit foresaw (a
     sensor read seldom near a sharp light): each starts the count afresh, and after two they are
     taken.
@@ -589,9 +589,7 @@ def _take_reading(p, s, yr):
         # light; past a sharp peak the readings keep falling, and each starts the count afresh)
         low = yr < pred
         level = abs(yr + s[S_YREF] - s[S_YDARK]) <= FLAT_SIGMAS * math.sqrt(2.0) * s[S_NOISE]
-        # (following a boundary, a wall in its own shadow say, the lit floor's fit is kept)
-        shade = math.inf if s[S_MODE] == MODE_FOLLOW else SHADOW_RUN
-        run = min(shade, 1.0 + s[S_LOWRUN]) if low else 1.0
+        run = min(SHADOW_RUN, 1.0 + s[S_LOWRUN]) if low else 1.0
         if abs(yr - pred) > p[P_OUTLIER] * sd and s[S_ORUN] < run:
             if low:
                 if s[S_LOWRUN] == 0.0 or not level:
