@@ -1,6 +1,7 @@
 """robust among obstacles, behind the safety layer: it follows a wall that blocks the way up round
 to the lamp, and a shadow's edge round to a lamp behind a box, never certifies a peak at an
-obstacle's face, takes no sharp peak for a shadow, and is unchanged where nothing is near.
+obstacle's face or a shadow's edge, takes no sharp peak for a shadow, and is unchanged where
+nothing is near.
 """
 
 from __future__ import annotations
@@ -91,6 +92,16 @@ def test_a_sharp_peak_passed_on_a_slow_clock_is_no_shadow(seed):
     run = world.simulate(world.make_controller("robust"), seed=seed)
     assert run.signals["follows"][-1] == 0
     assert run.metrics.reached and run.metrics.time_to_source_s < 60.0
+
+
+def test_the_lit_side_of_a_shadow_by_a_wall_is_never_certified():
+    # clutter/two-rooms' world 22: the robot works along an obstacle in the partition's shadow;
+    # a fit of the lit readings alone peaks at the shadow's edge, 2.8 m from the lamp
+    from sourceseek.studies.benchmark import load_suite
+
+    world = load_suite("clutter").families["two-rooms"].world(22)
+    run = world.simulate(world.make_controller("robust"), seed=22)
+    assert not (run.metrics.stopped and run.metrics.final_distance_m > 0.2)
 
 
 @pytest.mark.parametrize("seed", range(2))
