@@ -36,6 +36,7 @@ from sourceseek.designs.estimators.sensor_path import (
 from sourceseek.designs.robust import Robust
 from sourceseek.errors import ParameterError
 from sourceseek.scenarios.scenario import parse_scenario
+from sourceseek.studies.benchmark import load_suite
 from sourceseek.world.sensors import respond, sense, sensor_work
 
 
@@ -206,6 +207,17 @@ def test_a_slow_sensor_still_settling_does_not_re_arm_a_stop():
     s = run.signals
     assert run.metrics.stopped and run.metrics.reached
     assert s["rearms"][-1] == 0
+
+
+@pytest.mark.parametrize("seed", [133, 184])
+def test_a_stop_waits_for_the_readings_a_slow_sensor_still_owes(seed):
+    # plumes/lagging worlds (a response of 1.9 s and 1.45 s) whose stop, confirmed over five
+    # samples, was 0.13 and 0.32 m from the source: the readings that contradicted it were
+    # still on their way through the response
+    world = load_suite("plumes").families["lagging"].world(seed)
+    run = world.simulate(world.make_controller("robust"), seed=seed)
+    assert run.metrics.stopped
+    assert run.metrics.final_distance_m < 0.05
 
 
 @pytest.mark.parametrize(

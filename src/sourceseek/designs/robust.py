@@ -24,9 +24,10 @@ along the robot's own motion, and changes what the estimate is used for:
 * **Stop on evidence**: it stops when the estimated peak lies within ``stop_radius`` of the
   sensor with 95 % confidence (``|H^-1 g| + 2 sigma < stop_radius``) and the fitted level is
   not below the best seen (the reading no longer improves), for ``confirm_samples`` samples in
-  a row. Far from the source, in a weak gradient, the curvature is not negative (the tail of a
-  light or a plume is convex), so it keeps seeking however long that takes; nothing counts
-  elapsed time.
+  a row, and with a slow sensor for as long as it takes to answer (three rise times and its
+  delay: a reading that contradicts the stop is still on its way). Far from the source, in a
+  weak gradient, the curvature is not negative (the tail of a light or a plume is convex), so
+  it keeps seeking however long that takes; nothing counts elapsed time.
 * **Re-arm**: stopped, it watches the smoothed reading; when it leaves its level at the stop by
   more than ``rearm_sigmas`` of its own standard error (the source moved, a light changed), the
   fit is forgotten and seeking resumes.
@@ -379,6 +380,7 @@ FINAL_TOLERANCE = 0.005  # m: the last move ends this close to the estimated pea
 WEAVE_COST = 0.2  # the largest share of forward speed the weave may cost a wheeled robot
 EXPLORE_SPEED = 0.66  # explore loops at this fraction of cruise (x 1.5 at their fastest)
 CIRCLING_MEMORY = 5.0  # memory_time is this many times longer while circling a peak
+SETTLE_RISES = 3.0  # a first-order response is within 5 % of its input after 3 time constants
 ORBIT = 2.0  # the peak is circled at this many stop radii
 FINAL_ALIGN = 0.05  # rad: it turns on the spot until the peak is this close to ahead
 STATE = Layout(after=COMMAND)
@@ -988,7 +990,8 @@ def _approach(p, s, t, heading, nx, ny, cruise):
 @kernel
 def _certify(p, s, gx, gy, nx, ny):
     """While approaching: count the samples in a row with the evidence to stop, and after
-    ``confirm_samples`` of them (unless the stop mode is ``never``) begin the final move.
+    ``confirm_samples`` of them, or the sensor's settling time's worth if longer (unless the
+    stop mode is ``never``), begin the final move.
     """
     d = s[S_NDIST]
     orbit = ORBIT * p[P_RSTOP]
@@ -1007,7 +1010,10 @@ def _certify(p, s, gx, gy, nx, ny):
         and peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
     )
     s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
-    if int(p[P_STOPMODE]) != STOP_NEVER and s[S_CONFIRM] >= p[P_CONFIRM]:
+    # (and for as long as the sensor takes to answer: a reading that contradicts the stop
+    # arrives that late)
+    confirm = max(p[P_CONFIRM], (SETTLE_RISES * p[P_RISE] + s[S_DELAY]) / p[P_DT])
+    if int(p[P_STOPMODE]) != STOP_NEVER and s[S_CONFIRM] >= confirm:
         s[S_MODE] = MODE_FINAL
         s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny
         s[S_TDIST] = math.inf
