@@ -2,8 +2,9 @@
 ``docs/sensor-lag-results.md``.
 
 - **The lagging families** (``rooms/lagging``, ``plumes/lagging``): every design, and ``robust``
-  on the same worlds with an instant sensor (each world's twin, ``studies.lag.without_lag``):
-  reach, false stops, and the median time over the bound with the ratio between the two.
+  on the same worlds with an instant sensor (each world's twin, ``studies.lag.without_lag``),
+  read at the controller's rate and at the sensor's own: reach, false stops, and the median
+  time over the bound with the ratios between them (the lag's cost, and its two parts).
 - **The gas suite**: every design.
 - **Slower clocks**: ``robust`` with its sample time at 10, 5 and 2 Hz on ``rooms`` and
   ``plumes``, the time against its 10 Hz figure on the same worlds.
@@ -17,6 +18,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from sourceseek.scenarios.scenario import Scenario
 from sourceseek.studies.batch import make_specs, run_batch
 from sourceseek.studies.benchmark import FamilyStats, family_stats, load_suite
 from sourceseek.studies.lag import delay_errors, run_twins
@@ -49,14 +51,22 @@ def _row(name: str, st: FamilyStats) -> str:
     )
 
 
+def _twin_stats(name: str, family: Scenario, keep_clock: bool) -> FamilyStats:
+    runs = run_twins(family, "robust", range(RUNS), ideal=True, keep_clock=keep_clock)
+    return family_stats(name, "robust", runs, family.metric_radius)
+
+
 def lagging(lines: list[str]) -> None:
     lines += [
         "## The lagging families",
         "",
         "Light sensors read at 2, 5 or 10 Hz, 0-2 samples late (up to 1 s), through a "
         "first-order response of up to 2 s; `robust` takes the delay and the response from the "
-        "scenario's sensor. The last row of each family is `robust` on the same worlds with an "
-        "instant sensor.",
+        "scenario's sensor. The last rows of each family are `robust` on the same worlds with an "
+        "instant sensor read at the controller's 10 Hz, and with one still read at the sensor's "
+        "own rate. The lag's cost is the first ratio; it is the product of the slow clock's "
+        "(the instant sensor at its own rate against 10 Hz) and the delay's and response's "
+        "(the lagging sensor against the instant one at the same rate).",
         "",
         "| family | design | runs | reach | false stops | time / bound (median) |",
         "|---|---|---|---|---|---|",
@@ -73,13 +83,15 @@ def lagging(lines: list[str]) -> None:
             lines.append(_row(name, st))
             if design == "robust":
                 lagged = st
-        ideal = family_stats(
-            name, "robust", run_twins(family, "robust", range(RUNS), ideal=True), radius
-        )
+        ideal, clocked = (_twin_stats(name, family, keep_clock) for keep_clock in (False, True))
         lines.append(_row(f"{name}, instant sensor", ideal))
-        if lagged.median_time_ratio and ideal.median_time_ratio:
-            cost = lagged.median_time_ratio / ideal.median_time_ratio
-            lines.append(f"| | **the lag's cost** | | | | **{cost:.2f}x** |")
+        lines.append(_row(f"{name}, instant sensor at its own rate", clocked))
+        t_lag, t_ideal, t_clock = (s.median_time_ratio for s in (lagged, ideal, clocked))
+        if t_lag and t_ideal and t_clock:
+            lines.append(
+                f"| | **the lag's cost** | | | | **{t_lag / t_ideal:.2f}x**: the clock's "
+                f"{t_clock / t_ideal:.2f}x, the delay's and response's {t_lag / t_clock:.2f}x |"
+            )
     lines.append("")
 
 

@@ -28,6 +28,10 @@ def test_a_twin_keeps_the_world_and_takes_the_lag_away():
     assert twin.field == world.field and twin.robot == world.robot and twin.noise == world.noise
     assert twin.start_distance() == world.start_distance()
     assert not twin.family and twin.make_controller("robust").params.sensor_delay == 0.0
+    clocked = without_lag(world, keep_clock=True)  # the slow clock kept, the rest taken away
+    assert (clocked.sensor.delay, clocked.sensor.time_constant) == (0, 0.0)
+    assert clocked.sensor.sample_time == world.sensor.sample_time
+    assert clocked.field == world.field and clocked.robot == world.robot
 
 
 def test_twins_run_as_a_batch_runs_them():
@@ -39,6 +43,12 @@ def test_twins_run_as_a_batch_runs_them():
     twin = without_lag(family.world(4))
     assert ideal[1].metrics == run_one(twin, RunSpec("robust", 4)).metrics
     assert ideal[1].bound_s == pytest.approx(lagged[1].bound_s)  # the same start
+    # (world 2's sensor is read at 2 Hz)
+    clocked = run_twins(family, "robust", [2], ideal=True, keep_clock=True)
+    twin = without_lag(family.world(2), keep_clock=True)
+    assert twin.sensor.sample_time == 0.5
+    assert clocked[0].metrics == run_one(twin, RunSpec("robust", 2)).metrics
+    assert clocked[0].metrics != run_one(without_lag(family.world(2)), RunSpec("robust", 2)).metrics
 
 
 def test_the_delay_error_is_against_each_worlds_own_delay():

@@ -4,6 +4,8 @@ design that estimates its sensor's delay finds it.
 The twin of a world is the same draw (field, robot, start, noise) with the sensor's lag taken
 away: no delay, no period of its own, no response; its quantisation and range stay. So a time
 ratio between the two is the lag's cost on the very same worlds, not on two samples of a family.
+The twin that keeps the sensor's own period (``keep_clock``) splits that cost in two: the slow
+clock's, and the delay's and response's.
 """
 
 from __future__ import annotations
@@ -22,10 +24,13 @@ from .records import RunSpec, RunSummary, run_one
 LAG_KEYS = ("delay", "sample_time", "time_constant", "rise_time_constant", "decay_time_constant")
 
 
-def without_lag(world: Scenario) -> Scenario:
-    """``world`` with an instant sensor (see the module's docstring)."""
+def without_lag(world: Scenario, *, keep_clock: bool = False) -> Scenario:
+    """``world`` with an instant sensor (see the module's docstring); ``keep_clock``: one still
+    read at the sensor's own period.
+    """
+    drop = [k for k in LAG_KEYS if not (keep_clock and k == "sample_time")]
     data = world.model_dump(mode="json", exclude_none=True)
-    sensor = {k: v for k, v in data.get("sensor", {}).items() if k not in LAG_KEYS}
+    sensor = {k: v for k, v in data.get("sensor", {}).items() if k not in drop}
     data["sensor"] = sensor
     data.pop("vary", None)
     return parse_scenario(data)
@@ -38,22 +43,25 @@ def run_twins(
     params: dict[str, Any] | None = None,
     *,
     ideal: bool = False,
+    keep_clock: bool = False,
     keep: Sequence[str] = (),
     workers: int | None = None,
 ) -> list[RunSummary]:
-    """``design`` on each seed's world of ``family`` (``ideal``: on its twin without lag), as a
-    batch runs it, on threads.
+    """``design`` on each seed's world of ``family`` (``ideal``: on its twin without lag, read at
+    the sensor's own period with ``keep_clock``), as a batch runs it, on threads.
     """
     spec = dict(params or {})
 
-    def one(seed: int) -> RunSummary:
+    def world_of(seed: int) -> Scenario:
         world = family.world(seed)
-        if ideal:
-            world = without_lag(world)
-        return run_one(world, RunSpec(design, seed, spec), keep=keep)
+        return without_lag(world, keep_clock=keep_clock) if ideal else world
 
-    first = family.world(seeds[0])  # compile once before the threads
-    run_one(without_lag(first) if ideal else first, RunSpec(design, seeds[0], spec), duration=1.0)
+    def one(seed: int) -> RunSummary:
+        return run_one(world_of(seed), RunSpec(design, seed, spec), keep=keep)
+
+    run_one(
+        world_of(seeds[0]), RunSpec(design, seeds[0], spec), duration=1.0
+    )  # compiled before the threads
     with ThreadPoolExecutor(max_workers=workers) as pool:
         return list(pool.map(one, seeds))
 
