@@ -3,8 +3,9 @@
 
 - **The lagging families** (``rooms/lagging``, ``plumes/lagging``): every design, and ``robust``
   on the same worlds with an instant sensor (each world's twin, ``studies.lag.without_lag``),
-  read at the controller's rate and at the sensor's own: reach, false stops, and the median
-  time over the bound with the ratios between them (the lag's cost, and its two parts).
+  read at the controller's rate and at the sensor's own: reach, the share stopped, false
+  stops, and the median time over the bound with the ratios between them (the lag's cost, and
+  its two parts).
 - **The gas suite**: every design.
 - **Slower clocks**: ``robust`` with its sample time at 10, 5 and 2 Hz on ``rooms`` and
   ``plumes``, the time against its 10 Hz figure on the same worlds.
@@ -46,7 +47,7 @@ def _ratio(st: FamilyStats) -> str:
 
 def _row(name: str, st: FamilyStats) -> str:
     return (
-        f"| {name} | {st.design} | {st.runs} | {_pct(st.reach_rate)} | "
+        f"| {name} | {st.design} | {st.runs} | {_pct(st.reach_rate)} | {_pct(st.stop_rate)} | "
         f"{_pct(st.false_stop_rate)} | {_ratio(st)} |"
     )
 
@@ -66,10 +67,12 @@ def lagging(lines: list[str]) -> None:
         "instant sensor read at the controller's 10 Hz, and with one still read at the sensor's "
         "own rate. The lag's cost is the first ratio; it is the product of the slow clock's "
         "(the instant sensor at its own rate against 10 Hz) and the delay's and response's "
-        "(the lagging sensor against the instant one at the same rate).",
+        "(the lagging sensor against the instant one at the same rate). A run reaches when "
+        "the robot stays within the radius, stopped there or still circling the peak; "
+        "`stopped` is the share of runs that ended stopped (at the source or not).",
         "",
-        "| family | design | runs | reach | false stops | time / bound (median) |",
-        "|---|---|---|---|---|---|",
+        "| family | design | runs | reach | stopped | false stops | time / bound (median) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for suite_name, fam in LAGGING:
         suite = load_suite(suite_name)
@@ -79,7 +82,10 @@ def lagging(lines: list[str]) -> None:
         for design in suite.designs:
             runs = run_batch(family, make_specs([design], range(RUNS)))
             st = family_stats(name, design, runs, radius)
-            print(f"  {name} {design}: reach {st.reach_rate:.2f} time/bound {_ratio(st)}")
+            print(
+                f"  {name} {design}: reach {st.reach_rate:.2f} stopped {st.stop_rate:.2f} "
+                f"time/bound {_ratio(st)}"
+            )
             lines.append(_row(name, st))
             if design == "robust":
                 lagged = st
@@ -102,14 +108,17 @@ def gas(lines: list[str]) -> None:
         "",
         suite.description + ".",
         "",
-        "| family | design | runs | reach | false stops | time / bound (median) |",
-        "|---|---|---|---|---|---|",
+        "| family | design | runs | reach | stopped | false stops | time / bound (median) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for fam, family in suite.families.items():
         for design in suite.designs:
             runs = run_batch(family, make_specs([design], range(RUNS)))
             st = family_stats(fam, design, runs, family.metric_radius)
-            print(f"  gas/{fam} {design}: reach {st.reach_rate:.2f} time/bound {_ratio(st)}")
+            print(
+                f"  gas/{fam} {design}: reach {st.reach_rate:.2f} stopped {st.stop_rate:.2f} "
+                f"time/bound {_ratio(st)}"
+            )
             lines.append(_row(f"gas/{fam}", st))
     lines.append("")
 
