@@ -3,7 +3,8 @@
 The regressor's algebra against the fit's own shift matrix; the kept path's interpolation; on a
 quadratic field a lagged fit's gradient is the field's, where one that ignores the lag is off;
 the delay and response come from the scenario's sensor; a transport age counts as delay; the
-delay estimate finds a delay and leaves an instant sensor alone; bad settings name the key.
+delay estimate finds a delay and leaves an instant sensor alone; a stop is watched against the
+settled reading, and a moved light still re-arms it; bad settings name the key.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from sourceseek.designs.estimators.sensor_path import (
 )
 from sourceseek.designs.robust import Robust
 from sourceseek.errors import ParameterError
-from sourceseek.scenarios.scenario import parse_scenario
+from sourceseek.scenarios.scenario import load_scenario, parse_scenario
 from sourceseek.studies.benchmark import load_suite
 from sourceseek.world.sensors import respond, sense, sensor_work
 
@@ -207,6 +208,27 @@ def test_a_slow_sensor_still_settling_does_not_re_arm_a_stop():
     s = run.signals
     assert run.metrics.stopped and run.metrics.reached
     assert s["rearms"][-1] == 0
+
+
+def test_a_settled_stop_is_watched_against_its_own_reading():
+    # a rooms/lagging world (a 1.17 s response) whose stop, 6 mm from the light, was re-armed
+    # after a minute: the fit's level at the stop was 0.002 above the settled reading, and the
+    # watch compared the reading with that level, not with itself
+    world = load_suite("rooms").families["lagging"].world(101)
+    run = world.simulate(world.make_controller("robust"), seed=101)
+    assert run.metrics.stopped and run.metrics.final_distance_m < 0.02
+    assert run.signals["rearms"][-1] == 0
+
+
+@pytest.mark.parametrize("time_constant", [1.0, 2.0])
+def test_a_slow_sensor_re_arms_once_for_each_move_of_the_light(time_constant):
+    # (the watch's level is the settled reading: a move after that is still a departure from it)
+    data = load_scenario("tb3-moving-light").model_dump(mode="json", exclude_none=True)
+    data["sensor"]["time_constant"] = time_constant
+    world = parse_scenario(data)
+    run = world.simulate(world.make_controller("robust"), seed=0)
+    assert run.signals["rearms"][-1] == 3  # moved at 120, 240 and 360 s
+    assert run.metrics.stopped and run.metrics.final_distance_m < 0.05
 
 
 @pytest.mark.parametrize("seed", [133, 184])

@@ -30,7 +30,9 @@ along the robot's own motion, and changes what the estimate is used for:
   it keeps seeking however long that takes; nothing counts elapsed time.
 * **Re-arm**: stopped, it watches the smoothed reading; when it leaves its level at the stop by
   more than ``rearm_sigmas`` of its own standard error (the source moved, a light changed), the
-  fit is forgotten and seeking resumes.
+  fit is forgotten and seeking resumes. The level is the fit's while the sensor and the
+  smoothing settle, and then the settled reading's own (the fit's can be off by more than its
+  standard error, and a stop at the source would re-arm on that).
 * **Defaults from the robot**: the speed and turn-rate limits, the wheel separation, the
   driver's quantisation and the sensor's mount come from the robot (a scenario or the ROS
   node fills them in when left out); every command is clamped to them by the same driver
@@ -380,6 +382,7 @@ FINAL_TOLERANCE = 0.005  # m: the last move ends this close to the estimated pea
 WEAVE_COST = 0.2  # the largest share of forward speed the weave may cost a wheeled robot
 EXPLORE_SPEED = 0.66  # explore loops at this fraction of cruise (x 1.5 at their fastest)
 CIRCLING_MEMORY = 5.0  # memory_time is this many times longer while circling a peak
+SMOOTHING_TIME = 1.0  # s, the time constant of the smoothed reading watched while stopped
 SETTLE_RISES = 3.0  # a first-order response is within 5 % of its input after 3 time constants
 ORBIT = 2.0  # the peak is circled at this many stop radii
 FINAL_ALIGN = 0.05  # rad: it turns on the spot until the peak is this close to ahead
@@ -447,6 +450,7 @@ S_PERIOD = STATE.slot("reading_period")  # the time between readings, smoothed, 
 S_TREAD = STATE.slot("read_time")  # when the last valid reading came
 S_EST_AGE = STATE.slot("estimate_age")  # samples since the delay was last estimated
 S_EPRED = STATE.slot("ema_predicted")  # stopped: the smoothed reading the fit at the stop expects
+S_ANCHORED = STATE.slot("anchored")  # stopped: 1 once the watched level is the settled reading
 S_THSTOP = STATE.block("stop_fit", N_LQ)  # the fit's solution at the stop
 S_PATH = STATE.block("path", PATH_SIZE)  # the sensor's recent path
 S_RESP = STATE.block("response", RESPONSE_SIZE)  # a reading's regressor under the delay in use
@@ -752,6 +756,7 @@ def _stop(p, s, t):
         s[S_THSTOP + i] = s[o + LQ_THETA + i]
     s[S_EMA] = _stop_prediction(s)  # (the level itself, for a sensor that answers at once)
     s[S_EPRED] = s[S_EMA]
+    s[S_ANCHORED] = 0.0
     s[S_STOP_SIGMA] = s[S_SIGMA]
     s[S_YSTOP_SD] = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
     s[S_MODE] = MODE_STOPPED
@@ -894,13 +899,23 @@ def _read(p, s, t, y):
     s[S_TREAD] = t
     _take_reading(p, s, y - s[S_YREF])
     _track_noise(p, s, y)
-    alpha = min(1.0, p[P_DT] / 1.0)  # the smoothed reading watched while stopped
+    alpha = min(1.0, p[P_DT] / SMOOTHING_TIME)  # the smoothed reading watched while stopped
     if s[S_EMA] != s[S_EMA]:
         s[S_EMA] = y
     else:
         s[S_EMA] += alpha * (y - s[S_EMA])
     if s[S_STOPPED] > 0.0:
         s[S_EPRED] += alpha * (_stop_prediction(s) - s[S_EPRED])
+        # once the sensor and the smoothed reading have settled, the reading itself is the
+        # level to watch: the fit's level at the stop can be off by more than its standard
+        # error (a quadratic smoothed over a peak it does not quite fit)
+        settled = SETTLE_RISES * (p[P_RISE] + SMOOTHING_TIME) + s[S_DELAY]
+        if s[S_ANCHORED] == 0.0 and t - s[S_STOP_TIME] >= settled:
+            shift = s[S_EMA] - s[S_EPRED]
+            s[S_THSTOP + TH_F] += shift
+            s[S_EPRED] += shift
+            s[S_YSTOP_SD] = s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha))
+            s[S_ANCHORED] = 1.0
 
 
 @kernel
@@ -920,7 +935,7 @@ def _rearm(p, s, y):
     """
     # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
     # fitted level's at the stop
-    alpha = min(1.0, p[P_DT] / 1.0)
+    alpha = min(1.0, p[P_DT] / SMOOTHING_TIME)
     se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
     se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
     if not abs(s[S_EMA] - s[S_EPRED]) > p[P_REARM] * se:
