@@ -1,5 +1,6 @@
 """Hostile readings (1e308, 1e200, spikes, subnormals, NaN, inf) never break a design: every
-command stays finite, the state bounded, and seeking resumes on good data.
+command stays finite (and robust's within the robot's limits), the state bounded, and seeking
+resumes on good data.
 """
 
 from __future__ import annotations
@@ -64,6 +65,19 @@ def test_commands_stay_finite_and_seeking_resumes(name, readings):
     if "a" in sig:
         assert 0.0 <= sig["a"] <= c.params.amplitude_limit * c.params.initial_amplitude
     assert max(good) > 0.0, "the design does not move again on good data"
+
+
+@settings(max_examples=30, deadline=None)
+@given(readings=HOSTILE)
+def test_robust_commands_stay_within_the_robots_limits(readings):
+    c = REGISTRY["robust"](
+        sample_time=0.1, max_speed=0.22, max_turn_rate=2.84, wheel_separation=0.16
+    )
+    c.reset(0.0, 0.0)
+    for k, y in enumerate(readings + [0.5] * 20):
+        cmd = c.step(0.1 * k, y, 0.0)
+        assert math.isfinite(cmd.v) and math.isfinite(cmd.omega)
+        assert abs(cmd.v) <= 0.22 + 1e-12 and abs(cmd.omega) <= 2.84 + 1e-12
 
 
 def test_one_huge_reading_no_longer_disables_the_paper_design():

@@ -1,5 +1,5 @@
 """The robust design and its estimator: exact fits, defaults from the robot, scale-free
-decisions, no stop without evidence, bounded commands on hostile readings, re-arming.
+decisions, no stop without evidence, re-arming (hostile readings: test_hostile.py).
 """
 
 from __future__ import annotations
@@ -8,8 +8,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from sourceseek import QuadraticField, Unicycle, simulate
 from sourceseek.designs import GekfEsc, Robust
@@ -177,26 +175,6 @@ def test_rearms_when_the_light_moves():
     r = sc.simulate(sc.make_controller("robust"), seed=0)
     assert r["rearms"][-1] >= 1
     assert r.distance[-1] < 0.1  # at the light's new position
-
-
-@settings(max_examples=30, deadline=None)
-@given(
-    st.lists(
-        st.one_of(
-            st.floats(allow_nan=True, allow_infinity=True),
-            st.sampled_from([1e308, -1e308, 5e-324, 1e200, 0.0]),
-        ),
-        min_size=1,
-        max_size=60,
-    )
-)
-def test_hostile_readings_give_finite_commands_within_limits(readings):
-    c = Robust(sample_time=0.1, max_speed=0.22, max_turn_rate=2.84, wheel_separation=0.16)
-    c.reset(0.0, 0.0)
-    for k, y in enumerate(readings + [0.5] * 20):
-        cmd = c.step(0.1 * k, y, 0.0)
-        assert math.isfinite(cmd.v) and math.isfinite(cmd.omega)
-        assert abs(cmd.v) <= 0.22 + 1e-12 and abs(cmd.omega) <= 2.84 + 1e-12
 
 
 def test_the_noise_estimate_survives_a_first_difference_of_zero():
