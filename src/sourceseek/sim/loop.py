@@ -41,7 +41,7 @@ from ..world.robots import (
     R_SEP,
     R_VMAX,
     R_WMAX,
-    ROBOT_CONFIG,
+    ROBOT,
     THETA,
     X,
     Y,
@@ -57,7 +57,7 @@ from ..world.sensors import (
     S_POS_STD,
     S_QUANT,
     S_RISE,
-    SENSOR_CONFIG,
+    SENSOR,
     respond,
     sense,
     sensor_value,
@@ -128,9 +128,9 @@ def _axpy(a, x, y):
 
 # Indices into the loop's settings array (see loop_config).
 (C_T0, C_N, C_DT, C_NSUB, C_CONT, C_LOGEVERY, C_HOLO, C_LOGCTRL) = range(8)
-C_ROBOT = 8  # Robot.kernel_config(): robots.ROBOT_CONFIG
-C_SENSOR = C_ROBOT + len(ROBOT_CONFIG)  # SensorModel.kernel_config(): sensors.SENSOR_CONFIG
-C_FENCE = C_SENSOR + len(SENSOR_CONFIG)  # Fence.kernel_config(): fence.FENCE_CONFIG
+C_ROBOT = 8  # Robot.kernel_config(): robots.ROBOT
+C_SENSOR = C_ROBOT + ROBOT.size  # SensorModel.kernel_config(): sensors.SENSOR
+C_FENCE = C_SENSOR + SENSOR.size  # Fence.kernel_config(): fence.FENCE_CONFIG
 C_LIDAR = C_FENCE + FENCE_CONFIG  # Lidar.kernel_config(): lidar.LIDAR
 C_SAFETY = C_LIDAR + LIDAR.size  # SafetyLayer.kernel_config(): barrier.SAFETY
 C_OBSTACLES = C_SAFETY + SAFETY.size  # Obstacles.kernel_config() (its length varies): last

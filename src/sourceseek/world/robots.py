@@ -14,37 +14,24 @@ from numpy.typing import NDArray
 
 from .._jit import inline_kernel, kernel
 from ..errors import ParameterError
+from ..layout import Layout
 from .obstacles import NO_OBSTACLES, TOUCH, blocked_move, clearance
 
 N_PLANT = 4
 X, Y, THETA, PATH = range(N_PLANT)
-# A robot's settings as the compiled loop reads them (``kernel_config()``), by name.
-ROBOT_CONFIG = (
-    "sensor_offset",
-    "differential",
-    "wheel_radius",
-    "wheel_separation",
-    "max_linear",
-    "max_angular",
-    "quantisation",
-    "actuator_lag",
-    "heading_noise",
-    "odometry_drift",
-    "footprint_radius",
-)
-(
-    R_OFFSET,
-    R_DIFF,
-    R_RADIUS,
-    R_SEP,
-    R_VMAX,
-    R_WMAX,
-    R_QUANT,
-    R_LAG,
-    R_HEAD_STD,
-    R_DRIFT,
-    R_FOOT,
-) = range(len(ROBOT_CONFIG))
+# A robot's settings as the compiled loop reads them (``kernel_config()``).
+ROBOT = Layout()
+R_OFFSET = ROBOT.slot("sensor_offset")
+R_DIFF = ROBOT.slot("differential")
+R_RADIUS = ROBOT.slot("wheel_radius")
+R_SEP = ROBOT.slot("wheel_separation")
+R_VMAX = ROBOT.slot("max_linear")
+R_WMAX = ROBOT.slot("max_angular")
+R_QUANT = ROBOT.slot("quantisation")
+R_LAG = ROBOT.slot("actuator_lag")
+R_HEAD_STD = ROBOT.slot("heading_noise")
+R_DRIFT = ROBOT.slot("odometry_drift")
+R_FOOT = ROBOT.slot("footprint_radius")
 
 
 @inline_kernel
@@ -304,9 +291,19 @@ class Unicycle:
         return True
 
     def kernel_config(self) -> NDArray[np.float64]:
-        """The settings named by ``ROBOT_CONFIG``, in its order, for the compiled loop."""
-        return np.array(
-            [self.sensor_offset, 0.0, 1.0, 1.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0, self.radius]
+        """The settings of ``ROBOT``, packed for the compiled loop."""
+        return ROBOT.pack(
+            sensor_offset=self.sensor_offset,
+            differential=0.0,
+            wheel_radius=1.0,
+            wheel_separation=1.0,
+            max_linear=np.inf,
+            max_angular=np.inf,
+            quantisation=0.0,
+            actuator_lag=0.0,
+            heading_noise=0.0,
+            odometry_drift=0.0,
+            footprint_radius=self.radius,
         )
 
     @property
@@ -500,18 +497,16 @@ class DifferentialDrive(Unicycle):
         return out[0], out[1]
 
     def kernel_config(self) -> NDArray[np.float64]:
-        return np.array(
-            [
-                self.sensor_offset,
-                1.0,
-                self.wheel_radius,
-                self.wheel_separation,
-                self.max_linear,
-                self.max_angular,
-                self.quantisation,
-                self.actuator_lag,
-                self.heading_noise,
-                self.odometry_drift,
-                self.radius,
-            ]
+        return ROBOT.pack(
+            sensor_offset=self.sensor_offset,
+            differential=1.0,
+            wheel_radius=self.wheel_radius,
+            wheel_separation=self.wheel_separation,
+            max_linear=self.max_linear,
+            max_angular=self.max_angular,
+            quantisation=self.quantisation,
+            actuator_lag=self.actuator_lag,
+            heading_noise=self.heading_noise,
+            odometry_drift=self.odometry_drift,
+            footprint_radius=self.radius,
         )

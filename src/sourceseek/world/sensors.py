@@ -20,20 +20,19 @@ from numpy.typing import NDArray
 from .._jit import kernel
 from ..errors import ParameterError
 from ..kernels import MAX_READING
+from ..layout import Layout
 from .fields import field_value_kernel
 
-# A sensor's settings as the compiled loop reads them (``kernel_config()``), by name.
-SENSOR_CONFIG = (
-    "quantisation",
-    "range_min",
-    "range_max",
-    "delay",
-    "period",
-    "position_noise",
-    "rise_time_constant",
-    "decay_time_constant",
-)
-S_QUANT, S_MIN, S_MAX, S_DELAY, S_PERIOD, S_POS_STD, S_RISE, S_DECAY = range(len(SENSOR_CONFIG))
+# A sensor's settings as the compiled loop reads them (``kernel_config()``).
+SENSOR = Layout()
+S_QUANT = SENSOR.slot("quantisation")
+S_MIN = SENSOR.slot("range_min")
+S_MAX = SENSOR.slot("range_max")
+S_DELAY = SENSOR.slot("delay")
+S_PERIOD = SENSOR.slot("period")
+S_POS_STD = SENSOR.slot("position_noise")
+S_RISE = SENSOR.slot("rise_time_constant")
+S_DECAY = SENSOR.slot("decay_time_constant")
 # The sensor's work array: the response's state (its output, and its input at the last sample),
 # then the readings waiting out the delay (a ring of ``delay + 1``).
 R_OUT, R_IN, R_RING = 0, 1, 2
@@ -263,15 +262,15 @@ class SensorModel:
         return int(round(n))
 
     def kernel_config(self, controller_sample_time: float) -> NDArray[np.float64]:
-        """The settings named by ``SENSOR_CONFIG``, in its order, for the compiled loop."""
-        return np.array(
-            [
-                self.quantisation,
-                self.range[0],
-                self.range[1],
-                float(self.delay),
-                float(self.period(controller_sample_time)),
-                self.position_noise,
-                *self.response,
-            ]
+        """The settings of ``SENSOR``, packed for the compiled loop."""
+        rise, decay = self.response
+        return SENSOR.pack(
+            quantisation=self.quantisation,
+            range_min=self.range[0],
+            range_max=self.range[1],
+            delay=float(self.delay),
+            period=float(self.period(controller_sample_time)),
+            position_noise=self.position_noise,
+            rise_time_constant=rise,
+            decay_time_constant=decay,
         )
