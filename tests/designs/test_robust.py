@@ -170,6 +170,17 @@ def test_the_local_fit_takes_over_near_a_light_narrower_than_the_memory():
     assert r["local_fit"][far].mean() < 0.3
 
 
+@pytest.mark.parametrize("params", [{}, {"stop_radius": 0.1}])
+def test_the_peak_is_circled_on_orbit_radius_whatever_the_stop_radius(params):
+    # (the stop's precision is the user's to choose; the orbit is how the peak is seen)
+    sc = load_scenario("tb3-light")
+    r = sc.simulate(sc.make_controller("robust", **params), seed=0)
+    circling = (r["mode"] == 2) & (r["newton_distance"] < 0.12) & (r["v"] != 0.0)
+    assert circling.sum() > 20
+    assert abs(np.median(r["newton_distance"][circling]) - 0.08) < 0.015
+    assert r.metrics.stopped
+
+
 def test_rearms_when_the_light_moves():
     sc = load_scenario("tb3-moving-light")
     r = sc.simulate(sc.make_controller("robust"), seed=0)

@@ -21,13 +21,14 @@ along the robot's own motion, and changes what the estimate is used for:
   the direction so that the cross-gradient stays observable; once the curvature is confidently
   negative (both eigenvalues of ``H`` below zero by two standard deviations) and the Newton step
   ``-H^-1 g`` is within reach, it drives to the estimated peak, slowing as it nears it.
-* **Stop on evidence**: it stops when the estimated peak lies within ``stop_radius`` of the
-  sensor with 95 % confidence (``|H^-1 g| + 2 sigma < stop_radius``) and the fitted level is
-  not below the best seen (the reading no longer improves), for ``confirm_samples`` samples in
-  a row, and with a slow sensor for as long as it takes to answer (three rise times and its
-  delay: a reading that contradicts the stop is still on its way). Far from the source, in a
-  weak gradient, the curvature is not negative (the tail of a light or a plume is convex), so
-  it keeps seeking however long that takes; nothing counts elapsed time.
+* **Stop on evidence**: circling the estimated peak on ``orbit_radius``, it stops when the
+  peak lies within ``stop_radius`` of the sensor with 95 % confidence (``|H^-1 g| + 2 sigma <
+  stop_radius``) and the fitted level is not below the best seen (the reading no longer
+  improves), for ``confirm_samples`` samples in a row, and with a slow sensor for as long as
+  it takes to answer (three rise times and its delay: a reading that contradicts the stop is
+  still on its way). Far from the source, in a weak gradient, the curvature is not negative
+  (the tail of a light or a plume is convex), so it keeps seeking however long that takes;
+  nothing counts elapsed time.
 * **Re-arm**: stopped, it watches the smoothed reading; when it leaves its level at the stop by
   more than ``rearm_sigmas`` of its own standard error (the source moved, a light changed), the
   fit is forgotten and seeking resumes. The level is the fit's while the sensor and the
@@ -254,8 +255,14 @@ class RobustParams(ParamsModel):
         le=1.0,
         description="the 95 % confidence radius of "
         "the estimated peak that ends the search (the robot then moves "
-        "onto the estimate and stops; it circles the peak at twice this "
-        "radius to get there), m",
+        "onto the estimate and stops), m",
+    )
+    orbit_radius: float = Field(
+        0.08,
+        gt=0,
+        le=1.0,
+        description="the radius the sensor circles the estimated peak on while it locates it "
+        "(readings all round the peak pin it down), m",
     )
     confirm_samples: int = Field(
         5, ge=1, le=1000, description="samples in a row the stop evidence must hold"
@@ -351,6 +358,7 @@ P_KH = PARAMS.slot("heading_gain")
 P_TAPP = PARAMS.slot("approach_time")
 P_TRUST = PARAMS.slot("trust_radius")
 P_RSTOP = PARAMS.slot("stop_radius")
+P_ORBIT = PARAMS.slot("orbit_radius")
 P_CONFIRM = PARAMS.slot("confirm_samples")
 P_REARM = PARAMS.slot("rearm_sigmas")
 P_OUTLIER = PARAMS.slot("outlier_sigmas")
@@ -384,7 +392,6 @@ EXPLORE_SPEED = 0.66  # explore loops at this fraction of cruise (x 1.5 at their
 CIRCLING_MEMORY = 5.0  # memory_time is this many times longer while circling a peak
 SMOOTHING_TIME = 1.0  # s, the time constant of the smoothed reading watched while stopped
 SETTLE_RISES = 3.0  # a first-order response is within 5 % of its input after 3 time constants
-ORBIT = 2.0  # the peak is circled at this many stop radii
 FINAL_ALIGN = 0.05  # rad: it turns on the spot until the peak is this close to ahead
 STATE = Layout(after=COMMAND)
 S_DROPOUTS = STATE.slot("dropouts")
@@ -987,7 +994,7 @@ def _approach(p, s, t, heading, nx, ny, cruise):
     """
     s[S_MODE] = MODE_NEWTON
     d = s[S_NDIST]
-    orbit = ORBIT * p[P_RSTOP]
+    orbit = p[P_ORBIT]
     if d > orbit:  # approach the estimated peak, slowing as it nears
         speed = min(cruise, max(d / p[P_TAPP], 0.25 * cruise))
         return _steer(p, s, t, heading, nx, ny, speed, p[P_BETA])
@@ -1009,7 +1016,7 @@ def _certify(p, s, gx, gy, nx, ny):
     stop mode is ``never``), begin the final move.
     """
     d = s[S_NDIST]
-    orbit = ORBIT * p[P_RSTOP]
+    orbit = p[P_ORBIT]
     # the evidence to stop: the peak is located within stop_radius with 95 %
     # confidence, and the level it predicts there, f + g.N / 2, is as high as the best
     # smoothed reading seen (within the noise): the reading can no longer improve
@@ -1070,7 +1077,7 @@ def _explore(p, s, usable, cruise):
     v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
     # where the curvature is already negative the robot is near a peak: small loops,
     # at the orbit radius, keep it there while the evidence builds up
-    w = ve / (ORBIT * p[P_RSTOP] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
+    w = ve / (p[P_ORBIT] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
     return v, w
 
 
@@ -1336,6 +1343,7 @@ class Robust(Controller):
             approach_time=params.approach_time,
             trust_radius=params.trust_radius,
             stop_radius=params.stop_radius,
+            orbit_radius=params.orbit_radius,
             confirm_samples=params.confirm_samples,
             rearm_sigmas=params.rearm_sigmas,
             outlier_sigmas=params.outlier_sigmas,
