@@ -916,13 +916,19 @@ def _read(p, s, t, y):
         # once the sensor and the smoothed reading have settled, the reading itself is the
         # level to watch: the fit's level at the stop can be off by more than its standard
         # error (a quadratic smoothed over a peak it does not quite fit)
-        settled = SETTLE_RISES * (p[P_RISE] + SMOOTHING_TIME) + s[S_DELAY]
+        settled = _answer_time(p, s) + SETTLE_RISES * SMOOTHING_TIME
         if s[S_ANCHORED] == 0.0 and t - s[S_STOP_TIME] >= settled:
             shift = s[S_EMA] - s[S_EPRED]
             s[S_THSTOP + TH_F] += shift
             s[S_EPRED] += shift
             s[S_YSTOP_SD] = s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha))
             s[S_ANCHORED] = 1.0
+
+
+@kernel
+def _answer_time(p, s):
+    """How long the sensor takes to answer a change, s: its delay and three rise times."""
+    return SETTLE_RISES * p[P_RISE] + s[S_DELAY]
 
 
 @kernel
@@ -1034,7 +1040,7 @@ def _certify(p, s, gx, gy, nx, ny):
     s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
     # (and for as long as the sensor takes to answer: a reading that contradicts the stop
     # arrives that late)
-    confirm = max(p[P_CONFIRM], (SETTLE_RISES * p[P_RISE] + s[S_DELAY]) / p[P_DT])
+    confirm = max(p[P_CONFIRM], _answer_time(p, s) / p[P_DT])
     if int(p[P_STOPMODE]) != STOP_NEVER and s[S_CONFIRM] >= confirm:
         s[S_MODE] = MODE_FINAL
         s[S_TX], s[S_TY] = s[S_PX] + nx, s[S_PY] + ny

@@ -59,9 +59,8 @@ def run_twins(
     def one(seed: int) -> RunSummary:
         return run_one(world_of(seed), RunSpec(design, seed, spec), keep=keep)
 
-    run_one(
-        world_of(seeds[0]), RunSpec(design, seeds[0], spec), duration=1.0
-    )  # compiled before the threads
+    # compiled once, before the threads
+    run_one(world_of(seeds[0]), RunSpec(design, seeds[0], spec), duration=1.0)
     with ThreadPoolExecutor(max_workers=workers) as pool:
         return list(pool.map(one, seeds))
 
