@@ -41,3 +41,24 @@ def test_a_suite_of_the_right_shape_loads(tmp_path):
     path.write_text(_suite(designs=["gekf", "robust"], runs=3))
     suite = load_suite(path)
     assert suite.designs == ("gekf", "robust") and list(suite.families) == ["near"]
+
+
+def test_a_familys_vary_adds_to_the_bases_and_its_own_settings_hold_still(tmp_path):
+    base = tomllib.loads(load_scenario("tb3-light").to_toml())
+    base["vary"] = {"field.height": [0.2, 0.8], "noise.std": [0.001, 0.01]}
+    families = {
+        "more": {"vary": {"sensor.delay": {"choices": [1, 2]}}},  # the base's, and a delay
+        "other": {"vary": {"field.height": {"choices": [0.5, 0.6]}}},  # its own range
+        "held": {"field": {"height": 0.33}},  # set in its tables: no longer drawn
+    }
+    path = tmp_path / "suite.toml"
+    path.write_text(tomli_w.dumps({"base": base, "families": families}))
+    fams = load_suite(path).families
+    more = [fams["more"].world(k) for k in range(40)]
+    assert {w.sensor.delay for w in more} == {1, 2}
+    assert len({w.field.height for w in more}) == 40 and len({w.noise.std for w in more}) == 40
+    assert all(0.2 <= w.field.height <= 0.8 for w in more)
+    other = [fams["other"].world(k) for k in range(40)]
+    assert {w.field.height for w in other} == {0.5, 0.6} and len({w.noise.std for w in other}) == 40
+    held = [fams["held"].world(k) for k in range(40)]
+    assert {w.field.height for w in held} == {0.33} and len({w.noise.std for w in held}) == 40

@@ -1,9 +1,10 @@
 """Benchmark suites: families of worlds every design is measured on, the same way.
 
 A suite is a TOML file (built-in ones in ``sourceseek/suites/``): a ``[base]`` scenario shared by
-its families, and ``[families.NAME]`` tables merged onto it, each with a ``[vary]`` table (see
-:mod:`sourceseek.scenarios.variation`). Each design runs ``runs`` seeds of every family; seed
-``k`` is the same world for every design.
+its families, and ``[families.NAME]`` tables merged onto it. A family's ``[vary]`` (see
+:mod:`sourceseek.scenarios.variation`) adds to the base's and replaces its entries key by key;
+a key the family sets in its own tables is held at that value. Each design runs ``runs`` seeds
+of every family; seed ``k`` is the same world for every design.
 
 Per family and design: the reach rate (within the metric radius to the end), the stop rate,
 the **false-stop rate** (stopped farther than twice the metric radius from the source), the
@@ -50,6 +51,7 @@ def builtin_suites() -> list[str]:
 
 
 def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``over``'s tables merged into ``base``'s, key by key (``over`` wins)."""
     out = copy.deepcopy(base)
     for k, v in over.items():
         out[k] = (
@@ -58,6 +60,34 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
             else copy.deepcopy(v)
         )
     return out
+
+
+def _family_data(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """A family's scenario: its tables merged onto the base's, and its ``[vary]`` onto the
+    base's entry by entry (an entry of its own replaces the base's for that key; a key the
+    family sets to a value of its own no longer varies).
+    """
+    out = _merge(base, over)
+    vary = {
+        k: copy.deepcopy(spec) for k, spec in base.get("vary", {}).items() if not _sets(over, k)
+    }
+    vary.update(copy.deepcopy(over.get("vary", {})))
+    if vary:
+        out["vary"] = vary
+    return out
+
+
+def _sets(data: dict[str, Any], path: str) -> bool:
+    """Whether ``data`` holds a value at the dotted ``path`` (``"field.components.1.peak"``)."""
+    node: Any = data
+    for part in path.split("."):
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return False
+    return True
 
 
 def load_suite(name_or_path: str | Path) -> Suite:
@@ -87,7 +117,7 @@ def load_suite(name_or_path: str | Path) -> Suite:
                 f"suite {source}: families.{fam} must be a table ([families.{fam}]) of "
                 f"scenario keys, not {type(over).__name__} {over!r}"
             )
-        merged = _merge(base, over)
+        merged = _family_data(base, over)
         if name_problem(fam):
             raise ScenarioError(f"suite {source}: family name {fam!r} {name_problem(fam)}")
         merged["name"] = f"{name}-{fam}"
