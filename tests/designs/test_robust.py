@@ -13,6 +13,7 @@ from sourceseek import QuadraticField, Unicycle, simulate
 from sourceseek.designs import GekfEsc, Robust
 from sourceseek.designs.estimators import local_quadratic as lq
 from sourceseek.scenarios.scenario import load_scenario, parse_scenario
+from sourceseek.studies.benchmark import load_suite
 from sourceseek.world.fields import LightField
 
 
@@ -168,6 +169,17 @@ def test_the_local_fit_takes_over_near_a_light_narrower_than_the_memory():
     assert near.any() and far.any()
     assert r["local_fit"][near].mean() > 0.6
     assert r["local_fit"][far].mean() < 0.3
+
+
+@pytest.mark.parametrize("seed", [1, 262])
+def test_circling_a_wide_peak_the_long_fit_lets_go_of_the_way_up(seed):
+    # plumes/gaussian worlds that stopped only after 197 s and 98 s: circling, the long fit
+    # (which then forgets by time alone) kept the readings of the climb, which no quadratic of
+    # the peak fits, so the local fit's few readings had to locate the peak alone
+    world = load_suite("plumes").families["gaussian"].world(seed)
+    r = world.simulate(world.make_controller("robust"), seed=seed)
+    assert r.metrics.stopped and r.metrics.stop_time_s < 45.0
+    assert r.metrics.final_distance_m < 0.05
 
 
 @pytest.mark.parametrize("params", [{}, {"stop_radius": 0.1}])

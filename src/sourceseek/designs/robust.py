@@ -14,7 +14,9 @@ along the robot's own motion, and changes what the estimate is used for:
   well above the sensor's noise (measured apart from any model) and the local one's is lower. Far
   from the source the long memory averages the noise out of a weak gradient; near a peak narrower
   than the memory (a light hung low) a quadratic fits only locally, and the local fit finds the
-  peak without first forgetting the flanks it climbed.
+  peak without first forgetting the flanks it climbed. Circling a peak the long fit forgets by
+  time alone; once the local fit explains the readings there and the long one does not, the
+  long one restarts from the local and gathers every orbit from then on.
 * **Steering**: the estimate steers speed and heading. Without a significant gradient
   (``t < confidence``) the robot explores on loops of radius ``explore_radius``; with one it
   drives along it at a speed that grows with the t-value, weaving ``+-weave_amplitude`` about
@@ -664,11 +666,19 @@ def _evidence(p, s):
     ok = s[o + LQ_N] >= 2.0 * N_LQ and solve(s, o, PRIOR_LOADING, work)
     var = residual_variance(s, o) if ok else math.nan
     ol = S_LQ_LOCAL
-    if not var <= (MISFIT_RATIO * s[S_NOISE]) ** 2:
+    fits = (MISFIT_RATIO * s[S_NOISE]) ** 2
+    if not var <= fits:
         if s[ol + LQ_N] >= 2.0 * N_LQ and solve(s, ol, PRIOR_LOADING, work):
             varl = residual_variance(s, ol)
             if varl == varl and not varl >= var:
                 o, ok, var = ol, True, varl
+                # circling a peak, the long fit no longer forgets by distance, so the readings
+                # of the way up (which a quadratic of the peak does not fit) would stay in it
+                # for minutes: where the local fit explains the peak and the long one does
+                # not, the long one restarts from the local, and gathers every orbit from there
+                if s[S_MODE] == MODE_NEWTON and varl <= fits:
+                    for i in range(LQ_SIZE):
+                        s[S_LQ + i] = s[ol + i]
     s[S_ACTIVE] = o
     if not ok:
         return False, 0.0, 0.0, False, 0.0, 0.0
