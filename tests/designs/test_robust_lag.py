@@ -220,6 +220,17 @@ def test_a_settled_stop_is_watched_against_its_own_reading():
     assert run.signals["rearms"][-1] == 0
 
 
+@pytest.mark.parametrize("seed", [70, 164, 173])
+def test_a_stop_still_settling_is_watched_against_a_prediction_as_good_as_the_fit(seed):
+    # rooms/lagging worlds whose stop, within 5 mm of the light, re-armed before the sensor had
+    # settled: the fit's prediction of the readings still on their way was off by its misfit
+    # (the residual beyond the noise), more than the level's standard error allowed
+    world = load_suite("rooms").families["lagging"].world(seed)
+    run = world.simulate(world.make_controller("robust"), seed=seed)
+    assert run.metrics.stopped and run.metrics.final_distance_m < 0.04  # (the stop radius)
+    assert run.signals["rearms"][-1] == 0
+
+
 @pytest.mark.parametrize("time_constant", [1.0, 2.0])
 def test_a_slow_sensor_re_arms_once_for_each_move_of_the_light(time_constant):
     # (the watch's level is the settled reading: a move after that is still a departure from it)

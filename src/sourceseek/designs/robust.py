@@ -34,8 +34,9 @@ along the robot's own motion, and changes what the estimate is used for:
 * **Re-arm**: stopped, it watches the smoothed reading; when it leaves its level at the stop by
   more than ``rearm_sigmas`` of its own standard error (the source moved, a light changed), the
   fit is forgotten and seeking resumes. The level is the fit's while the sensor and the
-  smoothing settle, and then the settled reading's own (the fit's can be off by more than its
-  standard error, and a stop at the source would re-arm on that).
+  smoothing settle (with its misfit, the residual beyond the noise, in its error), and then the
+  settled reading's own (the fit's can be off by more than its standard error, and a stop at the
+  source would re-arm on that).
 * **Defaults from the robot**: the speed and turn-rate limits, the wheel separation, the
   driver's quantisation and the sensor's mount come from the robot (a scenario or the ROS
   node fills them in when left out); every command is clamped to them by the same driver
@@ -460,6 +461,7 @@ S_TREAD = STATE.slot("read_time")  # when the last valid reading came
 S_EST_AGE = STATE.slot("estimate_age")  # samples since the delay was last estimated
 S_EPRED = STATE.slot("ema_predicted")  # stopped: the smoothed reading the fit at the stop expects
 S_ANCHORED = STATE.slot("anchored")  # stopped: 1 once the watched level is the settled reading
+S_STOP_MISFIT = STATE.slot("stop_misfit")  # the fit's residual beyond the noise, at the stop
 S_THSTOP = STATE.block("stop_fit", N_LQ)  # the fit's solution at the stop
 S_PATH = STATE.block("path", PATH_SIZE)  # the sensor's recent path
 S_RESP = STATE.block("response", RESPONSE_SIZE)  # a reading's regressor under the delay in use
@@ -775,6 +777,7 @@ def _stop(p, s, t):
     s[S_EPRED] = s[S_EMA]
     s[S_ANCHORED] = 0.0
     s[S_STOP_SIGMA] = s[S_SIGMA]
+    s[S_STOP_MISFIT] = math.sqrt(max(s[S_SIGMA] ** 2 - s[S_NOISE] ** 2, 0.0))
     s[S_YSTOP_SD] = s[S_SIGMA] * math.sqrt(max(s[int(s[S_ACTIVE]) + LQ_COV], 0.0))
     s[S_MODE] = MODE_STOPPED
     return True
@@ -960,6 +963,10 @@ def _rearm(p, s, y):
     # fitted level's at the stop
     alpha = min(1.0, p[P_DT] / SMOOTHING_TIME)
     se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
+    if s[S_ANCHORED] == 0.0:
+        # (still settling, the reading is watched against the fit's prediction of it, which
+        # is off by as much as the model misfits: no averaging removes that)
+        se = math.hypot(se, s[S_STOP_MISFIT])
     se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
     if not abs(s[S_EMA] - s[S_EPRED]) > p[P_REARM] * se:
         return False
