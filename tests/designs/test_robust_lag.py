@@ -4,7 +4,8 @@ The regressor's algebra against the fit's own shift matrix; the kept path's inte
 quadratic field a lagged fit's gradient is the field's, where one that ignores the lag is off;
 the delay and response come from the scenario's sensor; a transport age counts as delay; the
 delay estimate finds a delay and leaves an instant sensor alone; a stop is watched against the
-settled reading, and a moved light still re-arms it; bad settings name the key.
+settled reading, and a moved light still re-arms it; loops near a peak go round no faster than
+the sensor answers; bad settings name the key.
 """
 
 from __future__ import annotations
@@ -251,6 +252,19 @@ def test_a_stop_waits_for_the_readings_a_slow_sensor_still_owes(seed):
     run = world.simulate(world.make_controller("robust"), seed=seed)
     assert run.metrics.stopped
     assert run.metrics.final_distance_m < 0.05
+
+
+def test_near_a_peak_a_slow_sensors_exploration_loops_turn_no_faster_than_it_answers():
+    # a gas/mox world (rise 3.8 s): loops on the orbit radius at explore speed turn at 1.8
+    # rad/s, a period of 3.6 s, which the response smooths to a quarter: near the leak the
+    # robot learnt nothing, and it ended the run 5.6 m away
+    world = load_suite("gas").families["mox"].world(21)
+    run = world.simulate(world.make_controller("robust"), seed=21)
+    rise = world.sensor.rise_time_constant
+    near = (run["mode"] == 0) & (run["hess_max"] < 0.0)
+    assert near.sum() > 100
+    assert np.abs(run["omega"][near]).max() <= 1.0 / rise + 1e-9
+    assert run.metrics.reached
 
 
 @pytest.mark.parametrize(

@@ -1096,11 +1096,16 @@ def _explore(p, s, usable, cruise):
     s[S_CONFIRM] = 0.0
     s[S_NPATH] = 0.0
     ve = EXPLORE_SPEED * cruise
+    radius = p[P_REXP]
+    if usable and s[S_HMAX] < 0.0:
+        # where the curvature is already negative the robot is near a peak: small loops,
+        # at the orbit radius, keep it there while the evidence builds up (no faster round
+        # than the sensor answers, as when circling a peak)
+        radius = p[P_ORBIT]
+        ve = min(ve, p[P_ORBIT] / max(p[P_RISE], 1e-300))
     s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
     v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
-    # where the curvature is already negative the robot is near a peak: small loops,
-    # at the orbit radius, keep it there while the evidence builds up
-    w = ve / (p[P_ORBIT] if usable and s[S_HMAX] < 0.0 else p[P_REXP])
+    w = ve / radius
     return v, w
 
 
