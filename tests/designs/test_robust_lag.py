@@ -5,7 +5,8 @@ quadratic field a lagged fit's gradient is the field's, where one that ignores t
 the delay and response come from the scenario's sensor; a transport age counts as delay; the
 delay estimate finds a delay and leaves an instant sensor alone; a stop is watched against the
 settled reading, and a moved light still re-arms it; loops near a peak go round no faster than
-the sensor answers; bad settings name the key.
+the sensor answers; a flat, noisy peak is circled with minutes of memory; bad settings name the
+key.
 """
 
 from __future__ import annotations
@@ -264,6 +265,16 @@ def test_near_a_peak_a_slow_sensors_exploration_loops_turn_no_faster_than_it_ans
     near = (run["mode"] == 0) & (run["hess_max"] < 0.0)
     assert near.sum() > 100
     assert np.abs(run["omega"][near]).max() <= 1.0 / rise + 1e-9
+    assert run.metrics.reached
+
+
+@pytest.mark.parametrize("seed", [84, 169])
+def test_circling_a_flat_noisy_peak_the_fit_keeps_minutes_of_readings(seed):
+    # plumes/lagging worlds, a plume 0.9-1.0 m wide read with 2 % noise (at 2 and 10 Hz): with
+    # two minutes of memory the estimate wandered by more than the orbit leaves to spare, and
+    # the robot left the 0.1 m radius again and again
+    world = load_suite("plumes").families["lagging"].world(seed)
+    run = world.simulate(world.make_controller("robust"), seed=seed)
     assert run.metrics.reached
 
 
