@@ -81,6 +81,7 @@ from .estimators.local_quadratic import (
     TH_HXY,
     TH_HYY,
     lq_add_at,
+    lq_copy,
     lq_move,
     lq_predict,
     lq_reset,
@@ -679,8 +680,7 @@ def _evidence(p, s):
                 # for minutes: where the local fit explains the peak and the long one does
                 # not, the long one restarts from the local, and gathers every orbit from there
                 if s[S_MODE] == MODE_NEWTON and varl <= fits:
-                    for i in range(LQ_SIZE):
-                        s[S_LQ + i] = s[ol + i]
+                    lq_copy(s, ol, S_LQ)
     s[S_ACTIVE] = o
     if not ok:
         return False, 0.0, 0.0, False, 0.0, 0.0
@@ -1011,6 +1011,14 @@ def _final_move(p, s, t, heading, newton, nx, ny, cruise):
 
 
 @kernel
+def _round_speed(p, speed):
+    """``speed``, or less on the orbit radius: no faster round than the sensor answers (a turn
+    rate of at most 1 / its rise time; a faster one the response smooths away).
+    """
+    return min(speed, p[P_ORBIT] / max(p[P_RISE], 1e-300))
+
+
+@kernel
 def _approach(p, s, t, heading, nx, ny, cruise):
     """Towards the estimated peak, slowing as it nears, then circling it at the orbit radius
     (readings all round the peak pin it down). Returns ``(v, w)``.
@@ -1027,9 +1035,7 @@ def _approach(p, s, t, heading, nx, ny, cruise):
     else:
         rx, ry = math.cos(heading), math.sin(heading)
     k = (orbit - d) / orbit
-    # (no faster round than the sensor answers: at most 1 / its rise time)
-    speed = min(0.5 * cruise, orbit / max(p[P_RISE], 1e-300))
-    return _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, speed, 0.0)
+    return _steer(p, s, t, heading, -ry + k * rx, rx + k * ry, _round_speed(p, 0.5 * cruise), 0.0)
 
 
 @kernel
@@ -1099,10 +1105,9 @@ def _explore(p, s, usable, cruise):
     radius = p[P_REXP]
     if usable and s[S_HMAX] < 0.0:
         # where the curvature is already negative the robot is near a peak: small loops,
-        # at the orbit radius, keep it there while the evidence builds up (no faster round
-        # than the sensor answers, as when circling a peak)
+        # at the orbit radius, keep it there while the evidence builds up
         radius = p[P_ORBIT]
-        ve = min(ve, p[P_ORBIT] / max(p[P_RISE], 1e-300))
+        ve = _round_speed(p, ve)
     s[S_EPHASE] += p[P_DT] * p[P_WWEAVE]
     v = ve * (1.0 + 0.5 * math.sin(s[S_EPHASE]))
     w = ve / radius

@@ -65,6 +65,13 @@ def lq_reset(s: NDArray, o: int) -> None:
 
 
 @kernel
+def lq_copy(s: NDArray, src: int, dst: int) -> None:
+    """Make the fit at ``dst`` the fit at ``src`` (readings, solution and all)."""
+    for i in range(LQ_SIZE):
+        s[dst + i] = s[src + i]
+
+
+@kernel
 def shift_matrix(dx: float, dy: float, M: NDArray) -> None:
     """``M`` (6x6) with ``theta(p + delta) = M theta(p)`` for a quadratic, ``delta = (dx, dy)``.
     Its inverse is ``shift_matrix(-dx, -dy)``.
