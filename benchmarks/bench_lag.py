@@ -26,7 +26,7 @@ from sourceseek.studies.lag import delay_errors, run_twins
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 PAGE = DOCS / "sensor-lag-results.md"
-RUNS = 100
+RUNS = 300  # (the page takes seconds, and a 100-run rate moves by 2 points from seed to seed)
 LAGGING = (("rooms", "lagging"), ("plumes", "lagging"))
 CLOCKS = {"10 Hz": 0.1, "5 Hz": 0.2, "2 Hz": 0.5}
 CLOCK_FAMILIES = (

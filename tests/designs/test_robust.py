@@ -222,3 +222,13 @@ def test_the_ros_node_hands_its_preset_to_the_design():
     p = cfg.make_controller().params
     assert (p.max_speed, p.max_turn_rate, p.wheel_separation) == (0.26, 1.82, 0.287)
     assert (p.command_quantisation, p.sensor_offset) == (0.01, 0.05)
+
+
+@pytest.mark.parametrize(("family", "seed"), [("burger", 161), ("waffle-pi", 117)])
+def test_at_a_slow_clock_the_local_fit_takes_a_narrow_peak_over_as_the_robot_slows(family, seed):
+    # rooms worlds read at 5 Hz, where ten readings at cruise made the local fit span half a
+    # metre (against a light's quadratic crown of about a quarter of its height): passing the
+    # peak, the robot turned on the spot for seconds on a fit that explained neither
+    world = load_suite("rooms").families[family].world(seed)
+    r = world.simulate(world.make_controller("robust", sample_time=0.2), seed=seed)
+    assert r.metrics.reached and r.metrics.time_to_source_s < 14.0

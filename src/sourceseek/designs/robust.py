@@ -477,7 +477,7 @@ S_CAND_VAR = STATE.block("candidate_variance", N_CAND)  # their smoothed residua
 S_CAND_RAW = STATE.block("candidate_raw_variance", N_CAND)  # this scoring's, unsmoothed
 S_NSCORE = STATE.slot("candidate_scores")  # how many times they were scored
 S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
-S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over LOCAL_MEMORY of it
+S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over a shorter memory
 S_WORK = STATE.block("work", LQ_WORK)
 N_STATE = STATE.size
 LOG = Layout()
@@ -525,6 +525,13 @@ ESTIMATE_TIME = 20.0  # s, the smoothing of the hypotheses' scores
 SWITCH_EVIDENCE = 30.0  # the residual sum of squares a better delay must save, in variances
 PERIOD_GAIN = 0.1  # the reading period's smoothing, per reading
 MEMORY_READINGS = 40.0  # the fewest readings the fit's memory holds at cruise speed
+# the local fit's: one more than the quadratic's parameters (at a slow clock it then still
+# spans about a quarter of a light's height near the peak, where a quadratic holds)
+LOCAL_READINGS = N_LQ + 1.0
+# readings per parameter a fit needs before it is used: the long fit twice as many, the local
+# one (short by design, and used where the long one misfits) half again as many, which it
+# gathers as the robot slows near a peak rather than only once it circles there
+FIT_READINGS, LOCAL_FIT_READINGS = 2.0, 1.5
 
 
 def path_span(sample_time: float) -> float:
@@ -666,12 +673,12 @@ def _evidence(p, s):
     # the long fit, unless it misfits (residual well above the sensor's noise) where the
     # local one does not: near a peak narrower than the memory, a quadratic fits only locally
     o = S_LQ
-    ok = s[o + LQ_N] >= 2.0 * N_LQ and solve(s, o, PRIOR_LOADING, work)
+    ok = s[o + LQ_N] >= FIT_READINGS * N_LQ and solve(s, o, PRIOR_LOADING, work)
     var = residual_variance(s, o) if ok else math.nan
     ol = S_LQ_LOCAL
     fits = (MISFIT_RATIO * s[S_NOISE]) ** 2
     if not var <= fits:
-        if s[ol + LQ_N] >= 2.0 * N_LQ and solve(s, ol, PRIOR_LOADING, work):
+        if s[ol + LQ_N] >= LOCAL_FIT_READINGS * N_LQ and solve(s, ol, PRIOR_LOADING, work):
             varl = residual_variance(s, ol)
             if varl == varl and not varl >= var:
                 o, ok, var = ol, True, varl
@@ -796,14 +803,15 @@ def _move(p, s, t, heading):
     # takes over)
     circling = s[S_MODE] == MODE_NEWTON
     step = math.hypot(dx, dy)
-    ell = _memory_length(p, s)
+    ell = _memory_length(p, s, 1.0, MEMORY_READINGS)
     travel = 0.0 if circling else step / ell
     tau = p[P_TAU] * (CIRCLING_MEMORY if circling else 1.0)
     forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
     lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + LQ_WORK])
     # the local fit forgets by distance even while circling: its readings stay within
-    # LOCAL_MEMORY of the long fit's memory length around the sensor
-    local = math.exp(-(t - s[S_PREV_T]) / tau - step / (LOCAL_MEMORY * ell))
+    # LOCAL_MEMORY of memory_length around the sensor
+    ell_local = _memory_length(p, s, LOCAL_MEMORY, LOCAL_READINGS)
+    local = math.exp(-(t - s[S_PREV_T]) / tau - step / ell_local)
     lq_move(s, S_LQ_LOCAL, dx, dy, local, s[S_WORK : S_WORK + LQ_WORK])
     s[S_PX] += dx
     s[S_PY] += dy
@@ -828,12 +836,12 @@ def _move(p, s, t, heading):
 
 
 @kernel
-def _memory_length(p, s):
-    """The fit's memory in distance: ``memory_length``, or longer for a sensor read so seldom
-    that it would hold fewer than ``MEMORY_READINGS`` readings at cruise speed.
+def _memory_length(p, s, fraction, readings):
+    """A fit's memory in distance: ``fraction`` of ``memory_length``, or longer for a sensor
+    read so seldom that it would hold fewer than ``readings`` readings at cruise speed.
     """
     spacing = p[P_CRUISE] * p[P_VMAX] * s[S_PERIOD]
-    return max(p[P_ELL], MEMORY_READINGS * spacing)
+    return max(fraction * p[P_ELL], readings * spacing)
 
 
 @kernel
