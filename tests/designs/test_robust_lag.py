@@ -3,10 +3,10 @@
 The regressor's algebra against the fit's own shift matrix; the kept path's interpolation; on a
 quadratic field a lagged fit's gradient is the field's, where one that ignores the lag is off;
 the delay and response come from the scenario's sensor; a transport age counts as delay; the
-delay estimate finds a delay and leaves an instant sensor alone; a stop is watched against the
-settled reading, and a moved light still re-arms it; loops near a peak go round no faster than
-the sensor answers; a flat, noisy peak is circled with minutes of memory; bad settings name the
-key.
+delay estimate finds a delay, leaves an instant sensor alone and holds still while stopped; a
+stop is watched against the settled reading, and a moved light still re-arms it; loops near a
+peak go round no faster than the sensor answers; a flat, noisy peak is circled with minutes of
+memory; bad settings name the key.
 """
 
 from __future__ import annotations
@@ -202,6 +202,19 @@ def test_the_delay_estimate_finds_a_delay_and_leaves_an_instant_sensor_alone(see
     run = instant.simulate(instant.make_controller("robust"), seed=seed)
     assert run.signals["sensor_delay"][-1] < 0.15
     assert run.metrics.reached
+
+
+def test_a_stopped_robot_keeps_the_delay_it_estimated_while_moving():
+    # a rooms/lagging world whose sensor is not late: stopped at the light for two and a half
+    # minutes, its hypotheses' fits (every one placing a still sensor's reading at the same
+    # place) drifted apart on the memory of the way in, and the estimate jumped to 2 s
+    world = load_suite("rooms").families["lagging"].world(234)
+    assert world.sensor.delay == 0
+    run = world.simulate(world.make_controller("robust", sensor_delay="estimate"), seed=234)
+    stopped = run.signals["stopped"] > 0
+    assert run.metrics.stopped and stopped.sum() > 1000
+    assert np.all(run.signals["sensor_delay"][stopped] == run.signals["sensor_delay"][-1])
+    assert run.signals["sensor_delay"][-1] < 0.15
 
 
 def test_a_slow_sensor_still_settling_does_not_re_arm_a_stop():

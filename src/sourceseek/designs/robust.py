@@ -1218,7 +1218,9 @@ def _sample(p, s, xc, t, y, heading, held):
     s[S_HEADING] = heading
     if valid:  # (the noise's differences skip a missing reading: a sensor slower than the clock)
         _read(p, s, t, y)
-    if valid and p[P_ESTIMATE] > 0.0:
+    # (stopped, every hypothesis puts a reading at the same place: the readings say nothing of
+    # the delay, and their hypotheses' residuals drift apart on the memory of the way in alone)
+    if valid and p[P_ESTIMATE] > 0.0 and s[S_STOPPED] == 0.0:
         _estimate_delay(p, s)
     usable, gx, gy, newton, nx, ny = _evidence(p, s)
     stopped = s[S_STOPPED] > 0.0
