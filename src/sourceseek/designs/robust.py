@@ -525,8 +525,8 @@ ESTIMATE_TIME = 20.0  # s, the smoothing of the hypotheses' scores
 SWITCH_EVIDENCE = 30.0  # the residual sum of squares a better delay must save, in variances
 PERIOD_GAIN = 0.1  # the reading period's smoothing, per reading
 MEMORY_READINGS = 40.0  # the fewest readings the fit's memory holds at cruise speed
-# the local fit's: one more than the quadratic's parameters (at a slow clock it then still
-# spans about a quarter of a light's height near the peak, where a quadratic holds)
+# the local fit's fewest: one more than the quadratic's parameters (at a slow clock it then
+# still spans about a quarter of a light's height near a peak, where a quadratic holds)
 LOCAL_READINGS = N_LQ + 1.0
 # readings per parameter a fit needs before it is used: the long fit twice as many, the local
 # one (short by design, and used where the long one misfits) half again as many, which it
