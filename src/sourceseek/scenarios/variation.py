@@ -143,6 +143,18 @@ def set_path(data: dict[str, Any], key: str, value: Any) -> None:
         raise KeyError(f"{key!r}: {'.'.join(parts[:-1])!r} is not a table")
 
 
+def has_path(data: dict[str, Any], key: str) -> bool:
+    """Whether ``data`` holds a value at ``key = "a.b.c"`` (integer parts index lists)."""
+    parts = key.split(".")
+    node: Any = data
+    try:
+        for i, part in enumerate(parts):
+            node = _child(node, part, ".".join(parts[: i + 1]), create=False)
+    except KeyError:
+        return False
+    return True
+
+
 def _index(node: list, part: str, key: str) -> int:
     try:
         idx = int(part)

@@ -27,6 +27,7 @@ from ..designs import controller_class
 from ..errors import ParameterError, ScenarioError, UnknownNameError
 from ..output import name_problem
 from ..scenarios.scenario import Scenario, parse_scenario, read_toml
+from ..scenarios.variation import has_path
 from .batch import RunSummary, make_specs, run_batch
 
 FALSE_STOP_FACTOR = 2.0  # a stop farther than this many metric radii is a false stop
@@ -69,25 +70,12 @@ def _family_data(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     """
     out = _merge(base, over)
     vary = {
-        k: copy.deepcopy(spec) for k, spec in base.get("vary", {}).items() if not _sets(over, k)
+        k: copy.deepcopy(spec) for k, spec in base.get("vary", {}).items() if not has_path(over, k)
     }
     vary.update(copy.deepcopy(over.get("vary", {})))
     if vary:
         out["vary"] = vary
     return out
-
-
-def _sets(data: dict[str, Any], path: str) -> bool:
-    """Whether ``data`` holds a value at the dotted ``path`` (``"field.components.1.peak"``)."""
-    node: Any = data
-    for part in path.split("."):
-        if isinstance(node, dict) and part in node:
-            node = node[part]
-        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        else:
-            return False
-    return True
 
 
 def load_suite(name_or_path: str | Path) -> Suite:
