@@ -224,11 +224,23 @@ def test_the_ros_node_hands_its_preset_to_the_design():
     assert (p.command_quantisation, p.sensor_offset) == (0.01, 0.05)
 
 
-@pytest.mark.parametrize(("family", "seed"), [("burger", 161), ("waffle-pi", 117)])
-def test_at_a_slow_clock_the_local_fit_takes_a_narrow_peak_over_as_the_robot_slows(family, seed):
+@pytest.mark.parametrize(
+    ("family", "seed", "sample_time", "within"),
+    [
+        ("burger", 161, 0.2, 14.0),
+        ("waffle-pi", 117, 0.2, 14.0),
+        ("burger", 39, 0.5, 12.0),
+        ("burger", 555, 0.5, 12.0),
+    ],
+)
+def test_at_a_slow_clock_the_local_fit_takes_a_narrow_peak_over_at_once(
+    family, seed, sample_time, within
+):
     # rooms worlds read at 5 Hz, where ten readings at cruise made the local fit span half a
-    # metre (against a light's quadratic crown of about a quarter of its height): passing the
-    # peak, the robot turned on the spot for seconds on a fit that explained neither
+    # metre (against a light's quadratic crown of about a quarter of its height), and at 2 Hz,
+    # where the local fit, used only once it held nine readings, counted only after the robot
+    # had stopped: passing the peak, it turned on the spot for seconds on a fit that explained
+    # neither (5 Hz: 19.8 s and 17.6 s; 2 Hz: 18.0 s and 21.5 s)
     world = load_suite("rooms").families[family].world(seed)
-    r = world.simulate(world.make_controller("robust", sample_time=0.2), seed=seed)
-    assert r.metrics.reached and r.metrics.time_to_source_s < 14.0
+    r = world.simulate(world.make_controller("robust", sample_time=sample_time), seed=seed)
+    assert r.metrics.reached and r.metrics.time_to_source_s < within

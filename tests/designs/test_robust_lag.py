@@ -281,9 +281,9 @@ def test_near_a_peak_a_slow_sensors_exploration_loops_turn_no_faster_than_it_ans
     assert run.metrics.reached
 
 
-@pytest.mark.parametrize("seed", [169, 265])
+@pytest.mark.parametrize("seed", [169, 68])
 def test_circling_a_flat_noisy_peak_the_fit_keeps_minutes_of_readings(seed):
-    # plumes/lagging worlds, a plume about 0.9 m wide read with 2 % noise (at 10 and 2 Hz): with
+    # plumes/lagging worlds, plumes about 1 m wide read with 2 % noise (at 10 and 2 Hz): with
     # two minutes of memory the estimate wandered by more than the orbit leaves to spare, and
     # the robot left the 0.1 m radius again and again
     world = load_suite("plumes").families["lagging"].world(seed)

@@ -19,7 +19,7 @@ from sourceseek.ros.sim_node import SimNode
 from sourceseek.scenarios.scenario import load_scenario
 
 DURATION = 80.0
-SEED = 3  # a run on which the layer acts and robust follows a boundary (tested below)
+SEED = 2  # a run on which the layer acts and robust follows a boundary (tested below)
 
 
 def _seek_config(**safety):

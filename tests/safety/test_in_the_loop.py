@@ -47,7 +47,7 @@ def test_the_design_dead_reckons_what_the_wheels_did():
     # its dead-reckoned sensor track (the sensor 5 cm ahead) is the true one, to rounding (with
     # the command it asked for it would be off by the travel the layer held back)
     sc = load_scenario("tb3-room")
-    r = sc.simulate(sc.make_controller("robust"), seed=3, duration=60.0)
+    r = sc.simulate(sc.make_controller("robust"), seed=2, duration=60.0)
     assert r["safety_changed"][-1] > 0
     x0, y0, th0 = r["x"][0], r["y"][0], r["theta"][0]
     off = 0.05

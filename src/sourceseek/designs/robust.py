@@ -525,13 +525,11 @@ ESTIMATE_TIME = 20.0  # s, the smoothing of the hypotheses' scores
 SWITCH_EVIDENCE = 30.0  # the residual sum of squares a better delay must save, in variances
 PERIOD_GAIN = 0.1  # the reading period's smoothing, per reading
 MEMORY_READINGS = 40.0  # the fewest readings the fit's memory holds at cruise speed
-# the local fit's fewest: one more than the quadratic's parameters (at a slow clock it then
-# still spans about a quarter of a light's height near a peak, where a quadratic holds)
+# the local fit's fewest: one more than the quadratic's parameters, so that its residual
+# still measures misfit (at a slow clock it then spans about a quarter of a light's height
+# near a peak, where a quadratic holds); it is used once it holds them, at cruise speed too
 LOCAL_READINGS = N_LQ + 1.0
-# readings per parameter a fit needs before it is used: the long fit twice as many, the local
-# one (short by design, and used where the long one misfits) half again as many, which it
-# gathers as the robot slows near a peak rather than only once it circles there
-FIT_READINGS, LOCAL_FIT_READINGS = 2.0, 1.5
+FIT_READINGS = 2.0  # readings per parameter the long fit needs before it is used
 
 
 def path_span(sample_time: float) -> float:
@@ -678,7 +676,7 @@ def _evidence(p, s):
     ol = S_LQ_LOCAL
     fits = (MISFIT_RATIO * s[S_NOISE]) ** 2
     if not var <= fits:
-        if s[ol + LQ_N] >= LOCAL_FIT_READINGS * N_LQ and solve(s, ol, PRIOR_LOADING, work):
+        if s[ol + LQ_N] >= LOCAL_READINGS and solve(s, ol, PRIOR_LOADING, work):
             varl = residual_variance(s, ol)
             if varl == varl and not varl >= var:
                 o, ok, var = ol, True, varl
