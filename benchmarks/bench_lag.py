@@ -8,7 +8,8 @@
   its two parts).
 - **The gas suite**: every design.
 - **Slower clocks**: ``robust`` with its sample time at 10, 5 and 2 Hz on ``rooms`` and
-  ``plumes``, the time against its 10 Hz figure on the same worlds.
+  ``plumes``, the time against its 10 Hz figure on the same worlds; and where the time goes
+  between first coming near the source and reaching it, mode by mode.
 - **The delay estimate**: ``robust`` told nothing of its sensor's delay (``sensor_delay =
   "estimate"``) on the lagging families: reach, false stops, and how far its estimate is from
   the true delay at the end of each run.
@@ -19,14 +20,16 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from sourceseek.designs.robust import MODE_NAMES
 from sourceseek.scenarios.scenario import Scenario
 from sourceseek.studies.batch import make_specs, run_batch
 from sourceseek.studies.benchmark import FamilyStats, family_stats, load_suite
-from sourceseek.studies.lag import delay_errors, run_twins
+from sourceseek.studies.lag import delay_errors, endgame, run_twins
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 PAGE = DOCS / "sensor-lag-results.md"
 RUNS = 300  # (the page takes seconds, and a 100-run rate moves by 2 points from seed to seed)
+NEAR = 2.5  # "near the source": within this many metric radii
 LAGGING = (("rooms", "lagging"), ("plumes", "lagging"))
 CLOCKS = {"10 Hz": 0.1, "5 Hz": 0.2, "2 Hz": 0.5}
 CLOCK_FAMILIES = (
@@ -135,14 +138,31 @@ def clocks(lines: list[str]) -> None:
         + " | 5 Hz / 10 Hz | 2 Hz / 10 Hz |",
         "|---|" + "---|" * (len(CLOCKS) + 2),
     ]
+    shown = [name for name in MODE_NAMES.values() if name != "stopped"]
+    near_rows = []
     for suite_name, fam in CLOCK_FAMILIES:
         family = load_suite(suite_name).families[fam]
         stats = {}
         for label, dt in CLOCKS.items():
             runs = run_batch(
-                family, make_specs(["robust"], range(RUNS), {label: {"sample_time": dt}})
+                family,
+                make_specs(["robust"], range(RUNS), {label: {"sample_time": dt}}),
+                keep=["distance", "mode"],
+                keep_every=0.1,
             )
             stats[label] = family_stats(fam, "robust", runs, family.metric_radius)
+            near = NEAR * family.metric_radius
+            eg = endgame(runs, near, MODE_NAMES)
+            print(
+                f"  {suite_name}/{fam} {label}: near to reached median {eg.median_s:.1f} s, "
+                + ", ".join(f"{m} {eg.mean_by_mode[m]:.1f}" for m in shown)
+            )
+            near_rows.append(
+                f"| {suite_name}/{fam} | {label} | {near:g} m | {eg.runs} | {eg.median_s:.1f} | "
+                f"{eg.mean_s:.1f} | "
+                + " | ".join(f"{eg.mean_by_mode[m]:.1f}" for m in shown)
+                + " |"
+            )
         cells = [f"{_pct(s.reach_rate)}, {_ratio(s)}" for s in stats.values()]
         base = stats["10 Hz"].median_time_ratio
         rel = [
@@ -153,7 +173,20 @@ def clocks(lines: list[str]) -> None:
         ]
         print(f"  {suite_name}/{fam}: " + ", ".join(cells) + " ratios " + " ".join(rel))
         lines.append(f"| {suite_name}/{fam} | " + " | ".join(cells + rel) + " |")
-    lines.append("")
+    lines += [
+        "",
+        "Where the time goes near the source, on the same runs: from the first sample within "
+        f"{NEAR:g} metric radii of it to the time to source (the runs that reached), its median "
+        "and mean, and the mean seconds in each of `robust`'s modes (`newton`: approaching and "
+        "circling the fitted peak; `boundary`: following an obstacle's or a shadow's edge).",
+        "",
+        "| family | clock | near | runs | near to reached: median, s | mean, s | "
+        + " | ".join(shown)
+        + " |",
+        "|---|" + "---|" * (5 + len(shown)),
+        *near_rows,
+        "",
+    ]
 
 
 def estimate(lines: list[str]) -> None:

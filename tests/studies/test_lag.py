@@ -1,15 +1,20 @@
 """Lagging sensors, measured: a world's twin keeps everything but the lag; the twins run as a
-batch runs them; the delay estimate's error is taken against each world's own delay.
+batch runs them; the delay estimate's error is taken against each world's own delay; the time
+near the source is split by mode, by hand on made-up runs and in sum on real ones.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
+import numpy as np
 import pytest
 
+from sourceseek.designs.robust import MODE_NAMES
+from sourceseek.studies.batch import make_specs, run_batch
 from sourceseek.studies.benchmark import load_suite
-from sourceseek.studies.lag import delay_errors, run_twins, without_lag
+from sourceseek.studies.lag import delay_errors, endgame, run_twins, without_lag
 from sourceseek.studies.records import RunSpec, run_one
 
 
@@ -64,3 +69,38 @@ def test_the_delay_error_is_against_each_worlds_own_delay():
     with pytest.raises(ValueError, match="sensor_delay"):
         delay_errors(family, run_twins(family, "robust", seeds[:1]), 0.1)
     assert math.isfinite(err.p90_s)
+
+
+def _kept(run, t, distance, mode, time_to_source):
+    signals = {"t": np.array(t, float), "distance": np.array(distance), "mode": np.array(mode)}
+    metrics = replace(run.metrics, time_to_source_s=time_to_source)
+    return replace(run, signals=signals, metrics=metrics)
+
+
+def test_the_time_near_the_source_is_split_by_the_mode_each_sample_holds():
+    run = run_one(_lagging().world(0), RunSpec("robust", 0), duration=1.0)
+    t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    # near (0.25 m) from t = 2; reached at 4.5: 2-3 following the gradient, 3-4 exploring,
+    # 4-4.5 approaching the peak
+    a = _kept(run, t, [1.0, 0.5, 0.2, 0.3, 0.1, 0.05], [0, 1, 1, 0, 2, 4], 4.5)
+    b = _kept(run, t, [0.2, 0.2, 0.1, 0.1, 0.1, 0.1], [2, 2, 2, 2, 2, 2], 1.5)  # near from 0
+    never = _kept(run, t, [1.0] * 6, [0] * 6, None)
+    far = _kept(run, t, [1.0] * 6, [0] * 6, 4.0)  # (reached, but no sample was near)
+    eg = endgame([a, b, never, far], 0.25, MODE_NAMES)
+    assert eg.runs == 2
+    assert (eg.median_s, eg.mean_s) == (pytest.approx(2.0), pytest.approx(2.0))
+    assert eg.mean_by_mode["gradient"] == pytest.approx(0.5)
+    assert eg.mean_by_mode["explore"] == pytest.approx(0.5)
+    assert eg.mean_by_mode["newton"] == pytest.approx((0.5 + 1.5) / 2)
+    assert eg.mean_by_mode["final move"] == eg.mean_by_mode["boundary"] == 0.0
+    assert math.isnan(endgame([never], 0.25, MODE_NAMES).median_s)
+    with pytest.raises(ValueError, match="distance and mode"):
+        endgame([run], 0.25, MODE_NAMES)
+
+
+def test_on_real_runs_the_modes_add_up_to_the_time_near_the_source():
+    family = load_suite("rooms").families["burger"]
+    runs = run_batch(family, make_specs(["robust"], range(4)), keep=["distance", "mode"])
+    eg = endgame(runs, 0.25, MODE_NAMES)
+    assert eg.runs == 4 and eg.mean_s > 0.0
+    assert sum(eg.mean_by_mode.values()) == pytest.approx(eg.mean_s)

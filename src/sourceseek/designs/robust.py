@@ -378,6 +378,14 @@ N_PARAMS = PARAMS.size
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
 MODE_FOLLOW = 5.0
+MODE_NAMES = {  # the mode signal's values
+    MODE_EXPLORE: "explore",
+    MODE_GRADIENT: "gradient",
+    MODE_NEWTON: "newton",
+    MODE_STOPPED: "stopped",
+    MODE_FINAL: "final move",
+    MODE_FOLLOW: "boundary",
+}
 # Around obstacles (the safety layer's report, kernels.S_GUARD ...)
 BLOCK_SAMPLES = 3  # samples in a row the layer held the robot to under half its asked speed
 FOLLOW_SPEED = 0.6  # boundary following at this fraction of cruise

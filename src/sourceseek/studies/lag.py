@@ -1,5 +1,5 @@
-"""Lagging sensors, measured: each world against its twin with an instant sensor, and how well a
-design that estimates its sensor's delay finds it.
+"""Lagging sensors, measured: each world against its twin with an instant sensor, how well a
+design that estimates its sensor's delay finds it, and where the time near the source goes.
 
 The twin of a world is the same draw (field, robot, start, noise) with the sensor's lag taken
 away: no delay, no period of its own, no response; its quantisation and range stay. So a time
@@ -11,7 +11,7 @@ clock's, and the delay's and response's.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -91,4 +91,47 @@ def delay_errors(family: Scenario, runs: Sequence[RunSummary], sample_time: floa
         return DelayErrors(len(errors), math.nan, math.nan, math.nan)
     return DelayErrors(
         len(errors), float(np.median(e)), float(np.percentile(e, 90)), float(e.max())
+    )
+
+
+@dataclass(frozen=True)
+class Endgame:
+    """Where the time goes between first coming near the source and reaching it, over the runs
+    that did both: the median and the mean of that time, and the mean seconds spent in each of
+    the design's modes (which add up to the mean).
+    """
+
+    runs: int
+    median_s: float
+    mean_s: float
+    mean_by_mode: dict[str, float]
+
+
+def endgame(runs: Sequence[RunSummary], near: float, modes: Mapping[float, str]) -> Endgame:
+    """The ``Endgame`` of ``runs``, which kept the ``distance`` and ``mode`` signals
+    (``run_batch(..., keep=["distance", "mode"])``): from the first kept sample within ``near``
+    of the source to the run's time to source. ``modes`` names the mode signal's values.
+    """
+    spans: list[float] = []
+    totals = dict.fromkeys(modes.values(), 0.0)
+    for r in runs:
+        if r.signals is None or not {"distance", "mode"} <= r.signals.keys():
+            raise ValueError("endgame needs runs that kept the distance and mode signals")
+        t_src = r.metrics.time_to_source_s
+        t, d, mode = r.signals["t"], r.signals["distance"], r.signals["mode"]
+        inside = np.flatnonzero(d < near)
+        if t_src is None or not inside.size or t.size < 2:
+            continue
+        t_near = min(float(t[inside[0]]), t_src)
+        spans.append(t_src - t_near)
+        # each kept sample's mode holds until the next sample
+        held = np.clip(t[1:], t_near, t_src) - np.clip(t[:-1], t_near, t_src)
+        for value, name in modes.items():
+            totals[name] += float(held[mode[:-1] == value].sum())
+    n = len(spans)
+    return Endgame(
+        n,
+        float(np.median(spans)) if n else math.nan,
+        float(np.mean(spans)) if n else math.nan,
+        {name: total / n if n else math.nan for name, total in totals.items()},
     )
