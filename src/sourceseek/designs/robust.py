@@ -533,9 +533,8 @@ ESTIMATE_TIME = 20.0  # s, the smoothing of the hypotheses' scores
 SWITCH_EVIDENCE = 30.0  # the residual sum of squares a better delay must save, in variances
 PERIOD_GAIN = 0.1  # the reading period's smoothing, per reading
 MEMORY_READINGS = 40.0  # the fewest readings the fit's memory holds at cruise speed
-# the local fit's fewest: one more than the quadratic's parameters, so that its residual
-# still measures misfit (at a slow clock it then spans about a quarter of a light's height
-# near a peak, where a quadratic holds); it is used once it holds them, at cruise speed too
+# the local fit's fewest readings at cruise speed, and the count at which it is used: one more
+# than the quadratic's parameters, so that its residual still measures misfit
 LOCAL_READINGS = N_LQ + 1.0
 FIT_READINGS = 2.0  # readings per parameter the long fit needs before it is used
 
@@ -815,7 +814,7 @@ def _move(p, s, t, heading):
     forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
     lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + LQ_WORK])
     # the local fit forgets by distance even while circling: its readings stay within
-    # LOCAL_MEMORY of memory_length around the sensor
+    # LOCAL_MEMORY of memory_length around the sensor (or LOCAL_READINGS at a slow clock)
     ell_local = _memory_length(p, s, LOCAL_MEMORY, LOCAL_READINGS)
     local = math.exp(-(t - s[S_PREV_T]) / tau - step / ell_local)
     lq_move(s, S_LQ_LOCAL, dx, dy, local, s[S_WORK : S_WORK + LQ_WORK])
