@@ -9,14 +9,16 @@ along the robot's own motion, and changes what the estimate is used for:
   fitted by forgetting least squares over the dead-reckoned path
   (:mod:`sourceseek.designs.estimators.local_quadratic`). Its residual variance is the noise
   level, so every decision below is a statistic (a t-value, a confidence radius) that does not
-  change when the reading is scaled or offset. Two such fits run side by side, over
-  ``memory_length`` of path and over a quarter of it; the long one is used unless its residual is
-  well above the sensor's noise (measured apart from any model) and the local one's is lower. Far
-  from the source the long memory averages the noise out of a weak gradient; near a peak narrower
-  than the memory (a light hung low) a quadratic fits only locally, and the local fit finds the
-  peak without first forgetting the flanks it climbed. Circling a peak the long fit forgets by
-  time alone; once the local fit explains the readings there and the long one does not, the
-  long one restarts from the local and gathers every orbit from then on.
+  change when the reading is scaled or offset. Three such fits run side by side, over
+  ``memory_length`` of path, over a quarter of it (the local fit) and over an eighth (the
+  nearest); the long one is used unless its residual is well above the sensor's noise (measured
+  apart from any model), and then the shorter one that misfits least (the nearest only while
+  climbing or at a peak). Far from the source the long memory averages the noise out of a weak
+  gradient; near a peak narrower than the memory (a light hung low) a quadratic fits only
+  locally, and a shorter fit finds the peak without first forgetting the flanks it climbed.
+  Circling a peak the long fit forgets by time alone; once a shorter fit explains the readings
+  there and the long one does not, the long one restarts from it and gathers every orbit from
+  then on.
 * **Steering**: the estimate steers speed and heading. Without a significant gradient
   (``t < confidence``) the robot explores on loops of radius ``explore_radius``; with one it
   drives along it at a speed that grows with the t-value, weaving ``+-weave_amplitude`` about
@@ -210,7 +212,7 @@ class RobustParams(ParamsModel):
         gt=0,
         le=100.0,
         description="[ell] readings fade with the distance travelled since, m "
-        "(in the local fit, with four times that distance)",
+        "(in the local and the nearest fit, four and eight times as fast)",
     )
     confidence: float = Field(
         1.58,
@@ -486,6 +488,7 @@ S_CAND_RAW = STATE.block("candidate_raw_variance", N_CAND)  # this scoring's, un
 S_NSCORE = STATE.slot("candidate_scores")  # how many times they were scored
 S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
 S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over a shorter memory
+S_LQ_NEAR = STATE.block("near_fit", LQ_SIZE)  # and over a shorter one still
 S_WORK = STATE.block("work", LQ_WORK)
 N_STATE = STATE.size
 LOG = Layout()
@@ -528,6 +531,7 @@ NOISE_CLIP = 4.0  # a difference this many times the mean is clipped to it
 NOISE_SETTLE = 10.0  # differences in the mean before any is clipped
 MISFIT_RATIO = 2.0  # fit residual / sensor noise above which the long fit misfits
 LOCAL_MEMORY = 0.25  # the local fit's memory length, as a fraction of memory_length
+NEAR_MEMORY = 0.125  # the nearest fit's
 ESTIMATE_EVERY = 5  # samples between two estimates of the sensor's delay
 ESTIMATE_TIME = 20.0  # s, the smoothing of the hypotheses' scores
 SWITCH_EVIDENCE = 30.0  # the residual sum of squares a better delay must save, in variances
@@ -634,8 +638,8 @@ def _take_reading(p, s, yr):
             return
     s[S_ORUN] = 0.0
     s[S_LOWRUN] = 0.0
-    lq_add_at(s, S_LQ, yr, phi)
-    lq_add_at(s, S_LQ_LOCAL, yr, phi)
+    for o in (S_LQ, S_LQ_LOCAL, S_LQ_NEAR):
+        lq_add_at(s, o, yr, phi)
     if p[P_ESTIMATE] > 0.0:
         for k in range(N_CAND):
             c = S_CANDS + k * CAND_SIZE
@@ -669,30 +673,44 @@ def _track_noise(p, s, y):
 
 
 @kernel
+def _shorter_fit(s, o, var, short, fits, work):
+    """The fit ``short`` and its residual variance, if it holds its LOCAL_READINGS and misfits
+    less than ``o`` (of ``var``); else ``o`` and ``var``.
+    """
+    if not (s[short + LQ_N] >= LOCAL_READINGS and solve(s, short, PRIOR_LOADING, work)):
+        return o, var
+    v = residual_variance(s, short)
+    if not (v == v and not v >= var):
+        return o, var
+    # circling a peak, the long fit no longer forgets by distance, so the readings of the way
+    # up (which a quadratic of the peak does not fit) would stay in it for minutes: where the
+    # shorter fit explains the peak and the long one does not, the long one restarts from it,
+    # and gathers every orbit from there
+    if s[S_MODE] == MODE_NEWTON and v <= fits:
+        lq_copy(s, short, S_LQ)
+    return short, v
+
+
+@kernel
 def _evidence(p, s):
     """Fit the model; set sigma, the gradient's t-value, the largest curvature and the Newton
     step. Returns ``(usable, gx, gy, newton_ok, nx, ny)``.
     """
     work = s[S_WORK : S_WORK + LQ_WORK]
     s[S_FIT] = 0.0
-    # the long fit, unless it misfits (residual well above the sensor's noise) where the
-    # local one does not: near a peak narrower than the memory, a quadratic fits only locally
+    # the long fit, unless it misfits (residual well above the sensor's noise) where a
+    # shorter one misfits less: near a peak narrower than the memory, a quadratic fits only
+    # locally. The nearest only while climbing or at a peak: exploring, the field is flat or
+    # in shade, and so short a fit explains a shadow's edge as a peak.
     o = S_LQ
     ok = s[o + LQ_N] >= FIT_READINGS * N_LQ and solve(s, o, PRIOR_LOADING, work)
     var = residual_variance(s, o) if ok else math.nan
-    ol = S_LQ_LOCAL
     fits = (MISFIT_RATIO * s[S_NOISE]) ** 2
     if not var <= fits:
-        if s[ol + LQ_N] >= LOCAL_READINGS and solve(s, ol, PRIOR_LOADING, work):
-            varl = residual_variance(s, ol)
-            if varl == varl and not varl >= var:
-                o, ok, var = ol, True, varl
-                # circling a peak, the long fit no longer forgets by distance, so the readings
-                # of the way up (which a quadratic of the peak does not fit) would stay in it
-                # for minutes: where the local fit explains the peak and the long one does
-                # not, the long one restarts from the local, and gathers every orbit from there
-                if s[S_MODE] == MODE_NEWTON and varl <= fits:
-                    lq_copy(s, ol, S_LQ)
+        o, var = _shorter_fit(s, o, var, S_LQ_LOCAL, fits, work)
+    if not var <= fits and (s[S_MODE] == MODE_GRADIENT or s[S_MODE] == MODE_NEWTON):
+        o, var = _shorter_fit(s, o, var, S_LQ_NEAR, fits, work)
+    ok = ok or o != S_LQ
     s[S_ACTIVE] = o
     if not ok:
         return False, 0.0, 0.0, False, 0.0, 0.0
@@ -797,7 +815,7 @@ def _stop(p, s, t):
 
 @kernel
 def _move(p, s, t, heading):
-    """Dead reckoning since the last sample: the sensor's position, and both fits re-expressed
+    """Dead reckoning since the last sample: the sensor's position, and every fit re-expressed
     about it and faded.
     """
     dx, dy = _dead_reckon(p, s, t, heading)
@@ -813,11 +831,12 @@ def _move(p, s, t, heading):
     tau = p[P_TAU] * (CIRCLING_MEMORY if circling else 1.0)
     forget = math.exp(-(t - s[S_PREV_T]) / tau - travel)
     lq_move(s, S_LQ, dx, dy, forget, s[S_WORK : S_WORK + LQ_WORK])
-    # the local fit forgets by distance even while circling: its readings stay within
-    # LOCAL_MEMORY of memory_length around the sensor (or LOCAL_READINGS at a slow clock)
-    ell_local = _memory_length(p, s, LOCAL_MEMORY, LOCAL_READINGS)
-    local = math.exp(-(t - s[S_PREV_T]) / tau - step / ell_local)
-    lq_move(s, S_LQ_LOCAL, dx, dy, local, s[S_WORK : S_WORK + LQ_WORK])
+    # the shorter fits forget by distance even while circling: their readings stay within
+    # their fraction of memory_length around the sensor (or LOCAL_READINGS at a slow clock)
+    for o, fraction in ((S_LQ_LOCAL, LOCAL_MEMORY), (S_LQ_NEAR, NEAR_MEMORY)):
+        ell_short = _memory_length(p, s, fraction, LOCAL_READINGS)
+        fade = math.exp(-(t - s[S_PREV_T]) / tau - step / ell_short)
+        lq_move(s, o, dx, dy, fade, s[S_WORK : S_WORK + LQ_WORK])
     s[S_PX] += dx
     s[S_PY] += dy
     if s[S_MODE] == MODE_NEWTON:  # the path travelled while approaching and circling
@@ -985,8 +1004,8 @@ def _rearm(p, s, y):
         return False
     s[S_STOPPED] = 0.0
     s[S_REARMS] += 1.0
-    lq_reset(s, S_LQ)
-    lq_reset(s, S_LQ_LOCAL)
+    for o in (S_LQ, S_LQ_LOCAL, S_LQ_NEAR):
+        lq_reset(s, o)
     for k in range(N_CAND):
         lq_reset(s, S_CANDS + k * CAND_SIZE + CA_FIT)
     s[S_NSCORE] = 0.0
@@ -1292,7 +1311,8 @@ def _log(p, s, xc, row):
     row[L_BEST] = s[S_BEST]
     row[L_NOISE] = s[S_NOISE]
     row[L_HT] = s[S_HT]
-    row[L_LOCAL] = 1.0 if s[S_ACTIVE] == S_LQ_LOCAL else 0.0
+    active = s[S_ACTIVE]
+    row[L_LOCAL] = 0.0 if active == S_LQ else (1.0 if active == S_LQ_LOCAL else 2.0)
     row[L_FOLLOWS] = s[S_FOLLOWS]
     row[L_GAP] = s[S_GAP] if s[S_GAP] < np.inf else np.nan  # (NaN: no return near)
     row[L_DELAY] = s[S_DELAY]
@@ -1311,8 +1331,8 @@ class Robust(Controller):
     ``hess_max``, the Newton distance to the estimated peak and its spread, the ``mode``
     (0 explore, 1 gradient, 2 approach, 3 stopped, 4 final move, 5 following a boundary), stop
     flag and time, dropouts, skipped
-    outliers, re-arms, the dead-reckoned sensor position, ``local_fit`` (1 while the local
-    fit is in use) and ``shadow_edge`` (1 while following a shadow's edge).
+    outliers, re-arms, the dead-reckoned sensor position, ``local_fit`` (the fit in use: 0 the
+    long, 1 the local, 2 the nearest) and ``shadow_edge`` (1 while following a shadow's edge).
     """
 
     name = "robust"
