@@ -12,7 +12,7 @@ import pytest
 from sourceseek import QuadraticField, Unicycle, simulate
 from sourceseek.designs import GekfEsc, Robust
 from sourceseek.designs.estimators import local_quadratic as lq
-from sourceseek.designs.robust import MODE_GRADIENT
+from sourceseek.designs.robust import MODE_GRADIENT, MODE_RETURN
 from sourceseek.scenarios.scenario import load_scenario, parse_scenario
 from sourceseek.studies.benchmark import load_suite
 from sourceseek.world.fields import LightField
@@ -188,6 +188,26 @@ def test_climbing_a_light_hung_low_the_nearest_fit_takes_its_crown(family, seed,
     r = world.simulate(world.make_controller("robust"), seed=seed)
     assert r.metrics.reached and r.metrics.time_to_source_s < within
     assert (r["local_fit"] == 2.0).any()
+
+
+@pytest.mark.parametrize(("seed", "within"), [(19, 12.0), (782, 20.0), (809, 20.0)])
+def test_where_no_fit_explains_a_crown_the_robot_goes_back_to_the_best_reading(seed, within):
+    # rooms/burger at 2 Hz, lights hung 0.3-0.5 m up: past the crown every fit misfits and
+    # none says which way is up, and exploring looped away from the light (23.0 s, 36.5 s and
+    # 43.0 s to reach); going back to where the best reading was taken keeps it near
+    world = load_suite("rooms").families["burger"].world(seed)
+    r = world.simulate(world.make_controller("robust", sample_time=0.5), seed=seed)
+    assert r.metrics.reached and r.metrics.time_to_source_s < within
+    assert (r["mode"] == MODE_RETURN).any()
+
+
+def test_no_stop_on_a_fit_that_misfits():
+    # a clutter/two-rooms world whose light (2.5 m up) reaches the far room through the door:
+    # there a fit that misfitted the lit patch by five times the noise put a confident peak
+    # in it, and the robot stopped 2.8 m from the light after 46.5 s
+    world = load_suite("clutter").families["two-rooms"].world(54)
+    r = world.simulate(world.make_controller("robust"), seed=54)
+    assert not (r.metrics.stopped and r.metrics.final_distance_m > world.metric_radius)
 
 
 @pytest.mark.parametrize("seed", [1, 262])

@@ -24,11 +24,15 @@ along the robot's own motion, and changes what the estimate is used for:
   drives along it at a speed that grows with the t-value, weaving ``+-weave_amplitude`` about
   the direction so that the cross-gradient stays observable; once the curvature is confidently
   negative (both eigenvalues of ``H`` below zero by two standard deviations) and the Newton step
-  ``-H^-1 g`` is within reach, it drives to the estimated peak, slowing as it nears it.
+  ``-H^-1 g`` is within reach, it drives to the estimated peak, slowing as it nears it. Where
+  no fit explains the readings and none shows a gradient (past a crown narrower than the
+  readings' spacing), exploring would loop away from the peak; after a climb it goes back
+  instead, at half cruise, to where the best smoothed reading was taken.
 * **Stop on evidence**: circling the estimated peak on ``orbit_radius``, it stops when the
   peak lies within ``stop_radius`` of the sensor with 95 % confidence (``|H^-1 g| + 2 sigma <
-  stop_radius``) and the fitted level is not below the best seen (the reading no longer
-  improves), for ``confirm_samples`` samples in a row, and with a slow sensor for as long as
+  stop_radius``), the fitted level is not below the best seen (the reading no longer
+  improves) and the fit explains the readings to within twice the noise, for
+  ``confirm_samples`` samples in a row, and with a slow sensor for as long as
   it takes to answer (three rise times and its delay: a reading that contradicts the stop is
   still on its way). Far from the source, in a weak gradient, the curvature is not negative
   (the tail of a light or a plume is convex), so it keeps seeking however long that takes;
@@ -380,6 +384,7 @@ N_PARAMS = PARAMS.size
 
 MODE_EXPLORE, MODE_GRADIENT, MODE_NEWTON, MODE_STOPPED, MODE_FINAL = 0.0, 1.0, 2.0, 3.0, 4.0
 MODE_FOLLOW = 5.0
+MODE_RETURN = 6.0
 MODE_NAMES = {  # the mode signal's values
     MODE_EXPLORE: "explore",
     MODE_GRADIENT: "gradient",
@@ -387,6 +392,7 @@ MODE_NAMES = {  # the mode signal's values
     MODE_STOPPED: "stopped",
     MODE_FINAL: "final move",
     MODE_FOLLOW: "boundary",
+    MODE_RETURN: "return",
 }
 # Around obstacles (the safety layer's report, kernels.S_GUARD ...)
 BLOCK_SAMPLES = 3  # samples in a row the layer held the robot to under half its asked speed
@@ -429,6 +435,9 @@ S_NSIG = STATE.slot("newton_sigma")
 S_HMAX = STATE.slot("hess_max")
 S_LEVEL = STATE.slot("level")
 S_BEST = STATE.slot("best_level")
+S_BEST_X = STATE.slot("best_x")  # where the best smoothed reading was taken (dead-reckoned)
+S_BEST_Y = STATE.slot("best_y")
+S_BEST_T = STATE.slot("best_time")  # when it was noted
 S_YSTOP = STATE.slot("stop_level")
 S_EMA = STATE.slot("ema")
 S_STOP_SIGMA = STATE.slot("stop_sigma")
@@ -525,13 +534,20 @@ HUGE = 1e100
 PRIOR_LOADING = 1e-6
 # stopped on a noise-free field, changes below this fraction of the readings' range seen while
 # seeking are rounding, not a moved source
-REARM_RESOLUTION = 1e-4
+RESOLUTION = 1e-4  # a noise-free field's residuals, as a fraction of the readings' range
 NOISE_TIME = 20.0  # s, the window of the model-free noise estimate
 NOISE_CLIP = 4.0  # a difference this many times the mean is clipped to it
 NOISE_SETTLE = 10.0  # differences in the mean before any is clipped
 MISFIT_RATIO = 2.0  # fit residual / sensor noise above which the long fit misfits
 LOCAL_MEMORY = 0.25  # the local fit's memory length, as a fraction of memory_length
 NEAR_MEMORY = 0.125  # the nearest fit's
+RETURN_SPEED = 0.5  # the speed back to the best reading's place, as a fraction of cruise
+# how far the best smoothed reading must stand above the first, in noise sd, for its place to
+# be worth going back to (after a climb; on a flat floor the best is the noise's)
+RETURN_CLIMB = 10.0
+# readings after the best was noted for which its place stays worth going back to (then the
+# robot has been back and found nothing better: a shadow's edge, not a crown)
+RETURN_READINGS = 40.0
 ESTIMATE_EVERY = 5  # samples between two estimates of the sensor's delay
 ESTIMATE_TIME = 20.0  # s, the smoothing of the hypotheses' scores
 SWITCH_EVIDENCE = 30.0  # the residual sum of squares a better delay must save, in variances
@@ -999,7 +1015,7 @@ def _rearm(p, s, y):
         # (still settling, the reading is watched against the fit's prediction of it, which
         # is off by as much as the model misfits: no averaging removes that)
         se = math.hypot(se, s[S_STOP_MISFIT])
-    se = max(se, REARM_RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
+    se = max(se, RESOLUTION * (s[S_YMAX] - s[S_YMIN]))  # a noise-free field
     if not abs(s[S_EMA] - s[S_EPRED]) > p[P_REARM] * se:
         return False
     s[S_STOPPED] = 0.0
@@ -1091,6 +1107,9 @@ def _certify(p, s, gx, gy, nx, ny):
         and 2.0 * s[S_NSIG] < p[P_RSTOP]
         and s[S_NPATH] >= 2.0 * math.pi * orbit
         and peak + 2.0 * lev_sd + 2.0 * s[S_SIGMA] >= s[S_BEST]
+        # (and the fit explains the readings: a quadratic that misfits a lit patch bounded by
+        # shadows can put a confident peak in it)
+        and not _misfits(s)
     )
     s[S_CONFIRM] = s[S_CONFIRM] + 1.0 if here else 0.0
     # (and for as long as the sensor takes to answer: a reading that contradicts the stop
@@ -1123,6 +1142,57 @@ def _follow(p, s, t, heading, gx, gy, cruise):
     # (and a weave costs speed on a wide robot, whose wheels share the speed limit)
     beta = p[P_BETA] * min(1.0, 2.0 * p[P_CONF] / s[S_TVAL])
     return _steer(p, s, t, heading, gx, gy, speed, beta)
+
+
+@kernel
+def _misfits(s):
+    """Whether the fit in use misfits: its residual well above the sensor's noise (and above
+    the rounding of a noise-free field's).
+    """
+    floor = RESOLUTION * (s[S_YMAX] - s[S_YMIN])
+    return s[S_SIGMA] > max(MISFIT_RATIO * s[S_NOISE], floor)
+
+
+@kernel
+def _note_best(p, s, t):
+    """The best smoothed reading seen (readings, not fits: a misfit is no peak), and where it
+    was taken: the smoothed reading peaks after the sensor has passed the peak, by the
+    sensor's delay and the mean lags of its response and of the smoothing.
+    """
+    if not s[S_EMA] > s[S_BEST]:
+        return
+    s[S_BEST] = s[S_EMA]
+    alpha = min(1.0, p[P_DT] / SMOOTHING_TIME)
+    lag = s[S_DELAY] + s[S_AGE] + p[P_RISE] + (1.0 - alpha) / alpha * s[S_PERIOD]
+    s[S_BEST_X], s[S_BEST_Y] = path_at(s, S_PATH, t - lag)
+    s[S_BEST_T] = t
+
+
+@kernel
+def _worth_return(p, s, t, dx, dy):
+    """Whether the best reading's place, ``(dx, dy)`` away, is worth going back to: off the
+    orbit around the sensor, the reading there well above the first (a climb), and noted
+    within the last RETURN_READINGS readings.
+    """
+    climbed = s[S_BEST] > s[S_YREF] + RETURN_CLIMB * s[S_NOISE]
+    recent = t - s[S_BEST_T] < RETURN_READINGS * s[S_PERIOD]
+    # (and not while a shadow's readings are kept out of the fit: its edge is the edge
+    # follower's)
+    shade = s[S_LOWRUN] > 0.0
+    return climbed and recent and not shade and math.hypot(dx, dy) > p[P_ORBIT]
+
+
+@kernel
+def _return(p, s, t, heading, dx, dy, cruise):
+    """No fit explains the readings and none says which way is up (near a peak that no
+    quadratic fits over the readings' spacing: a light hung low, a slow clock): back towards
+    where the best reading was taken, ``(dx, dy)`` away, at RETURN_SPEED of cruise, where
+    exploring would loop away from it. Returns ``(v, w)``.
+    """
+    s[S_MODE] = MODE_RETURN
+    s[S_CONFIRM] = 0.0
+    s[S_NPATH] = 0.0
+    return _steer(p, s, t, heading, dx, dy, RETURN_SPEED * cruise, 0.0)
 
 
 @kernel
@@ -1255,9 +1325,10 @@ def _sample(p, s, xc, t, y, heading, held):
         s[S_MODE] = MODE_STOPPED
     elif s[S_READY] > 0.0:
         cruise = p[P_CRUISE] * p[P_VMAX]
-        if valid:  # the best smoothed reading seen (readings, not fits: a misfit is no peak)
-            s[S_BEST] = max(s[S_BEST], s[S_EMA])
+        if valid:
+            _note_best(p, s, t)
         _watch_boundary(p, s, t, heading, usable, gx, gy, newton, nx, ny, obst)
+        dbx, dby = s[S_BEST_X] - s[S_PX], s[S_BEST_Y] - s[S_PY]
         if s[S_MODE] == MODE_FINAL:
             v, w = _final_move(p, s, t, heading, newton, nx, ny, cruise)
         elif s[S_MODE] == MODE_FOLLOW:
@@ -1267,6 +1338,8 @@ def _sample(p, s, xc, t, y, heading, held):
             _certify(p, s, gx, gy, nx, ny)
         elif usable and s[S_TVAL] >= p[P_CONF]:
             v, w = _follow(p, s, t, heading, gx, gy, cruise)
+        elif usable and _misfits(s) and _worth_return(p, s, t, dbx, dby):
+            v, w = _return(p, s, t, heading, dbx, dby, cruise)
         else:
             v, w = _explore(p, s, usable, cruise)
     v, w, _, _, _, _ = drive_command(v, w, 1.0, p[P_SEP], p[P_VMAX], p[P_WMAX], p[P_QUANT])
@@ -1329,7 +1402,8 @@ class Robust(Controller):
     node fills in the robot's limits. ``signals``: the fitted ``level``, noise ``sigma``,
     gradient (``grad_x``, ``grad_y``) and its ``t_value``, the largest curvature
     ``hess_max``, the Newton distance to the estimated peak and its spread, the ``mode``
-    (0 explore, 1 gradient, 2 approach, 3 stopped, 4 final move, 5 following a boundary), stop
+    (0 explore, 1 gradient, 2 approach, 3 stopped, 4 final move, 5 following a boundary, 6
+    back to the best reading's place), stop
     flag and time, dropouts, skipped
     outliers, re-arms, the dead-reckoned sensor position, ``local_fit`` (the fit in use: 0 the
     long, 1 the local, 2 the nearest) and ``shadow_edge`` (1 while following a shadow's edge).
