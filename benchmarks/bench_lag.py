@@ -178,7 +178,8 @@ def clocks(lines: list[str]) -> None:
         "Where the time goes near the source, on the same runs: from the first sample within "
         f"{NEAR:g} metric radii of it to the time to source (the runs that reached), its median "
         "and mean, and the mean seconds in each of `robust`'s modes (`newton`: approaching and "
-        "circling the fitted peak; `boundary`: following an obstacle's or a shadow's edge).",
+        "circling the fitted peak; `boundary`: following an obstacle's or a shadow's edge; "
+        "`return`: back to where the best reading was taken, where no fit explains it).",
         "",
         "| family | clock | near | runs | near to reached: median, s | mean, s | "
         + " | ".join(shown)

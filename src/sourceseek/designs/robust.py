@@ -532,13 +532,13 @@ HUGE = 1e100
 # the fit's prior, relative to the data in each direction: "no gradient, no curvature" (enough
 # to resolve directions the path leaves unexcited, too little to bias the others)
 PRIOR_LOADING = 1e-6
-# stopped on a noise-free field, changes below this fraction of the readings' range seen while
-# seeking are rounding, not a moved source
-RESOLUTION = 1e-4  # a noise-free field's residuals, as a fraction of the readings' range
+# on a noise-free field, changes below this fraction of the readings' range seen while seeking
+# are rounding: stopped, not a moved source; a fit's residual, no misfit
+RESOLUTION = 1e-4
 NOISE_TIME = 20.0  # s, the window of the model-free noise estimate
 NOISE_CLIP = 4.0  # a difference this many times the mean is clipped to it
 NOISE_SETTLE = 10.0  # differences in the mean before any is clipped
-MISFIT_RATIO = 2.0  # fit residual / sensor noise above which the long fit misfits
+MISFIT_RATIO = 2.0  # fit residual / sensor noise above which a fit misfits
 LOCAL_MEMORY = 0.25  # the local fit's memory length, as a fraction of memory_length
 NEAR_MEMORY = 0.125  # the nearest fit's
 RETURN_SPEED = 0.5  # the speed back to the best reading's place, as a fraction of cruise
