@@ -498,6 +498,7 @@ S_NSCORE = STATE.slot("candidate_scores")  # how many times they were scored
 S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
 S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over a shorter memory
 S_LQ_NEAR = STATE.block("near_fit", LQ_SIZE)  # and over a shorter one still
+FITS = (S_LQ, S_LQ_LOCAL, S_LQ_NEAR)  # every fit, longest first
 S_WORK = STATE.block("work", LQ_WORK)
 N_STATE = STATE.size
 LOG = Layout()
@@ -654,7 +655,7 @@ def _take_reading(p, s, yr):
             return
     s[S_ORUN] = 0.0
     s[S_LOWRUN] = 0.0
-    for o in (S_LQ, S_LQ_LOCAL, S_LQ_NEAR):
+    for o in FITS:
         lq_add_at(s, o, yr, phi)
     if p[P_ESTIMATE] > 0.0:
         for k in range(N_CAND):
@@ -954,6 +955,14 @@ def _estimate_delay(p, s):
 
 
 @kernel
+def _smoothing_gain(p):
+    """The smoothed reading's gain per reading: a time constant of SMOOTHING_TIME at the
+    controller's period.
+    """
+    return min(1.0, p[P_DT] / SMOOTHING_TIME)
+
+
+@kernel
 def _read(p, s, t, y):
     """A valid reading into the fits, the noise estimate and the smoothed reading (and,
     stopped, the smoothed reading the fit at the stop expects: a lagging sensor still settles).
@@ -967,7 +976,7 @@ def _read(p, s, t, y):
     s[S_TREAD] = t
     _take_reading(p, s, y - s[S_YREF])
     _track_noise(p, s, y)
-    alpha = min(1.0, p[P_DT] / SMOOTHING_TIME)  # the smoothed reading watched while stopped
+    alpha = _smoothing_gain(p)  # the smoothed reading watched while stopped
     if s[S_EMA] != s[S_EMA]:
         s[S_EMA] = y
     else:
@@ -1009,7 +1018,7 @@ def _rearm(p, s, y):
     """
     # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
     # fitted level's at the stop
-    alpha = min(1.0, p[P_DT] / SMOOTHING_TIME)
+    alpha = _smoothing_gain(p)
     se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
     if s[S_ANCHORED] == 0.0:
         # (still settling, the reading is watched against the fit's prediction of it, which
@@ -1020,7 +1029,7 @@ def _rearm(p, s, y):
         return False
     s[S_STOPPED] = 0.0
     s[S_REARMS] += 1.0
-    for o in (S_LQ, S_LQ_LOCAL, S_LQ_NEAR):
+    for o in FITS:
         lq_reset(s, o)
     for k in range(N_CAND):
         lq_reset(s, S_CANDS + k * CAND_SIZE + CA_FIT)
@@ -1162,7 +1171,7 @@ def _note_best(p, s, t):
     if not s[S_EMA] > s[S_BEST]:
         return
     s[S_BEST] = s[S_EMA]
-    alpha = min(1.0, p[P_DT] / SMOOTHING_TIME)
+    alpha = _smoothing_gain(p)
     lag = s[S_DELAY] + s[S_AGE] + p[P_RISE] + (1.0 - alpha) / alpha * s[S_PERIOD]
     s[S_BEST_X], s[S_BEST_Y] = path_at(s, S_PATH, t - lag)
     s[S_BEST_T] = t
