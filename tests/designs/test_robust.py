@@ -201,6 +201,19 @@ def test_where_no_fit_explains_a_crown_the_robot_goes_back_to_the_best_reading(s
     assert (r["mode"] == MODE_RETURN).any()
 
 
+@pytest.mark.parametrize(("seed", "within"), [(111, 8.0), (559, 60.0), (639, 70.0), (660, 45.0)])
+def test_near_a_light_hung_low_the_nearest_fit_undoes_a_slow_response(seed, within):
+    # rooms/lagging worlds, lights 0.2-0.3 m up read through a response of 1.2-2.0 s (at 2, 5
+    # and 10 Hz): each reading is a mean over a metre of path, wider than the crown, so that
+    # every fit of the readings as they came misfitted there and the robot took 19.1 s,
+    # 263.5 s, 215.5 s and 106.8 s to reach; the nearest fit takes them with the response
+    # undone
+    world = load_suite("rooms").families["lagging"].world(seed)
+    r = world.simulate(world.make_controller("robust"), seed=seed)
+    assert r.metrics.reached and r.metrics.time_to_source_s < within
+    assert (r["local_fit"] == 2.0).any()
+
+
 def test_no_stop_on_a_fit_that_misfits():
     # a clutter/two-rooms world whose light (2.5 m up) reaches the far room through the door:
     # there a fit that misfitted the lit patch by five times the noise put a confident peak

@@ -31,10 +31,16 @@ from sourceseek.designs.estimators.sensor_path import (
     PATH_SIZE,
     RE_PHI,
     RESPONSE_SIZE,
+    UN_KEPT,
+    UN_PSI,
+    UNDO_SIZE,
     path_at,
     path_push,
     response_reset,
     response_step,
+    undo_reading,
+    undo_reset,
+    undo_step,
 )
 from sourceseek.designs.robust import Robust
 from sourceseek.errors import ParameterError
@@ -74,19 +80,22 @@ def _quadratic(x, y):
     return np.array([f, gx0 + hxx * x + hxy * y, gy0 + hxy * x + hyy * y, hxx, hxy, hyy])
 
 
-def _lagged_fit(delay, rise, decay, modelled=True):
+def _lagged_fit(delay, rise, decay, modelled=True, undone=False):
     """Fit readings of a sensor ``delay`` samples late through a (rise, decay) response along a
-    Lissajous path, as robust does (no forgetting, no prior); the fit's parameters about the
-    path's end, and the truth there.
+    Lissajous path, as robust does (no forgetting, no prior; ``undone``: with the response
+    undone, as its nearest fit takes them); the fit's parameters about the path's end, and the
+    truth there.
     """
     dt, n = 0.1, 600
     t = dt * np.arange(n)
     px = 0.6 * np.cos(0.7 * t) + 0.01 * t
     py = 0.4 * np.sin(0.9 * t)
     sensor = sensor_work(delay)
-    s = np.zeros(LQ_SIZE + PATH_SIZE + RESPONSE_SIZE + 2 * N_LQ)
+    s = np.zeros(LQ_SIZE + PATH_SIZE + RESPONSE_SIZE + 2 * N_LQ + UNDO_SIZE)
     o_path, o_resp = LQ_SIZE, LQ_SIZE + PATH_SIZE
     truth = o_resp + RESPONSE_SIZE  # a fit-shaped slice whose "solution" is the truth
+    o_undo = truth + 2 * N_LQ
+    undo_reset(s, o_undo)
     work = np.zeros(LQ_WORK)
     for k in range(n):
         u = _quadratic(px[k], py[k])[0]
@@ -101,7 +110,7 @@ def _lagged_fit(delay, rise, decay, modelled=True):
             path_push(s, o_path, t[k], px[k], py[k])
             qx, qy = path_at(s, o_path, t[k] - delay * dt)
             s[truth : truth + N_LQ] = _quadratic(px[k], py[k])
-            response_step(
+            kept = response_step(
                 s,
                 o_resp,
                 qx,
@@ -117,8 +126,12 @@ def _lagged_fit(delay, rise, decay, modelled=True):
                 truth - LQ_THETA,
                 True,
             )
+            undo_step(s, o_undo, kept, dx, dy)
         if y == y:
             phi = s[o_resp + RE_PHI : o_resp + RE_PHI + N_LQ] if modelled else np.eye(N_LQ)[0]
+            if undone:
+                y = undo_reading(s, o_undo, y, phi.copy())
+                phi = s[o_undo + UN_PSI : o_undo + UN_PSI + N_LQ]
             lq_add_at(s, 0, y, phi.copy())
     assert solve(s, 0, 0.0, work)
     return s[LQ_THETA : LQ_THETA + N_LQ].copy(), _quadratic(px[-1], py[-1])
@@ -130,9 +143,62 @@ def _lagged_fit(delay, rise, decay, modelled=True):
 def test_a_lagged_reading_fitted_where_it_was_taken_gives_the_field_exactly(delay, rise, decay):
     fit, truth = _lagged_fit(delay, rise, decay)
     np.testing.assert_allclose(fit, truth, rtol=0, atol=1e-7)
+    undone, _ = _lagged_fit(delay, rise, decay, undone=True)  # the nearest fit's readings
+    np.testing.assert_allclose(undone, truth, rtol=0, atol=1e-6)
     if delay or rise:  # paired with the place it arrived at, the same readings misfit
         blind, _ = _lagged_fit(delay, rise, decay, modelled=False)
         assert np.max(np.abs(blind[1:3] - truth[1:3])) > 0.05
+
+
+def test_a_reading_with_its_response_undone_is_the_field_along_the_last_stretch_alone():
+    # a straight pass at 0.22 m/s under a light hung 0.2 m up, read at 2 Hz through a 1.5 s
+    # response: each reading is a mean over a metre of path, and misses the crown by half its
+    # height; what the sensor took in since the last reading is (1 - k) times a mean of the
+    # field over that last 0.11 m alone, so between the field's values at its ends
+    dt, tau = 0.5, 1.5
+    x = -1.0 + 0.22 * dt * np.arange(19)
+    field = 0.2 / (x * x + 0.04) ** 1.5
+    sensor = sensor_work(0)
+    s = np.zeros(RESPONSE_SIZE + UNDO_SIZE)
+    undo_reset(s, RESPONSE_SIZE)
+    k_step = math.exp(-dt / tau)
+    worst_raw = 0.0
+    for k in range(len(x)):
+        y = sense(respond(sensor, field[k], dt, tau, tau), 0.0, 0.0, -np.inf, np.inf, sensor, k)
+        if k == 0:
+            response_reset(s, 0, x[0], 0.0, x[0], 0.0)
+        else:
+            kept = response_step(
+                s, 0, x[k], 0.0, x[k], 0.0, x[k] - x[k - 1], 0.0, dt, tau, tau, s, 0, False
+            )
+            assert kept == pytest.approx(k_step, rel=1e-12)
+            undo_step(s, RESPONSE_SIZE, kept, x[k] - x[k - 1], 0.0)
+            assert s[RESPONSE_SIZE + UN_KEPT] == pytest.approx(k_step, rel=1e-12)
+        u = undo_reading(s, RESPONSE_SIZE, y, s[RE_PHI : RE_PHI + N_LQ].copy())
+        if k == 0:
+            assert u == y  # the first reading is taken as it is
+            continue
+        mean = u * math.sqrt(1.0 + k_step**2) / (1.0 - k_step)
+        lo, hi = sorted((field[k - 1], field[k]))
+        assert lo - 1e-9 <= mean <= hi + 1e-9
+        worst_raw = max(worst_raw, abs(y - field[k]))
+    assert worst_raw > 0.5 * field.max()
+
+
+def test_undoing_the_response_leaves_one_readings_noise():
+    # white noise of std 1 through no field: the increments, scaled by 1 / sqrt(1 + k^2), have
+    # std 1 too, so the nearest fit's residual is comparable with the others'
+    rng = np.random.default_rng(3)
+    s = np.zeros(UNDO_SIZE)
+    undo_reset(s, 0)
+    phi = np.eye(N_LQ)[0]
+    out = []
+    for n in rng.normal(size=20000):
+        undo_step(s, 0, 0.9, 0.0, 0.0)
+        out.append(undo_reading(s, 0, n, phi))
+    assert np.std(out[1:]) == pytest.approx(1.0, rel=0.03)
+    undo_step(s, 0, 0.0, 0.0, 0.0)  # no response: the reading itself
+    assert undo_reading(s, 0, 2.5, phi) == 2.5
 
 
 def _bowl(**sensor):

@@ -99,10 +99,15 @@ from .estimators.sensor_path import (
     RE_PHI,
     RESPONSE_SIZE,
     RING,
+    UN_PSI,
+    UNDO_SIZE,
     path_at,
     path_push,
     response_reset,
     response_step,
+    undo_reading,
+    undo_reset,
+    undo_step,
 )
 from .gekf_design import STOP_MODES, STOP_NEVER, STOP_REARM
 
@@ -498,6 +503,7 @@ S_NSCORE = STATE.slot("candidate_scores")  # how many times they were scored
 S_LQ = STATE.block("fit", LQ_SIZE)  # the fit over memory_length
 S_LQ_LOCAL = STATE.block("local_fit", LQ_SIZE)  # the same fit over a shorter memory
 S_LQ_NEAR = STATE.block("near_fit", LQ_SIZE)  # and over a shorter one still
+S_UNDO = STATE.block("undo", UNDO_SIZE)  # the readings with the response undone, for the nearest
 FITS = (S_LQ, S_LQ_LOCAL, S_LQ_NEAR)  # every fit, longest first
 S_WORK = STATE.block("work", LQ_WORK)
 N_STATE = STATE.size
@@ -582,6 +588,7 @@ def _init(p, s, xc, t0, heading0):
     s[S_LEVEL] = np.nan
     s[S_BEST] = -np.inf
     s[S_EMA] = np.nan
+    undo_reset(s, S_UNDO)
     s[S_Y1] = np.nan
     s[S_Y2] = np.nan
     s[S_Y3] = np.nan
@@ -655,8 +662,15 @@ def _take_reading(p, s, yr):
             return
     s[S_ORUN] = 0.0
     s[S_LOWRUN] = 0.0
-    for o in FITS:
-        lq_add_at(s, o, yr, phi)
+    lq_add_at(s, S_LQ, yr, phi)
+    lq_add_at(s, S_LQ_LOCAL, yr, phi)
+    # the nearest takes it with the response undone: near a light hung low a reading's
+    # footprint (three time constants of path) is wider than the crown, which no quadratic
+    # then fits; what the sensor took in since the last reading is the field along that
+    # stretch alone. (Only the nearest: undoing a slow response amplifies the noise, which
+    # the longer fits, there for a weak gradient, cannot afford)
+    u = undo_reading(s, S_UNDO, yr, phi)
+    lq_add_at(s, S_LQ_NEAR, u, s[S_UNDO + UN_PSI : S_UNDO + UN_PSI + N_LQ])
     if p[P_ESTIMATE] > 0.0:
         for k in range(N_CAND):
             c = S_CANDS + k * CAND_SIZE
@@ -867,7 +881,8 @@ def _move(p, s, t, heading):
     have = s[S_FIT] > 0.0
     o = int(s[S_ACTIVE])
     rise, decay = p[P_RISE], p[P_DECAY]
-    response_step(s, S_RESP, qx, qy, px, py, dx, dy, h, rise, decay, s, o, have)
+    kept = response_step(s, S_RESP, qx, qy, px, py, dx, dy, h, rise, decay, s, o, have)
+    undo_step(s, S_UNDO, kept, dx, dy)
     if p[P_ESTIMATE] > 0.0:
         for k in range(N_CAND):
             c = S_CANDS + k * CAND_SIZE
@@ -955,11 +970,12 @@ def _estimate_delay(p, s):
 
 
 @kernel
-def _smoothing_gain(p):
+def _smoothing_gain(s):
     """The smoothed reading's gain per reading: a time constant of SMOOTHING_TIME at the
-    controller's period.
+    readings' period (a sensor read more slowly than the clock is smoothed over as long, not
+    over as many readings).
     """
-    return min(1.0, p[P_DT] / SMOOTHING_TIME)
+    return min(1.0, s[S_PERIOD] / SMOOTHING_TIME)
 
 
 @kernel
@@ -976,7 +992,7 @@ def _read(p, s, t, y):
     s[S_TREAD] = t
     _take_reading(p, s, y - s[S_YREF])
     _track_noise(p, s, y)
-    alpha = _smoothing_gain(p)  # the smoothed reading watched while stopped
+    alpha = _smoothing_gain(s)  # the smoothed reading watched while stopped
     if s[S_EMA] != s[S_EMA]:
         s[S_EMA] = y
     else:
@@ -1018,7 +1034,7 @@ def _rearm(p, s, y):
     """
     # the smoothed reading's standard error, sigma sqrt(alpha / (2 - alpha)), and the
     # fitted level's at the stop
-    alpha = _smoothing_gain(p)
+    alpha = _smoothing_gain(s)
     se = math.hypot(s[S_STOP_SIGMA] * math.sqrt(alpha / (2.0 - alpha)), s[S_YSTOP_SD])
     if s[S_ANCHORED] == 0.0:
         # (still settling, the reading is watched against the fit's prediction of it, which
@@ -1038,6 +1054,7 @@ def _rearm(p, s, y):
     s[S_YMIN], s[S_YMAX] = 0.0, 0.0
     s[S_BEST] = -np.inf
     s[S_SIGMA] = np.nan
+    undo_reset(s, S_UNDO)
     return True
 
 
@@ -1171,7 +1188,7 @@ def _note_best(p, s, t):
     if not s[S_EMA] > s[S_BEST]:
         return
     s[S_BEST] = s[S_EMA]
-    alpha = _smoothing_gain(p)
+    alpha = _smoothing_gain(s)
     lag = s[S_DELAY] + s[S_AGE] + p[P_RISE] + (1.0 - alpha) / alpha * s[S_PERIOD]
     s[S_BEST_X], s[S_BEST_Y] = path_at(s, S_PATH, t - lag)
     s[S_BEST_T] = t

@@ -43,6 +43,13 @@ RE_PHI = RESPONSE.block("phi", N_LQ)  # the regressor, about the sensor's curren
 RE_QX = RESPONSE.slot("q_x")  # the delayed position at the last sample (dead-reckoned frame)
 RE_QY = RESPONSE.slot("q_y")
 RESPONSE_SIZE = RESPONSE.size
+# a reading with the response undone: what the sensor took in since the last reading
+UNDO = Layout()
+UN_Y = UNDO.slot("y")  # the last reading
+UN_KEPT = UNDO.slot("kept")  # how much of it the response still holds (NaN: no reading yet)
+UN_PHI = UNDO.block("phi", N_LQ)  # its regressor, about the sensor's current position
+UN_PSI = UNDO.block("psi", N_LQ)  # the regressor of the increment undo_reading returned
+UNDO_SIZE = UNDO.size
 
 
 @kernel
@@ -99,11 +106,12 @@ def response_step(
     fit: NDArray,
     ft: int,
     have_fit: bool,
-) -> None:
+) -> float:
     """One sample of ``h`` s: the sensor moved by ``(dx, dy)`` to ``p``, and the delayed position
     went from the last one to ``q``. The regressor is re-expressed about ``p`` and filtered by
     the response (``rise`` while the reading rises, ``decay`` while it falls: which, the fit's
-    solution ``fit[ft + LQ_THETA ...]`` says, if ``have_fit``; else ``rise``).
+    solution ``fit[ft + LQ_THETA ...]`` says, if ``have_fit``; else ``rise``). Returns how much
+    of the reading before the sample is left in the one after it (0: no response).
     """
     phi = s[o + RE_PHI : o + RE_PHI + N_LQ]
     shift_regressor(phi, dx, dy)
@@ -112,7 +120,7 @@ def response_step(
     s[o + RE_QX], s[o + RE_QY] = qx, qy
     if rise <= 0.0 and decay <= 0.0:
         regressor(ux1, uy1, s, o + RE_PHI)
-        return
+        return 0.0
     u0 = (1.0, ux0, uy0, 0.5 * ux0 * ux0, ux0 * uy0, 0.5 * uy0 * uy0)
     u1 = (1.0, ux1, uy1, 0.5 * ux1 * ux1, ux1 * uy1, 0.5 * uy1 * uy1)
     tau = rise
@@ -126,8 +134,49 @@ def response_step(
     if tau <= 0.0:
         for i in range(N_LQ):
             phi[i] = u1[i]
-        return
+        return 0.0
     beta = math.exp(-h / tau)
     ramp = 1.0 - tau / h * (1.0 - beta)
     for i in range(N_LQ):
         phi[i] = beta * phi[i] + (1.0 - beta) * u0[i] + (u1[i] - u0[i]) * ramp
+    return beta
+
+
+@kernel
+def undo_reset(s: NDArray, o: int) -> None:
+    """No reading yet: the next one is taken as it is."""
+    s[o + UN_KEPT] = math.nan
+
+
+@kernel
+def undo_step(s: NDArray, o: int, kept: float, dx: float, dy: float) -> None:
+    """One sample: the response kept ``kept`` of what it held (:func:`response_step`'s return),
+    and the sensor moved by ``(dx, dy)`` (the last reading's regressor re-expressed about it).
+    """
+    s[o + UN_KEPT] *= kept
+    shift_regressor(s[o + UN_PHI : o + UN_PHI + N_LQ], dx, dy)
+
+
+@kernel
+def undo_reading(s: NDArray, o: int, y: float, phi: NDArray) -> float:
+    """A reading ``y`` with regressor ``phi`` (:func:`response_step`'s), with the response undone:
+    ``(y - k y_last) / sqrt(1 + k^2)``, where ``k`` is how much of the last reading the response
+    still holds, is returned, and its regressor, ``(phi - k phi_last) / sqrt(1 + k^2)``, left at
+    ``UN_PSI``. Both are linear in the field, so the pair is fitted like any reading; the
+    increment is the field along the path since the last reading alone (``1 - k`` times a
+    weighted mean of it), where the reading is a mean over three time constants of path; the
+    scale leaves it one reading's white noise. The first reading, or with no response
+    (``k = 0``), is the reading itself.
+    """
+    k = s[o + UN_KEPT]
+    psi = s[o + UN_PSI : o + UN_PSI + N_LQ]
+    if not k == k:
+        k = 0.0
+    scale = 1.0 / math.sqrt(1.0 + k * k)
+    u = (y - k * s[o + UN_Y]) * scale
+    for i in range(N_LQ):
+        psi[i] = (phi[i] - k * s[o + UN_PHI + i]) * scale
+        s[o + UN_PHI + i] = phi[i]
+    s[o + UN_Y] = y
+    s[o + UN_KEPT] = 1.0
+    return u
