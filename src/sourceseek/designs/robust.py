@@ -18,7 +18,9 @@ along the robot's own motion, and changes what the estimate is used for:
   locally, and a shorter fit finds the peak without first forgetting the flanks it climbed.
   Circling a peak the long fit forgets by time alone; once a shorter fit explains the readings
   there and the long one does not, the long one restarts from it and gathers every orbit from
-  then on.
+  then on. With a slow sensor the nearest takes each reading with the response undone (what
+  the sensor took in since the last reading): a reading averages three time constants of path,
+  wider than a low light's crown, which no quadratic fits.
 * **Steering**: the estimate steers speed and heading. Without a significant gradient
   (``t < confidence``) the robot explores on loops of radius ``explore_radius``; with one it
   drives along it at a speed that grows with the t-value, weaving ``+-weave_amplitude`` about
