@@ -14,6 +14,12 @@ reading at the sensor.
 
 The recent path is a ring of ``(time, x, y)`` in the design's dead-reckoned frame, one entry a
 sample, looked up by linear interpolation in time.
+
+The same linearity undoes the response (:func:`undo_reading`): what a reading adds to the share
+``k`` of the last one the response still holds is the field along the path since that reading
+alone, and so is its regressor's, a footprint one reading's spacing wide where the reading's
+own is three time constants of path. The price is noise: the increment holds ``1 - k`` of the
+field against a whole reading's noise.
 """
 
 from __future__ import annotations
