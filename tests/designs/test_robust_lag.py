@@ -1,8 +1,11 @@
 """``robust`` with a sensor that lags: each reading fitted where and when it was taken.
 
 The regressor's algebra against the fit's own shift matrix; the kept path's interpolation; on a
-quadratic field a lagged fit's gradient is the field's, where one that ignores the lag is off;
-the delay and response come from the scenario's sensor; a transport age counts as delay; the
+quadratic field a lagged fit's gradient is the field's (one that ignores the lag is off), and so
+is the gradient of a fit of the readings with the response undone, whose footprint is the last
+stretch of path alone and whose noise is one reading's; a sensor slower than the clock is
+smoothed over a second, not over ten readings; the delay and response come from the scenario's
+sensor; a transport age counts as delay; the
 delay estimate finds a delay, leaves an instant sensor alone and holds still while stopped; a
 stop is watched against the settled reading, and a moved light still re-arms it; loops near a
 peak go round no faster than the sensor answers; a flat, noisy peak is circled with minutes of
@@ -42,7 +45,7 @@ from sourceseek.designs.estimators.sensor_path import (
     undo_reset,
     undo_step,
 )
-from sourceseek.designs.robust import Robust
+from sourceseek.designs.robust import S_EMA, S_PERIOD, SMOOTHING_TIME, Robust
 from sourceseek.errors import ParameterError
 from sourceseek.scenarios.scenario import load_scenario, parse_scenario
 from sourceseek.studies.benchmark import load_suite
@@ -199,6 +202,23 @@ def test_undoing_the_response_leaves_one_readings_noise():
     assert np.std(out[1:]) == pytest.approx(1.0, rel=0.03)
     undo_step(s, 0, 0.0, 0.0, 0.0)  # no response: the reading itself
     assert undo_reading(s, 0, 2.5, phi) == 2.5
+
+
+def test_a_sensor_slower_than_the_clock_is_smoothed_over_a_second_not_ten_readings():
+    # a 2 Hz sensor read by a 10 Hz controller: the smoothed reading's gain per reading is
+    # period / SMOOTHING_TIME = 0.5, so two readings after a unit step it is 1 - 0.5^2 = 0.75
+    # (at the controller's period, 0.1 a reading, it would be 0.19)
+    r = Robust(sample_time=0.1, sensor_delay=0.0)
+    k = 0
+    for level in [0.0] * 60 + [1.0] * 2:
+        for _ in range(4):
+            r.step(0.1 * k, math.nan, 0.0)
+            k += 1
+        r.step(0.1 * k, level, 0.0)
+        k += 1
+    assert r.s[S_PERIOD] == pytest.approx(0.5, rel=1e-2)
+    alpha = 0.5 / SMOOTHING_TIME
+    assert r.s[S_EMA] == pytest.approx(1.0 - (1.0 - alpha) ** 2, abs=0.01)
 
 
 def _bowl(**sensor):
