@@ -1431,10 +1431,9 @@ class Robust(Controller):
     gradient (``grad_x``, ``grad_y``) and its ``t_value``, the largest curvature
     ``hess_max``, the Newton distance to the estimated peak and its spread, the ``mode``
     (0 explore, 1 gradient, 2 approach, 3 stopped, 4 final move, 5 following a boundary, 6
-    back to the best reading's place), stop
-    flag and time, dropouts, skipped
-    outliers, re-arms, the dead-reckoned sensor position, ``local_fit`` (the fit in use: 0 the
-    long, 1 the local, 2 the nearest) and ``shadow_edge`` (1 while following a shadow's edge).
+    back to the best reading's place), stop flag and time, dropouts, skipped outliers,
+    re-arms, the dead-reckoned sensor position, ``local_fit`` (the fit in use: 0 the long, 1
+    the local, 2 the nearest) and ``shadow_edge`` (1 while following a shadow's edge).
     """
 
     name = "robust"
