@@ -5,7 +5,8 @@
   on the same worlds with an instant sensor (each world's twin, ``studies.lag.without_lag``),
   read at the controller's rate and at the sensor's own: reach, the share stopped, false
   stops, and the median time over the bound with the ratios between them (the lag's cost, and
-  its two parts).
+  its two parts); where that time goes (to near the source, and from there to reaching it,
+  mode by mode) with each sensor; and the cost and its parts on the worlds of each sensor clock.
 - **The gas suite**: every design.
 - **Slower clocks**: ``robust`` with its sample time at 10, 5 and 2 Hz on ``rooms`` and
   ``plumes``, the time against its 10 Hz figure on the same worlds; and where the time goes
@@ -24,7 +25,8 @@ from sourceseek.designs.robust import MODE_NAMES
 from sourceseek.scenarios.scenario import Scenario
 from sourceseek.studies.batch import make_specs, run_batch
 from sourceseek.studies.benchmark import FamilyStats, family_stats, load_suite
-from sourceseek.studies.lag import delay_errors, endgame, run_twins
+from sourceseek.studies.lag import Endgame, delay_errors, endgame, run_twins
+from sourceseek.studies.records import RunSummary
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 PAGE = DOCS / "sensor-lag-results.md"
@@ -55,9 +57,31 @@ def _row(name: str, st: FamilyStats) -> str:
     )
 
 
-def _twin_stats(name: str, family: Scenario, keep_clock: bool) -> FamilyStats:
-    runs = run_twins(family, "robust", range(RUNS), ideal=True, keep_clock=keep_clock)
-    return family_stats(name, "robust", runs, family.metric_radius)
+KEPT = ["distance", "mode"]  # (what ``endgame`` reads)
+KEEP_EVERY = 0.1  # s: the controller's period
+SHOWN = [name for name in MODE_NAMES.values() if name != "stopped"]
+
+
+def _endgame_cells(eg: Endgame) -> str:
+    """The runs, the median and mean time from near to reached, and each mode's mean."""
+    return (
+        f"{eg.runs} | {eg.median_s:.1f} | {eg.mean_s:.1f} | "
+        + " | ".join(f"{eg.mean_by_mode[m]:.1f}" for m in SHOWN)
+        + " |"
+    )
+
+
+def _by_clock(family: Scenario, runs: list[RunSummary], period: float) -> list[RunSummary]:
+    """The runs on the worlds whose sensor is read every ``period`` s."""
+    return [r for r in runs if family.world(r.spec.seed).sensor.sample_time == period]
+
+
+def _costs(lagged: FamilyStats, ideal: FamilyStats, clocked: FamilyStats) -> str:
+    """The lag's cost (the lagging sensor against the instant one at 10 Hz) and its two parts."""
+    t_lag, t_ideal, t_clock = (s.median_time_ratio for s in (lagged, ideal, clocked))
+    if not (t_lag and t_ideal and t_clock):
+        return "- | - | -"
+    return f"{t_lag / t_ideal:.2f}x | {t_clock / t_ideal:.2f}x | {t_lag / t_clock:.2f}x"
 
 
 def lagging(lines: list[str]) -> None:
@@ -77,13 +101,17 @@ def lagging(lines: list[str]) -> None:
         "| family | design | runs | reach | stopped | false stops | time / bound (median) |",
         "|---|---|---|---|---|---|---|",
     ]
+    time_rows, clock_rows = [], []
     for suite_name, fam in LAGGING:
         suite = load_suite(suite_name)
         family = suite.families[fam]
         radius = family.metric_radius
         name = f"{suite_name}/{fam}"
         for design in suite.designs:
-            runs = run_batch(family, make_specs([design], range(RUNS)))
+            keep = KEPT if design == "robust" else ()
+            runs = run_batch(
+                family, make_specs([design], range(RUNS)), keep=keep, keep_every=KEEP_EVERY
+            )
             st = family_stats(name, design, runs, radius)
             print(
                 f"  {name} {design}: reach {st.reach_rate:.2f} stopped {st.stop_rate:.2f} "
@@ -91,17 +119,67 @@ def lagging(lines: list[str]) -> None:
             )
             lines.append(_row(name, st))
             if design == "robust":
-                lagged = st
-        ideal, clocked = (_twin_stats(name, family, keep_clock) for keep_clock in (False, True))
+                lagged_runs, lagged = runs, st
+        sensors = {"lagging": lagged_runs}
+        for label, keep_clock in (("instant, at its own rate", True), ("instant, 10 Hz", False)):
+            sensors[label] = run_twins(
+                family,
+                "robust",
+                range(RUNS),
+                ideal=True,
+                keep_clock=keep_clock,
+                keep=KEPT,
+                keep_every=KEEP_EVERY,
+            )
+        clocked, ideal = (
+            family_stats(name, "robust", sensors[k], radius)
+            for k in ("instant, at its own rate", "instant, 10 Hz")
+        )
         lines.append(_row(f"{name}, instant sensor", ideal))
         lines.append(_row(f"{name}, instant sensor at its own rate", clocked))
-        t_lag, t_ideal, t_clock = (s.median_time_ratio for s in (lagged, ideal, clocked))
-        if t_lag and t_ideal and t_clock:
-            lines.append(
-                f"| | **the lag's cost** | | | | **{t_lag / t_ideal:.2f}x**: the clock's "
-                f"{t_clock / t_ideal:.2f}x, the delay's and response's {t_lag / t_clock:.2f}x |"
+        cost, clock, rest = _costs(lagged, ideal, clocked).split(" | ")
+        lines.append(
+            f"| | **the lag's cost** | | | | **{cost}**: the clock's {clock}, the delay's and "
+            f"response's {rest} |"
+        )
+        near = NEAR * radius
+        for label, runs in sensors.items():
+            eg = endgame(runs, near, MODE_NAMES)
+            print(f"  {name} {label}: to near {eg.near_median_s:.1f} s, then {eg.median_s:.1f} s")
+            time_rows.append(
+                f"| {name} | {label} | {near:g} m | {eg.near_median_s:.1f} | {_endgame_cells(eg)}"
             )
-    lines.append("")
+        for label, period in CLOCKS.items():
+            part = [
+                family_stats(name, "robust", _by_clock(family, runs, period), radius)
+                for runs in sensors.values()
+            ]
+            clock_rows.append(
+                f"| {name} | {label} | {part[0].runs} | "
+                + " | ".join(_ratio(st) for st in part)
+                + f" | {_costs(part[0], part[2], part[1])} |"
+            )
+    lines += [
+        "",
+        "Where the time goes, on the same runs of `robust`: the median time to come within "
+        f"{NEAR:g} metric radii of the source, and from there to the time to source (the runs "
+        "that reached), its median and mean, and the mean seconds in each mode (as in the "
+        "slower clocks' table below).",
+        "",
+        "| family | sensor | near | to near: median, s | runs | near to reached: median, s | "
+        "mean, s | " + " | ".join(SHOWN) + " |",
+        "|---|" + "---|" * (6 + len(SHOWN)),
+        *time_rows,
+        "",
+        "The lag's cost by the sensor's own clock, on the same runs: the worlds whose sensor is "
+        "read at each rate, their median time over the bound with each sensor, and the ratios.",
+        "",
+        "| family | sensor's clock | worlds | time / bound: lagging | instant, at its own rate "
+        "| instant, 10 Hz | the lag's cost | the clock's | the delay's and response's |",
+        "|---|" + "---|" * 8,
+        *clock_rows,
+        "",
+    ]
 
 
 def gas(lines: list[str]) -> None:
@@ -138,7 +216,6 @@ def clocks(lines: list[str]) -> None:
         + " | 5 Hz / 10 Hz | 2 Hz / 10 Hz |",
         "|---|" + "---|" * (len(CLOCKS) + 2),
     ]
-    shown = [name for name in MODE_NAMES.values() if name != "stopped"]
     near_rows = []
     for suite_name, fam in CLOCK_FAMILIES:
         family = load_suite(suite_name).families[fam]
@@ -147,22 +224,17 @@ def clocks(lines: list[str]) -> None:
             runs = run_batch(
                 family,
                 make_specs(["robust"], range(RUNS), {label: {"sample_time": dt}}),
-                keep=["distance", "mode"],
-                keep_every=0.1,
+                keep=KEPT,
+                keep_every=KEEP_EVERY,
             )
             stats[label] = family_stats(fam, "robust", runs, family.metric_radius)
             near = NEAR * family.metric_radius
             eg = endgame(runs, near, MODE_NAMES)
             print(
                 f"  {suite_name}/{fam} {label}: near to reached median {eg.median_s:.1f} s, "
-                + ", ".join(f"{m} {eg.mean_by_mode[m]:.1f}" for m in shown)
+                + ", ".join(f"{m} {eg.mean_by_mode[m]:.1f}" for m in SHOWN)
             )
-            near_rows.append(
-                f"| {suite_name}/{fam} | {label} | {near:g} m | {eg.runs} | {eg.median_s:.1f} | "
-                f"{eg.mean_s:.1f} | "
-                + " | ".join(f"{eg.mean_by_mode[m]:.1f}" for m in shown)
-                + " |"
-            )
+            near_rows.append(f"| {suite_name}/{fam} | {label} | {near:g} m | {_endgame_cells(eg)}")
         cells = [f"{_pct(s.reach_rate)}, {_ratio(s)}" for s in stats.values()]
         base = stats["10 Hz"].median_time_ratio
         rel = [
@@ -182,9 +254,9 @@ def clocks(lines: list[str]) -> None:
         "`return`: back to where the best reading was taken, where no fit explains it).",
         "",
         "| family | clock | near | runs | near to reached: median, s | mean, s | "
-        + " | ".join(shown)
+        + " | ".join(SHOWN)
         + " |",
-        "|---|" + "---|" * (5 + len(shown)),
+        "|---|" + "---|" * (5 + len(SHOWN)),
         *near_rows,
         "",
     ]

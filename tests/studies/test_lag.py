@@ -89,11 +89,13 @@ def test_the_time_near_the_source_is_split_by_the_mode_each_sample_holds():
     eg = endgame([a, b, never, far], 0.25, MODE_NAMES)
     assert eg.runs == 2
     assert (eg.median_s, eg.mean_s) == (pytest.approx(2.0), pytest.approx(2.0))
+    assert eg.near_median_s == pytest.approx((2.0 + 0.0) / 2)  # near at 2 s and at once
     assert eg.mean_by_mode["gradient"] == pytest.approx(0.5)
     assert eg.mean_by_mode["explore"] == pytest.approx(0.5)
     assert eg.mean_by_mode["newton"] == pytest.approx((0.5 + 1.5) / 2)
     assert eg.mean_by_mode["final move"] == eg.mean_by_mode["boundary"] == 0.0
     assert math.isnan(endgame([never], 0.25, MODE_NAMES).median_s)
+    assert math.isnan(endgame([never], 0.25, MODE_NAMES).near_median_s)
     with pytest.raises(ValueError, match="distance and mode"):
         endgame([run], 0.25, MODE_NAMES)
 

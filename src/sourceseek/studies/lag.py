@@ -45,10 +45,12 @@ def run_twins(
     ideal: bool = False,
     keep_clock: bool = False,
     keep: Sequence[str] = (),
+    keep_every: float = 1.0,
     workers: int | None = None,
 ) -> list[RunSummary]:
     """``design`` on each seed's world of ``family`` (``ideal``: on its twin without lag, read at
-    the sensor's own period with ``keep_clock``), as a batch runs it, on threads.
+    the sensor's own period with ``keep_clock``), as a batch runs it, on threads, keeping the
+    signals ``keep`` every ``keep_every`` s.
     """
     spec = dict(params or {})
 
@@ -57,7 +59,9 @@ def run_twins(
         return without_lag(world, keep_clock=keep_clock) if ideal else world
 
     def one(seed: int) -> RunSummary:
-        return run_one(world_of(seed), RunSpec(design, seed, spec), keep=keep)
+        return run_one(
+            world_of(seed), RunSpec(design, seed, spec), keep=keep, keep_every=keep_every
+        )
 
     # compiled once, before the threads
     run_one(world_of(seeds[0]), RunSpec(design, seeds[0], spec), duration=1.0)
@@ -98,13 +102,14 @@ def delay_errors(family: Scenario, runs: Sequence[RunSummary], sample_time: floa
 class Endgame:
     """Where the time goes between first coming near the source and reaching it, over the runs
     that did both: the median and the mean of that time, and the mean seconds spent in each of
-    the design's modes (which add up to the mean).
+    the design's modes (which add up to the mean); and the median time it took to come near.
     """
 
     runs: int
     median_s: float
     mean_s: float
     mean_by_mode: dict[str, float]
+    near_median_s: float
 
 
 def endgame(runs: Sequence[RunSummary], near: float, modes: Mapping[float, str]) -> Endgame:
@@ -113,6 +118,7 @@ def endgame(runs: Sequence[RunSummary], near: float, modes: Mapping[float, str])
     of the source to the run's time to source. ``modes`` names the mode signal's values.
     """
     spans: list[float] = []
+    arrivals: list[float] = []
     totals = dict.fromkeys(modes.values(), 0.0)
     for r in runs:
         if r.signals is None or not {"distance", "mode"} <= r.signals.keys():
@@ -124,6 +130,7 @@ def endgame(runs: Sequence[RunSummary], near: float, modes: Mapping[float, str])
             continue
         t_near = min(float(t[inside[0]]), t_src)
         spans.append(t_src - t_near)
+        arrivals.append(t_near - float(t[0]))
         # each kept sample's mode holds until the next sample
         held = np.clip(t[1:], t_near, t_src) - np.clip(t[:-1], t_near, t_src)
         for value, name in modes.items():
@@ -134,4 +141,5 @@ def endgame(runs: Sequence[RunSummary], near: float, modes: Mapping[float, str])
         float(np.median(spans)) if n else math.nan,
         float(np.mean(spans)) if n else math.nan,
         {name: total / n if n else math.nan for name, total in totals.items()},
+        float(np.median(arrivals)) if n else math.nan,
     )
