@@ -40,6 +40,12 @@ CLOCK_FAMILIES = (
     ("plumes", "gaussian"),
     ("plumes", "decoy"),
 )
+KEPT = ["distance", "mode"]  # (what ``endgame`` reads)
+KEEP_EVERY = 0.1  # s: the controller's period
+SHOWN = [name for name in MODE_NAMES.values() if name != "stopped"]  # (the modes' columns)
+ENDGAME_HEADER = (
+    "runs | to near: median, s | near to reached: median, s | mean, s | " + " | ".join(SHOWN) + " |"
+)
 
 
 def _pct(x: float) -> str:
@@ -57,15 +63,12 @@ def _row(name: str, st: FamilyStats) -> str:
     )
 
 
-KEPT = ["distance", "mode"]  # (what ``endgame`` reads)
-KEEP_EVERY = 0.1  # s: the controller's period
-SHOWN = [name for name in MODE_NAMES.values() if name != "stopped"]
-
-
 def _endgame_cells(eg: Endgame) -> str:
-    """The runs, the median and mean time from near to reached, and each mode's mean."""
+    """The runs, the median time to come near, the median and mean time from near to reached,
+    and each mode's mean.
+    """
     return (
-        f"{eg.runs} | {eg.median_s:.1f} | {eg.mean_s:.1f} | "
+        f"{eg.runs} | {eg.near_median_s:.1f} | {eg.median_s:.1f} | {eg.mean_s:.1f} | "
         + " | ".join(f"{eg.mean_by_mode[m]:.1f}" for m in SHOWN)
         + " |"
     )
@@ -76,12 +79,14 @@ def _by_clock(family: Scenario, runs: list[RunSummary], period: float) -> list[R
     return [r for r in runs if family.world(r.spec.seed).sensor.sample_time == period]
 
 
-def _costs(lagged: FamilyStats, ideal: FamilyStats, clocked: FamilyStats) -> str:
-    """The lag's cost (the lagging sensor against the instant one at 10 Hz) and its two parts."""
-    t_lag, t_ideal, t_clock = (s.median_time_ratio for s in (lagged, ideal, clocked))
-    if not (t_lag and t_ideal and t_clock):
-        return "- | - | -"
-    return f"{t_lag / t_ideal:.2f}x | {t_clock / t_ideal:.2f}x | {t_lag / t_clock:.2f}x"
+def _costs(lagged: FamilyStats, clocked: FamilyStats, ideal: FamilyStats) -> list[str]:
+    """The lag's cost (the lagging sensor against the instant one at 10 Hz), the clock's (the
+    instant one at the sensor's rate against 10 Hz) and the rest's (lagging against that one).
+    """
+    t_lag, t_clock, t_ideal = (s.median_time_ratio for s in (lagged, clocked, ideal))
+    if not (t_lag and t_clock and t_ideal):
+        return ["-", "-", "-"]
+    return [f"{t_lag / t_ideal:.2f}x", f"{t_clock / t_ideal:.2f}x", f"{t_lag / t_clock:.2f}x"]
 
 
 def lagging(lines: list[str]) -> None:
@@ -137,7 +142,7 @@ def lagging(lines: list[str]) -> None:
         )
         lines.append(_row(f"{name}, instant sensor", ideal))
         lines.append(_row(f"{name}, instant sensor at its own rate", clocked))
-        cost, clock, rest = _costs(lagged, ideal, clocked).split(" | ")
+        cost, clock, rest = _costs(lagged, clocked, ideal)
         lines.append(
             f"| | **the lag's cost** | | | | **{cost}**: the clock's {clock}, the delay's and "
             f"response's {rest} |"
@@ -146,18 +151,16 @@ def lagging(lines: list[str]) -> None:
         for label, runs in sensors.items():
             eg = endgame(runs, near, MODE_NAMES)
             print(f"  {name} {label}: to near {eg.near_median_s:.1f} s, then {eg.median_s:.1f} s")
-            time_rows.append(
-                f"| {name} | {label} | {near:g} m | {eg.near_median_s:.1f} | {_endgame_cells(eg)}"
-            )
+            time_rows.append(f"| {name} | {label} | {near:g} m | {_endgame_cells(eg)}")
         for label, period in CLOCKS.items():
             part = [
                 family_stats(name, "robust", _by_clock(family, runs, period), radius)
-                for runs in sensors.values()
+                for runs in sensors.values()  # (lagging, at its own rate, at 10 Hz)
             ]
             clock_rows.append(
                 f"| {name} | {label} | {part[0].runs} | "
-                + " | ".join(_ratio(st) for st in part)
-                + f" | {_costs(part[0], part[2], part[1])} |"
+                + " | ".join([_ratio(st) for st in part] + _costs(*part))
+                + " |"
             )
     lines += [
         "",
@@ -166,8 +169,7 @@ def lagging(lines: list[str]) -> None:
         "that reached), its median and mean, and the mean seconds in each mode (as in the "
         "slower clocks' table below).",
         "",
-        "| family | sensor | near | to near: median, s | runs | near to reached: median, s | "
-        "mean, s | " + " | ".join(SHOWN) + " |",
+        "| family | sensor | near | " + ENDGAME_HEADER,
         "|---|" + "---|" * (6 + len(SHOWN)),
         *time_rows,
         "",
@@ -247,16 +249,15 @@ def clocks(lines: list[str]) -> None:
         lines.append(f"| {suite_name}/{fam} | " + " | ".join(cells + rel) + " |")
     lines += [
         "",
-        "Where the time goes near the source, on the same runs: from the first sample within "
-        f"{NEAR:g} metric radii of it to the time to source (the runs that reached), its median "
-        "and mean, and the mean seconds in each of `robust`'s modes (`newton`: approaching and "
-        "circling the fitted peak; `boundary`: following an obstacle's or a shadow's edge; "
-        "`return`: back to where the best reading was taken, where no fit explains it).",
+        "Where the time goes near the source, on the same runs: the median time to come within "
+        f"{NEAR:g} metric radii of it, and from there to the time to source (the runs that "
+        "reached), its median and mean, and the mean seconds in each of `robust`'s modes "
+        "(`newton`: approaching and circling the fitted peak; `boundary`: following an "
+        "obstacle's or a shadow's edge; `return`: back to where the best reading was taken, "
+        "where no fit explains it).",
         "",
-        "| family | clock | near | runs | near to reached: median, s | mean, s | "
-        + " | ".join(SHOWN)
-        + " |",
-        "|---|" + "---|" * (5 + len(SHOWN)),
+        "| family | clock | near | " + ENDGAME_HEADER,
+        "|---|" + "---|" * (6 + len(SHOWN)),
         *near_rows,
         "",
     ]
