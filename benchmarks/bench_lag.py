@@ -22,7 +22,6 @@ import time
 from pathlib import Path
 
 from sourceseek.designs.robust import MODE_NAMES
-from sourceseek.scenarios.scenario import Scenario
 from sourceseek.studies.batch import make_specs, run_batch
 from sourceseek.studies.benchmark import FamilyStats, family_stats, load_suite
 from sourceseek.studies.lag import Endgame, delay_errors, endgame, run_twins
@@ -74,9 +73,9 @@ def _endgame_cells(eg: Endgame) -> str:
     )
 
 
-def _by_clock(family: Scenario, runs: list[RunSummary], period: float) -> list[RunSummary]:
-    """The runs on the worlds whose sensor is read every ``period`` s."""
-    return [r for r in runs if family.world(r.spec.seed).sensor.sample_time == period]
+def _by_clock(runs: list[RunSummary], clock: dict[int, float], period: float) -> list[RunSummary]:
+    """The runs on the worlds whose sensor is read every ``period`` s (``clock``: each seed's)."""
+    return [r for r in runs if clock[r.spec.seed] == period]
 
 
 def _costs(lagged: FamilyStats, clocked: FamilyStats, ideal: FamilyStats) -> list[str]:
@@ -152,9 +151,10 @@ def lagging(lines: list[str]) -> None:
             eg = endgame(runs, near, MODE_NAMES)
             print(f"  {name} {label}: to near {eg.near_median_s:.1f} s, then {eg.median_s:.1f} s")
             time_rows.append(f"| {name} | {label} | {near:g} m | {_endgame_cells(eg)}")
+        clock = {seed: family.world(seed).sensor.sample_time for seed in range(RUNS)}
         for label, period in CLOCKS.items():
             part = [
-                family_stats(name, "robust", _by_clock(family, runs, period), radius)
+                family_stats(name, "robust", _by_clock(runs, clock, period), radius)
                 for runs in sensors.values()  # (lagging, at its own rate, at 10 Hz)
             ]
             clock_rows.append(

@@ -5,11 +5,10 @@ quadratic field a lagged fit's gradient is the field's (one that ignores the lag
 is the gradient of a fit of the readings with the response undone, whose footprint is the last
 stretch of path alone and whose noise is one reading's; a sensor slower than the clock is
 smoothed over a second, not over ten readings; the delay and response come from the scenario's
-sensor; a transport age counts as delay; the
-delay estimate finds a delay, leaves an instant sensor alone and holds still while stopped; a
-stop is watched against the settled reading, and a moved light still re-arms it; loops near a
-peak go round no faster than the sensor answers; a flat, noisy peak is circled with minutes of
-memory; bad settings name the key.
+sensor; a transport age counts as delay; the delay estimate finds a delay, leaves an instant
+sensor alone and holds still while stopped; a stop is watched against the settled reading, and
+a moved light still re-arms it; loops near a peak go round no faster than the sensor answers; a
+flat, noisy peak is circled with minutes of memory; bad settings name the key.
 """
 
 from __future__ import annotations
